@@ -1,0 +1,127 @@
+"""The model's outputs (MODEL.md section 12): one dataclass whose fields carry units and names.
+
+The dataset writer of ``sweeps`` reads units, long names and dimensions from the field metadata
+(:func:`output_specs`), so there is one list of outputs in the project: this one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+import numpy as np
+
+#: Integer status codes, stored in datasets as a CF flag variable.
+STATUS_CODES: dict[str, int] = {"ok": 0, "infeasible": 1, "error": 2}
+
+#: Labels of the ``side`` dimension of the two groove side-edge outputs.
+SIDES: tuple[str, str] = ("loaded", "other")
+
+#: Azimuths of the optional profiles [deg]: a fixed grid so that profiles of different
+#: designs share one coordinate.
+PSI_DEG: np.ndarray = np.arange(-180.0, 180.0, 0.5)
+
+
+@dataclass(frozen=True)
+class OutputSpec:
+    name: str
+    units: str
+    long_name: str
+    dims: tuple[str, ...]
+    dtype: str
+
+
+def _out(units: str, long_name: str, dims: tuple[str, ...] = (), dtype: str = "f8") -> Any:
+    default: Any = math.nan if dims == () and dtype == "f8" else None
+    if dtype == "bool":
+        default = False
+    return field(
+        default=default,
+        metadata={"units": units, "long_name": long_name, "dims": dims, "dtype": dtype},
+    )
+
+
+@dataclass(frozen=True)
+class WearResult:
+    """Outputs of one evaluation. Scalars are floats; per-layer fields are arrays over ``layer``
+    (layer 1 is the surface), per-side over ``side`` (:data:`SIDES`), profiles over ``psi_deg``
+    (:data:`PSI_DEG`, present only when ``profiles`` is on).
+    """
+
+    status: str = "ok"
+    message: str = ""
+    # wear (sections 11, 12)
+    wear_mass_mg: float = _out("mg", "wear mass (shed particles times particle mass)")
+    wear_mass_raceway_mg: float = _out("mg", "wear mass shed by raceway contacts")
+    wear_mass_groove_mg: float = _out("mg", "wear mass shed at groove edges, ends and impacts")
+    wear_rate: float = _out("1", "wear mass over outer ring mass (paper A's wear rate)")
+    broken_bond_fraction: float = _out("1", "bonds touching a shed particle over all bonds")
+    wear_depth_mm: float = _out("mm", "depth of the deepest shed particle layer")
+    shed_particles: float = _out("1", "number of shed particles")
+    shed_per_layer: Any = _out("1", "shed particles per lattice layer", ("layer",))
+    max_force_per_layer_N: Any = _out("N", "largest particle force per lattice layer", ("layer",))
+    # contacts (sections 3, 4, 8)
+    max_contact_load_N: float = _out("N", "largest ball-raceway contact load")
+    max_p0_GPa: float = _out("GPa", "largest Hertz peak pressure (raceway, edges, impacts)")
+    q_max_N: float = _out("N", "largest first-layer particle force")
+    # bonds and cycles (sections 10, 11)
+    bond_strength_N: float = _out("N", "initial bond strength F_b")
+    threshold_N: float = _out("N", "bond strength after the duration's passes F_th(N)")
+    cycles: float = _out("1", "ball passes over one raceway point in the duration")
+    # groove (sections 5, 6)
+    groove_drop_um: float = _out("um", "radial drop of a ball into the groove recess")
+    edge_angle_deg: float = _out("degree", "edge contact half-angle phi")
+    edge_force_N: Any = _out("N", "largest side-edge contact force in the groove", ("side",))
+    end_edge_load_entry_N: float = _out("N", "quasi-static load over the groove entry end edge")
+    end_edge_load_exit_N: float = _out("N", "quasi-static load over the groove exit end edge")
+    impact_force_entry_N: float = _out("N", "Hertz impact peak force at groove entry")
+    impact_force_exit_N: float = _out("N", "Hertz impact peak force at groove exit")
+    ball_unloaded_in_groove: bool = _out(
+        "1", "ball carries no radial load anywhere inside the groove", dtype="bool"
+    )
+    # optional profiles around the raceway
+    contact_load_N: Any = _out("N", "outer contact load around the raceway", ("psi_deg",))
+    contact_a_mm: Any = _out("mm", "contact semi-major axis around the raceway", ("psi_deg",))
+    contact_b_mm: Any = _out("mm", "contact semi-minor axis around the raceway", ("psi_deg",))
+    contact_p0_GPa: Any = _out("GPa", "Hertz peak pressure around the raceway", ("psi_deg",))
+
+    @classmethod
+    def failed(cls, status: str, message: str, layers: int, profiles: bool = False) -> WearResult:
+        """A result with every output missing (NaN), for an infeasible or failed point."""
+        values: dict[str, Any] = {}
+        for spec in output_specs(profiles=profiles):
+            if spec.dims == ("layer",):
+                values[spec.name] = np.full(layers, np.nan)
+            elif spec.dims == ("side",):
+                values[spec.name] = np.full(len(SIDES), np.nan)
+            elif spec.dims == ("psi_deg",):
+                values[spec.name] = np.full(PSI_DEG.size, np.nan)
+        return cls(status=status, message=message, **values)
+
+    def to_dict(self, profiles: bool | None = None) -> dict[str, Any]:
+        """Outputs by name (status and message included); profiles left out when absent."""
+        out: dict[str, Any] = {"status": self.status, "message": self.message}
+        for spec in output_specs(profiles=True):
+            value = getattr(self, spec.name)
+            if spec.dims == ("psi_deg",) and (value is None or profiles is False):
+                continue
+            out[spec.name] = value
+        return out
+
+
+def output_specs(profiles: bool = True) -> list[OutputSpec]:
+    """Units, long names, dims and dtype of every output field, in declaration order."""
+    specs = []
+    for f in fields(WearResult):
+        if "units" not in f.metadata:
+            continue
+        if not profiles and f.metadata["dims"] == ("psi_deg",):
+            continue
+        specs.append(
+            OutputSpec(
+                f.name, f.metadata["units"], f.metadata["long_name"], f.metadata["dims"],
+                f.metadata["dtype"],
+            )
+        )
+    return specs

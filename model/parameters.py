@@ -1,0 +1,206 @@
+"""Model inputs: bearing, materials, groove, operating point and numerics, in SI units.
+
+Every structure is an immutable dataclass; ``model.evaluate`` takes a :class:`Params`.
+The defaults are the papers' bearing and test point (MODEL.md section 1):
+
+.. [A] "Characterization of Bond Fracture in Discrete Groove Wear of Cageless Ball Bearings"
+   (paper A): groove defaults, 45 steel test rings, particle size, bond strength.
+.. [B] Zhou, Zhang, Zhao, Wang (2023). "Characterization of Microscopic Damage Evolution of
+   Functional Groove in Cageless Bearings". Machines 11(5), 506. doi:10.3390/machines11050506
+   (paper B): bearing geometry (Table 1) and materials (Table 2).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Literal
+
+GRAVITY = 9.80665  # [m/s^2]
+
+
+@dataclass(frozen=True)
+class Material:
+    """An isotropic elastic material.
+
+    Attributes
+    ----------
+    name : str
+    E : float
+        Young's modulus [Pa].
+    nu : float
+        Poisson's ratio [-].
+    density : float
+        Density [kg/m^3].
+    restitution : float
+        Coefficient of restitution used by the DEM [-].
+    """
+
+    name: str
+    E: float
+    nu: float
+    density: float
+    restitution: float = 0.56
+
+
+#: Material presets with their sources (MODEL.md section 1).
+MATERIALS: dict[str, Material] = {
+    # paper B, Table 2: GCr15 bearing steel rings
+    "bearing-steel": Material("bearing-steel", E=207e9, nu=0.30, density=7810.0, restitution=0.56),
+    # paper A: 45 steel test rings
+    "steel-45": Material("steel-45", E=209e9, nu=0.269, density=7850.0, restitution=0.56),
+    # paper B, Table 2: silicon nitride balls
+    "si3n4": Material("si3n4", E=310e9, nu=0.29, density=3120.0, restitution=0.45),
+}
+
+
+@dataclass(frozen=True)
+class Bearing:
+    """Bearing geometry (paper B, Table 1).
+
+    Attributes
+    ----------
+    pitch_diameter : float
+        dm [m].
+    ball_diameter : float
+        Dw [m].
+    balls : int
+        Z [-].
+    outer_curvature : float
+        Outer raceway groove curvature radius ro [m].
+    inner_curvature : float
+        Inner raceway groove curvature radius ri [m].
+    contact_angle : float
+        Nominal contact angle alpha [rad].
+    clearance : float
+        Radial clearance Pd [m].
+    outer_ring_mass : float
+        Mass of the outer ring, the reference of paper A's wear rate [kg].
+    """
+
+    pitch_diameter: float = 42.5e-3
+    ball_diameter: float = 6.35e-3
+    balls: int = 14
+    outer_curvature: float = 3.38e-3
+    inner_curvature: float = 3.38e-3
+    contact_angle: float = math.radians(15.0)
+    clearance: float = 0.0
+    outer_ring_mass: float = 97.66e-3
+
+
+@dataclass(frozen=True)
+class Groove:
+    """Discrete groove geometry (paper A defaults, MODEL.md section 1).
+
+    Attributes
+    ----------
+    span : float
+        Circumferential span angle theta [rad].
+    center : float
+        Azimuth of the groove centre psi_g from the load line [rad].
+    width : float
+        Axial width of the recess at the raceway surface w [m].
+    edge_radius : float
+        Edge fillet radius r_e [m].
+    depth : float
+        Recess depth h_g [m].
+    slip : float
+        Orbital slip s_g of a ball in the groove [-].
+    """
+
+    span: float = math.radians(24.0)
+    center: float = 0.0
+    width: float = 3.0e-3
+    edge_radius: float = 0.2e-3
+    depth: float = 0.5e-3
+    slip: float = 0.0
+
+
+@dataclass(frozen=True)
+class Operating:
+    """Operating point (outer ring fixed, gravity along the load line).
+
+    Attributes
+    ----------
+    speed : float
+        Inner ring speed n_i [rpm].
+    radial_load : float
+        Radial load Fr [N].
+    duration : float
+        Running time t [s].
+    """
+
+    speed: float = 6000.0
+    radial_load: float = 2000.0
+    duration: float = 3.0 * 3600.0
+
+
+BondStrengthMode = Literal["strength_N", "paper_eq12"]
+FluctuationKind = Literal["normal", "uniform"]
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """Lattice and model-form parameters.
+
+    Attributes
+    ----------
+    particle_diameter : float
+        d [m] (paper A: 0.1 mm).
+    layers : int
+        Lattice depth M [-].
+    cage_steps : int
+        Cage angle steps over one ball pitch [-].
+    position_substeps : int
+        Ball positions per particle spacing along the rolling direction (step d / n) [-].
+    fluctuation_sigma : float
+        Standard deviation (normal) or half-width (uniform) of the transfer fluctuation eps [-].
+    fluctuation_kind : str
+        "normal" or "uniform".
+    samples : int
+        Independent fluctuation realisations; outputs are their mean [-].
+    seed : int
+        Seed of the fluctuation generator.
+    bond_strength_mode : str
+        "strength_N" (a given strength scaled with (d/d_ref)^2) or "paper_eq12".
+    bond_strength : float
+        F_b at d_ref = 0.1 mm [N] (mode "strength_N").
+    fatigue_n0 : float
+        N_0: passes before the bond strength starts to fall [-].
+    fatigue_exponent : float
+        k_b: fatigue exponent; infinity gives paper A's static criterion [-].
+    profiles : bool
+        Return the load profile around the raceway.
+    """
+
+    particle_diameter: float = 0.1e-3
+    layers: int = 12
+    cage_steps: int = 36
+    position_substeps: int = 2
+    fluctuation_sigma: float = 0.0
+    fluctuation_kind: FluctuationKind = "normal"
+    samples: int = 1
+    seed: int = 0
+    bond_strength_mode: BondStrengthMode = "strength_N"
+    bond_strength: float = 36.8858
+    fatigue_n0: float = 1.0e6
+    fatigue_exponent: float = 10.0
+    profiles: bool = False
+
+
+@dataclass(frozen=True)
+class Params:
+    """All inputs of one model evaluation, SI units."""
+
+    bearing: Bearing = field(default_factory=Bearing)
+    ring: Material = field(default_factory=lambda: MATERIALS["bearing-steel"])
+    ball: Material = field(default_factory=lambda: MATERIALS["si3n4"])
+    groove: Groove = field(default_factory=Groove)
+    operating: Operating = field(default_factory=Operating)
+    numerics: Numerics = field(default_factory=Numerics)
+
+    def with_(self, **tables: dict) -> Params:
+        """Copy with fields of the named sub-structures replaced, e.g.
+        ``p.with_(operating={"speed": 3000.0})``."""
+        changes = {name: replace(getattr(self, name), **values) for name, values in tables.items()}
+        return replace(self, **changes)

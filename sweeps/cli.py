@@ -1,0 +1,57 @@
+"""The ``groovewear`` command: a thin layer that parses arguments and calls one function.
+
+Each subcommand lives in the module that owns it and registers itself through
+``add_parser(subparsers)``, which sets ``func`` to a callable taking the parsed arguments and
+returning the exit status. Known bad input (:class:`sweeps.config.ConfigError`) exits 2 with one
+line on stderr and no traceback; anything else raised at run time exits 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from sweeps.config import ConfigError
+
+# subcommand -> module defining add_parser(subparsers)
+COMMANDS: dict[str, str] = {
+    "evaluate": "sweeps.evaluate_cli",
+    "sweep": "sweeps.sweep_cli",
+    "query": "sweeps.query_cli",
+    "plot": "sweeps.plot_cli",
+    "optimise": "optimise.cli",
+    "calibrate": "sweeps.calibrate_cli",
+    "validate": "sweeps.validate_cli",
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2, as for bad config
+        self.exit(2, f"{self.prog}: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="groovewear", description="Discrete groove wear of cageless ball bearings")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for module_name in COMMANDS.values():
+        module = importlib.import_module(module_name)
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ConfigError as exc:
+        print(f"groovewear {args.command}: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"groovewear {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
