@@ -39,15 +39,25 @@ def groove_geometry(params: Params) -> GrooveGeometry:
     ro = params.bearing.outer_curvature
     w = params.groove.width
     if w >= 2.0 * R:
-        return GrooveGeometry(math.nan, math.nan, math.nan, False,
-                              f"groove width {w * 1e3:g} mm >= ball diameter {2 * R * 1e3:g} mm")
+        return GrooveGeometry(
+            math.nan,
+            math.nan,
+            math.nan,
+            False,
+            f"groove width {w * 1e3:g} mm >= ball diameter {2 * R * 1e3:g} mm",
+        )
     y_e = ro - math.sqrt(ro**2 - w**2 / 4.0)  # edge height above the groove bottom
     drop = R - math.sqrt(R**2 - w**2 / 4.0) - y_e  # > 0 because ro > R
     phi = math.asin(w / (2.0 * R))
     if drop >= params.groove.depth:
-        return GrooveGeometry(y_e, drop, phi, False,
-                              f"ball drop {drop * 1e6:.1f} um reaches the recess floor "
-                              f"(depth {params.groove.depth * 1e6:.1f} um)")
+        return GrooveGeometry(
+            y_e,
+            drop,
+            phi,
+            False,
+            f"ball drop {drop * 1e6:.1f} um reaches the recess floor "
+            f"(depth {params.groove.depth * 1e6:.1f} um)",
+        )
     return GrooveGeometry(y_e, drop, phi, True, "")
 
 
@@ -79,8 +89,14 @@ def side_edge_shape(params: Params) -> ContactShape:
     direction (MODEL.md 5)."""
     b = params.bearing
     R = b.ball_diameter / 2.0
-    return contact_shape(1 / R, 1 / R, -1.0 / (b.pitch_diameter / 2.0 + R),
-                         1.0 / params.groove.edge_radius, params.ball, params.ring)
+    return contact_shape(
+        1 / R,
+        1 / R,
+        -1.0 / (b.pitch_diameter / 2.0 + R),
+        1.0 / params.groove.edge_radius,
+        params.ball,
+        params.ring,
+    )
 
 
 def end_edge_shape(params: Params) -> ContactShape:
@@ -88,5 +104,11 @@ def end_edge_shape(params: Params) -> ContactShape:
     (MODEL.md 6)."""
     b = params.bearing
     R = b.ball_diameter / 2.0
-    return contact_shape(1 / R, 1 / R, 1.0 / params.groove.edge_radius, -1.0 / b.outer_curvature,
-                         params.ball, params.ring)
+    return contact_shape(
+        1 / R,
+        1 / R,
+        1.0 / params.groove.edge_radius,
+        -1.0 / b.outer_curvature,
+        params.ball,
+        params.ring,
+    )

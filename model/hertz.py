@@ -75,9 +75,13 @@ class ContactShape:
         """Elastic approach delta [m] under Q [N]."""
         c = np.cbrt(3.0 * np.asanyarray(Q, dtype=float) / (2.0 * self.sum_rho * self.E_star))
         return (
-            2.0 * self.K_k / np.pi
+            2.0
+            * self.K_k
+            / np.pi
             * np.cbrt(np.pi / (2.0 * self.k**2 * self.E_k))
-            * c**2 * self.sum_rho / 2.0
+            * c**2
+            * self.sum_rho
+            / 2.0
         )
 
     @property
@@ -87,7 +91,11 @@ class ContactShape:
 
 
 def contact_shape(
-    rho_I1: float, rho_I2: float, rho_II1: float, rho_II2: float, body_I: Material,
+    rho_I1: float,
+    rho_I2: float,
+    rho_II1: float,
+    rho_II2: float,
+    body_I: Material,
     body_II: Material,
 ) -> ContactShape:
     """Solve the Hertz ellipticity from the principal curvatures (convex positive) [1/m].
@@ -103,24 +111,35 @@ def contact_shape(
         k = 1.0
     else:
         # F(k) rises monotonically from 0 at k = 1 to 1 as k -> infinity
-        k = brentq(lambda kk: _curvature_difference_of_k(kk) - F_rho, 1.0 + 1e-12, _K_MAX,
-                   xtol=1e-14, rtol=1e-13)
+        k = brentq(
+            lambda kk: _curvature_difference_of_k(kk) - F_rho,
+            1.0 + 1e-12,
+            _K_MAX,
+            xtol=1e-14,
+            rtol=1e-13,
+        )
     m = 1.0 - 1.0 / k**2
     return ContactShape(
-        sum_rho=sum_rho, F_rho=F_rho, k=k, E_k=float(ellipe(m)), K_k=float(ellipk(m)),
+        sum_rho=sum_rho,
+        F_rho=F_rho,
+        k=k,
+        E_k=float(ellipe(m)),
+        K_k=float(ellipk(m)),
         E_star=effective_modulus(body_I, body_II),
         major_along_rolling=(rho_I1 + rho_II1) < (rho_I2 + rho_II2),
     )
 
 
-def outer_race_shape(Dw: float, ro: float, gamma: float, ball: Material,
-                     ring: Material) -> ContactShape:
+def outer_race_shape(
+    Dw: float, ro: float, gamma: float, ball: Material, ring: Material
+) -> ContactShape:
     """Ball on the outer raceway groove bottom (MODEL.md 4)."""
     return contact_shape(2 / Dw, 2 / Dw, -(2 / Dw) * gamma / (1 + gamma), -1 / ro, ball, ring)
 
 
-def inner_race_shape(Dw: float, ri: float, gamma: float, ball: Material,
-                     ring: Material) -> ContactShape:
+def inner_race_shape(
+    Dw: float, ri: float, gamma: float, ball: Material, ring: Material
+) -> ContactShape:
     """Ball on the inner raceway groove bottom (MODEL.md 4)."""
     return contact_shape(2 / Dw, 2 / Dw, (2 / Dw) * gamma / (1 - gamma), -1 / ri, ball, ring)
 

@@ -22,6 +22,18 @@ SIDES: tuple[str, str] = ("loaded", "other")
 #: designs share one coordinate.
 PSI_DEG: np.ndarray = np.arange(-180.0, 180.0, 0.5)
 
+#: Regions of the groove pass (paper B's DEM split).
+REGIONS: tuple[str, str, str] = ("entry", "middle", "exit")
+
+#: Coordinate values of the outputs' extra dimensions; None means 1..n (n the array length).
+#: A result class with other dims registers them here.
+DIM_COORDS: dict[str, Any] = {
+    "layer": None,
+    "side": np.array(SIDES),
+    "psi_deg": PSI_DEG,
+    "region": np.array(REGIONS),
+}
+
 
 @dataclass(frozen=True)
 class OutputSpec:
@@ -32,7 +44,7 @@ class OutputSpec:
     dtype: str
 
 
-def _out(units: str, long_name: str, dims: tuple[str, ...] = (), dtype: str = "f8") -> Any:
+def output_field(units: str, long_name: str, dims: tuple[str, ...] = (), dtype: str = "f8") -> Any:
     default: Any = math.nan if dims == () and dtype == "f8" else None
     if dtype == "bool":
         default = False
@@ -52,39 +64,55 @@ class WearResult:
     status: str = "ok"
     message: str = ""
     # wear (sections 11, 12)
-    wear_mass_mg: float = _out("mg", "wear mass (shed particles times particle mass)")
-    wear_mass_raceway_mg: float = _out("mg", "wear mass shed by raceway contacts")
-    wear_mass_groove_mg: float = _out("mg", "wear mass shed at groove edges, ends and impacts")
-    wear_rate: float = _out("1", "wear mass over outer ring mass (paper A's wear rate)")
-    broken_bond_fraction: float = _out("1", "bonds touching a shed particle over all bonds")
-    wear_depth_mm: float = _out("mm", "depth of the deepest shed particle layer")
-    shed_particles: float = _out("1", "number of shed particles")
-    shed_per_layer: Any = _out("1", "shed particles per lattice layer", ("layer",))
-    max_force_per_layer_N: Any = _out("N", "largest particle force per lattice layer", ("layer",))
+    wear_mass_mg: float = output_field("mg", "wear mass (shed particles times particle mass)")
+    wear_mass_raceway_mg: float = output_field("mg", "wear mass shed by raceway contacts")
+    wear_mass_groove_mg: float = output_field(
+        "mg", "wear mass shed at groove edges, ends and impacts"
+    )
+    wear_rate: float = output_field("1", "wear mass over outer ring mass (paper A's wear rate)")
+    broken_bond_fraction: float = output_field("1", "bonds touching a shed particle over all bonds")
+    wear_depth_mm: float = output_field("mm", "depth of the deepest shed particle layer")
+    shed_particles: float = output_field("1", "number of shed particles")
+    shed_per_layer: Any = output_field("1", "shed particles per lattice layer", ("layer",))
+    max_force_per_layer_N: Any = output_field(
+        "N", "largest particle force per lattice layer", ("layer",)
+    )
     # contacts (sections 3, 4, 8)
-    max_contact_load_N: float = _out("N", "largest ball-raceway contact load")
-    max_p0_GPa: float = _out("GPa", "largest Hertz peak pressure (raceway, edges, impacts)")
-    q_max_N: float = _out("N", "largest first-layer particle force")
+    max_contact_load_N: float = output_field("N", "largest ball-raceway contact load")
+    max_p0_GPa: float = output_field("GPa", "largest Hertz peak pressure (raceway, edges, impacts)")
+    q_max_N: float = output_field("N", "largest first-layer particle force")
     # bonds and cycles (sections 10, 11)
-    bond_strength_N: float = _out("N", "initial bond strength F_b")
-    threshold_N: float = _out("N", "bond strength after the duration's passes F_th(N)")
-    cycles: float = _out("1", "ball passes over one raceway point in the duration")
+    bond_strength_N: float = output_field("N", "initial bond strength F_b")
+    threshold_N: float = output_field("N", "bond strength after the duration's passes F_th(N)")
+    cycles: float = output_field("1", "ball passes over one raceway point in the duration")
     # groove (sections 5, 6)
-    groove_drop_um: float = _out("um", "radial drop of a ball into the groove recess")
-    edge_angle_deg: float = _out("degree", "edge contact half-angle phi")
-    edge_force_N: Any = _out("N", "largest side-edge contact force in the groove", ("side",))
-    end_edge_load_entry_N: float = _out("N", "quasi-static load over the groove entry end edge")
-    end_edge_load_exit_N: float = _out("N", "quasi-static load over the groove exit end edge")
-    impact_force_entry_N: float = _out("N", "Hertz impact peak force at groove entry")
-    impact_force_exit_N: float = _out("N", "Hertz impact peak force at groove exit")
-    ball_unloaded_in_groove: bool = _out(
+    groove_drop_um: float = output_field("um", "radial drop of a ball into the groove recess")
+    edge_angle_deg: float = output_field("degree", "edge contact half-angle phi")
+    edge_force_N: Any = output_field(
+        "N", "largest side-edge contact force in the groove", ("side",)
+    )
+    end_edge_load_entry_N: float = output_field(
+        "N", "quasi-static load over the groove entry end edge"
+    )
+    end_edge_load_exit_N: float = output_field(
+        "N", "quasi-static load over the groove exit end edge"
+    )
+    impact_force_entry_N: float = output_field("N", "Hertz impact peak force at groove entry")
+    impact_force_exit_N: float = output_field("N", "Hertz impact peak force at groove exit")
+    ball_unloaded_in_groove: bool = output_field(
         "1", "ball carries no radial load anywhere inside the groove", dtype="bool"
     )
     # optional profiles around the raceway
-    contact_load_N: Any = _out("N", "outer contact load around the raceway", ("psi_deg",))
-    contact_a_mm: Any = _out("mm", "contact semi-major axis around the raceway", ("psi_deg",))
-    contact_b_mm: Any = _out("mm", "contact semi-minor axis around the raceway", ("psi_deg",))
-    contact_p0_GPa: Any = _out("GPa", "Hertz peak pressure around the raceway", ("psi_deg",))
+    contact_load_N: Any = output_field("N", "outer contact load around the raceway", ("psi_deg",))
+    contact_a_mm: Any = output_field(
+        "mm", "contact semi-major axis around the raceway", ("psi_deg",)
+    )
+    contact_b_mm: Any = output_field(
+        "mm", "contact semi-minor axis around the raceway", ("psi_deg",)
+    )
+    contact_p0_GPa: Any = output_field(
+        "GPa", "Hertz peak pressure around the raceway", ("psi_deg",)
+    )
 
     @classmethod
     def failed(cls, status: str, message: str, layers: int, profiles: bool = False) -> WearResult:
@@ -110,17 +138,21 @@ class WearResult:
         return out
 
 
-def output_specs(profiles: bool = True) -> list[OutputSpec]:
-    """Units, long names, dims and dtype of every output field, in declaration order."""
+def output_specs(profiles: bool = True, result_type: type = WearResult) -> list[OutputSpec]:
+    """Units, long names, dims and dtype of every output field of ``result_type`` (a dataclass
+    whose outputs are declared with :func:`output_field`), in declaration order."""
     specs = []
-    for f in fields(WearResult):
+    for f in fields(result_type):
         if "units" not in f.metadata:
             continue
         if not profiles and f.metadata["dims"] == ("psi_deg",):
             continue
         specs.append(
             OutputSpec(
-                f.name, f.metadata["units"], f.metadata["long_name"], f.metadata["dims"],
+                f.name,
+                f.metadata["units"],
+                f.metadata["long_name"],
+                f.metadata["dims"],
                 f.metadata["dtype"],
             )
         )

@@ -14,7 +14,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
+
+if TYPE_CHECKING:
+    from model.dem.parameters import DemParams
 
 GRAVITY = 9.80665  # [m/s^2]
 
@@ -198,6 +201,7 @@ class Params:
     groove: Groove = field(default_factory=Groove)
     operating: Operating = field(default_factory=Operating)
     numerics: Numerics = field(default_factory=Numerics)
+    dem: DemParams | None = None  # paper B's DEM (MODEL.md 15); None: its defaults
 
     def with_(self, **tables: dict) -> Params:
         """Copy with fields of the named sub-structures replaced, e.g.

@@ -29,10 +29,15 @@ APPROACH_UM = 20.0
 OPTIMUM = {"span_deg": 20.0, "width_mm": 2.5, "edge_radius_mm": 0.3}
 
 
-def standin_wear_mg(speed_rpm: float, load_N: float, span_deg: float, width_mm: float,
-                    edge_radius_mm: float) -> float:
-    shape = (1.0 + ((span_deg - 20.0) / 10.0) ** 2 + ((width_mm - 2.5) / 1.0) ** 2
-             + ((edge_radius_mm - 0.3) / 0.2) ** 2)
+def standin_wear_mg(
+    speed_rpm: float, load_N: float, span_deg: float, width_mm: float, edge_radius_mm: float
+) -> float:
+    shape = (
+        1.0
+        + ((span_deg - 20.0) / 10.0) ** 2
+        + ((width_mm - 2.5) / 1.0) ** 2
+        + ((edge_radius_mm - 0.3) / 0.2) ** 2
+    )
     return (speed_rpm / 6000.0) ** 2 * (load_N / 2000.0) * shape
 
 
@@ -49,16 +54,25 @@ def evaluate_standin(params: Params) -> WearResult:
     n = params.operating.speed
     Fr = params.operating.radial_load
     t_h = params.operating.duration / 3600.0
-    wear_3h = standin_wear_mg(n, Fr, math.degrees(params.groove.span), params.groove.width * 1e3,
-                              params.groove.edge_radius * 1e3)
+    wear_3h = standin_wear_mg(
+        n,
+        Fr,
+        math.degrees(params.groove.span),
+        params.groove.width * 1e3,
+        params.groove.edge_radius * 1e3,
+    )
     wear = wear_3h * t_h / 3.0
     layer = np.arange(1, layers + 1, dtype=float)
     drop_um = g.drop * 1e6
     profiles = {}
     if params.numerics.profiles:
         load = Fr * np.cos(np.radians(PSI_DEG)).clip(0) ** 1.5
-        profiles = dict(contact_load_N=load, contact_a_mm=np.cbrt(load) * 0.1,
-                        contact_b_mm=np.cbrt(load) * 0.02, contact_p0_GPa=np.cbrt(load) * 0.3)
+        profiles = dict(
+            contact_load_N=load,
+            contact_a_mm=np.cbrt(load) * 0.1,
+            contact_b_mm=np.cbrt(load) * 0.02,
+            contact_p0_GPa=np.cbrt(load) * 0.3,
+        )
     return WearResult(
         wear_mass_mg=wear,
         wear_mass_raceway_mg=0.75 * wear,

@@ -32,10 +32,17 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="groovewear", description="Discrete groove wear of cageless ball bearings")
+    parser = _Parser(
+        prog="groovewear", description="Discrete groove wear of cageless ball bearings"
+    )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for module_name in COMMANDS.values():
-        module = importlib.import_module(module_name)
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError as exc:  # a command still being built
+            if exc.name != module_name:
+                raise
+            continue
         module.add_parser(sub)
     return parser
 

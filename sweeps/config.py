@@ -116,7 +116,8 @@ class ModelTable(_Table):
     fatigue_n0: float = Field(Numerics.fatigue_n0, gt=0)
     fatigue_exponent: float = Field(Numerics.fatigue_exponent, gt=0)
     profiles: bool = False
-    fidelity: Literal["analytic", "dem"] = "analytic"
+    # "standin": the closed-form stand-in of model.standin, for testing sweeps and studies
+    fidelity: Literal["analytic", "dem", "standin"] = "analytic"
 
 
 class DesignConfig(_Table):
@@ -230,9 +231,7 @@ def load_config(path: str | Path | None, overrides: list[str] | tuple[str, ...] 
 def check_tables(raw: dict[str, Any], source: str) -> None:
     for key, value in raw.items():
         if key not in ALL_TABLES:
-            raise ConfigError(
-                f"{source}: unknown table [{key}]; allowed: {', '.join(ALL_TABLES)}"
-            )
+            raise ConfigError(f"{source}: unknown table [{key}]; allowed: {', '.join(ALL_TABLES)}")
         if not isinstance(value, dict):
             raise ConfigError(f"{source}: '{key}' must be a table ([{key}]), got {value!r}")
     if "output" in raw:
