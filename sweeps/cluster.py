@@ -1,0 +1,93 @@
+"""Dask clients for sweeps and optimisation studies.
+
+:func:`open_client` gives a :class:`dask.distributed.Client` either on a fresh
+:class:`~dask.distributed.LocalCluster` of single-threaded worker processes, or connected to a
+running scheduler (``--scheduler tcp://host:8786``). An address where no scheduler answers raises
+:class:`sweeps.config.ConfigError` within a few seconds instead of hanging.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+from collections.abc import Iterator
+
+from sweeps.config import ConfigError
+
+#: seconds to wait for a remote scheduler to answer before giving up
+CONNECT_TIMEOUT_S = 3.0
+
+
+@contextlib.contextmanager
+def open_client(scheduler: str | None, workers: int, *, quiet: bool = False) -> Iterator[object]:
+    """Open a Dask client for the duration of a ``with`` block.
+
+    Parameters
+    ----------
+    scheduler
+        Address of a running Dask scheduler (``"tcp://127.0.0.1:8786"``), or None for a local
+        cluster started (and shut down) here.
+    workers
+        Number of single-threaded worker processes of the local cluster [-]; ignored when
+        ``scheduler`` is given.
+    quiet
+        Do not print the dashboard address.
+
+    Yields
+    ------
+    dask.distributed.Client
+
+    Raises
+    ------
+    ConfigError
+        ``workers`` < 1, or no Dask scheduler answers at ``scheduler`` within
+        :data:`CONNECT_TIMEOUT_S`.
+    """
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler is None:
+        if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
+            raise ConfigError(f"--workers {workers}: must be an integer >= 1")
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",
+            silence_logs=40,  # logging.ERROR: keep worker chatter off the terminal
+        )
+        try:
+            client = Client(cluster)
+            try:
+                _announce(client, quiet)
+                yield client
+            finally:
+                client.close()
+        finally:
+            cluster.close()
+        return
+
+    if not isinstance(scheduler, str) or not scheduler.strip():
+        raise ConfigError(f"--scheduler {scheduler!r}: expected an address like tcp://host:8786")
+    try:
+        client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+    except Exception as exc:  # refused, timed out, bad scheme, or a non-Dask server answering
+        raise ConfigError(
+            f"--scheduler {scheduler}: no Dask scheduler answers there ({_one_line(exc)})"
+        ) from None
+    try:
+        _announce(client, quiet)
+        yield client
+    finally:
+        client.close()
+
+
+def _announce(client: object, quiet: bool) -> None:
+    if quiet:
+        return
+    link = getattr(client, "dashboard_link", None)
+    print(f"dask dashboard: {link or 'not available'}", file=sys.stderr)
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return text[0] if text else type(exc).__name__
