@@ -1,0 +1,450 @@
+"""Reading groovewear results datasets: open, combine, select, and the argmin query.
+
+The Python API behind ``groovewear query`` and ``groovewear plot``, for notebooks as well::
+
+    from sweeps.query import open_results, open_many, select, argmin
+    ds = open_results("overnight.nc")
+    best = argmin(select(ds, {"speed_rpm": 6000, "radial_load_N": 2000})[0],
+                  "wear_mass_mg", over="span_deg")
+
+Every function takes and returns :class:`xarray.Dataset` objects; nothing here needs the model.
+Bad input (unknown dimension, variable or value, a file that is not a groovewear dataset) raises
+:class:`DatasetError`, a :class:`sweeps.config.ConfigError`, which the CLI maps to exit status 2.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from sweeps.config import ConfigError
+
+__all__ = [
+    "DatasetError",
+    "EXTRA_DIMS",
+    "STATUS_OK",
+    "argmin",
+    "check_results",
+    "default_variables",
+    "open_many",
+    "open_results",
+    "point_dims",
+    "select",
+    "status_mask",
+]
+
+#: Value of the ``status`` variable for a point that computed (``flag_meanings`` "ok ...").
+STATUS_OK = 0
+
+#: Dimensions of outputs beyond the sweep points: per layer, per side, profiles, regions.
+EXTRA_DIMS: tuple[str, ...] = ("layer", "side", "psi_deg", "region")
+
+
+class DatasetError(ConfigError):
+    """A results file or a query on it is bad input: one line naming the file or the key."""
+
+
+# --------------------------------------------------------------------------------------------
+# opening
+
+
+def check_results(ds: xr.Dataset, source: str) -> xr.Dataset:
+    """Check that ``ds`` is a groovewear results dataset; return it unchanged.
+
+    A groovewear dataset has the global attribute ``source = "groovewear"`` or a
+    ``groovewear_version`` attribute, and a ``status`` variable.
+
+    Raises
+    ------
+    DatasetError
+        Naming ``source`` and what is missing.
+    """
+    missing = []
+    if ds.attrs.get("source") != "groovewear" and "groovewear_version" not in ds.attrs:
+        missing.append("no global attribute source = 'groovewear' or groovewear_version")
+    if "status" not in ds.variables:
+        missing.append("no 'status' variable")
+    if missing:
+        raise DatasetError(f"{source}: not a groovewear dataset ({'; '.join(missing)})")
+    return ds
+
+
+def open_results(path: str | Path, chunks: Mapping[str, int] | None = None) -> xr.Dataset:
+    """Open one results file lazily (values are read when used) and check it.
+
+    Parameters
+    ----------
+    path : str or Path
+        A netCDF file written by ``groovewear sweep``.
+    chunks : mapping, optional
+        Dask chunks (``{}`` for one chunk per variable); None reads with xarray's lazy
+        indexing, without Dask.
+
+    Returns
+    -------
+    xarray.Dataset
+
+    Raises
+    ------
+    DatasetError
+        The file does not exist, is not netCDF, or is not a groovewear dataset.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise DatasetError(f"{path}: no such file")
+    try:
+        ds = xr.open_dataset(path, chunks=chunks)
+    except Exception as exc:  # netCDF4/h5py/scipy each raise their own types
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise DatasetError(f"{path}: not a readable netCDF file ({first})") from None
+    try:
+        return check_results(ds, str(path))
+    except DatasetError:
+        ds.close()
+        raise
+
+
+def open_many(paths: Sequence[str | Path]) -> xr.Dataset:
+    """Open several results files and combine them along their coordinates.
+
+    Two sweeps over disjoint ranges of one axis (say speeds 3000-4000 and 5000-6000 rpm, the
+    other axes equal) become one dataset over the union, with
+    :func:`xarray.combine_by_coords`. Sources with different configs may be combined; global
+    attributes that differ between the sources are dropped, and the combined dataset keeps every
+    source's file name and ``config_sha256`` in the list attributes ``source_files`` and
+    ``source_config_sha256`` (in the order of ``paths``).
+
+    Parameters
+    ----------
+    paths : sequence of str or Path
+        One or more results files.
+
+    Returns
+    -------
+    xarray.Dataset
+        Lazy (Dask-backed) when more than one file is given.
+
+    Raises
+    ------
+    DatasetError
+        A file is refused by :func:`open_results`, or the files overlap or do not tile a
+        regular grid.
+    """
+    paths = [Path(p) for p in paths]
+    if not paths:
+        raise DatasetError("no results file given")
+    if len(paths) == 1:
+        return open_results(paths[0])
+    datasets = [open_results(p, chunks={}) for p in paths]
+    hashes = [str(d.attrs.get("config_sha256", "")) for d in datasets]
+    try:
+        combined = xr.combine_by_coords(
+            datasets,
+            compat="no_conflicts",
+            data_vars="all",
+            coords="different",
+            join="outer",
+            combine_attrs="drop_conflicts",
+        )
+    except (ValueError, KeyError) as exc:
+        names = ", ".join(str(p) for p in paths)
+        reason = str(exc).strip().splitlines()[0]
+        raise DatasetError(f"{names}: cannot combine along the coordinates ({reason})") from None
+    if not isinstance(combined, xr.Dataset):  # combine_by_coords may return a DataArray
+        combined = combined.to_dataset()
+    combined.attrs["source_files"] = [str(p) for p in paths]
+    combined.attrs["source_config_sha256"] = hashes
+    combined.attrs["source"] = "groovewear"
+    return combined
+
+
+# --------------------------------------------------------------------------------------------
+# structure
+
+
+def point_dims(ds: xr.Dataset) -> tuple[str, ...]:
+    """The dimensions of the points (sweep axes, ``sample`` or ``point``): those of ``status``."""
+    return tuple(ds["status"].dims)
+
+
+def status_mask(ds: xr.Dataset) -> xr.DataArray:
+    """True where a point's ``status`` is ok."""
+    return ds["status"] == STATUS_OK
+
+
+def default_variables(ds: xr.Dataset) -> list[str]:
+    """The scalar outputs (one value per point), in file order, with ``status`` last."""
+    dims = set(point_dims(ds))
+    names = [
+        name
+        for name, var in ds.data_vars.items()
+        if name not in ("status", "message") and set(var.dims) <= dims and var.dtype.kind in "biuf"
+    ]
+    return [*names, "status"]
+
+
+def _listing(names: Iterable[str]) -> str:
+    return ", ".join(names) or "(none)"
+
+
+def check_variables(ds: xr.Dataset, names: Sequence[str], option: str = "--var") -> None:
+    """Raise :class:`DatasetError` for a name that is not a data variable of ``ds``."""
+    valid = list(ds.data_vars)
+    for name in names:
+        if name not in ds.data_vars:
+            raise DatasetError(f"{option} {name}: unknown variable; valid: {_listing(valid)}")
+
+
+def check_dim(ds: xr.Dataset, dim: str, option: str) -> None:
+    """Raise :class:`DatasetError` when ``dim`` is not a dimension of ``ds``."""
+    if dim not in ds.dims:
+        raise DatasetError(f"{option} {dim}: unknown dimension; valid: {_listing(ds.dims)}")
+
+
+# --------------------------------------------------------------------------------------------
+# select
+
+
+def _format_value(value: Any) -> str:
+    if isinstance(value, float | np.floating):
+        return f"{float(value):g}"
+    return str(value)
+
+
+def _describe_range(dim: str, values: np.ndarray, units: str = "") -> str:
+    if values.dtype.kind in "OUS":
+        return f"valid {dim}: {_listing(str(v) for v in values)}"
+    lo, hi = np.nanmin(values), np.nanmax(values)
+    unit = f" {units}" if units and units != "1" else ""
+    return f"{dim} ranges {_format_value(lo)} to {_format_value(hi)}{unit} ({values.size} values)"
+
+
+def _nearest_index(
+    dim: str, values: np.ndarray, target: float, units: str = ""
+) -> tuple[int, bool]:
+    """Index of ``target`` in the 1-D numeric ``values``: (index, exact).
+
+    Exact is equality to 1e-9 relative; otherwise the nearest value counts if it lies within
+    one coordinate spacing of the target: inside the range the spacing is the gap between the
+    two values either side, beyond an end the gap between the last two values.
+    """
+    distance = np.abs(values - target)
+    index = int(np.nanargmin(distance))
+    scale = max(abs(target), float(np.nanmax(np.abs(values))), 1e-300)
+    if distance[index] <= 1e-9 * scale:
+        return index, True
+    ordered = np.sort(values)
+    if ordered.size >= 2:
+        position = int(np.searchsorted(ordered, target))
+        if position == 0:
+            spacing = ordered[1] - ordered[0]
+        elif position == ordered.size:
+            spacing = ordered[-1] - ordered[-2]
+        else:
+            spacing = ordered[position] - ordered[position - 1]
+        if distance[index] <= spacing * (1 + 1e-9):
+            return index, False
+    raise DatasetError(
+        f"--sel {dim}={_format_value(target)}: out of range; {_describe_range(dim, values, units)}"
+    )
+
+
+def _parse_number(dim: str, value: Any) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise DatasetError(f"--sel {dim}={value}: not a number") from None
+    if not math.isfinite(number):
+        raise DatasetError(f"--sel {dim}={value}: not a finite number")
+    return number
+
+
+def select(ds: xr.Dataset, sel: Mapping[str, Any]) -> tuple[xr.Dataset, list[str]]:
+    """Fix dimensions at values: exact match, else the nearest value within one spacing.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+    sel : mapping
+        Dimension name -> value (numbers or their strings; strings for string coordinates such
+        as ``side``, matched exactly). A dimension without a coordinate takes an integer index.
+        A 1-D non-dimension coordinate along the points (a sampled parameter along ``sample``)
+        keeps the points equal to the value (exact match only).
+
+    Returns
+    -------
+    (xarray.Dataset, list of str)
+        The selection (fixed dimensions dropped, their values kept as scalar coordinates) and
+        one note per value that was replaced by its nearest coordinate, e.g.
+        ``"note: span_deg=24.3 -> nearest 24"``.
+
+    Raises
+    ------
+    DatasetError
+        Unknown dimension (listing the valid ones), a value that is not a number or lies out of
+        range (giving the range), or a string value that is not a coordinate label.
+    """
+    notes: list[str] = []
+    indexers: dict[str, int] = {}
+    masks: list[tuple[str, xr.DataArray]] = []
+    selectable = [*ds.dims]
+    selectable += [
+        str(name)
+        for name, coord in ds.coords.items()
+        if name not in ds.dims and coord.ndim == 1 and coord.dims[0] in point_dims(ds)
+    ]
+    for dim, raw in sel.items():
+        if dim not in selectable:
+            raise DatasetError(f"--sel {dim}: unknown dimension; valid: {_listing(selectable)}")
+        if dim not in ds.dims:  # a parameter along sample / point
+            coord = ds[dim]
+            target = _parse_number(dim, raw) if coord.dtype.kind in "biuf" else str(raw)
+            if isinstance(target, float):
+                scale = max(abs(target), 1e-300)
+                hit = np.abs(coord - target) <= 1e-9 * scale
+            else:
+                hit = coord == target
+            if not bool(hit.any()):
+                raise DatasetError(
+                    f"--sel {dim}={raw}: no point has this value; "
+                    f"{_describe_range(dim, coord.values, coord.attrs.get('units', ''))}"
+                )
+            masks.append((coord.dims[0], hit))
+            continue
+        if dim not in ds.coords:  # a dimension without coordinate: positions
+            size = ds.sizes[dim]
+            try:
+                position = int(str(raw))
+            except ValueError:
+                raise DatasetError(f"--sel {dim}={raw}: not an integer index") from None
+            if not 0 <= position < size:
+                raise DatasetError(
+                    f"--sel {dim}={raw}: out of range; {dim} is an index 0 to {size - 1}"
+                )
+            indexers[dim] = position
+            continue
+        values = ds[dim].values
+        if values.dtype.kind in "OUS":
+            labels = [str(v) for v in values]
+            if str(raw) not in labels:
+                raise DatasetError(f"--sel {dim}={raw}: unknown value; valid: {_listing(labels)}")
+            indexers[dim] = labels.index(str(raw))
+            continue
+        target = _parse_number(dim, raw)
+        index, exact = _nearest_index(
+            dim, values.astype(float), target, ds[dim].attrs.get("units", "")
+        )
+        if not exact:
+            notes.append(
+                f"note: {dim}={_format_value(raw)} -> nearest {_format_value(values[index])}"
+            )
+        indexers[dim] = index
+    out = ds.isel(indexers)
+    for dim, hit in masks:
+        out = out.isel({dim: np.flatnonzero(hit.values)})
+    return out, notes
+
+
+# --------------------------------------------------------------------------------------------
+# argmin
+
+
+def argmin(ds: xr.Dataset, var: str, over: str, report: Sequence[str] = ()) -> xr.Dataset:
+    """For every combination of the other coordinates, the ``over`` value minimising ``var``.
+
+    Only points whose ``status`` is ok (and whose ``var`` is not NaN) compete; points not ok are
+    left out and counted. A combination without any ok point gets NaN.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A results dataset (possibly a selection).
+    var : str
+        The variable to minimise, e.g. ``"wear_mass_mg"``.
+    over : str
+        The dimension to minimise over, e.g. ``"span_deg"``.
+    report : sequence of str
+        Further variables to report at the minimising point, as ``<name>_at_min``.
+
+    Returns
+    -------
+    xarray.Dataset
+        Over the other dimensions of ``var``: ``<over>_at_min`` (the coordinate value; for a
+        dimension without coordinate the index), ``<var>_min``, ``<name>_at_min`` for each
+        reported variable and for each parameter coordinate along ``over`` (sampled designs),
+        and ``excluded``, the number of points not ok left out per combination. The total left
+        out is in the attribute ``excluded_total``.
+
+    Raises
+    ------
+    DatasetError
+        ``var`` or a reported name unknown, or ``over`` not a dimension of ``var``.
+    """
+    check_variables(ds, [var], "--argmin")
+    check_variables(ds, list(report), "--var")
+    values = ds[var]
+    if over not in values.dims:
+        raise DatasetError(
+            f"--over {over}: not a dimension of {var}; valid: {_listing(values.dims)}"
+        )
+    if values.dtype.kind not in "biuf":
+        raise DatasetError(f"--argmin {var}: not a numeric variable")
+    ok = status_mask(ds)
+    valid = ok & values.notnull()
+    index = values.where(valid, np.inf).argmin(over).compute()
+    found = valid.any(over).compute()
+
+    def at_min(da: xr.DataArray) -> xr.DataArray:
+        if over not in da.dims:
+            picked = da
+        else:
+            picked = da.isel({over: index})
+        picked = picked.drop_vars([c for c in picked.coords if c not in picked.dims])
+        if picked.dtype.kind in "biuf":
+            picked = picked.where(found)
+        return picked
+
+    out = xr.Dataset(coords={k: v for k, v in index.coords.items() if k in index.dims})
+    if over in ds.coords:
+        coord = ds[over]
+        out[f"{over}_at_min"] = at_min(coord).broadcast_like(index)
+        out[f"{over}_at_min"].attrs = {
+            "units": coord.attrs.get("units", ""),
+            "long_name": f"{coord.attrs.get('long_name', over)} at the minimum of {var}",
+        }
+    else:
+        out[f"{over}_at_min"] = index.where(found).drop_vars(
+            [c for c in index.coords if c not in index.dims]
+        )
+        out[f"{over}_at_min"].attrs = {"units": "1", "long_name": f"{over} index at the minimum"}
+    out[f"{var}_min"] = at_min(values)
+    out[f"{var}_min"].attrs = {
+        "units": values.attrs.get("units", ""),
+        "long_name": f"smallest {values.attrs.get('long_name', var)} over {over}",
+    }
+    parameters = [
+        str(name) for name, coord in ds.coords.items() if name != over and coord.dims == (over,)
+    ]
+    for name in [*parameters, *report]:
+        if name in (var,):
+            continue
+        picked = at_min(ds[name]).broadcast_like(index)
+        picked.attrs = dict(ds[name].attrs)
+        out[f"{name}_at_min"] = picked
+    not_ok = ~ok
+    excluded = not_ok.sum(over) if over in not_ok.dims else not_ok.astype("int64")
+    out["excluded"] = excluded.astype("int64").drop_vars(
+        [c for c in excluded.coords if c not in excluded.dims]
+    )
+    out["excluded"].attrs = {"units": "1", "long_name": f"points not ok left out over {over}"}
+    out.attrs["excluded_total"] = int(not_ok.sum())
+    out.attrs["argmin"] = f"{var} over {over}"
+    for name, coord in ds.coords.items():  # keep scalar selections as scalar coordinates
+        if coord.ndim == 0 and name not in out.coords:
+            out = out.assign_coords({name: coord})
+    return out

@@ -1,0 +1,217 @@
+"""``groovewear query DATASET``: select from a results file, or find the argmin over a dimension.
+
+Output goes to stdout as an aligned table (units in the header), CSV or JSON, one row per
+combination of the remaining dimensions; notes (nearest values used, points left out) go to
+stderr so that stdout stays machine-readable.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import sys
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from sweeps.query import (
+    DatasetError,
+    argmin,
+    check_dim,
+    check_variables,
+    default_variables,
+    open_many,
+    point_dims,
+    select,
+)
+
+FORMATS = ("table", "csv", "json")
+
+
+@dataclass(frozen=True)
+class Column:
+    name: str
+    units: str
+    values: np.ndarray  # flattened over the rows
+
+
+def parse_selections(items: list[str]) -> dict[str, str]:
+    """``["span_deg=24", "side=loaded"]`` -> ``{"span_deg": "24", "side": "loaded"}``."""
+    out: dict[str, str] = {}
+    for item in items:
+        dim, sep, value = item.partition("=")
+        dim, value = dim.strip(), value.strip()
+        if not sep or not dim or not value:
+            raise DatasetError(f"--sel {item}: expected DIM=VALUE, e.g. --sel span_deg=24")
+        if dim in out:
+            raise DatasetError(f"--sel {dim}: given twice ({out[dim]} and {value})")
+        out[dim] = value
+    return out
+
+
+def _flag_labels(var: xr.DataArray) -> dict[int, str] | None:
+    meanings = var.attrs.get("flag_meanings")
+    flags = var.attrs.get("flag_values")
+    if meanings is None or flags is None:
+        return None
+    return {int(v): m for v, m in zip(np.atleast_1d(flags), str(meanings).split(), strict=False)}
+
+
+def columns_of(ds: xr.Dataset, names: list[str]) -> list[Column]:
+    """Columns of a long-format table of ``names``: first the coordinates (scalar selections,
+    then one per dimension), then the variables, broadcast over the union of their dims.
+
+    Flag variables (``status``) show their meanings ("ok", "infeasible", "error").
+    """
+    arrays = [ds[n] for n in names]
+    dims: list[str] = []
+    for da in arrays:
+        dims += [d for d in da.dims if d not in dims]
+    order = [d for d in ds.dims if d in dims]
+    shape = tuple(ds.sizes[d] for d in order)
+    size = math.prod(shape)
+    columns: list[Column] = []
+    grids = np.indices(shape).reshape(len(order), size) if order else np.zeros((0, 1), int)
+    leading = [str(n) for n, c in ds.coords.items() if c.ndim == 0 or n in order]
+    leading += [d for d in order if d not in leading]  # dimensions without coordinate
+    for name in leading:
+        units = ds[name].attrs.get("units", "") if name in ds.coords else ""
+        if name in order:
+            values = ds[name].values if name in ds.coords else np.arange(ds.sizes[name])
+            columns.append(Column(name, units, values[grids[order.index(name)]]))
+        else:
+            columns.append(Column(name, units, np.full(size, ds[name].values.item())))
+    for name, da in zip(names, arrays, strict=True):
+        missing = {d: ds.sizes[d] for d in order if d not in da.dims}
+        full = da.expand_dims(missing) if missing else da
+        values = np.asarray(full.transpose(*order).values).reshape(size)
+        labels = _flag_labels(da)
+        if labels is not None:
+            values = np.array([labels.get(int(v), str(v)) for v in values], dtype=object)
+        columns.append(Column(name, da.attrs.get("units", ""), values))
+    return columns
+
+
+def _cell(value: Any, fmt: str) -> Any:
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, bytes):
+        value = value.decode()
+    if isinstance(value, float):
+        if fmt == "json":
+            return value if math.isfinite(value) else None
+        if fmt == "csv":
+            return repr(value)
+        return f"{value:.6g}"
+    return value
+
+
+def render(columns: list[Column], fmt: str) -> str:
+    """The table as text in ``fmt`` (table, csv or json)."""
+    rows = len(columns[0].values) if columns else 0
+    if fmt == "json":
+        records = [{c.name: _cell(c.values[i], "json") for c in columns} for i in range(rows)]
+        doc = {
+            "units": {c.name: c.units for c in columns},
+            "rows": records,
+        }
+        return json.dumps(doc, indent=1, allow_nan=False) + "\n"
+    if fmt == "csv":
+        buffer = io.StringIO()
+        writer = csv.writer(buffer, lineterminator="\n")
+        writer.writerow([c.name for c in columns])
+        for i in range(rows):
+            writer.writerow([_cell(c.values[i], "csv") for c in columns])
+        return buffer.getvalue()
+    header = [f"{c.name} [{c.units}]" if c.units else c.name for c in columns]
+    cells = [[str(_cell(c.values[i], "table")) for c in columns] for i in range(rows)]
+    widths = [max([len(h), *(len(r[j]) for r in cells)]) for j, h in enumerate(header)]
+    lines = ["  ".join(h.rjust(w) for h, w in zip(header, widths, strict=True))]
+    lines += ["  ".join(v.rjust(w) for v, w in zip(r, widths, strict=True)) for r in cells]
+    return "\n".join(lines) + "\n"
+
+
+def _check_extra_dims(ds: xr.Dataset, names: list[str]) -> None:
+    """Refuse variables whose extra dims (layer, psi_deg, ...) differ: their table would be a
+    cross product of unrelated axes."""
+    extras: dict[tuple[str, ...], str] = {}
+    for name in names:
+        extra = tuple(d for d in ds[name].dims if d not in point_dims(ds))
+        if extra:
+            extras.setdefault(extra, name)
+    if len(extras) > 1:
+        described = "; ".join(f"{n} over {', '.join(e)}" for e, n in extras.items())
+        raise DatasetError(
+            f"--var: variables with different extra dimensions cannot share a table "
+            f"({described}); query them separately"
+        )
+
+
+def query(args: argparse.Namespace) -> tuple[str, list[str]]:
+    """Run the query of parsed arguments: (text for stdout, notes for stderr)."""
+    if (args.argmin is None) != (args.over is None):
+        raise DatasetError("--argmin VAR and --over DIM go together; give both")
+    sel = parse_selections(args.sel)
+    ds = open_many(args.dataset)
+    names = list(dict.fromkeys(args.var))
+    check_variables(ds, names)
+    ds, notes = select(ds, sel)
+    if args.argmin is not None:
+        check_variables(ds, [args.argmin], "--argmin")
+        if args.over in sel:
+            raise DatasetError(f"--over {args.over}: already fixed by --sel; choose another")
+        check_dim(ds, args.over, "--over")
+        result = argmin(ds, args.argmin, args.over, report=[n for n in names if n != args.argmin])
+        excluded = result.attrs["excluded_total"]
+        if excluded:
+            notes.append(f"note: {excluded} points not ok were left out")
+        shown = list(result.data_vars)
+        return render(columns_of(result, shown), args.format), notes
+    if not names:
+        names = default_variables(ds)
+    _check_extra_dims(ds, names)
+    return render(columns_of(ds, names), args.format), notes
+
+
+def run(args: argparse.Namespace) -> int:
+    text, notes = query(args)
+    for note in notes:
+        print(note, file=sys.stderr)
+    sys.stdout.write(text)
+    return 0
+
+
+def add_parser(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "query",
+        help="select from a results file; --argmin finds the best value over a dimension",
+        description=(
+            "Select from one or more results files (several are combined along their "
+            "coordinates). --argmin VAR --over DIM gives, for every combination of the other "
+            "coordinates, the DIM value minimising VAR among the points whose status is ok."
+        ),
+    )
+    parser.add_argument("dataset", nargs="+", help="results file(s) written by groovewear sweep")
+    parser.add_argument(
+        "--sel",
+        action="append",
+        default=[],
+        metavar="DIM=VALUE",
+        help="fix a dimension (exact, else nearest within one coordinate spacing); repeatable",
+    )
+    parser.add_argument(
+        "--var",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="variable to show (default: all scalar outputs); repeatable",
+    )
+    parser.add_argument("--argmin", metavar="VAR", help="variable to minimise")
+    parser.add_argument("--over", metavar="DIM", help="dimension to minimise over")
+    parser.add_argument("--format", choices=FORMATS, default="table", help="output format")
+    parser.set_defaults(func=run)
