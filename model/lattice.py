@@ -1,0 +1,356 @@
+"""The raceway's hcp particle lattice: geometry, first-layer forces, force transfer and bond
+counts (MODEL.md sections 7, 8, 9; paper A eqs. A(24)-A(30)).
+
+Lattice coordinates. Layer 1 (the surface) is an "A" layer, ABAB into the ring. In-plane
+rows run along the rolling direction y; row j sits at axial position x = j h_r with
+h_r = (sqrt(3)/2) d. Arrays hold a patch in *offset* coordinates ``[row, col]``: particle
+(j, o) of an A layer is at x = j h_r, y = (o + (j mod 2)/2) d; a B layer is shifted by
+(h_r/3, d/2). Array row 0 is always an even lattice row, so the parity of a row is the parity
+of its array index.
+
+Transfer (A(28), A(29)). In skew coordinates (i, j) with position i e1 + j e2,
+e1 = (0, d), e2 = (h_r, d/2), a particle A(i, j) rests on nothing and passes its force to the
+three B particles under it: B(i, j), B(i - 1, j), B(i, j - 1) (the B sites are the centroids of
+the "up" triangles of A sites); a particle B(i, j) passes to A(i, j), A(i + 1, j), A(i, j + 1).
+The shares are 1/3 + c_k eps with (c_1, c_2, c_3) = (1, 0, -1) (a + b + c = 0, A(29)).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+SQRT3_2 = math.sqrt(3.0) / 2.0
+#: fluctuation coefficients (a, b, c) of A(29), a + b + c = 0
+FLUCTUATION_COEFFICIENTS = np.array([1.0, 0.0, -1.0])
+
+
+@dataclass(frozen=True)
+class HcpGeometry:
+    """Geometry of the hcp lattice of equal spheres of diameter d (MODEL.md 7).
+
+    Attributes
+    ----------
+    d : particle diameter, in-plane spacing [m]
+    row_spacing : (sqrt(3)/2) d [m]
+    layer_spacing : h = d sqrt(2/3) [m]
+    cell_area : surface cell area per particle A_p = (sqrt(3)/2) d^2 [m^2]
+    cell_volume : Voronoi cell volume V_c = d^3 / sqrt(2) [m^3]
+    """
+
+    d: float
+
+    @property
+    def row_spacing(self) -> float:
+        return SQRT3_2 * self.d
+
+    @property
+    def layer_spacing(self) -> float:
+        return self.d * math.sqrt(2.0 / 3.0)
+
+    @property
+    def cell_area(self) -> float:
+        return SQRT3_2 * self.d**2
+
+    @property
+    def cell_volume(self) -> float:
+        return self.d**3 / math.sqrt(2.0)
+
+    def particle_mass(self, density: float) -> float:
+        """m_p = rho V_c [kg]."""
+        return density * self.cell_volume
+
+
+# ---------------------------------------------------------------------------------------------
+# first-layer forces (MODEL.md 8)
+
+
+def _segment_integral(c2: np.ndarray, t1: np.ndarray, t2: np.ndarray) -> np.ndarray:
+    """Integral of sqrt(c^2 - t^2) over [t1, t2] clipped to [-c, c] (c2 = c^2 >= 0)."""
+    c = np.sqrt(c2)
+    t1 = np.clip(t1, -c, c)
+    t2 = np.clip(t2, -c, c)
+
+    def antiderivative(t: np.ndarray) -> np.ndarray:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratio = np.where(c > 0, t / np.where(c > 0, c, 1.0), 0.0)
+        return 0.5 * (
+            t * np.sqrt(np.maximum(c2 - t * t, 0.0)) + c2 * np.arcsin(np.clip(ratio, -1, 1))
+        )
+
+    return antiderivative(t2) - antiderivative(t1)
+
+
+def cell_forces(
+    semi_x: np.ndarray,
+    semi_y: np.ndarray,
+    p0: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    row_spacing: float,
+    d: float,
+    strips: int,
+) -> np.ndarray:
+    """Integral of the Hertz pressure over each particle's surface cell, q_k (MODEL.md 8, A(26)).
+
+    The cell is the parallelogram spanned by e1 = (0, d) and e2 = (h_r, d/2) centred on the
+    particle (same area as the hexagonal Voronoi cell, and it tiles the plane, so the cell forces
+    add up to the contact load). It is cut into ``strips`` strips across x (midpoint rule); along
+    y each strip is integrated exactly.
+
+    Parameters
+    ----------
+    semi_x, semi_y : semi-axes of the contact ellipse along x (across) and y (rolling) [m],
+        broadcastable against x, y
+    p0 : peak pressure [Pa]
+    x, y : particle centres relative to the contact centre [m]
+    row_spacing : h_r [m]
+    d : particle diameter [m]
+    strips : sub-strips per cell [-]
+
+    Returns
+    -------
+    q : force on each particle [N], the broadcast shape of the inputs
+    """
+    total = 0.0
+    for s in range(strips):
+        v = (s + 0.5) / strips - 0.5
+        xs = x + v * row_spacing
+        c2 = np.maximum(1.0 - (xs / semi_x) ** 2, 0.0)
+        yc = y + v * d / 2.0
+        t1 = (yc - d / 2.0) / semi_y
+        t2 = (yc + d / 2.0) / semi_y
+        # p = p0 sqrt(c^2 - t^2) with t = y / semi_y: integral dy = semi_y * integral dt
+        total = total + semi_y * _segment_integral(c2, t1, t2)
+    return p0 * total * (row_spacing / strips)
+
+
+def strips_for(semi_x: float, row_spacing: float) -> int:
+    """Strips per cell so that about eight strips span the contact's width 2 semi_x."""
+    return int(min(64, max(4, math.ceil(4.0 * row_spacing / max(semi_x, 1e-12)))))
+
+
+# ---------------------------------------------------------------------------------------------
+# transfer down the lattice (MODEL.md 9, A(28), A(29))
+
+
+@dataclass(frozen=True)
+class Patch:
+    """A rectangular patch of lattice sites in offset coordinates around a contact.
+
+    Attributes
+    ----------
+    rows, cols : array shape [-]
+    row0 : lattice row of array row 0 (even) [-]
+    col0 : column of array column 0 [-]
+    """
+
+    rows: int
+    cols: int
+    row0: int
+    col0: int
+
+    def a_positions(self, geom: HcpGeometry) -> tuple[np.ndarray, np.ndarray]:
+        """(x, y) of the A-layer sites, each of shape (rows, cols) [m]."""
+        j = self.row0 + np.arange(self.rows)[:, None]
+        o = self.col0 + np.arange(self.cols)[None, :]
+        x = j * geom.row_spacing + 0.0 * o
+        y = (o + (j % 2) / 2.0) * geom.d
+        return x, y
+
+
+def patch_around(half_x: float, half_y: float, layers: int, geom: HcpGeometry) -> Patch:
+    """The patch holding a contact within |x| <= half_x, |y| <= half_y plus the spread of the
+    transfer through ``layers`` layers (one row and one column per two layers, and one more),
+    so that no force reaches the patch boundary."""
+    pad = layers // 2 + 2
+    jmax = math.ceil(half_x / geom.row_spacing) + pad
+    jmax += jmax % 2  # row0 = -jmax is even
+    omax = math.ceil(half_y / geom.d) + pad
+    return Patch(rows=2 * jmax + 1, cols=2 * omax + 1, row0=-jmax, col0=-omax)
+
+
+def _targets(layer_is_a: bool, rows: int, cols: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """For each of the three transfer directions, (row, col) index arrays of the receiving site
+    of every sending site (may fall outside the patch)."""
+    j = np.arange(rows)[:, None] + np.zeros((1, cols), dtype=int)
+    o = np.arange(cols)[None, :] + np.zeros((rows, 1), dtype=int)
+    even = (j % 2 == 0).astype(int)
+    if layer_is_a:  # A(i,j) -> B(i,j), B(i-1,j), B(i,j-1)
+        return [(j, o), (j, o - 1), (j - 1, o - even)]
+    # B(i,j) -> A(i,j), A(i+1,j), A(i,j+1)
+    return [(j, o), (j, o + 1), (j + 1, o + (1 - even))]
+
+
+class Transfer:
+    """Layer-by-layer force transfer on a patch (MODEL.md 9).
+
+    Each particle of layer m passes its force to the three particles beneath it with shares
+    f_k = 1/3 + c_k eps (A(29)), clipped to [0, 1] and renormalised over the receiving particles
+    that exist: at the lattice boundary a particle passes its whole force to the one neighbour
+    left. Force is conserved exactly on every layer.
+
+    Parameters
+    ----------
+    patch : Patch
+    mask : optional boolean array (layers, rows, cols): which sites exist (default: all)
+    """
+
+    def __init__(self, patch: Patch, layers: int, mask: np.ndarray | None = None):
+        self.patch = patch
+        self.layers = layers
+        shape = (patch.rows, patch.cols)
+        self.mask = np.ones((layers, *shape), dtype=bool) if mask is None else mask.astype(bool)
+        self._flat = []  # per layer m -> m+1: (flat target index, valid) for the 3 directions
+        for m in range(layers - 1):
+            targets = _targets(m % 2 == 0, *shape)
+            flat, valid = [], []
+            for tj, to in targets:
+                inside = (tj >= 0) & (tj < shape[0]) & (to >= 0) & (to < shape[1])
+                tjc = np.clip(tj, 0, shape[0] - 1)
+                toc = np.clip(to, 0, shape[1] - 1)
+                ok = inside & self.mask[m + 1][tjc, toc] & self.mask[m]
+                flat.append(tjc * shape[1] + toc)
+                valid.append(ok)
+            self._flat.append((np.stack(flat), np.stack(valid)))
+
+    def shares(self, m: int, eps: np.ndarray | None) -> np.ndarray:
+        """Shares (3, ..., rows, cols) of layer m's particles to their three receivers."""
+        _, valid = self._flat[m]
+        if eps is None:
+            f = np.broadcast_to(np.full((3, 1, 1), 1.0 / 3.0), valid.shape)
+        else:
+            c = FLUCTUATION_COEFFICIENTS.reshape(3, *([1] * eps.ndim))
+            f = np.clip(1.0 / 3.0 + c * eps[None], 0.0, 1.0)  # A(29), clipped
+        f = f * valid.reshape(3, *([1] * (f.ndim - 3)), *valid.shape[1:])
+        total = f.sum(axis=0, keepdims=True)
+        # where clipping left no share on an existing receiver, split equally among them
+        nvalid = valid.sum(axis=0)
+        equal = np.where(nvalid > 0, 1.0 / np.maximum(nvalid, 1), 0.0) * valid
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(total > 0, f / np.where(total > 0, total, 1.0), equal)
+
+    def step(self, F: np.ndarray, m: int, shares: np.ndarray) -> np.ndarray:
+        """Forces of layer m + 1 from layer m's forces F (..., rows, cols), A(28)."""
+        flat, _ = self._flat[m]
+        rows, cols = self.patch.rows, self.patch.cols
+        lead = F.shape[:-2]
+        out = np.zeros((*lead, rows * cols))
+        Ff = F.reshape(*lead, rows * cols)
+        missing = len(lead) + 3 - shares.ndim  # shares may lack leading batch axes
+        shares = shares.reshape(3, *([1] * missing), *shares.shape[1:])
+        sh = np.broadcast_to(shares, (3, *lead, rows, cols)).reshape(3, *lead, rows * cols)
+        for k in range(3):
+            _scatter_add(out, flat[k].ravel(), Ff * sh[k])
+        return out.reshape(*lead, rows, cols)
+
+
+def _scatter_add(out: np.ndarray, idx: np.ndarray, values: np.ndarray) -> None:
+    """out[..., idx[k]] += values[..., k] for a leading batch of rows."""
+    n = out.shape[-1]
+    batch = int(np.prod(out.shape[:-1]))
+    offsets = (np.arange(batch) * n)[:, None]
+    flat_idx = (offsets + idx[None, :]).ravel()
+    out.reshape(-1)[:] += np.bincount(flat_idx, weights=values.reshape(-1), minlength=batch * n)
+
+
+# ---------------------------------------------------------------------------------------------
+# bonds (for the broken-bond fraction, MODEL.md 12)
+
+
+def bonds_touching(shed: np.ndarray, periodic_cols: bool = False) -> np.ndarray:
+    """Number of bonds with at least one shed end, per leading index.
+
+    Parameters
+    ----------
+    shed : boolean array (..., layers, rows, cols) in offset coordinates
+    periodic_cols : treat the column axis as periodic (a field uniform along the rolling
+        direction is stored as one column: every bond along a row then joins two particles of
+        the same state)
+
+    Each bond is counted once: three in-plane directions (e1, e2, e2 - e1) and three bonds from
+    each particle to the layer below (none below the last layer: the lattice ends there).
+    """
+    S = shed.astype(bool)
+    *lead, L, J, I = S.shape
+    total = np.zeros(tuple(lead), dtype=np.int64)
+    j = np.arange(J)[:, None]
+    even = j % 2 == 0
+
+    def pairs(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return (a | b).sum(axis=(-3, -2, -1))
+
+    def shift_cols(A: np.ndarray, k: int) -> np.ndarray:
+        """B[..., o] = A[..., o + k] (periodic or padded with False)."""
+        if periodic_cols:
+            return np.roll(A, -k, axis=-1)
+        out = np.zeros_like(A)
+        if k > 0:
+            out[..., : I - k] = A[..., k:]
+        elif k < 0:
+            out[..., -k:] = A[..., : I + k]
+        else:
+            out = A.copy()
+        return out
+
+    # in-plane e1: (j, o) -- (j, o + 1)
+    if periodic_cols or I > 1:
+        right = shift_cols(S, 1)
+        valid = np.ones(I, dtype=bool) if periodic_cols else (np.arange(I) < I - 1)
+        total += ((S | right) & valid).sum(axis=(-3, -2, -1))
+    # in-plane to the next row (j + 1): per lattice rule, skew e2 -> (j+1, o + odd(j)),
+    # skew e2 - e1 -> (j+1, o + odd(j) - 1)
+    if J > 1:
+        upper = S[..., :-1, :]
+        lower = S[..., 1:, :]
+        odd = (~even[:-1]).astype(int)  # parity of the sending row j
+        for k_extra in (0, -1):
+            shifted_even = shift_cols(lower, 0 + k_extra)
+            shifted_odd = shift_cols(lower, 1 + k_extra)
+            partner = np.where(odd.astype(bool), shifted_odd, shifted_even)
+            valid = _valid_cols(I, periodic_cols, odd, k_extra)
+            total += ((upper | partner) & valid).sum(axis=(-3, -2, -1))
+    # to the layer below: A layers (index 0, 2, ...) -> B, B -> A, three bonds each
+    for m in range(L - 1):
+        top = S[..., m, :, :]
+        below = S[..., m + 1, :, :]
+        for tj_off, dk_even, dk_odd in _down_bonds(m % 2 == 0):
+            rows_src = np.arange(J)
+            rows_dst = rows_src + tj_off
+            ok_rows = (rows_dst >= 0) & (rows_dst < J)
+            src = top[..., ok_rows, :]
+            dst_rows = below[..., rows_dst[ok_rows], :]
+            par_even = even[ok_rows, 0]
+            a = shift_cols(dst_rows, dk_even)
+            b = shift_cols(dst_rows, dk_odd)
+            partner = np.where(par_even[:, None], a, b)
+            valid = np.where(
+                par_even[:, None],
+                _col_valid(I, periodic_cols, dk_even),
+                _col_valid(I, periodic_cols, dk_odd),
+            )
+            total += ((src | partner) & valid).sum(axis=(-2, -1))
+    return total
+
+
+def _col_valid(I: int, periodic: bool, k: int) -> np.ndarray:
+    cols = np.arange(I)
+    if periodic:
+        return np.ones(I, dtype=bool)
+    return (cols + k >= 0) & (cols + k < I)
+
+
+def _valid_cols(I: int, periodic: bool, odd: np.ndarray, k_extra: int) -> np.ndarray:
+    v_even = _col_valid(I, periodic, 0 + k_extra)
+    v_odd = _col_valid(I, periodic, 1 + k_extra)
+    return np.where(odd.astype(bool), v_odd[None, :], v_even[None, :])
+
+
+def _down_bonds(layer_is_a: bool) -> list[tuple[int, int, int]]:
+    """(row offset, col offset for an even sending row, col offset for an odd one) of the
+    three bonds from a particle to the layer below, in offset coordinates (see _targets)."""
+    if layer_is_a:  # A(i,j) -> B(i,j), B(i-1,j), B(i,j-1)
+        return [(0, 0, 0), (0, -1, -1), (-1, -1, 0)]
+    return [(0, 0, 0), (0, 1, 1), (1, 0, 1)]

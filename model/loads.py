@@ -1,0 +1,133 @@
+"""Radial load distribution over the discrete ball set with the groove (MODEL.md section 3).
+
+Ball j at azimuth psi_j = psi_0 + 2 pi j / Z is compressed by
+delta_j = delta_r cos(psi_j) - Pd/2 - Delta_j (Delta_j = Delta inside the groove) and carries
+Q_j = K_n max(delta_j, 0)^(3/2); the ring displacement delta_r solves
+sum_j Q_j cos(psi_j) cos(alpha) = Fr. The cage angle psi_0 is stepped over one ball pitch.
+
+.. [1] Harris, T. A., Kotzalas, M. N. (2007). Essential Concepts of Bearing Technology, 5th ed.,
+   ch. 7 (distribution of internal loading; Stribeck's J_r). CRC Press.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def wrap_angle(psi: np.ndarray | float) -> np.ndarray:
+    """Angle wrapped to [-pi, pi) [rad]."""
+    return (np.asanyarray(psi) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def in_groove(psi: np.ndarray, center: float, span: float) -> np.ndarray:
+    """True where the azimuth psi lies inside the groove span (MODEL.md 3)."""
+    return np.abs(wrap_angle(psi - center)) < span / 2.0
+
+
+@dataclass(frozen=True)
+class LoadDistribution:
+    """Ball loads for every cage configuration.
+
+    Attributes
+    ----------
+    psi : ball azimuths, shape (steps, Z) [rad]
+    Q : ball loads, shape (steps, Z) [N]
+    delta_r : ring displacement per configuration, shape (steps,) [m]
+    inside : ball inside the groove, shape (steps, Z)
+    """
+
+    psi: np.ndarray
+    Q: np.ndarray
+    delta_r: np.ndarray
+    inside: np.ndarray
+
+
+def _ball_loads(
+    delta_r: np.ndarray, cos_psi: np.ndarray, offset: np.ndarray, K_n: float
+) -> tuple[np.ndarray, np.ndarray]:
+    delta = delta_r[:, None] * cos_psi - offset  # MODEL.md 3: delta_j
+    pos = np.maximum(delta, 0.0)
+    Q = K_n * pos**1.5
+    dQ = 1.5 * K_n * np.sqrt(pos) * cos_psi  # dQ/d(delta_r)
+    return Q, dQ
+
+
+def load_distribution(
+    radial_load: float,
+    balls: int,
+    K_n: float,
+    contact_angle: float,
+    clearance: float,
+    groove_center: float,
+    groove_span: float,
+    drop: float,
+    steps: int,
+) -> LoadDistribution:
+    """Solve the ball-set equilibrium for ``steps`` cage angles over one ball pitch.
+
+    Parameters
+    ----------
+    radial_load : Fr [N]
+    balls : Z [-]
+    K_n : combined ball load-deflection constant, Q = K_n delta^(3/2) [N/m^1.5]
+    contact_angle : alpha [rad]
+    clearance : radial clearance Pd [m]
+    groove_center, groove_span : psi_g and theta [rad]
+    drop : Delta, the local extra clearance of the groove [m]
+    steps : cage angle steps over one ball pitch [-]
+    """
+    psi0 = np.arange(steps) * (2.0 * np.pi / balls) / steps
+    psi = wrap_angle(psi0[:, None] + 2.0 * np.pi * np.arange(balls)[None, :] / balls)
+    inside = in_groove(psi, groove_center, groove_span)
+    offset = clearance / 2.0 + np.where(inside, drop, 0.0)
+    cos_psi = np.cos(psi)
+    cos_a = math.cos(contact_angle)
+
+    def residual(dr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        Q, dQ = _ball_loads(dr, cos_psi, offset, K_n)
+        return (Q * cos_psi).sum(axis=1) * cos_a - radial_load, (dQ * cos_psi).sum(axis=1) * cos_a
+
+    # bracket: residual(lo) = -Fr < 0; grow hi until the load is carried
+    lo = np.full(steps, clearance / 2.0)
+    hi = lo + drop + (radial_load / (K_n * cos_a)) ** (2.0 / 3.0)
+    for _ in range(200):
+        r_hi, _ = residual(hi)
+        if np.all(r_hi > 0):
+            break
+        hi = np.where(r_hi > 0, hi, lo + 2.0 * (hi - lo))
+    else:  # pragma: no cover - only with a ball set that cannot carry the load at all
+        raise ValueError("no ring displacement carries the radial load (all balls in the groove?)")
+    # safeguarded Newton: bisection whenever the Newton step leaves the bracket
+    x = 0.5 * (lo + hi)
+    for _ in range(100):
+        r, dr = residual(x)
+        lo = np.where(r < 0, x, lo)
+        hi = np.where(r > 0, x, hi)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            newton = x - r / dr
+        ok = (dr > 0) & (newton > lo) & (newton < hi)
+        x_new = np.where(ok, newton, 0.5 * (lo + hi))
+        if np.all(np.abs(x_new - x) <= 1e-15 + 1e-13 * np.abs(x)):
+            x = x_new
+            break
+        x = x_new
+    Q, _ = _ball_loads(x, cos_psi, offset, K_n)
+    return LoadDistribution(psi=psi, Q=Q, delta_r=x, inside=inside)
+
+
+def raceway_load_at(psi: float, dist: LoadDistribution, K_n: float, clearance: float) -> float:
+    """Largest load over the cage configurations of a ball at azimuth psi on the raceway
+    (outside the groove): K_n max(delta_r cos psi - Pd/2, 0)^(3/2) [N]. Used for the loads over
+    the groove's end edges (MODEL.md 6)."""
+    delta = dist.delta_r * math.cos(psi) - clearance / 2.0
+    return float(K_n * np.max(np.maximum(delta, 0.0)) ** 1.5)
+
+
+def stribeck_qmax(
+    radial_load: float, balls: int, contact_angle: float, J_r: float = 0.2288
+) -> float:
+    """Q_max = Fr / (Z J_r cos alpha), zero clearance limit (J_r(0.5) = 0.2288) [N]."""
+    return radial_load / (balls * J_r * math.cos(contact_angle))

@@ -1,0 +1,468 @@
+"""The model chain, from inputs to wear (MODEL.md sections 2 to 12).
+
+:func:`force_field` runs everything that does not depend on the duration: kinematics, groove
+statics, the ball-set loads, the Hertz contacts of the raceway, the groove's side edges, its end
+edges and impacts, their first-layer forces and the transfer down the lattice. It returns the
+envelope of every particle's largest force. :meth:`ForceField.wear` then applies the cycle
+threshold for a duration (section 11), so that many durations come from one force field.
+:func:`evaluate` is the two in one; :func:`evaluate_batch` shares force fields between points
+that differ only in duration.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from model.bonds import bond_strength, fatigue_threshold
+from model.groove import edge_forces, end_edge_shape, groove_geometry, side_edge_shape
+from model.hertz import (
+    combined_stiffness,
+    effective_modulus,
+    hertz_impact,
+    inner_race_shape,
+    outer_race_shape,
+)
+from model.kinematics import kinematics
+from model.lattice import (
+    HcpGeometry,
+    Transfer,
+    bonds_touching,
+    cell_forces,
+    patch_around,
+    strips_for,
+)
+from model.loads import in_groove, load_distribution, raceway_load_at, wrap_angle
+from model.outputs import PSI_DEG, WearResult
+from model.parameters import Params
+
+# contacts processed together in one vectorised block (bounds memory)
+_CHUNK = 48
+
+
+@dataclass
+class _Envelopes:
+    """Largest force of every particle over the ball positions, for one fluctuation sample.
+
+    uniform : (n, layers, rows) envelopes of fields uniform along the rolling direction
+        (raceway passes, groove side edges); each entry stands for ``weight`` particles
+    weight : (n,) particles per entry (arc length of the sample over d)
+    uniform_groove : (n,) entry belongs to the groove part
+    local : list of (layers, rows, cols) envelopes of the end-edge patches (one particle each)
+    """
+
+    uniform: np.ndarray
+    weight: np.ndarray
+    uniform_groove: np.ndarray
+    local: list[np.ndarray]
+    layer_max: np.ndarray
+    q_max: float
+
+
+@dataclass
+class ForceField:
+    """Everything of an evaluation except the duration; see :meth:`wear`."""
+
+    params: Params
+    samples: list[_Envelopes]
+    base: dict
+    total_bonds: float
+    particle_mass: float
+    layer_spacing: float
+    pass_frequency: float
+    F_b: float
+
+    def wear(self, duration: float) -> WearResult:
+        """Outputs after ``duration`` [s] of running (MODEL.md 11, 12)."""
+        num = self.params.numerics
+        cycles = self.pass_frequency * duration
+        F_th = float(fatigue_threshold(self.F_b, cycles, num.fatigue_n0, num.fatigue_exponent))
+        per_sample = [_shed(env, F_th, num.layers) for env in self.samples]
+        shed_layer = np.mean([s[0] for s in per_sample], axis=0)
+        raceway = float(np.mean([s[1] for s in per_sample]))
+        groove = float(np.mean([s[2] for s in per_sample]))
+        broken = float(np.mean([s[3] for s in per_sample]))
+        depth_layers = np.mean([s[4] for s in per_sample])
+        total = raceway + groove
+        m_p_mg = self.particle_mass * 1e6
+        return WearResult(
+            **self.base,
+            wear_mass_mg=total * m_p_mg,
+            wear_mass_raceway_mg=raceway * m_p_mg,
+            wear_mass_groove_mg=groove * m_p_mg,
+            wear_rate=total * self.particle_mass / self.params.bearing.outer_ring_mass,
+            broken_bond_fraction=broken / self.total_bonds,
+            wear_depth_mm=float(depth_layers) * self.layer_spacing * 1e3,
+            shed_particles=total,
+            shed_per_layer=shed_layer,
+            max_force_per_layer_N=np.mean([e.layer_max for e in self.samples], axis=0),
+            q_max_N=float(np.mean([e.q_max for e in self.samples])),
+            bond_strength_N=self.F_b,
+            threshold_N=F_th,
+            cycles=cycles,
+        )
+
+
+def _shed(env: _Envelopes, F_th: float, layers: int) -> tuple:
+    """Shed particles per layer, raceway and groove totals, broken bonds, deepest layer."""
+    S = env.uniform > F_th  # (n, layers, rows)
+    per_entry_layer = S.sum(axis=2) * env.weight[:, None]  # (n, layers)
+    shed_layer = per_entry_layer.sum(axis=0)
+    groove = float(per_entry_layer[env.uniform_groove].sum())
+    raceway = float(per_entry_layer[~env.uniform_groove].sum())
+    broken = float((bonds_touching(S[..., None], periodic_cols=True) * env.weight).sum())
+    deepest = int(np.max(np.nonzero(S.any(axis=(0, 2)))[0], initial=-1)) + 1
+    for local in env.local:
+        L = local > F_th
+        shed_layer = shed_layer + L.sum(axis=(1, 2))
+        groove += float(L.sum())
+        broken += float(bonds_touching(L))
+        deepest = max(deepest, int(np.max(np.nonzero(L.any(axis=(1, 2)))[0], initial=-1)) + 1)
+    return shed_layer, raceway, groove, broken, deepest
+
+
+# ---------------------------------------------------------------------------------------------
+# lattice fields of a set of contacts
+
+
+def _fields(
+    semi_x, semi_y, p0, positions, incline_radius, geom, layers, rng, sigma, kind, reduce_cols
+):
+    """Envelopes of contacts centred at x = 0 and at y = each of ``positions``.
+
+    Returns (envelopes, layer_max, q_max) with envelopes (n, layers, rows) when
+    ``reduce_cols`` (max over the row: fields uniform along the rolling direction) or
+    (n, layers, rows, cols) otherwise.
+    """
+    semi_x = np.asarray(semi_x, float)
+    semi_y = np.asarray(semi_y, float)
+    p0 = np.asarray(p0, float)
+    n = semi_x.size
+    half_x = float(semi_x.max()) + geom.row_spacing
+    half_y = float(semi_y.max()) + float(np.max(np.abs(positions))) + geom.d
+    patch = patch_around(half_x, half_y, layers, geom)
+    x, y = patch.a_positions(geom)
+    strips = strips_for(float(semi_x.min()), geom.row_spacing)
+    pos = np.asarray(positions, float)
+    q = cell_forces(
+        semi_x[:, None, None, None],
+        semi_y[:, None, None, None],
+        p0[:, None, None, None],
+        x[None, None],
+        y[None, None] - pos[None, :, None, None],
+        geom.row_spacing,
+        geom.d,
+        strips,
+    )  # (n, positions, rows, cols), MODEL.md 8
+    if incline_radius is not None:
+        chi = np.arcsin(np.clip(x / incline_radius, -1.0, 1.0))  # groove surface inclination
+        F = q * np.cos(chi)
+    else:
+        F = q
+    q_max = float(F.max()) if F.size else 0.0
+    transfer = Transfer(patch, layers)
+    shape_env = (n, layers, patch.rows) if reduce_cols else (n, layers, patch.rows, patch.cols)
+    env = np.empty(shape_env)
+    layer_max = np.empty(layers)
+    for m in range(layers):
+        # the largest force over the ball positions, taken per instantaneous field (MODEL.md 8)
+        over_positions = F.max(axis=1)
+        env[:, m] = over_positions.max(axis=-1) if reduce_cols else over_positions
+        layer_max[m] = over_positions.max()
+        if m == layers - 1:
+            break
+        eps = None
+        if sigma > 0:
+            size = (n, 1, patch.rows, patch.cols)
+            eps = (
+                rng.normal(0.0, sigma, size)
+                if kind == "normal"
+                else rng.uniform(-sigma, sigma, size)
+            )
+        F = transfer.step(F, m, transfer.shares(m, eps))  # A(28), A(29)
+    return env, layer_max, q_max
+
+
+def _chunked_fields(semi_x, semi_y, p0, positions, incline_radius, geom, layers, rng, sigma, kind):
+    """Uniform-field envelopes for many contacts, in chunks of similar size."""
+    order = np.argsort(semi_x, kind="stable")
+    rows_env = [None] * len(order)
+    layer_max = np.zeros(layers)
+    q_max = 0.0
+    envs = {}
+    for start in range(0, len(order), _CHUNK):
+        idx = order[start : start + _CHUNK]
+        env, lm, qm = _fields(
+            semi_x[idx],
+            semi_y[idx],
+            p0[idx],
+            positions,
+            incline_radius,
+            geom,
+            layers,
+            rng,
+            sigma,
+            kind,
+            reduce_cols=True,
+        )
+        layer_max = np.maximum(layer_max, lm)
+        q_max = max(q_max, qm)
+        for k, i in enumerate(idx):
+            envs[i] = env[k]
+    width = max((e.shape[1] for e in envs.values()), default=1)
+    out = np.zeros((len(order), layers, width))
+    for i, e in envs.items():
+        # rows are centred on x = 0: pad symmetrically to the widest patch
+        pad = (width - e.shape[1]) // 2
+        out[i, :, pad : pad + e.shape[1]] = e
+    del rows_env
+    return out, layer_max, q_max
+
+
+# ---------------------------------------------------------------------------------------------
+# the chain
+
+
+def force_field(params: Params) -> ForceField | WearResult:
+    """Loads, contacts and lattice envelopes of one design at one operating point; an
+    infeasible design gives a WearResult with status "infeasible" and the reason."""
+    num = params.numerics
+    b = params.bearing
+    layers = num.layers
+    geo = groove_geometry(params)  # MODEL.md 5
+    if not geo.feasible:
+        return WearResult.failed("infeasible", geo.reason, layers, num.profiles)
+    kin = kinematics(params, drop=geo.drop)  # MODEL.md 2
+    Dw, R = b.ball_diameter, b.ball_diameter / 2.0
+    outer = outer_race_shape(Dw, b.outer_curvature, kin.gamma, params.ball, params.ring)
+    inner = inner_race_shape(Dw, b.inner_curvature, kin.gamma, params.ball, params.ring)
+    K_n = combined_stiffness(inner.stiffness, outer.stiffness)  # MODEL.md 3
+    g = params.groove
+    dist = load_distribution(
+        params.operating.radial_load,
+        b.balls,
+        K_n,
+        b.contact_angle,
+        b.clearance,
+        g.center,
+        g.span,
+        geo.drop,
+        num.cage_steps,
+    )
+    psi = dist.psi.ravel()
+    Q = dist.Q.ravel()
+    inside = dist.inside.ravel()
+    cos_psi = np.cos(psi)
+    # outer contact load, A(16), A(17): groove balls orbit at omega_cg on dm/2 + Delta
+    P = (
+        Q
+        + np.where(inside, kin.centrifugal_force_groove, kin.centrifugal_force)
+        + kin.weight * cos_psi
+    )
+    geom = HcpGeometry(num.particle_diameter)
+    race_radius = b.pitch_diameter / 2.0 + R  # outer raceway groove bottom radius
+    d_psi = 2.0 * math.pi / (b.balls * num.cage_steps)
+    weight_each = race_radius * d_psi / geom.d  # particles per row in one azimuth sample
+    step = geom.d / num.position_substeps
+    rolling_positions = np.arange(num.position_substeps) * step
+
+    # raceway contacts outside the groove (MODEL.md 4)
+    race = (~inside) & (P > 0)
+    a_r, b_r = outer.semi_axes(P[race])
+    p0_r = outer.peak_pressure(P[race])
+    # groove side edges (MODEL.md 5): two contacts per ball position in the groove
+    groove_pos = inside & (P > 0)
+    N1, N2 = edge_forces(P[groove_pos], geo.edge_angle, b.contact_angle)
+    side = side_edge_shape(params)
+    N_side = np.concatenate([N1, N2])
+    keep = N_side > 0
+    a_s, b_s = side.semi_axes(N_side[keep])
+    p0_s = side.peak_pressure(N_side[keep])
+    # the side-edge ellipse's major axis lies along the rolling direction
+    sx_s, sy_s = (b_s, a_s) if side.major_along_rolling else (a_s, b_s)
+
+    # end edges and impacts (MODEL.md 6)
+    psi_entry = g.center - g.span / 2.0
+    psi_exit = g.center + g.span / 2.0
+    end = end_edge_shape(params)
+    E_star = effective_modulus(params.ball, params.ring)
+    R_e = 1.0 / (1.0 / R + 1.0 / g.edge_radius)
+    v_out = kin.v_c * math.sqrt(max(0.0, 1.0 - ((R - geo.drop) / R) ** 2))
+    a_c = kin.omega_c**2 * b.pitch_diameter / 2.0 + 9.80665 * math.cos(g.center)
+    v_in = math.sqrt(2.0 * max(a_c, 0.0) * geo.drop)
+    imp_in = hertz_impact(kin.ball_mass, v_in, R_e, E_star)
+    imp_out = hertz_impact(kin.ball_mass, v_out, R_e, E_star)
+    climb_angle = math.acos((R - geo.drop) / R)
+    path = np.arange(0.0, g.edge_radius * climb_angle + step / 2, step)
+    if path.size < num.position_substeps:
+        path = rolling_positions
+    end_loads = {}
+    end_contacts = []
+    for name, psi_end, impact in (("entry", psi_entry, imp_in), ("exit", psi_exit, imp_out)):
+        Q_end = raceway_load_at(psi_end, dist, K_n, b.clearance)
+        P_end = Q_end + kin.centrifugal_force + kin.weight * math.cos(psi_end)
+        end_loads[name] = P_end
+        a_e, b_e = (float(v) for v in end.semi_axes(P_end))
+        a_cap = min(a_e, g.width / 2.0)  # the ellipse cannot be longer than the edge
+        p0_e = 3.0 * P_end / (2.0 * math.pi * a_cap * b_e) if P_end > 0 else 0.0
+        end_contacts.append(
+            (
+                (a_cap, b_e, p0_e, path),
+                (float(impact.radius), float(impact.radius), float(impact.p0), np.array([0.0])),
+            )
+        )
+
+    samples = []
+    for sample in range(num.samples):
+        rng = np.random.default_rng([num.seed, sample])
+        args = (geom, layers, rng, num.fluctuation_sigma, num.fluctuation_kind)
+        env_r, lm_r, qm_r = _chunked_fields(
+            a_r, b_r, p0_r, rolling_positions, b.outer_curvature, *args
+        )
+        env_s, lm_s, qm_s = _chunked_fields(sx_s, sy_s, p0_s, rolling_positions, None, *args)
+        width = max(env_r.shape[2], env_s.shape[2])
+        uniform = np.concatenate([_pad_rows(env_r, width), _pad_rows(env_s, width)])
+        weight = np.full(uniform.shape[0], weight_each)
+        is_groove = np.r_[np.zeros(env_r.shape[0], bool), np.ones(env_s.shape[0], bool)]
+        layer_max = np.maximum(lm_r, lm_s)
+        q_max = max(qm_r, qm_s)
+        local = []
+        for contacts in end_contacts:
+            envs = []
+            for sx, sy, p0, positions in contacts:
+                if p0 <= 0:
+                    continue
+                envs.append(
+                    _fields(
+                        np.array([sx]),
+                        np.array([sy]),
+                        np.array([p0]),
+                        positions,
+                        None,
+                        *args,
+                        reduce_cols=False,
+                    )
+                )
+            if not envs:
+                continue
+            # quasi-static and impact load the same edge: each particle keeps its largest
+            rows = max(e[0].shape[2] for e in envs)
+            cols = max(e[0].shape[3] for e in envs)
+            merged = np.zeros((layers, rows, cols))
+            for e, lm, qm in envs:
+                merged = np.maximum(merged, _pad_2d(e[0], rows, cols))
+                layer_max = np.maximum(layer_max, lm)
+                q_max = max(q_max, qm)
+            local.append(merged)
+        samples.append(_Envelopes(uniform, weight, is_groove, local, layer_max, q_max))
+
+    # all bonds of the ring: the band reached by any contact plus M particles each side
+    band_half = (
+        max(
+            float(a_r.max(initial=0.0)), g.width / 2.0 + float(sx_s.max(initial=0.0)), g.width / 2.0
+        )
+        + layers * geom.d
+    )
+    band_rows = 2 * math.ceil(band_half / geom.row_spacing) + 1
+    per_row_length = float(
+        bonds_touching(np.ones((layers, band_rows, 1), bool), periodic_cols=True)
+    )
+    total_bonds = per_row_length * (2.0 * math.pi * race_radius / geom.d)
+
+    p0_all = (
+        [p0_r.max(initial=0.0), p0_s.max(initial=0.0)]
+        + [c[0][2] for c in end_contacts]
+        + [float(imp_in.p0), float(imp_out.p0)]
+    )
+    base = dict(
+        max_contact_load_N=float(P[race].max(initial=0.0)),
+        max_p0_GPa=float(max(p0_all)) / 1e9,
+        groove_drop_um=geo.drop * 1e6,
+        edge_angle_deg=math.degrees(geo.edge_angle),
+        edge_force_N=np.array([N1.max(initial=0.0), N2.max(initial=0.0)]),
+        end_edge_load_entry_N=end_loads["entry"],
+        end_edge_load_exit_N=end_loads["exit"],
+        impact_force_entry_N=float(imp_in.force),
+        impact_force_exit_N=float(imp_out.force),
+        ball_unloaded_in_groove=bool(np.all(Q[inside] <= 0.0)),
+    )
+    if num.profiles:
+        base.update(_profiles(psi, P, race, outer, side))
+    return ForceField(
+        params=params,
+        samples=samples,
+        base=base,
+        total_bonds=total_bonds,
+        particle_mass=geom.particle_mass(params.ring.density),
+        layer_spacing=geom.layer_spacing,
+        pass_frequency=kin.pass_frequency,
+        F_b=bond_strength(num, params.ring),
+    )
+
+
+def _pad_rows(env: np.ndarray, width: int) -> np.ndarray:
+    pad = (width - env.shape[2]) // 2
+    out = np.zeros((env.shape[0], env.shape[1], width))
+    out[:, :, pad : pad + env.shape[2]] = env
+    return out
+
+
+def _pad_2d(env: np.ndarray, rows: int, cols: int) -> np.ndarray:
+    r0 = (rows - env.shape[1]) // 2
+    c0 = (cols - env.shape[2]) // 2
+    out = np.zeros((env.shape[0], rows, cols))
+    out[:, r0 : r0 + env.shape[1], c0 : c0 + env.shape[2]] = env
+    return out
+
+
+def _profiles(psi, P, race, outer, side) -> dict:
+    """Contact load and raceway (or, in the groove, loaded side-edge) contact size around the
+    raceway, on the fixed PSI_DEG grid (nearest ball position)."""
+    order = np.argsort(psi)
+    psi_s = np.degrees(psi[order])
+    Ps = np.maximum(P[order], 0.0)
+    on_race = race[order]
+    a_o, b_o = outer.semi_axes(Ps)
+    a_e, b_e = side.semi_axes(Ps)
+    a = np.where(on_race, a_o, a_e)
+    bb = np.where(on_race, b_o, b_e)
+    p0 = np.where(on_race, outer.peak_pressure(Ps), side.peak_pressure(Ps))
+    dist = np.abs(wrap_angle(np.radians(PSI_DEG[:, None] - psi_s[None, :])))
+    nearest = np.argmin(dist, axis=1)
+    return dict(
+        contact_load_N=Ps[nearest],
+        contact_a_mm=a[nearest] * 1e3,
+        contact_b_mm=bb[nearest] * 1e3,
+        contact_p0_GPa=p0[nearest] / 1e9,
+    )
+
+
+def evaluate(params: Params) -> WearResult:
+    """Wear of one groove design at one operating point (MODEL.md 12). Infeasible designs
+    return status "infeasible" with the reason; this function does not raise for them."""
+    field = force_field(params)
+    if isinstance(field, WearResult):
+        return field
+    return field.wear(params.operating.duration)
+
+
+def evaluate_batch(points: Sequence[Params]) -> list[WearResult]:
+    """:func:`evaluate` over many points; points that differ only in duration share one force
+    field (the cycle threshold is applied per duration, MODEL.md 11)."""
+    fields: dict[Params, ForceField | WearResult] = {}
+    out = []
+    for params in points:
+        key = replace(params, operating=replace(params.operating, duration=0.0))
+        if key not in fields:
+            fields[key] = force_field(params)
+        field = fields[key]
+        out.append(
+            field if isinstance(field, WearResult) else field.wear(params.operating.duration)
+        )
+    return out
+
+
+__all__ = ["ForceField", "evaluate", "evaluate_batch", "force_field", "in_groove"]
