@@ -274,7 +274,7 @@ def bonds_touching(shed: np.ndarray, periodic_cols: bool = False) -> np.ndarray:
     each particle to the layer below (none below the last layer: the lattice ends there).
     """
     S = shed.astype(bool)
-    *lead, L, J, I = S.shape
+    *lead, L, J, ncol = S.shape
     total = np.zeros(tuple(lead), dtype=np.int64)
     j = np.arange(J)[:, None]
     even = j % 2 == 0
@@ -288,17 +288,17 @@ def bonds_touching(shed: np.ndarray, periodic_cols: bool = False) -> np.ndarray:
             return np.roll(A, -k, axis=-1)
         out = np.zeros_like(A)
         if k > 0:
-            out[..., : I - k] = A[..., k:]
+            out[..., : ncol - k] = A[..., k:]
         elif k < 0:
-            out[..., -k:] = A[..., : I + k]
+            out[..., -k:] = A[..., : ncol + k]
         else:
             out = A.copy()
         return out
 
     # in-plane e1: (j, o) -- (j, o + 1)
-    if periodic_cols or I > 1:
+    if periodic_cols or ncol > 1:
         right = shift_cols(S, 1)
-        valid = np.ones(I, dtype=bool) if periodic_cols else (np.arange(I) < I - 1)
+        valid = np.ones(ncol, dtype=bool) if periodic_cols else (np.arange(ncol) < ncol - 1)
         total += ((S | right) & valid).sum(axis=(-3, -2, -1))
     # in-plane to the next row (j + 1): per lattice rule, skew e2 -> (j+1, o + odd(j)),
     # skew e2 - e1 -> (j+1, o + odd(j) - 1)
@@ -310,7 +310,7 @@ def bonds_touching(shed: np.ndarray, periodic_cols: bool = False) -> np.ndarray:
             shifted_even = shift_cols(lower, 0 + k_extra)
             shifted_odd = shift_cols(lower, 1 + k_extra)
             partner = np.where(odd.astype(bool), shifted_odd, shifted_even)
-            valid = _valid_cols(I, periodic_cols, odd, k_extra)
+            valid = _valid_cols(ncol, periodic_cols, odd, k_extra)
             total += ((upper | partner) & valid).sum(axis=(-3, -2, -1))
     # to the layer below: A layers (index 0, 2, ...) -> B, B -> A, three bonds each
     for m in range(L - 1):
@@ -328,23 +328,23 @@ def bonds_touching(shed: np.ndarray, periodic_cols: bool = False) -> np.ndarray:
             partner = np.where(par_even[:, None], a, b)
             valid = np.where(
                 par_even[:, None],
-                _col_valid(I, periodic_cols, dk_even),
-                _col_valid(I, periodic_cols, dk_odd),
+                _col_valid(ncol, periodic_cols, dk_even),
+                _col_valid(ncol, periodic_cols, dk_odd),
             )
             total += ((src | partner) & valid).sum(axis=(-2, -1))
     return total
 
 
-def _col_valid(I: int, periodic: bool, k: int) -> np.ndarray:
-    cols = np.arange(I)
+def _col_valid(ncol: int, periodic: bool, k: int) -> np.ndarray:
+    cols = np.arange(ncol)
     if periodic:
-        return np.ones(I, dtype=bool)
-    return (cols + k >= 0) & (cols + k < I)
+        return np.ones(ncol, dtype=bool)
+    return (cols + k >= 0) & (cols + k < ncol)
 
 
-def _valid_cols(I: int, periodic: bool, odd: np.ndarray, k_extra: int) -> np.ndarray:
-    v_even = _col_valid(I, periodic, 0 + k_extra)
-    v_odd = _col_valid(I, periodic, 1 + k_extra)
+def _valid_cols(ncol: int, periodic: bool, odd: np.ndarray, k_extra: int) -> np.ndarray:
+    v_even = _col_valid(ncol, periodic, 0 + k_extra)
+    v_odd = _col_valid(ncol, periodic, 1 + k_extra)
     return np.where(odd.astype(bool), v_odd[None, :], v_even[None, :])
 
 
