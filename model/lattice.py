@@ -203,6 +203,7 @@ class Transfer:
         self.layers = layers
         shape = (patch.rows, patch.cols)
         self.mask = np.ones((layers, *shape), dtype=bool) if mask is None else mask.astype(bool)
+        self._equal: dict[int, np.ndarray] = {}
         self._flat = []  # per layer m -> m+1: (flat target index, valid) for the 3 directions
         for m in range(layers - 1):
             targets = _targets(m % 2 == 0, *shape)
@@ -218,42 +219,48 @@ class Transfer:
 
     def shares(self, m: int, eps: np.ndarray | None) -> np.ndarray:
         """Shares (3, ..., rows, cols) of layer m's particles to their three receivers."""
+        if eps is None:
+            if m not in self._equal:
+                self._equal[m] = self._shares(m, None)
+            return self._equal[m]
+        return self._shares(m, eps)
+
+    def _shares(self, m: int, eps: np.ndarray | None) -> np.ndarray:
         _, valid = self._flat[m]
         if eps is None:
             f = np.broadcast_to(np.full((3, 1, 1), 1.0 / 3.0), valid.shape)
         else:
             c = FLUCTUATION_COEFFICIENTS.reshape(3, *([1] * eps.ndim))
             f = np.clip(1.0 / 3.0 + c * eps[None], 0.0, 1.0)  # A(29), clipped
-        f = f * valid.reshape(3, *([1] * (f.ndim - 3)), *valid.shape[1:])
+        expand = (3, *([1] * (f.ndim - 3)), *valid.shape[1:])
+        f = f * valid.reshape(expand)
         total = f.sum(axis=0, keepdims=True)
         # where clipping left no share on an existing receiver, split equally among them
         nvalid = valid.sum(axis=0)
-        equal = np.where(nvalid > 0, 1.0 / np.maximum(nvalid, 1), 0.0) * valid
+        equal = (np.where(nvalid > 0, 1.0 / np.maximum(nvalid, 1), 0.0) * valid).reshape(expand)
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.where(total > 0, f / np.where(total > 0, total, 1.0), equal)
 
     def step(self, F: np.ndarray, m: int, shares: np.ndarray) -> np.ndarray:
-        """Forces of layer m + 1 from layer m's forces F (..., rows, cols), A(28)."""
-        flat, _ = self._flat[m]
-        rows, cols = self.patch.rows, self.patch.cols
-        lead = F.shape[:-2]
-        out = np.zeros((*lead, rows * cols))
-        Ff = F.reshape(*lead, rows * cols)
-        missing = len(lead) + 3 - shares.ndim  # shares may lack leading batch axes
-        shares = shares.reshape(3, *([1] * missing), *shares.shape[1:])
-        sh = np.broadcast_to(shares, (3, *lead, rows, cols)).reshape(3, *lead, rows * cols)
-        for k in range(3):
-            _scatter_add(out, flat[k].ravel(), Ff * sh[k])
-        return out.reshape(*lead, rows, cols)
+        """Forces of layer m + 1 from layer m's forces F (..., rows, cols), A(28).
 
-
-def _scatter_add(out: np.ndarray, idx: np.ndarray, values: np.ndarray) -> None:
-    """out[..., idx[k]] += values[..., k] for a leading batch of rows."""
-    n = out.shape[-1]
-    batch = int(np.prod(out.shape[:-1]))
-    offsets = (np.arange(batch) * n)[:, None]
-    flat_idx = (offsets + idx[None, :]).ravel()
-    out.reshape(-1)[:] += np.bincount(flat_idx, weights=values.reshape(-1), minlength=batch * n)
+        Shares to receivers outside the patch are zero (see :meth:`shares`), so the shifted
+        sums below drop nothing.
+        """
+        missing = F.ndim + 1 - shares.ndim  # shares may lack leading batch axes
+        sh = shares.reshape(3, *([1] * missing), *shares.shape[1:])
+        out = F * sh[0]  # (j, o) -> (j, o)
+        second = F * sh[1]
+        third = F * sh[2]
+        if m % 2 == 0:  # A -> B: (j, o - 1) and (j - 1, o - even(j))
+            out[..., :, :-1] += second[..., :, 1:]
+            out[..., 1::2, :-1] += third[..., 2::2, 1:]
+            out[..., 0:-1:2, :] += third[..., 1::2, :]
+        else:  # B -> A: (j, o + 1) and (j + 1, o + odd(j))
+            out[..., :, 1:] += second[..., :, :-1]
+            out[..., 1::2, :] += third[..., 0:-1:2, :]
+            out[..., 2::2, 1:] += third[..., 1::2, :-1]
+        return out
 
 
 # ---------------------------------------------------------------------------------------------

@@ -147,21 +147,26 @@ def _fields(
     x, y = patch.a_positions(geom)
     strips = strips_for(float(semi_x.min()), geom.row_spacing)
     pos = np.asarray(positions, float)
+    # pressure acts only inside the contact window; the rest of the patch is transfer margin
+    r_in = np.nonzero(np.abs(x[:, 0]) <= half_x + geom.row_spacing)[0]
+    c_in = np.nonzero(np.abs(np.arange(patch.cols) + patch.col0) * geom.d <= half_y + geom.d)[0]
+    win = (slice(r_in[0], r_in[-1] + 1), slice(c_in[0], c_in[-1] + 1))
+    xw, yw = x[win], y[win]
     q = cell_forces(
         semi_x[:, None, None, None],
         semi_y[:, None, None, None],
         p0[:, None, None, None],
-        x[None, None],
-        y[None, None] - pos[None, :, None, None],
+        xw[None, None],
+        yw[None, None] - pos[None, :, None, None],
         geom.row_spacing,
         geom.d,
         strips,
-    )  # (n, positions, rows, cols), MODEL.md 8
+    )  # (n, positions, window rows, window cols), MODEL.md 8
     if incline_radius is not None:
-        chi = np.arcsin(np.clip(x / incline_radius, -1.0, 1.0))  # groove surface inclination
-        F = q * np.cos(chi)
-    else:
-        F = q
+        chi = np.arcsin(np.clip(xw / incline_radius, -1.0, 1.0))  # groove surface inclination
+        q = q * np.cos(chi)
+    F = np.zeros((n, pos.size, patch.rows, patch.cols))
+    F[:, :, win[0], win[1]] = q
     q_max = float(F.max()) if F.size else 0.0
     transfer = Transfer(patch, layers)
     shape_env = (n, layers, patch.rows) if reduce_cols else (n, layers, patch.rows, patch.cols)
