@@ -157,6 +157,15 @@ def open_many(paths: Sequence[str | Path]) -> xr.Dataset:
         raise DatasetError(f"{names}: cannot combine along the coordinates ({reason})") from None
     if not isinstance(combined, xr.Dataset):  # combine_by_coords may return a DataArray
         combined = combined.to_dataset()
+    for dim in combined.dims:
+        if dim in combined.indexes and not combined.indexes[dim].is_unique:
+            index = combined.indexes[dim]
+            twice = _format_value(index[index.duplicated()][0])
+            names = ", ".join(str(p) for p in paths)
+            raise DatasetError(
+                f"{names}: the files overlap in {dim} (at {dim}={twice}); "
+                "combine files over disjoint coordinates"
+            )
     combined.attrs["source_files"] = [str(p) for p in paths]
     combined.attrs["source_config_sha256"] = hashes
     combined.attrs["source"] = "groovewear"
@@ -344,9 +353,17 @@ def select(ds: xr.Dataset, sel: Mapping[str, Any]) -> tuple[xr.Dataset, list[str
                 f"note: {dim}={_format_value(raw)} -> nearest {_format_value(values[index])}"
             )
         indexers[dim] = index
-    out = ds.isel(indexers)
+    keep: dict[str, np.ndarray] = {}
     for dim, hit in masks:
-        out = out.isel({dim: np.flatnonzero(hit.values)})
+        keep[dim] = keep[dim] & hit.values if dim in keep else hit.values
+    for dim in list(keep):
+        if dim in indexers:  # an index and a parameter value on the same points
+            keep[dim] = keep[dim] & (np.arange(keep[dim].size) == indexers.pop(dim))
+    for hit in keep.values():
+        if not hit.any():
+            given = ", ".join(f"{k}={v}" for k, v in sel.items() if k not in ds.dims)
+            raise DatasetError(f"--sel {given}: no point has all these values")
+    out = ds.isel({**indexers, **{dim: np.flatnonzero(hit) for dim, hit in keep.items()}})
     return out, notes
 
 

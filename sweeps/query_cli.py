@@ -92,7 +92,10 @@ def columns_of(ds: xr.Dataset, names: list[str]) -> list[Column]:
         values = np.asarray(full.transpose(*order).values).reshape(size)
         labels = _flag_labels(da)
         if labels is not None:
-            values = np.array([labels.get(int(v), str(v)) for v in values], dtype=object)
+            values = np.array(
+                [labels.get(int(v), str(v)) if v == v else "missing" for v in values],
+                dtype=object,
+            )  # NaN status: a point absent from every combined file
         columns.append(Column(name, da.attrs.get("units", ""), values))
     return columns
 
