@@ -91,14 +91,15 @@ def cell_forces(
     y: np.ndarray,
     row_spacing: float,
     d: float,
-    strips: int,
+    nodes: int = 8,
 ) -> np.ndarray:
     """Integral of the Hertz pressure over each particle's surface cell, q_k (MODEL.md 8, A(26)).
 
     The cell is the parallelogram spanned by e1 = (0, d) and e2 = (h_r, d/2) centred on the
     particle (same area as the hexagonal Voronoi cell, and it tiles the plane, so the cell forces
-    add up to the contact load). It is cut into ``strips`` strips across x (midpoint rule); along
-    y each strip is integrated exactly.
+    add up to the contact load). Along y the pressure is integrated exactly; across x,
+    Gauss-Legendre with ``nodes`` nodes over the part of the cell that the ellipse covers, so that
+    a contact much narrower than a cell is integrated as accurately as a wide one.
 
     Parameters
     ----------
@@ -108,28 +109,29 @@ def cell_forces(
     x, y : particle centres relative to the contact centre [m]
     row_spacing : h_r [m]
     d : particle diameter [m]
-    strips : sub-strips per cell [-]
+    nodes : Gauss-Legendre nodes across the cell [-]
 
     Returns
     -------
     q : force on each particle [N], the broadcast shape of the inputs
     """
+    t_k, w_k = np.polynomial.legendre.leggauss(nodes)
+    # cell coordinate v in [-1/2, 1/2] across x, clipped to the ellipse's extent |x| < semi_x
+    v_lo = np.maximum(-0.5, (-semi_x - x) / row_spacing)
+    v_hi = np.minimum(0.5, (semi_x - x) / row_spacing)
+    half = np.maximum(v_hi - v_lo, 0.0) / 2.0
+    mid = (v_hi + v_lo) / 2.0
     total = 0.0
-    for s in range(strips):
-        v = (s + 0.5) / strips - 0.5
+    for t, w in zip(t_k, w_k, strict=True):
+        v = mid + half * t
         xs = x + v * row_spacing
         c2 = np.maximum(1.0 - (xs / semi_x) ** 2, 0.0)
         yc = y + v * d / 2.0
         t1 = (yc - d / 2.0) / semi_y
         t2 = (yc + d / 2.0) / semi_y
         # p = p0 sqrt(c^2 - t^2) with t = y / semi_y: integral dy = semi_y * integral dt
-        total = total + semi_y * _segment_integral(c2, t1, t2)
-    return p0 * total * (row_spacing / strips)
-
-
-def strips_for(semi_x: float, row_spacing: float) -> int:
-    """Strips per cell so that about eight strips span the contact's width 2 semi_x."""
-    return int(min(64, max(4, math.ceil(4.0 * row_spacing / max(semi_x, 1e-12)))))
+        total = total + (w * half) * semi_y * _segment_integral(c2, t1, t2)
+    return p0 * total * row_spacing
 
 
 # ---------------------------------------------------------------------------------------------

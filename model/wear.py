@@ -33,7 +33,6 @@ from model.lattice import (
     bonds_touching,
     cell_forces,
     patch_around,
-    strips_for,
 )
 from model.loads import in_groove, load_distribution, raceway_load_at, wrap_angle
 from model.outputs import PSI_DEG, WearResult
@@ -145,7 +144,6 @@ def _fields(
     half_y = float(semi_y.max()) + float(np.max(np.abs(positions))) + geom.d
     patch = patch_around(half_x, half_y, layers, geom)
     x, y = patch.a_positions(geom)
-    strips = strips_for(float(semi_x.min()), geom.row_spacing)
     pos = np.asarray(positions, float)
     # pressure acts only inside the contact window; the rest of the patch is transfer margin
     r_in = np.nonzero(np.abs(x[:, 0]) <= half_x + geom.row_spacing)[0]
@@ -160,7 +158,6 @@ def _fields(
         yw[None, None] - pos[None, :, None, None],
         geom.row_spacing,
         geom.d,
-        strips,
     )  # (n, positions, window rows, window cols), MODEL.md 8
     if incline_radius is not None:
         chi = np.arcsin(np.clip(xw / incline_radius, -1.0, 1.0))  # groove surface inclination
