@@ -17,6 +17,7 @@ The shares are 1/3 + c_k eps with (c_1, c_2, c_3) = (1, 0, -1) (a + b + c = 0, A
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -139,7 +140,7 @@ def cell_forces(
 
 
 @dataclass(frozen=True)
-class Patch:
+class Patch:  # hashable: Transfer objects are cached per patch
     """A rectangular patch of lattice sites in offset coordinates around a contact.
 
     Attributes
@@ -184,6 +185,12 @@ def _targets(layer_is_a: bool, rows: int, cols: int) -> list[tuple[np.ndarray, n
         return [(j, o), (j, o - 1), (j - 1, o - even)]
     # B(i,j) -> A(i,j), A(i+1,j), A(i,j+1)
     return [(j, o), (j, o + 1), (j + 1, o + (1 - even))]
+
+
+@functools.lru_cache(maxsize=256)
+def transfer_for(patch: Patch, layers: int) -> Transfer:
+    """A cached :class:`Transfer` on a full (unmasked) patch."""
+    return Transfer(patch, layers)
 
 
 class Transfer:

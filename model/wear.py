@@ -29,10 +29,10 @@ from model.hertz import (
 from model.kinematics import kinematics
 from model.lattice import (
     HcpGeometry,
-    Transfer,
     bonds_touching,
     cell_forces,
     patch_around,
+    transfer_for,
 )
 from model.loads import in_groove, load_distribution, raceway_load_at, wrap_angle
 from model.outputs import PSI_DEG, WearResult
@@ -165,7 +165,7 @@ def _fields(
     F = np.zeros((n, pos.size, patch.rows, patch.cols))
     F[:, :, win[0], win[1]] = q
     q_max = float(F.max()) if F.size else 0.0
-    transfer = Transfer(patch, layers)
+    transfer = transfer_for(patch, layers)
     shape_env = (n, layers, patch.rows) if reduce_cols else (n, layers, patch.rows, patch.cols)
     env = np.empty(shape_env)
     layer_max = np.empty(layers)

@@ -1,0 +1,130 @@
+"""``groovewear evaluate CONFIG``: one design at one operating point (MODEL.md section 12)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any
+
+import numpy as np
+
+from model.outputs import output_specs
+from sweeps.config import ConfigError, load_config, params_from_raw
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "evaluate",
+        help="one design at one operating point",
+        description="Evaluate the wear model for one design at one operating point and print "
+        "every output with its unit.",
+    )
+    p.add_argument("config", help="TOML config (an empty file is the papers' test point)")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="override one config value, e.g. groove.span_deg=30",
+    )
+    p.add_argument("--json", action="store_true", help="print the outputs as JSON")
+    p.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        help="also plot the contact load around the raceway and the largest particle "
+        "force per layer (turns profiles on)",
+    )
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    overrides = list(args.overrides)
+    if args.plot:
+        if not args.plot.lower().endswith(".png"):
+            raise ConfigError(f"--plot {args.plot}: the plot file must end in .png")
+        overrides.append("model.profiles=true")
+    raw = load_config(args.config, overrides)
+    params = params_from_raw(raw, args.config)
+    fidelity = raw.get("model", {}).get("fidelity", "analytic")
+    result = evaluate_fidelity(params, fidelity)
+    values = result.to_dict()
+    specs = output_specs(profiles=params.numerics.profiles, result_type=type(result))
+    if args.json:
+        print(json.dumps(_as_json(values, specs), indent=2))
+    else:
+        print(format_table(values, specs))
+    if args.plot:
+        from sweeps.plot import plot_point
+
+        plot_point(result, args.plot)
+        print(f"plot written to {args.plot}", file=sys.stderr)
+    return 0
+
+
+def evaluate_fidelity(params: Any, fidelity: str) -> Any:
+    """Evaluate with the model that ``[model] fidelity`` names."""
+    if fidelity == "standin":
+        from model.standin import evaluate_standin
+
+        return evaluate_standin(params)
+    if fidelity == "dem":
+        from model.dem import evaluate_dem
+
+        return evaluate_dem(params)
+    from model import evaluate
+
+    return evaluate(params)
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return [_plain(v) for v in value.tolist()]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def _as_json(values: dict, specs: list) -> dict:
+    out: dict[str, Any] = {"status": values["status"], "message": values["message"]}
+    for spec in specs:
+        if spec.name in values:
+            out[spec.name] = {
+                "value": _plain(values[spec.name]),
+                "units": spec.units,
+                "long_name": spec.long_name,
+            }
+    return out
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, (bool, np.bool_)):
+        return str(bool(value)).lower()
+    if isinstance(value, np.ndarray):
+        if value.size > 16:
+            return f"[{value.size} values, min {np.nanmin(value):.4g}, max {np.nanmax(value):.4g}]"
+        return "[" + ", ".join(f"{v:.4g}" for v in value.tolist()) + "]"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+def format_table(values: dict, specs: list) -> str:
+    """Outputs as aligned text: name, value, unit, description."""
+    lines = [
+        f"status: {values['status']}" + (f" ({values['message']})" if values["message"] else "")
+    ]
+    width = max(len(s.name) for s in specs)
+    for spec in specs:
+        if spec.name not in values:
+            continue
+        dims = f" over {', '.join(spec.dims)}" if spec.dims else ""
+        lines.append(
+            f"{spec.name:<{width}}  {_fmt(values[spec.name]):>14}  "
+            f"[{spec.units}]  {spec.long_name}{dims}"
+        )
+    return "\n".join(lines)
