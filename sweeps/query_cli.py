@@ -172,7 +172,8 @@ def query(args: argparse.Namespace) -> tuple[str, list[str]]:
         result = argmin(ds, args.argmin, args.over, report=[n for n in names if n != args.argmin])
         excluded = result.attrs["excluded_total"]
         if excluded:
-            notes.append(f"note: {excluded} points not ok were left out")
+            points = "1 point not ok was" if excluded == 1 else f"{excluded} points not ok were"
+            notes.append(f"note: {points} left out")
         shown = list(result.data_vars)
         return render(columns_of(result, shown), args.format), notes
     if not names:

@@ -1,0 +1,58 @@
+"""``groovewear plot DATASET --x DIM --y VAR [--hue DIM] [--sel ...] --out FILE.png``.
+
+A line plot of ``--y`` over ``--x`` (one line per ``--hue`` value), or with ``--z VAR`` a heat
+map of VAR over the dimensions ``--x`` and ``--y``. Several files are combined along their
+coordinates first (:func:`sweeps.query.open_many`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from sweeps.plot import PlotError, plot_heatmap, plot_line
+from sweeps.query import open_many
+from sweeps.query_cli import parse_selections
+
+
+def run(args: argparse.Namespace) -> int:
+    sel = parse_selections(args.sel)
+    if args.z is not None and args.hue is not None:
+        raise PlotError("--hue and --z cannot be combined: a heat map has no lines")
+    ds = open_many(args.dataset)
+    if args.z is None:
+        summary = plot_line(ds, args.x, args.y, args.out, hue=args.hue, sel=sel)
+        what = f"line plot of {args.y} over {args.x}"
+        what += f", {summary.lines} lines by {args.hue}" if args.hue else ""
+    else:
+        summary = plot_heatmap(ds, args.x, args.y, args.z, args.out, sel=sel)
+        what = f"heat map of {args.z} over {args.x} and {args.y}"
+    for note in summary.notes:
+        print(note, file=sys.stderr)
+    print(f"wrote {summary.path} ({what}, {summary.points} points)")
+    return 0
+
+
+def add_parser(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "plot",
+        help="line plot or heat map of a results file",
+        description=(
+            "Line plot of --y VAR over --x DIM (one line per --hue DIM value), or with --z VAR "
+            "a heat map over the dimensions --x and --y. Every other dimension must be fixed "
+            "with --sel or have one value. Points whose status is not ok are not drawn."
+        ),
+    )
+    parser.add_argument("dataset", nargs="+", help="results file(s) written by groovewear sweep")
+    parser.add_argument("--x", required=True, metavar="DIM", help="horizontal axis")
+    parser.add_argument(
+        "--y", required=True, metavar="VAR|DIM", help="variable (a dimension with --z)"
+    )
+    parser.add_argument("--z", metavar="VAR", help="heat map of VAR over --x and --y")
+    parser.add_argument("--hue", metavar="DIM", help="one line per value of DIM")
+    parser.add_argument(
+        "--sel", action="append", default=[], metavar="DIM=VALUE", help="fix a dimension"
+    )
+    parser.add_argument("--out", required=True, metavar="FILE.png", help="image to write")
+    parser.set_defaults(func=run)
