@@ -1,0 +1,449 @@
+"""The results dataset: packing results into arrays, part files, and the final netCDF file.
+
+Workers turn a batch of result objects into arrays (:func:`pack_results`); the client writes
+each batch to a part file (:func:`write_part`, atomically) and at the end assembles the parts into
+one compressed CF netCDF file (:func:`assemble`) with the layout of CONTRACT.md "Results
+dataset": one dimension per sweep axis (or ``sample`` / ``point``), then the outputs' own
+dimensions (``layer``, ``side``, ``psi_deg``, ...). The file is written with the netCDF4 library
+and reads with plain ``xarray.open_dataset``.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sweeps.grid import Sweep
+
+STATUS_FLAGS = np.array([0, 1, 2], dtype=np.int8)
+STATUS_MEANINGS = "ok infeasible error"
+STATUS_OK, STATUS_INFEASIBLE, STATUS_ERROR = 0, 1, 2
+#: bytes of full-size arrays held at once while assembling the final file
+ASSEMBLY_BUDGET = 256 * 2**20
+COMPRESSION = {"compression": "zlib", "complevel": 4, "shuffle": True}
+
+_DIM_ATTRS = {
+    "layer": {"units": "1", "long_name": "lattice layer (1 = surface)"},
+    "side": {"long_name": "groove side edge"},
+    "psi_deg": {"units": "degree", "long_name": "azimuth around the raceway"},
+    "region": {"long_name": "region of the groove pass"},
+    "sample": {"units": "1", "long_name": "sample index"},
+    "point": {"units": "1", "long_name": "point index"},
+}
+
+
+@dataclass(frozen=True)
+class VarSpec:
+    """One output variable: name, units, long name, extra dims, declared dtype."""
+
+    name: str
+    units: str
+    long_name: str
+    dims: tuple[str, ...]
+    dtype: str
+
+
+@dataclass(frozen=True)
+class Layout:
+    """What each point contributes: the outputs and the fixed lengths of their dims (a dim
+    absent from ``dim_sizes`` takes the largest length any result gives it)."""
+
+    specs: tuple[VarSpec, ...]
+    dim_sizes: dict[str, int]
+
+
+def make_layout(result_type: type, profiles: bool, max_layers: int) -> Layout:
+    """The layout of a result class's outputs (``model.outputs.output_specs``, ``DIM_COORDS``).
+
+    Parameters
+    ----------
+    result_type
+        A dataclass with fields declared by ``model.outputs.output_field``.
+    profiles
+        Include the ``psi_deg`` profile outputs.
+    max_layers
+        Largest lattice layer count of the sweep's points [-]; per-layer outputs are padded with
+        NaN to it.
+    """
+    from model.outputs import DIM_COORDS, output_specs
+
+    specs = tuple(
+        VarSpec(s.name, s.units, s.long_name, tuple(s.dims), s.dtype)
+        for s in output_specs(profiles, result_type)
+    )
+    sizes: dict[str, int] = {}
+    for spec in specs:
+        for dim in spec.dims:
+            coord = DIM_COORDS.get(dim)
+            if dim == "layer":
+                sizes[dim] = max_layers
+            elif coord is not None:
+                sizes[dim] = len(coord)
+    return Layout(specs, sizes)
+
+
+def dim_coord(dim: str, size: int) -> np.ndarray:
+    """Coordinate values of an output dimension (``DIM_COORDS``; None means 1..n)."""
+    from model.outputs import DIM_COORDS
+
+    coord = DIM_COORDS.get(dim)
+    if coord is None:
+        return np.arange(1, size + 1, dtype=np.int64)
+    return np.asarray(coord)
+
+
+# --------------------------------------------------------------------------------------------
+# packing (runs on the workers)
+
+
+def _as_float(value: Any, shape: tuple[int, ...]) -> np.ndarray:
+    if value is None:
+        return np.full(shape, np.nan)
+    arr = np.asarray(value, dtype=float)
+    if arr.shape == shape:
+        return arr
+    if arr.ndim != len(shape):
+        raise ValueError(f"expected {len(shape)} dims, got shape {arr.shape}")
+    out = np.full(tuple(max(a, b) for a, b in zip(arr.shape, shape, strict=True)), np.nan)
+    out[tuple(slice(0, n) for n in arr.shape)] = arr
+    return out
+
+
+def pack_results(results: Sequence[Any], errors: Sequence[str | None], layout: Layout) -> dict:
+    """Arrays of a batch: ``status`` (int8), ``message`` (list of str) and one array per output
+    with the batch as first axis. ``errors[i]`` is the message of a point whose evaluation
+    raised (its ``results[i]`` is ignored)."""
+    from model.outputs import STATUS_CODES
+
+    n = len(errors)
+    status = np.zeros(n, dtype=np.int8)
+    message: list[str] = []
+    rows: list[dict[str, np.ndarray]] = []
+    for i in range(n):
+        row: dict[str, np.ndarray] = {}
+        if errors[i] is not None:
+            status[i], text = STATUS_ERROR, errors[i]
+        else:
+            result = results[i]
+            code = STATUS_CODES.get(getattr(result, "status", None))
+            text = str(getattr(result, "message", "") or "")
+            if code is None:
+                code, text = STATUS_ERROR, f"unknown status {getattr(result, 'status', None)!r}"
+            status[i] = code
+            if code != STATUS_ERROR:
+                try:
+                    for spec in layout.specs:
+                        shape = tuple(layout.dim_sizes.get(d, 0) for d in spec.dims)
+                        row[spec.name] = _as_float(getattr(result, spec.name, None), shape)
+                except (TypeError, ValueError) as exc:
+                    row, status[i] = {}, STATUS_ERROR
+                    text = f"bad output {spec.name}: {exc}"
+        message.append(text.replace("\n", " ").strip())
+        rows.append(row)
+    arrays: dict[str, Any] = {"status": status, "message": message}
+    for spec in layout.specs:
+        shapes = [r[spec.name].shape for r in rows if spec.name in r]
+        shape = tuple(
+            max([layout.dim_sizes.get(d, 0)] + [s[k] for s in shapes])
+            for k, d in enumerate(spec.dims)
+        )
+        out = np.full((n, *shape), np.nan)
+        for i, r in enumerate(rows):
+            if spec.name in r:
+                v = r[spec.name]
+                out[(i, *(slice(0, m) for m in v.shape))] = v
+        if spec.dtype == "bool":
+            out = np.where(np.isnan(out), 0, out).astype(np.int8)
+        arrays[spec.name] = out
+    return arrays
+
+
+# --------------------------------------------------------------------------------------------
+# part files (written by the client only)
+
+
+def part_name(batch: int) -> str:
+    return f"batch-{batch:06d}.nc"
+
+
+def write_part(parts_dir: Path, batch: int, start: int, arrays: dict, layout: Layout) -> Path:
+    """Write one batch's arrays to ``parts_dir/batch-NNNNNN.nc`` atomically (temporary name,
+    fsync, then ``os.replace``)."""
+    import netCDF4
+
+    final = parts_dir / part_name(batch)
+    tmp = parts_dir / f".{part_name(batch)}.{os.getpid()}.tmp"
+    n = len(arrays["status"])
+    with netCDF4.Dataset(tmp, "w", format="NETCDF4") as nc:
+        nc.setncattr("batch", batch)
+        nc.setncattr("start", start)
+        nc.createDimension("index", n)
+        for spec in layout.specs:
+            for k, dim in enumerate(spec.dims):
+                if dim not in nc.dimensions:
+                    nc.createDimension(dim, arrays[spec.name].shape[k + 1])
+        v = nc.createVariable("status", "i1", ("index",))
+        v[:] = arrays["status"]
+        v = nc.createVariable("message", str, ("index",))
+        v[:] = np.array(arrays["message"], dtype=object)
+        for spec in layout.specs:
+            arr = arrays[spec.name]
+            dims = ("index", *spec.dims)
+            if arr.shape[1:] != tuple(len(nc.dimensions[d]) for d in spec.dims):
+                # a dim of unknown length differs between outputs of this batch: pad
+                want = tuple(len(nc.dimensions[d]) for d in spec.dims)
+                arr = _pad(arr, (n, *want))
+            var = nc.createVariable(spec.name, arr.dtype, dims)
+            var[...] = arr
+    with open(tmp, "rb") as fh:
+        os.fsync(fh.fileno())
+    os.replace(tmp, final)
+    return final
+
+
+def _pad(arr: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    if arr.shape == shape:
+        return arr
+    fill = 0 if arr.dtype == np.int8 else np.nan
+    out = np.full(shape, fill, dtype=arr.dtype)
+    out[tuple(slice(0, min(a, b)) for a, b in zip(arr.shape, shape, strict=True))] = arr[
+        tuple(slice(0, min(a, b)) for a, b in zip(arr.shape, shape, strict=True))
+    ]
+    return out
+
+
+def done_batches(parts_dir: Path) -> set[int]:
+    """Batches that have a complete part file (temporary files are removed)."""
+    done = set()
+    for path in parts_dir.glob("*"):
+        if path.name.endswith(".tmp"):
+            path.unlink(missing_ok=True)
+        elif path.name.startswith("batch-") and path.suffix == ".nc":
+            try:
+                done.add(int(path.stem.removeprefix("batch-")))
+            except ValueError:
+                continue
+    return done
+
+
+# --------------------------------------------------------------------------------------------
+# the final file
+
+
+def global_attributes(raw: dict[str, Any], title: str) -> dict[str, str]:
+    """CONTRACT.md's provenance attributes of a sweep's dataset."""
+    from sweeps.config import config_sha256, resolved_config, to_toml
+
+    return {
+        "Conventions": "CF-1.10",
+        "title": title,
+        "source": "groovewear",
+        "groovewear_version": groovewear_version(),
+        "created": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "config": to_toml(resolved_config(raw)),
+        "config_sha256": config_sha256(raw),
+    }
+
+
+def groovewear_version() -> str:
+    """The installed distribution's version; the source tree's pyproject.toml when groovewear
+    runs uninstalled from a checkout."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("groovewear")
+    except PackageNotFoundError:
+        import tomllib
+
+        pyproject = Path(__file__).resolve().parent.parent / "pyproject.toml"
+        try:
+            return str(tomllib.loads(pyproject.read_text())["project"]["version"]) + "+source"
+        except (OSError, KeyError, tomllib.TOMLDecodeError):
+            return "unknown"
+
+
+def _write_coord(nc: Any, name: str, dims: tuple[str, ...], values: np.ndarray, attrs: dict):
+    values = np.asarray(values)
+    if values.dtype.kind in "US":
+        var = nc.createVariable(name, str, dims)
+        var[:] = values.astype(object)
+    else:
+        dtype = "i8" if values.dtype.kind in "iub" else "f8"
+        var = nc.createVariable(name, dtype, dims)
+        var[:] = values.astype(dtype)
+    for key, value in attrs.items():
+        if key == "units" and values.dtype.kind in "USO":
+            continue
+        var.setncattr(key, value)
+
+
+def assemble(
+    parts_dir: Path,
+    target: Path,
+    sweep: Sweep,
+    layout: Layout,
+    n_batches: int,
+    batch_size: int,
+    attrs: dict[str, str],
+) -> np.ndarray:
+    """Assemble the part files into ``target`` (compressed netCDF4); returns the status array.
+
+    Memory: full arrays of at most :data:`ASSEMBLY_BUDGET` bytes are held at once (outputs are
+    read from the parts group by group).
+    """
+    import netCDF4
+
+    n = sweep.n_points
+    parts = [parts_dir / part_name(b) for b in range(n_batches)]
+    missing = [p.name for p in parts if not p.is_file()]
+    if missing:
+        raise RuntimeError(f"{parts_dir}: missing part files {missing[:3]}")
+    # pass 1: status, message, and the lengths of dims without a fixed size
+    sizes = dict(layout.dim_sizes)
+    status = np.empty(n, dtype=np.int8)
+    message = np.empty(n, dtype=object)
+    for b, path in enumerate(parts):
+        with netCDF4.Dataset(path) as part:
+            lo = b * batch_size
+            k = len(part.dimensions["index"])
+            status[lo : lo + k] = part["status"][:]
+            message[lo : lo + k] = part["message"][:]
+            for dim, d in part.dimensions.items():
+                if dim != "index" and dim not in layout.dim_sizes:
+                    sizes[dim] = max(sizes.get(dim, 0), len(d))
+
+    sweep_dims = sweep.dims
+    grid_shape = sweep.shape
+    coords_attr = " ".join(a.name for a in sweep.axes) if sweep.mode != "grid" else ""
+
+    with netCDF4.Dataset(target, "w", format="NETCDF4") as nc:
+        for key, value in attrs.items():
+            nc.setncattr(key, value)
+        for dim, size in zip(sweep_dims, grid_shape, strict=True):
+            nc.createDimension(dim, size)
+        extra_dims = [d for d in dict.fromkeys(d for s in layout.specs for d in s.dims)]
+        for dim in extra_dims:
+            nc.createDimension(dim, sizes.get(dim, 0))
+        # coordinates
+        if sweep.mode == "grid":
+            for axis in sweep.axes:
+                _write_coord(
+                    nc,
+                    axis.name,
+                    (axis.name,),
+                    np.asarray(axis.values),
+                    {"units": axis.units, "long_name": axis.long_name, "config_path": axis.path},
+                )
+        else:
+            dim = sweep_dims[0]
+            _write_coord(nc, dim, (dim,), np.arange(n, dtype=np.int64), _DIM_ATTRS[dim])
+            for name, values in sweep.coords().items():
+                axis = next(a for a in sweep.axes if a.name == name)
+                _write_coord(
+                    nc,
+                    name,
+                    (dim,),
+                    values,
+                    {"units": axis.units, "long_name": axis.long_name, "config_path": axis.path},
+                )
+        for dim in extra_dims:
+            attrs_d = _DIM_ATTRS.get(dim, {"units": "1", "long_name": dim.replace("_", " ")})
+            _write_coord(nc, dim, (dim,), dim_coord(dim, sizes[dim]), attrs_d)
+
+        # status and message
+        var = nc.createVariable("status", "i1", sweep_dims, **COMPRESSION)
+        var.setncattr("long_name", "evaluation status")
+        var.setncattr("flag_values", STATUS_FLAGS)
+        var.setncattr("flag_meanings", STATUS_MEANINGS)
+        if coords_attr:
+            var.setncattr("coordinates", coords_attr)
+        var[...] = status.reshape(grid_shape)
+        var = nc.createVariable("message", str, sweep_dims)
+        var.setncattr("long_name", "reason for an infeasible or failed point (empty when ok)")
+        if coords_attr:
+            var.setncattr("coordinates", coords_attr)
+        var[...] = message.reshape(grid_shape)
+
+        # outputs, in groups that fit the memory budget
+        for group in _groups(layout.specs, n, sizes):
+            full = {
+                s.name: np.full(
+                    (n, *(sizes[d] for d in s.dims)),
+                    0 if s.dtype == "bool" else np.nan,
+                    dtype=np.int8 if s.dtype == "bool" else float,
+                )
+                for s in group
+            }
+            for b, path in enumerate(parts):
+                with netCDF4.Dataset(path) as part:
+                    part.set_auto_mask(False)
+                    lo = b * batch_size
+                    for s in group:
+                        arr = part[s.name][...]
+                        full[s.name][
+                            (slice(lo, lo + arr.shape[0]), *(slice(0, m) for m in arr.shape[1:]))
+                        ] = arr
+            for s in group:
+                dims = (*sweep_dims, *s.dims)
+                if s.dtype == "bool":
+                    var = nc.createVariable(s.name, "i1", dims, **COMPRESSION)
+                    var.setncattr("flag_values", np.array([0, 1], dtype=np.int8))
+                    var.setncattr("flag_meanings", "false true")
+                else:
+                    var = nc.createVariable(s.name, "f8", dims, fill_value=np.nan, **COMPRESSION)
+                var.setncattr("units", s.units)
+                var.setncattr("long_name", s.long_name)
+                if coords_attr:
+                    var.setncattr("coordinates", coords_attr)
+                var[...] = full[s.name].reshape((*grid_shape, *full[s.name].shape[1:]))
+            del full
+    with open(target, "rb") as fh:
+        os.fsync(fh.fileno())
+    return status
+
+
+def _groups(specs: Sequence[VarSpec], n: int, sizes: dict[str, int]) -> list[list[VarSpec]]:
+    groups: list[list[VarSpec]] = [[]]
+    used = 0
+    for s in specs:
+        nbytes = 8 * n * int(np.prod([sizes[d] for d in s.dims]))
+        if groups[-1] and used + nbytes > ASSEMBLY_BUDGET:
+            groups.append([])
+            used = 0
+        groups[-1].append(s)
+        used += nbytes
+    return [g for g in groups if g]
+
+
+# --------------------------------------------------------------------------------------------
+# comparing datasets
+
+
+def assert_datasets_equal(a: Any, b: Any, ignore_attrs: Sequence[str] = ("created",)) -> None:
+    """Assert two results datasets (paths or xarray Datasets) are identical in every variable,
+    coordinate and attribute, NaN equal to NaN, except the global attributes ``ignore_attrs``.
+
+    Raises
+    ------
+    AssertionError
+        With xarray's description of the first difference.
+    """
+    import xarray as xr
+
+    def load(x: Any) -> xr.Dataset:
+        if isinstance(x, str | os.PathLike):
+            with xr.open_dataset(x) as ds:
+                return ds.load()
+        return x
+
+    da, db = load(a).copy(), load(b).copy()
+    for key in ignore_attrs:
+        da.attrs.pop(key, None)
+        db.attrs.pop(key, None)
+    xr.testing.assert_identical(da, db)

@@ -1,0 +1,516 @@
+"""The sweep engine: points to Dask workers in batches, results to part files, one dataset.
+
+Flow (CONTRACT.md "groovewear sweep")::
+
+    config --parse_sweep/validate_points--> points --batches--> Dask workers (evaluate, pack)
+           --> client writes <output>.parts/batch-NNNNNN.nc --> assemble --> <output> (zlib)
+
+Only the client writes files. A batch's part file appears atomically (temporary name, then
+``os.replace``), so ``--resume`` can trust every part it finds and computes only the batches
+without one; the manifest in the parts folder holds the config's ``config_sha256`` and the batch
+size, and a resume with another config is refused. At most ``2 x workers`` batches are in flight,
+so the client's memory does not grow with the sweep.
+
+Evaluators (``[model] fidelity``): "analytic" -> ``model.evaluate_batch``; "standin" ->
+``model.standin.evaluate_standin`` per point; "dem" -> ``model.dem.evaluate_dem`` per point with
+result type ``model.dem.DemResult``. Environment variable ``GROOVEWEAR_STANDIN_DELAY`` (seconds,
+default 0) makes the stand-in sleep that long per point, read on the worker: it makes the cheap
+stand-in slow enough for tests that kill processes mid-run and for benchmarks.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sweeps.config import ConfigError, config_sha256, to_params
+from sweeps.dataset import (
+    STATUS_ERROR,
+    STATUS_INFEASIBLE,
+    STATUS_OK,
+    Layout,
+    assemble,
+    done_batches,
+    global_attributes,
+    make_layout,
+    pack_results,
+    write_part,
+)
+from sweeps.grid import Sweep, parse_sweep, validate_points
+
+STANDIN_DELAY_ENV = "GROOVEWEAR_STANDIN_DELAY"
+MANIFEST = "manifest.json"
+#: largest automatic batch [points]; at ~50 ms per analytic point a batch takes a few seconds
+MAX_AUTO_BATCH = 64
+#: most batches a sweep is cut into automatically (part files in the parts folder)
+MAX_BATCHES = 5000
+#: task retries when a worker is lost or a batch raises outside the per-point guard
+RETRIES = 3
+
+
+# --------------------------------------------------------------------------------------------
+# evaluators
+
+
+def _batch_analytic(points: Sequence[Any]) -> list[Any]:
+    from model import evaluate_batch
+
+    return list(evaluate_batch(list(points)))
+
+
+def standin_delay() -> float:
+    """Seconds per point the stand-in sleeps (``GROOVEWEAR_STANDIN_DELAY``, default 0)."""
+    text = os.environ.get(STANDIN_DELAY_ENV, "").strip()
+    if not text:
+        return 0.0
+    try:
+        delay = float(text)
+    except ValueError:
+        raise ConfigError(f"{STANDIN_DELAY_ENV}={text!r}: expected seconds (a number)") from None
+    if not math.isfinite(delay) or delay < 0:
+        raise ConfigError(f"{STANDIN_DELAY_ENV}={text!r}: expected seconds >= 0")
+    return delay
+
+
+def _batch_standin(points: Sequence[Any]) -> list[Any]:
+    from model.standin import evaluate_standin
+
+    delay = standin_delay()
+    out = []
+    for params in points:
+        if delay:
+            time.sleep(delay)
+        out.append(evaluate_standin(params))
+    return out
+
+
+def _batch_dem(points: Sequence[Any]) -> list[Any]:
+    from model.dem import evaluate_dem
+
+    return [evaluate_dem(params) for params in points]
+
+
+@dataclass(frozen=True)
+class Evaluator:
+    """A batch evaluator: ``evaluate_batch(list[Params]) -> list[result]`` (a picklable
+    module-level function, run on the workers) and the result dataclass whose output fields
+    become the dataset's variables."""
+
+    name: str
+    evaluate_batch: Callable[[Sequence[Any]], list[Any]]
+    result_type: type
+
+
+def get_evaluator(fidelity: str) -> Evaluator:
+    """The evaluator of ``[model] fidelity``; its model is imported here, on the client, so a
+    missing model is reported before any computation.
+
+    Raises
+    ------
+    ConfigError
+        Unknown fidelity, or its model cannot be imported.
+    """
+    if fidelity == "analytic":
+        try:
+            from model import evaluate_batch  # noqa: F401
+            from model.outputs import WearResult
+        except ImportError as exc:
+            raise ConfigError(
+                f'model.fidelity = "analytic": model.evaluate_batch is not available ({exc})'
+            ) from None
+        return Evaluator("analytic", _batch_analytic, WearResult)
+    if fidelity == "standin":
+        from model.outputs import WearResult
+
+        standin_delay()
+        return Evaluator("standin", _batch_standin, WearResult)
+    if fidelity == "dem":
+        try:
+            from model.dem import DemResult, evaluate_dem  # noqa: F401
+        except ImportError as exc:
+            raise ConfigError(
+                f'model.fidelity = "dem": model.dem.evaluate_dem is not available ({exc})'
+            ) from None
+        return Evaluator("dem", _batch_dem, DemResult)
+    raise ConfigError(
+        f'model.fidelity: expected one of "analytic", "dem", "standin", got {fidelity!r}'
+    )
+
+
+def _one_line(exc: BaseException) -> str:
+    lines = str(exc).strip().splitlines()
+    text = lines[0] if lines else ""
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def run_batch(
+    evaluate_batch: Callable[[Sequence[Any]], list[Any]], points: Sequence[Any], layout: Layout
+) -> dict:
+    """Evaluate one batch on a worker and pack the results (:func:`sweeps.dataset.pack_results`).
+
+    The batch is evaluated at once; if that raises, point by point, so that one bad point
+    costs only itself: it gets status error with the exception's one-line message.
+    """
+    n = len(points)
+    try:
+        results = list(evaluate_batch(points))
+        if len(results) != n:
+            raise RuntimeError(f"evaluator returned {len(results)} results for {n} points")
+        errors: list[str | None] = [None] * n
+    except Exception:
+        results, errors = [], []
+        for params in points:
+            try:
+                (result,) = evaluate_batch([params])
+                results.append(result)
+                errors.append(None)
+            except Exception as exc:
+                results.append(None)
+                errors.append(_one_line(exc))
+    return pack_results(results, errors, layout)
+
+
+# --------------------------------------------------------------------------------------------
+# output paths and the parts folder
+
+
+def parts_dir_of(output: Path) -> Path:
+    return output.with_name(output.name + ".parts")
+
+
+def check_output(output: Path, resume: bool, overwrite: bool) -> None:
+    """Refuse, before any computation, what the run could not finish or should not do.
+
+    Raises
+    ------
+    ConfigError
+        Folder missing or unwritable; output exists without --resume/--overwrite; parts of an
+        interrupted run exist without --resume/--overwrite.
+    """
+    if resume and overwrite:
+        raise ConfigError("--resume and --overwrite: choose one")
+    folder = output.parent
+    if not folder.is_dir():
+        raise ConfigError(f"--output {output}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ConfigError(f"--output {output}: folder {folder} is not writable")
+    if output.is_dir():
+        raise ConfigError(f"--output {output}: is a folder, expected a file name")
+    if output.exists() and not (resume or overwrite):
+        raise ConfigError(
+            f"--output {output}: file exists; pass --overwrite to replace it "
+            "(or --resume to finish an interrupted sweep)"
+        )
+    parts = parts_dir_of(output)
+    if parts.exists() and not (resume or overwrite):
+        raise ConfigError(
+            f"--output {output}: {parts.name} holds an interrupted sweep; pass --resume to "
+            "finish it or --overwrite to start again"
+        )
+
+
+def auto_batch_size(n_points: int, workers: int, fidelity: str) -> int:
+    """Points per batch when the config does not say: about 4 batches per worker, at most
+    :data:`MAX_AUTO_BATCH` points, at most :data:`MAX_BATCHES` batches; one point for the DEM."""
+    if fidelity == "dem":
+        return max(1, math.ceil(n_points / MAX_BATCHES))
+    size = min(MAX_AUTO_BATCH, math.ceil(n_points / (4 * max(workers, 1))))
+    return max(1, size, math.ceil(n_points / MAX_BATCHES))
+
+
+def _read_manifest(parts: Path) -> dict[str, Any]:
+    try:
+        return json.loads((parts / MANIFEST).read_text())
+    except (OSError, ValueError) as exc:
+        raise ConfigError(f"{parts}: no readable {MANIFEST} ({_one_line(exc)})") from None
+
+
+def _write_json(path: Path, data: dict[str, Any]) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True))
+    os.replace(tmp, path)
+
+
+# --------------------------------------------------------------------------------------------
+# the run
+
+
+@dataclass
+class SweepReport:
+    """What a sweep did: counts of points by status and of batches computed and reused."""
+
+    output: Path
+    n_points: int
+    n_batches: int
+    batch_size: int
+    computed_batches: int = 0
+    reused_batches: int = 0
+    ok: int = 0
+    infeasible: int = 0
+    failed: int = 0
+    seconds: float = 0.0
+    already_complete: bool = False
+    dims: dict[str, int] = field(default_factory=dict)
+
+    def summary(self) -> str:
+        if self.already_complete:
+            return f"{self.output}: already complete ({self.n_points} points); nothing to do"
+        return (
+            f"wrote {self.output}: {self.n_points} points: {self.ok} ok, {self.infeasible} "
+            f"infeasible, {self.failed} failed; computed {self.computed_batches} batches "
+            f"({self.reused_batches} reused) in {self.seconds:.1f} s"
+        )
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A checked sweep, ready to run: everything is validated, nothing computed."""
+
+    raw: dict[str, Any]
+    source: str
+    sweep: Sweep
+    evaluator: Evaluator
+    layout: Layout
+    sha256: str
+    max_layers: int
+    profiles: bool
+
+
+def plan_sweep(
+    raw: dict[str, Any], source: str = "<config>", evaluator: Evaluator | None = None
+) -> Plan:
+    """Parse the [sweep] table, validate every point and resolve the evaluator.
+
+    Raises
+    ------
+    ConfigError
+        Anything wrong with the config or any of its points.
+    """
+    sweep = parse_sweep(raw, source)
+    summary = validate_points(sweep, source)
+    if evaluator is None:
+        evaluator = get_evaluator(summary.fidelity)
+    layout = make_layout(evaluator.result_type, summary.profiles, summary.max_layers)
+    return Plan(
+        raw=raw,
+        source=source,
+        sweep=sweep,
+        evaluator=evaluator,
+        layout=layout,
+        sha256=config_sha256(raw),
+        max_layers=summary.max_layers,
+        profiles=summary.profiles,
+    )
+
+
+def run_sweep(
+    plan: Plan,
+    output: Path,
+    *,
+    workers: int = 2,
+    scheduler: str | None = None,
+    resume: bool = False,
+    overwrite: bool = False,
+    batch_size: int = 0,
+    client: Any = None,
+    title: str | None = None,
+    progress: bool | None = None,
+) -> SweepReport:
+    """Run a planned sweep and write its dataset to ``output``.
+
+    Parameters
+    ----------
+    plan
+        From :func:`plan_sweep`.
+    output
+        The netCDF file to write; its folder must exist.
+    workers
+        Local worker processes [-] (ignored with ``scheduler`` or ``client``).
+    scheduler
+        Address of a running Dask scheduler, or None for a local cluster.
+    resume, overwrite
+        Finish an interrupted sweep / replace an existing output.
+    batch_size
+        Points per batch [-]; 0 chooses (:func:`auto_batch_size`). A resume keeps the batch size
+        of the interrupted run.
+    client
+        An open ``dask.distributed.Client`` to use instead of opening one.
+    title
+        The dataset's ``title`` attribute.
+    progress
+        Show a progress bar (None: only when stderr is a terminal).
+    """
+    from sweeps.cluster import open_client
+
+    output = Path(output)
+    check_output(output, resume, overwrite)
+    sweep = plan.sweep
+    n = sweep.n_points
+    parts = parts_dir_of(output)
+    t0 = time.perf_counter()
+
+    if resume and output.exists() and not parts.exists():
+        _check_final(output, plan.sha256)
+        report = SweepReport(output, n, 0, 0, already_complete=True)
+        return report
+
+    if overwrite and parts.exists():
+        shutil.rmtree(parts)
+    if resume and parts.exists():
+        manifest = _read_manifest(parts)
+        if manifest.get("config_sha256") != plan.sha256:
+            raise ConfigError(
+                f"--resume {output}: the config differs from the interrupted sweep's "
+                f"(config_sha256 {str(manifest.get('config_sha256'))[:12]}... vs "
+                f"{plan.sha256[:12]}...); rerun with --overwrite to start again"
+            )
+        if manifest.get("n_points") != n:
+            raise ConfigError(f"--resume {output}: the interrupted sweep had another grid")
+        size = int(manifest["batch_size"])
+    else:
+        size = batch_size or auto_batch_size(n, workers, plan.evaluator.name)
+        parts.mkdir()
+        _write_json(
+            parts / MANIFEST,
+            {
+                "config_sha256": plan.sha256,
+                "n_points": n,
+                "batch_size": size,
+                "n_batches": math.ceil(n / size),
+                "fidelity": plan.evaluator.name,
+            },
+        )
+    n_batches = math.ceil(n / size)
+    done = {b for b in done_batches(parts) if b < n_batches}
+    todo = [b for b in range(n_batches) if b not in done]
+    report = SweepReport(output, n, n_batches, size, reused_batches=len(done))
+    report.dims = dict(zip(sweep.dims, sweep.shape, strict=True))
+    if done:
+        print(
+            f"resume: {len(done)} of {n_batches} batches done, computing {len(todo)}",
+            file=sys.stderr,
+        )
+
+    if todo:
+        if client is not None:
+            _compute(plan, client, todo, size, parts, progress, n - _points_in(todo, size, n))
+        else:
+            with open_client(scheduler, workers) as own:
+                _compute(plan, own, todo, size, parts, progress, n - _points_in(todo, size, n))
+    report.computed_batches = len(todo)
+
+    attrs = global_attributes(plan.raw, title or "groovewear sweep")
+    tmp = output.with_name(f".{output.name}.{os.getpid()}.tmp")
+    try:
+        status = assemble(parts, tmp, sweep, plan.layout, n_batches, size, attrs)
+        os.replace(tmp, output)
+    finally:
+        tmp.unlink(missing_ok=True)
+    shutil.rmtree(parts)
+    report.ok = int(np.sum(status == STATUS_OK))
+    report.infeasible = int(np.sum(status == STATUS_INFEASIBLE))
+    report.failed = int(np.sum(status == STATUS_ERROR))
+    report.seconds = time.perf_counter() - t0
+    return report
+
+
+def _points_in(batches: Sequence[int], size: int, n: int) -> int:
+    return sum(min(size, n - b * size) for b in batches)
+
+
+def _check_final(output: Path, sha256: str) -> None:
+    import netCDF4
+
+    try:
+        with netCDF4.Dataset(output) as nc:
+            theirs = nc.getncattr("config_sha256")
+    except (OSError, AttributeError) as exc:
+        raise ConfigError(
+            f"--resume {output}: not a groovewear dataset ({_one_line(exc)})"
+        ) from None
+    if theirs != sha256:
+        raise ConfigError(
+            f"--resume {output}: the file was written from another config "
+            f"(config_sha256 {theirs[:12]}... vs {sha256[:12]}...); pass --overwrite to replace it"
+        )
+
+
+def _compute(
+    plan: Plan,
+    client: Any,
+    todo: list[int],
+    size: int,
+    parts: Path,
+    progress: bool | None,
+    initial: int,
+) -> None:
+    """Submit the batches with a bounded window and write each finished one to its part."""
+    from dask.distributed import as_completed
+    from tqdm import tqdm
+
+    sweep = plan.sweep
+    n = sweep.n_points
+    n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+    window = max(2, 2 * n_workers)
+    evaluate = plan.evaluator.evaluate_batch
+    layout = plan.layout
+
+    def submit(batch: int) -> Any:
+        lo, hi = batch * size, min(n, (batch + 1) * size)
+        points = [to_params(_design(sweep, i)) for i in range(lo, hi)]
+        future = client.submit(
+            run_batch,
+            evaluate,
+            points,
+            layout,
+            retries=RETRIES,
+            pure=False,
+            key=f"groovewear-batch-{batch}-{os.getpid()}-{time.monotonic_ns()}",
+        )
+        starts[future.key] = (batch, lo, hi)
+        return future
+
+    starts: dict[str, tuple[int, int, int]] = {}
+    pending = iter(todo)
+    bar = tqdm(
+        total=n,
+        initial=initial,
+        unit="pt",
+        file=sys.stderr,
+        disable=(not sys.stderr.isatty()) if progress is None else not progress,
+        dynamic_ncols=True,
+    )
+    try:
+        first = [submit(b) for _, b in zip(range(window), pending, strict=False)]
+        queue = as_completed(first)
+        for future in queue:
+            batch, lo, hi = starts.pop(future.key)
+            try:
+                arrays = future.result()
+            except Exception as exc:  # lost more often than retries allow, or unpicklable
+                message = f"batch lost: {_one_line(exc)}"
+                arrays = pack_results([None] * (hi - lo), [message] * (hi - lo), layout)
+            write_part(parts, batch, lo, arrays, layout)
+            future.release()
+            bar.update(hi - lo)
+            nxt = next(pending, None)
+            if nxt is not None:
+                queue.add(submit(nxt))
+    finally:
+        bar.close()
+
+
+def _design(sweep: Sweep, index: int) -> Any:
+    from sweeps.config import validate_design
+
+    return validate_design(sweep.point_raw(index))

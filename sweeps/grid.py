@@ -1,0 +1,520 @@
+"""The [sweep] table: axes, sampling modes and the expansion of a config into points.
+
+A sweep is a base config (the design tables) plus a [sweep] table whose values become axes::
+
+    [sweep]
+    mode = "grid"                      # or "sobol", "lhs" (with samples, seed), or "points"
+    [sweep.operating]
+    speed_rpm = [3000, 4000, 5000]     # a list axis
+    radial_load_N = {start = 1000, stop = 3000, num = 3}   # numpy.linspace
+    [sweep.groove]
+    span_deg = {start = 12, stop = 36, step = 4}           # stop included when it lands on it
+
+Each axis is a dimension named by its key (``speed_rpm``); the grid is the outer product of the
+axes in the order the config gives them (C order: the last axis varies fastest). ``sobol`` and
+``lhs`` draw ``samples`` points over the ranges' ``[start, stop]`` (scipy.stats.qmc) along one
+dimension ``sample``; ``points`` lists the points themselves::
+
+    [sweep]
+    mode = "points"
+    [[sweep.points]]
+    operating.speed_rpm = 3000
+    operating.radial_load_N = 2000
+
+along a dimension ``point``. Every point is validated (sweeps.config.validate_design) before any
+computation.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from sweeps.config import (
+    DESIGN_TABLES,
+    ConfigError,
+    get_path,
+    resolved_config,
+    validate_design,
+)
+
+MODES = ("grid", "sobol", "lhs", "points")
+SWEEP_KEYS = ("mode", "samples", "seed", "points")
+RANGE_NUM = frozenset({"start", "stop", "num"})
+RANGE_STEP = frozenset({"start", "stop", "step"})
+RANGE_KEYS = frozenset({"start", "stop", "num", "step"})
+#: relative tolerance for a stepped range's last value to count as landing on ``stop``
+STOP_RTOL = 1e-9
+#: config paths that cannot be swept
+FIXED_PATHS = ("model.fidelity",)
+#: dimension names the dataset uses for its own purposes
+RESERVED_DIMS = ("sample", "point", "layer", "side", "psi_deg", "region")
+
+_UNITS = {
+    "_mm": "mm",
+    "_um": "um",
+    "_deg": "degree",
+    "_rpm": "rpm",
+    "_N": "N",
+    "_h": "h",
+    "_g": "g",
+}
+_LONG_NAMES = {
+    "bearing.pitch_diameter_mm": "pitch diameter",
+    "bearing.ball_diameter_mm": "ball diameter",
+    "bearing.balls": "number of balls",
+    "bearing.outer_curvature_mm": "outer raceway curvature radius",
+    "bearing.inner_curvature_mm": "inner raceway curvature radius",
+    "bearing.contact_angle_deg": "contact angle",
+    "bearing.clearance_um": "radial clearance",
+    "bearing.outer_ring_mass_g": "outer ring mass",
+    "materials.ring": "ring material",
+    "materials.ball": "ball material",
+    "groove.span_deg": "groove span angle",
+    "groove.center_deg": "groove centre azimuth",
+    "groove.width_mm": "groove width",
+    "groove.edge_radius_mm": "groove edge radius",
+    "groove.depth_mm": "groove depth",
+    "groove.slip": "slip in the groove",
+    "operating.speed_rpm": "inner ring speed, revolutions per minute",
+    "operating.radial_load_N": "radial load",
+    "operating.duration_h": "test duration",
+    "model.particle_diameter_mm": "lattice particle diameter",
+    "model.layers": "number of lattice layers",
+    "model.cage_steps": "cage positions per revolution",
+    "model.bond_strength_N": "bond strength parameter",
+    "model.fatigue_n0": "fatigue reference cycles",
+    "model.fatigue_exponent": "fatigue exponent",
+    "model.fluctuation_sigma": "relative load fluctuation",
+    "model.seed": "random seed",
+}
+
+
+def units_of(key: str) -> str:
+    """CF ``units`` of a config key from its suffix (``span_deg`` -> ``"degree"``), else "1"."""
+    for suffix, units in _UNITS.items():
+        if key.endswith(suffix):
+            return units
+    return "1"
+
+
+def long_name_of(path: str) -> str:
+    """A readable name of a config path (``"groove.span_deg"`` -> ``"groove span angle"``)."""
+    if path in _LONG_NAMES:
+        return _LONG_NAMES[path]
+    key = path.rsplit(".", 1)[-1]
+    for suffix in _UNITS:
+        key = key.removesuffix(suffix)
+    return f"{path.split('.')[0]} {key.replace('_', ' ')}"
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One swept parameter: its config path, dimension name and values (config units)."""
+
+    path: str
+    name: str
+    values: tuple[Any, ...]
+
+    @property
+    def units(self) -> str:
+        return units_of(self.path.rsplit(".", 1)[-1])
+
+    @property
+    def long_name(self) -> str:
+        return long_name_of(self.path)
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """The points of a sweep.
+
+    ``dims`` and ``shape`` describe the dataset's sweep dimensions: one per axis for a grid, or
+    ``("sample",)`` / ``("point",)``. ``coords`` holds, per axis, the values along its dimension
+    (grid) or along the single dimension (other modes).
+    """
+
+    mode: str
+    axes: tuple[Axis, ...]
+    dims: tuple[str, ...]
+    shape: tuple[int, ...]
+    base: dict[str, Any] = field(repr=False)
+    #: for sample/point modes: per point, {path: value}
+    table: tuple[dict[str, Any], ...] = field(default=(), repr=False)
+
+    @property
+    def n_points(self) -> int:
+        return math.prod(self.shape)
+
+    def coords(self) -> dict[str, np.ndarray]:
+        """Coordinate values per axis name: along its own dimension (grid) or along the one
+        sweep dimension (sample, point)."""
+        if self.mode == "grid":
+            return {a.name: np.asarray(a.values) for a in self.axes}
+        return {a.name: np.asarray([row[a.path] for row in self.table]) for a in self.axes}
+
+    def point_values(self, index: int) -> dict[str, Any]:
+        """{path: value} of the point with flat (C order) ``index``."""
+        if self.mode == "grid":
+            where = np.unravel_index(index, self.shape) if self.shape else ()
+            return {a.path: a.values[int(i)] for a, i in zip(self.axes, where, strict=True)}
+        return dict(self.table[index])
+
+    def point_raw(self, index: int) -> dict[str, Any]:
+        """The raw config of one point: the base config with the point's values set."""
+        raw = copy.deepcopy(self.base)
+        for path, value in self.point_values(index).items():
+            node = raw
+            parts = path.split(".")
+            for part in parts[:-1]:
+                child = node.setdefault(part, {})
+                if not isinstance(child, dict):  # e.g. materials.ring = "steel-45", swept E_GPa
+                    raise ConfigError(f"sweep.{path}: '{part}' is a value, not a table")
+                node = child
+            node[parts[-1]] = copy.deepcopy(value)
+        return raw
+
+    def iter_raw(self) -> Iterator[dict[str, Any]]:
+        for i in range(self.n_points):
+            yield self.point_raw(i)
+
+
+# --------------------------------------------------------------------------------------------
+# parsing
+
+
+def parse_sweep(raw: dict[str, Any], source: str = "<config>") -> Sweep:
+    """Read the [sweep] table of a raw config (without validating the points).
+
+    Raises
+    ------
+    ConfigError
+        Unknown key, empty axis, bad range, duplicate axis name, unknown mode, ...
+    """
+    table = raw.get("sweep", {})
+    if not isinstance(table, dict):
+        raise ConfigError(f"{source}: 'sweep' must be a table ([sweep]), got {table!r}")
+    base = {k: v for k, v in raw.items() if k != "sweep"}
+    allowed = (*SWEEP_KEYS, *DESIGN_TABLES)
+    for key in table:
+        if key not in allowed:
+            raise ConfigError(f"{source}: sweep.{key}: unknown key; allowed: {', '.join(allowed)}")
+    mode = table.get("mode", "grid")
+    if mode not in MODES:
+        allowed_modes = ", ".join(f'"{m}"' for m in MODES)
+        raise ConfigError(f"{source}: sweep.mode: expected one of {allowed_modes}, got {mode!r}")
+    if mode in ("grid", "points"):
+        for key in ("samples", "seed"):
+            if key in table:
+                raise ConfigError(
+                    f'{source}: sweep.{key}: only used with mode = "sobol" or "lhs" '
+                    f"(mode is {mode!r})"
+                )
+    if mode != "points" and "points" in table:
+        raise ConfigError(f'{source}: sweep.points: only used with mode = "points"')
+
+    specs = []  # (path, spec) in config order
+    for key, value in table.items():
+        if key in DESIGN_TABLES:
+            if not isinstance(value, dict):
+                raise ConfigError(
+                    f"{source}: sweep.{key}: must be a table ([sweep.{key}]), got {value!r}"
+                )
+            specs.extend(_collect(value, key, source))
+
+    if mode == "points":
+        if specs:
+            raise ConfigError(
+                f'{source}: sweep.{specs[0][0]}: axes are not used with mode = "points"; '
+                "give the values in [[sweep.points]]"
+            )
+        return _points_sweep(table.get("points"), base, source)
+
+    names: dict[str, str] = {}
+    for path, _ in specs:
+        _check_path(path, source)
+        name = path.rsplit(".", 1)[-1]
+        if name in names:
+            raise ConfigError(
+                f"{source}: sweep.{path}: duplicate axis name '{name}' (also sweep.{names[name]})"
+            )
+        if name in RESERVED_DIMS:
+            raise ConfigError(f"{source}: sweep.{path}: '{name}' is a reserved dimension name")
+        names[name] = path
+
+    if mode == "grid":
+        axes = tuple(
+            Axis(path, path.rsplit(".", 1)[-1], _grid_values(spec, path, source))
+            for path, spec in specs
+        )
+        return Sweep(
+            mode="grid",
+            axes=axes,
+            dims=tuple(a.name for a in axes),
+            shape=tuple(len(a.values) for a in axes),
+            base=base,
+        )
+    return _sampled_sweep(mode, table, specs, base, source)
+
+
+def _collect(node: dict[str, Any], prefix: str, source: str) -> list[tuple[str, Any]]:
+    """(path, spec) of every axis under a [sweep.<table>] (sub-tables give longer paths)."""
+    out: list[tuple[str, Any]] = []
+    for key, value in node.items():
+        path = f"{prefix}.{key}"
+        if isinstance(value, dict) and not (set(value) & RANGE_KEYS):
+            if not value:
+                raise ConfigError(f"{source}: sweep.{path}: empty axis")
+            out.extend(_collect(value, path, source))
+        else:
+            out.append((path, value))
+    return out
+
+
+def _check_path(path: str, source: str) -> None:
+    if path in FIXED_PATHS:
+        raise ConfigError(
+            f"{source}: sweep.{path}: cannot be swept (one evaluator per sweep); "
+            f"set [{path.split('.')[0]}] {path.split('.')[-1]} instead"
+        )
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _grid_values(spec: Any, path: str, source: str) -> tuple[Any, ...]:
+    where = f"{source}: sweep.{path}"
+    if isinstance(spec, list):
+        if not spec:
+            raise ConfigError(f"{where}: empty axis")
+        if all(_number(v) for v in spec):
+            values = tuple(spec)
+        elif all(isinstance(v, str) for v in spec):
+            values = tuple(spec)
+        elif all(isinstance(v, bool) for v in spec):
+            values = tuple(spec)
+        else:
+            raise ConfigError(
+                f"{where}: axis values must be all numbers, all strings or all booleans, "
+                f"got {spec!r}"
+            )
+        if len(set(values)) != len(values):
+            raise ConfigError(f"{where}: duplicate values in axis {spec!r}")
+        return values
+    if isinstance(spec, dict):
+        return _range_values(spec, where)
+    raise ConfigError(
+        f"{where}: expected a list of values or a range {{start, stop, num}} or "
+        f"{{start, stop, step}}, got {spec!r}"
+    )
+
+
+def _range_values(spec: dict[str, Any], where: str) -> tuple[Any, ...]:
+    keys = set(spec)
+    if keys not in (RANGE_NUM, RANGE_STEP):
+        raise ConfigError(
+            f"{where}: a range needs exactly {{start, stop, num}} or {{start, stop, step}}, "
+            f"got keys {sorted(keys)}"
+        )
+    for key, value in spec.items():
+        if not _number(value) or not math.isfinite(value):
+            raise ConfigError(f"{where}.{key}: expected a finite number, got {value!r}")
+    start, stop = spec["start"], spec["stop"]
+    integral = isinstance(start, int) and isinstance(stop, int)
+    if "num" in spec:
+        num = spec["num"]
+        if not isinstance(num, int) or num < 1:
+            raise ConfigError(f"{where}.num: expected an integer >= 1, got {num!r}")
+        if num > 1 and start == stop:
+            raise ConfigError(f"{where}: start equals stop ({start!r}) with num = {num}")
+        values = np.linspace(start, stop, num)
+    else:
+        step = spec["step"]
+        if step == 0:
+            raise ConfigError(f"{where}.step: must not be 0")
+        q = (stop - start) / step
+        if q < -STOP_RTOL:
+            raise ConfigError(
+                f"{where}.step: {step!r} goes away from stop ({start!r} -> {stop!r}); "
+                "the range would be empty"
+            )
+        k = math.floor(q + STOP_RTOL * max(1.0, abs(q)))
+        values = start + step * np.arange(k + 1, dtype=float)
+        if abs(values[-1] - stop) <= STOP_RTOL * max(abs(stop), abs(step)):
+            values[-1] = stop
+        integral = integral and isinstance(step, int)
+    if integral and np.all(values == np.round(values)):
+        return tuple(int(round(v)) for v in values)
+    return tuple(float(f"{v:.12g}") for v in values)
+
+
+def _sampled_sweep(
+    mode: str, table: dict[str, Any], specs: list[tuple[str, Any]], base: dict, source: str
+) -> Sweep:
+    from scipy.stats import qmc
+
+    samples = table.get("samples")
+    if not isinstance(samples, int) or isinstance(samples, bool) or samples < 1:
+        raise ConfigError(
+            f'{source}: sweep.samples: mode = "{mode}" needs samples = N (an integer >= 1), '
+            f"got {samples!r}"
+        )
+    seed = table.get("seed", 0)
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise ConfigError(f"{source}: sweep.seed: expected an integer >= 0, got {seed!r}")
+    if not specs:
+        raise ConfigError(f'{source}: sweep: mode = "{mode}" needs at least one range axis')
+    bounds = []
+    for path, spec in specs:
+        where = f"{source}: sweep.{path}"
+        if not isinstance(spec, dict) or set(spec) != {"start", "stop"}:
+            raise ConfigError(
+                f'{where}: mode = "{mode}" samples ranges {{start, stop}}; got {spec!r}'
+            )
+        for key in ("start", "stop"):
+            if not _number(spec[key]) or not math.isfinite(spec[key]):
+                raise ConfigError(f"{where}.{key}: expected a finite number, got {spec[key]!r}")
+        if spec["start"] >= spec["stop"]:
+            raise ConfigError(
+                f"{where}: start must be less than stop, got {spec['start']!r} >= {spec['stop']!r}"
+            )
+        bounds.append((spec["start"], spec["stop"]))
+    d = len(specs)
+    if mode == "sobol":
+        sampler = qmc.Sobol(d, scramble=True, rng=np.random.default_rng(seed))
+        import warnings
+
+        with warnings.catch_warnings():  # non-powers of two are fine for a sweep
+            warnings.simplefilter("ignore", UserWarning)
+            unit = sampler.random(samples)
+    else:
+        unit = qmc.LatinHypercube(d, rng=np.random.default_rng(seed)).random(samples)
+    lo = np.array([b[0] for b in bounds], dtype=float)
+    hi = np.array([b[1] for b in bounds], dtype=float)
+    scaled = qmc.scale(unit, lo, hi)
+    rows = []
+    for sample in scaled:
+        row = {}
+        for (path, _), (start, stop), v in zip(specs, bounds, sample, strict=True):
+            integral = isinstance(start, int) and isinstance(stop, int)
+            row[path] = int(round(v)) if integral else float(v)
+        rows.append(row)
+    axes = tuple(
+        Axis(path, path.rsplit(".", 1)[-1], tuple(r[path] for r in rows)) for path, _ in specs
+    )
+    return Sweep(
+        mode=mode, axes=axes, dims=("sample",), shape=(samples,), base=base, table=tuple(rows)
+    )
+
+
+def _flatten(point: dict[str, Any]) -> dict[str, Any]:
+    """``{operating = {speed_rpm = 3000}}`` or ``{"operating.speed_rpm" = 3000}`` ->
+    ``{"operating.speed_rpm": 3000}``; a value under ``table.key`` stays whole (a material table)."""
+    out: dict[str, Any] = {}
+    for key, value in point.items():
+        if "." in key or not isinstance(value, dict):
+            out[key] = value
+            continue
+        for sub, inner in value.items():
+            out[f"{key}.{sub}"] = inner
+    return out
+
+
+def _points_sweep(points: Any, base: dict[str, Any], source: str) -> Sweep:
+    where = f"{source}: sweep.points"
+    if not isinstance(points, list) or not points:
+        raise ConfigError(f'{where}: mode = "points" needs one or more [[sweep.points]] tables')
+    rows: list[dict[str, Any]] = []
+    for i, point in enumerate(points):
+        if not isinstance(point, dict) or not point:
+            raise ConfigError(f"{where}[{i}]: expected a table of path = value, got {point!r}")
+        row = _flatten(point)
+        for path in row:
+            if path.split(".")[0] not in DESIGN_TABLES:
+                raise ConfigError(
+                    f"{where}[{i}].{path}: not a design key; paths start with one of "
+                    f"{', '.join(DESIGN_TABLES)}"
+                )
+            _check_path(path, source)
+        rows.append(row)
+    paths: list[str] = []
+    for row in rows:
+        paths.extend(p for p in row if p not in paths)
+    names: dict[str, str] = {}
+    for path in paths:
+        name = path.rsplit(".", 1)[-1]
+        if name in names:
+            raise ConfigError(f"{where}: duplicate axis name '{name}' ({names[name]} and {path})")
+        if name in RESERVED_DIMS:
+            raise ConfigError(f"{where}: {path}: '{name}' is a reserved dimension name")
+        names[name] = path
+    # a point that leaves a path out takes the base config's value there
+    resolved = resolved_config(base)
+    full_rows = []
+    for row in rows:
+        full = {}
+        for path in paths:
+            full[path] = row[path] if path in row else get_path(resolved, path)
+        full_rows.append(full)
+    for path in paths:
+        kinds = {type(r[path]) if not _number(r[path]) else float for r in full_rows}
+        if len(kinds) > 1:
+            raise ConfigError(f"{where}: {path}: values must all be numbers or all strings")
+    axes = tuple(
+        Axis(path, path.rsplit(".", 1)[-1], tuple(r[path] for r in full_rows)) for path in paths
+    )
+    return Sweep(
+        mode="points",
+        axes=axes,
+        dims=("point",),
+        shape=(len(full_rows),),
+        base=base,
+        table=tuple(full_rows),
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# validation of every point
+
+
+@dataclass(frozen=True)
+class PointsSummary:
+    """What the engine needs to know about all points: the largest layer count, whether any
+    point asks for profiles, and the (common) fidelity."""
+
+    n_points: int
+    max_layers: int
+    profiles: bool
+    fidelity: str
+
+
+def validate_points(sweep: Sweep, source: str = "<config>") -> PointsSummary:
+    """Validate every point of a sweep (sweeps.config.validate_design), before any computation;
+    the first bad point is reported with its key and its axis values.
+
+    Raises
+    ------
+    ConfigError
+        The first invalid point.
+    """
+    max_layers, profiles, fidelity = 0, False, None
+    for i in range(sweep.n_points):
+        try:
+            design = validate_design(sweep.point_raw(i), source)
+        except ConfigError as exc:
+            values = ", ".join(
+                f"{p.rsplit('.', 1)[-1]}={v!r}" for p, v in sweep.point_values(i).items()
+            )
+            raise ConfigError(f"{exc} (sweep point {i}: {values})") from None
+        max_layers = max(max_layers, design.model.layers)
+        profiles = profiles or design.model.profiles
+        fidelity = design.model.fidelity
+    if fidelity is None:
+        fidelity = validate_design(sweep.base, source).model.fidelity
+    return PointsSummary(sweep.n_points, max_layers, profiles, fidelity)

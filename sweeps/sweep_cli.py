@@ -1,0 +1,106 @@
+"""``groovewear sweep CONFIG``: run the config's [sweep] and write one netCDF dataset.
+
+Precedence: ``--output`` > ``[output] path`` > ``results/<config stem>.nc``; ``--workers`` >
+``[execution] workers`` > 2; ``--scheduler`` > ``[execution] scheduler`` > a local cluster;
+``--batch-size`` > ``[execution] batch_size`` > chosen by the engine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from sweeps.config import ConfigError, get_path, load_config
+
+DEFAULT_WORKERS = 2
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Register the ``sweep`` subcommand."""
+    p = subparsers.add_parser(
+        "sweep",
+        help="run a config's [sweep] grid and write one netCDF file",
+        description="Run the grid (or samples, or points) of CONFIG's [sweep] table on Dask and "
+        "write the results to one CF netCDF file.",
+    )
+    p.add_argument("config", help="TOML config with a [sweep] table")
+    p.add_argument(
+        "--output",
+        "-o",
+        help="netCDF file to write (default: [output] path, else results/<config stem>.nc)",
+    )
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786)")
+    p.add_argument("--workers", type=int, help="local worker processes (default 2)")
+    p.add_argument("--batch-size", type=int, help="points per batch (default: chosen)")
+    group = p.add_mutually_exclusive_group()
+    group.add_argument(
+        "--resume",
+        action="store_true",
+        help="finish an interrupted sweep, computing only missing batches",
+    )
+    group.add_argument("--overwrite", action="store_true", help="replace an existing output")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="override one config value, e.g. groove.span_deg=30",
+    )
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+    return p
+
+
+def resolve_output(args: argparse.Namespace, raw: dict) -> Path:
+    """--output > [output] path > results/<config stem>.nc."""
+    if args.output:
+        return Path(args.output)
+    configured = get_path(raw, "output.path")
+    if configured:
+        return Path(configured)
+    return Path("results") / f"{Path(args.config).stem}.nc"
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``groovewear sweep``; returns the exit status (0 when the file was written)."""
+    from sweeps.engine import plan_sweep, run_sweep
+
+    raw = load_config(args.config, args.overrides)
+    source = str(args.config)
+    workers = (
+        args.workers
+        if args.workers is not None
+        else get_path(raw, "execution.workers", DEFAULT_WORKERS)
+    )
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers {args.workers}: must be >= 1")
+    scheduler = args.scheduler or get_path(raw, "execution.scheduler")
+    batch_size = (
+        args.batch_size if args.batch_size is not None else get_path(raw, "execution.batch_size", 0)
+    )
+    if batch_size < 0:
+        raise ConfigError(f"--batch-size {batch_size}: must be >= 0 (0: chosen)")
+    output = resolve_output(args, raw)
+
+    plan = plan_sweep(raw, source)
+    report = run_sweep(
+        plan,
+        output,
+        workers=workers,
+        scheduler=scheduler,
+        resume=args.resume,
+        overwrite=args.overwrite,
+        batch_size=batch_size,
+        title=f"groovewear sweep of {Path(args.config).name}",
+        progress=False if args.quiet else None,
+    )
+    print(report.summary())
+    if report.failed:
+        print(
+            f"groovewear sweep: {report.failed} of {report.n_points} points failed "
+            "(status error; see the message variable)",
+            file=sys.stderr,
+        )
+    return 0
