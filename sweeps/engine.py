@@ -25,6 +25,7 @@ import math
 import os
 import shutil
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -202,8 +203,14 @@ def check_output(output: Path, resume: bool, overwrite: bool) -> None:
     folder = output.parent
     if not folder.is_dir():
         raise ConfigError(f"--output {output}: folder {folder} does not exist")
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise ConfigError(f"--output {output}: folder {folder} is not writable")
+    try:  # try it: os.access says yes to root everywhere, even on read-only file systems
+        fd, probe = tempfile.mkstemp(prefix=".groovewear-probe-", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ConfigError(
+            f"--output {output}: folder {folder} is not writable ({exc.strerror})"
+        ) from None
     if output.is_dir():
         raise ConfigError(f"--output {output}: is a folder, expected a file name")
     if output.exists() and not (resume or overwrite):

@@ -351,6 +351,9 @@ def _range_values(spec: dict[str, Any], where: str) -> tuple[Any, ...]:
         integral = integral and isinstance(step, int)
     if integral and np.all(values == np.round(values)):
         return tuple(int(round(v)) for v in values)
+    if "num" in spec:
+        return tuple(float(v) for v in values)  # exactly numpy.linspace
+    # start + k step: drop the float noise of the products (0.1 + 2 * 0.2 -> 0.5)
     return tuple(float(f"{v:.12g}") for v in values)
 
 

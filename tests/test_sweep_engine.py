@@ -1,0 +1,272 @@
+"""The sweep engine end to end on the stand-in (exact values) and on a small real grid."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+
+import netCDF4
+import numpy as np
+import pytest
+import xarray as xr
+
+from model.outputs import PSI_DEG, WearResult, output_specs
+from model.standin import evaluate_standin
+from sweeps.config import config_sha256, load_config, params_from_raw, resolved_config, to_toml
+from sweeps.dataset import assert_datasets_equal
+from sweeps.engine import Evaluator, _batch_standin, plan_sweep, run_batch, run_sweep
+
+STANDIN_GRID = """
+[model]
+fidelity = "standin"
+[groove]
+depth_mm = 0.05
+[sweep.operating]
+speed_rpm = [3000, 6000]
+radial_load_N = {start = 1500, stop = 2500, num = 3}
+[sweep.groove]
+span_deg = {start = 20, stop = 30, step = 10}
+width_mm = [1.0, 3.0, 5.0]
+"""
+
+
+def failing_batch(points):
+    """The stand-in, except that a 30 degree span raises (a point whose evaluation fails)."""
+    for p in points:
+        if math.isclose(math.degrees(p.groove.span), 30.0):
+            raise ValueError("span 30 is cursed\nsecond line")
+    return _batch_standin(points)
+
+
+CONFIGS = Path(__file__).resolve().parent.parent / "configs"
+FAILING = Evaluator("failing", failing_batch, WearResult)
+
+
+def _sweep(tmp_path, text, dask_client, name="out.nc", evaluator=None, **kw):
+    cfg = tmp_path / "cfg.toml"
+    cfg.write_text(text)
+    raw = load_config(cfg)
+    plan = plan_sweep(raw, str(cfg), evaluator=evaluator)
+    out = tmp_path / name
+    report = run_sweep(plan, out, client=dask_client, progress=False, **kw)
+    return raw, plan, out, report
+
+
+def test_every_value_equals_the_standin_at_that_point(tmp_path, dask_client):
+    raw, plan, out, report = _sweep(tmp_path, STANDIN_GRID, dask_client, batch_size=5)
+    assert (report.n_points, report.n_batches) == (36, 8)
+    # width 5 mm: the ball reaches the recess floor (infeasible) at every speed, load, span
+    assert (report.ok, report.infeasible, report.failed) == (24, 12, 0)
+    assert not (tmp_path / "out.nc.parts").exists()
+    ds = xr.open_dataset(out)
+    assert ds["wear_mass_mg"].dims == ("speed_rpm", "radial_load_N", "span_deg", "width_mm")
+    assert ds["shed_per_layer"].dims[-1] == "layer" and ds["edge_force_N"].dims[-1] == "side"
+    assert ds["radial_load_N"].values.tolist() == [1500, 2000, 2500]
+    specs = output_specs(profiles=False)
+    for n in (3000, 6000):
+        for fr in (1500, 2000, 2500):
+            for span in (20, 30):
+                for w in (1.0, 3.0, 5.0):
+                    point = dict(speed_rpm=n, radial_load_N=fr, span_deg=span, width_mm=w)
+                    sel = ds.sel(point)
+                    p = params_from_raw(
+                        {
+                            "model": {"fidelity": "standin"},
+                            "groove": {"depth_mm": 0.05, "span_deg": span, "width_mm": w},
+                            "operating": {"speed_rpm": n, "radial_load_N": fr},
+                        }
+                    )
+                    expected = evaluate_standin(p)
+                    assert int(sel["status"]) == (0 if expected.status == "ok" else 1)
+                    assert str(sel["message"].values) == expected.message
+                    for spec in specs:
+                        got = sel[spec.name].values
+                        want = np.asarray(getattr(expected, spec.name), dtype=float)
+                        np.testing.assert_array_equal(got, want, err_msg=f"{spec.name} {point}")
+    assert int(ds["status"].sel(width_mm=5.0).min()) == 1
+    assert "recess floor" in str(ds["message"].sel(width_mm=5.0).values.flat[0])
+
+
+def test_file_layout_read_with_the_netcdf4_library(tmp_path, dask_client):
+    raw, plan, out, report = _sweep(tmp_path, STANDIN_GRID, dask_client)
+    with netCDF4.Dataset(out) as nc:
+        assert nc.data_model == "NETCDF4"
+        attrs = {k: nc.getncattr(k) for k in nc.ncattrs()}
+        assert attrs["Conventions"] == "CF-1.10"
+        assert attrs["source"] == "groovewear"
+        assert attrs["config_sha256"] == config_sha256(raw)
+        assert tomllib.loads(attrs["config"]) == tomllib.loads(to_toml(resolved_config(raw)))
+        assert attrs["created"].endswith("Z") and attrs["title"]
+        assert attrs["groovewear_version"]
+        dims = {k: len(v) for k, v in nc.dimensions.items()}
+        assert dims == {
+            "speed_rpm": 2,
+            "radial_load_N": 3,
+            "span_deg": 2,
+            "width_mm": 3,
+            "layer": 12,
+            "side": 2,
+        }
+        speed = nc["speed_rpm"]
+        assert speed.units == "rpm"
+        assert speed.long_name == "inner ring speed, revolutions per minute"
+        assert speed.config_path == "operating.speed_rpm"
+        assert nc["span_deg"].units == "degree" and nc["width_mm"].units == "mm"
+        assert nc["radial_load_N"].units == "N"
+        status = nc["status"]
+        assert status.dtype == np.int8
+        assert status.flag_values.tolist() == [0, 1, 2]
+        assert status.flag_meanings == "ok infeasible error"
+        flag = nc["ball_unloaded_in_groove"]
+        assert flag.dtype == np.int8 and flag.flag_meanings == "false true"
+        assert flag.flag_values.tolist() == [0, 1]
+        assert nc["message"].dtype is str
+        for spec in output_specs(profiles=False):
+            var = nc[spec.name]
+            assert var.units == spec.units and var.long_name == spec.long_name
+            assert var.filters()["zlib"] is True
+        assert nc["layer"][:].tolist() == list(range(1, 13))
+        assert nc["side"][:].tolist() == ["loaded", "other"]
+
+
+def test_a_point_that_raises_is_an_error_and_the_sweep_goes_on(tmp_path, dask_client):
+    raw, plan, out, report = _sweep(
+        tmp_path, STANDIN_GRID, dask_client, evaluator=FAILING, batch_size=4
+    )
+    # span 30: 18 points raise; of the others the 6 with width 5 mm are infeasible
+    assert (report.ok, report.infeasible, report.failed) == (12, 6, 18)
+    ds = xr.open_dataset(out)
+    bad = ds.sel(span_deg=30)
+    assert (bad["status"] == 2).all()
+    assert set(np.unique(bad["message"].values)) == {"ValueError: span 30 is cursed"}
+    assert np.isnan(bad["wear_mass_mg"]).all() and np.isnan(bad["shed_per_layer"]).all()
+    good = ds.sel(span_deg=20, width_mm=1.0)
+    assert (good["status"] == 0).all() and np.isfinite(good["wear_mass_mg"]).all()
+
+
+def test_layers_axis_pads_per_layer_outputs_with_nan(tmp_path, dask_client):
+    text = """
+[model]
+fidelity = "standin"
+[sweep.model]
+layers = [4, 8]
+"""
+    raw, plan, out, report = _sweep(tmp_path, text, dask_client)
+    ds = xr.open_dataset(out)
+    assert ds.sizes["layer"] == 8
+    four = ds["shed_per_layer"].sel(layers=4).values
+    assert np.isfinite(four[:4]).all() and np.isnan(four[4:]).all()
+    expected = evaluate_standin(params_from_raw({"model": {"layers": 4}})).shed_per_layer
+    np.testing.assert_array_equal(four[:4], expected)
+
+
+def test_sobol_samples_and_profiles_are_stored_along_sample(tmp_path, dask_client):
+    text = """
+[model]
+fidelity = "standin"
+profiles = true
+[sweep]
+mode = "sobol"
+samples = 6
+seed = 7
+[sweep.groove]
+span_deg = {start = 12, stop = 36}
+width_mm = {start = 1.0, stop = 3.0}
+"""
+    raw, plan, out, report = _sweep(tmp_path, text, dask_client)
+    ds = xr.open_dataset(out)
+    assert ds["wear_mass_mg"].dims == ("sample",)
+    assert ds["contact_load_N"].dims == ("sample", "psi_deg")
+    np.testing.assert_array_equal(ds["psi_deg"].values, PSI_DEG)
+    assert set(ds.coords) >= {"sample", "span_deg", "width_mm"}
+    assert ds["span_deg"].attrs["units"] == "degree"
+    for i in range(6):
+        span, width = float(ds["span_deg"][i]), float(ds["width_mm"][i])
+        p = params_from_raw(
+            {"model": {"profiles": True}, "groove": {"span_deg": span, "width_mm": width}}
+        )
+        expected = evaluate_standin(p)
+        assert float(ds["wear_mass_mg"][i]) == expected.wear_mass_mg
+        np.testing.assert_array_equal(ds["contact_load_N"][i].values, expected.contact_load_N)
+
+
+def test_points_mode_paper_a_config_on_the_standin(tmp_path, dask_client):
+    raw = load_config(CONFIGS / "paper-a-tests.toml", ["model.fidelity=standin"])
+    plan = plan_sweep(raw, "paper-a-tests.toml")
+    out = tmp_path / "pa.nc"
+    report = run_sweep(plan, out, client=dask_client, progress=False)
+    assert report.n_points == 6 and report.ok == 6
+    ds = xr.open_dataset(out)
+    assert ds["speed_rpm"].values.tolist() == [3000, 4000, 5000, 6000, 4000, 4000]
+    assert ds["radial_load_N"].values.tolist() == [2000, 2000, 2000, 2000, 2500, 3000]
+    assert "steel-45" in ds.attrs["config"]
+    for i in range(6):
+        p = params_from_raw(
+            {
+                "materials": {"ring": "steel-45"},
+                "operating": {
+                    "speed_rpm": int(ds["speed_rpm"][i]),
+                    "radial_load_N": int(ds["radial_load_N"][i]),
+                    "duration_h": 3.0,
+                },
+            }
+        )
+        assert float(ds["wear_mass_mg"][i]) == evaluate_standin(p).wear_mass_mg
+
+
+def test_overwrite_replaces_and_resume_of_a_complete_file_does_nothing(tmp_path, dask_client):
+    raw, plan, out, report = _sweep(tmp_path, STANDIN_GRID, dask_client)
+    first = xr.open_dataset(out).load()
+    again = run_sweep(plan, out, client=dask_client, overwrite=True, progress=False)
+    assert again.computed_batches == again.n_batches
+    assert_datasets_equal(first, out)
+    done = run_sweep(plan, out, client=dask_client, resume=True, progress=False)
+    assert done.already_complete and "nothing to do" in done.summary()
+
+
+def test_datasets_equality_helper_sees_one_changed_value(tmp_path, dask_client):
+    raw, plan, out, report = _sweep(tmp_path, STANDIN_GRID, dask_client)
+    a = xr.open_dataset(out).load()
+    b = a.copy(deep=True)
+    b.attrs["created"] = "another time"
+    assert_datasets_equal(a, b)
+    b["wear_mass_mg"][0, 0, 0, 0] += 1e-12
+    with pytest.raises(AssertionError):
+        assert_datasets_equal(a, b)
+
+
+def test_run_batch_isolates_the_failing_point():
+    plan = plan_sweep(load_config(None, ["model.fidelity=standin"]))
+    ok = params_from_raw({"groove": {"span_deg": 20}})
+    bad = params_from_raw({"groove": {"span_deg": 30}})
+    arrays = run_batch(failing_batch, [ok, bad, ok], plan.layout)
+    assert arrays["status"].tolist() == [0, 2, 0]
+    assert arrays["message"] == ["", "ValueError: span 30 is cursed", ""]
+    assert arrays["wear_mass_mg"][0] == evaluate_standin(ok).wear_mass_mg
+    assert np.isnan(arrays["wear_mass_mg"][1])
+
+
+def test_small_real_grid_equals_model_evaluate(tmp_path, dask_client):
+    """The analytic model (model.evaluate_batch on the workers) against model.evaluate."""
+    from model import evaluate
+
+    text = """
+[sweep.operating]
+speed_rpm = [3000, 6000]
+[sweep.groove]
+span_deg = [16, 32]
+"""
+    raw, plan, out, report = _sweep(tmp_path, text, dask_client)
+    assert plan.evaluator.name == "analytic"
+    assert report.ok == 4
+    ds = xr.open_dataset(out)
+    for n in (3000, 6000):
+        for span in (16, 32):
+            expected = evaluate(
+                params_from_raw({"operating": {"speed_rpm": n}, "groove": {"span_deg": span}})
+            )
+            sel = ds.sel(speed_rpm=n, span_deg=span)
+            for spec in output_specs(profiles=False):
+                want = np.asarray(getattr(expected, spec.name), dtype=float)
+                np.testing.assert_array_equal(sel[spec.name].values, want, err_msg=spec.name)
