@@ -16,6 +16,8 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Literal
 
+from model.parameter_sets import PAPER_A_FATIGUE
+
 if TYPE_CHECKING:
     from model.dem.parameters import DemParams
 
@@ -169,9 +171,10 @@ class Numerics:
     bond_strength : float
         F_b at d_ref = 0.1 mm [N] (mode "strength_N").
     fatigue_n0 : float
-        N_0: passes before the bond strength starts to fall [-].
+        N_0: passes before the bond strength starts to fall [-] (default: fitted to paper A's
+        tests, :data:`model.parameter_sets.PAPER_A_FATIGUE`).
     fatigue_exponent : float
-        k_b: fatigue exponent; infinity gives paper A's static criterion [-].
+        k_b: fatigue exponent; infinity gives paper A's static criterion [-] (default: fitted).
     profiles : bool
         Return the load profile around the raceway.
     """
@@ -185,9 +188,9 @@ class Numerics:
     samples: int = 1
     seed: int = 0
     bond_strength_mode: BondStrengthMode = "strength_N"
-    bond_strength: float = 36.8858
-    fatigue_n0: float = 1.0e6
-    fatigue_exponent: float = 10.0
+    bond_strength: float = float(PAPER_A_FATIGUE["bond_strength_N"])
+    fatigue_n0: float = float(PAPER_A_FATIGUE["fatigue_n0"])
+    fatigue_exponent: float = float(PAPER_A_FATIGUE["fatigue_exponent"])
     profiles: bool = False
 
 

@@ -1,0 +1,10 @@
+"""Paper B's groove-edge DEM (MODEL.md 15): a bonded-particle simulation of one ball pass.
+
+``evaluate_dem(params) -> DemResult`` is the evaluator of ``[model] fidelity = "dem"``.
+"""
+
+from model.dem.outputs import DemResult
+from model.dem.parameters import DemParams, reduced
+from model.dem.simulate import evaluate_dem
+
+__all__ = ["DemParams", "DemResult", "evaluate_dem", "reduced"]

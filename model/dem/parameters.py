@@ -97,7 +97,7 @@ class DemParams:
     """
 
     particle_diameter: float = 0.02e-3
-    outside_length: float = 0.25e-3
+    outside_length: float = 0.55e-3
     end_length: float = 0.15e-3
     middle_length: float = 0.2e-3
     half_width: float = 1.75e-3
@@ -173,11 +173,11 @@ def reduced() -> DemParams:
     """A small region (a few hundred particles) for tests: the same physics, seconds to run."""
     return DemParams(
         particle_diameter=0.04e-3,
-        outside_length=0.12e-3,
-        end_length=0.08e-3,
-        middle_length=0.04e-3,
+        outside_length=0.55e-3,
+        end_length=0.1e-3,
+        middle_length=0.08e-3,
         half_width=1.7e-3,
-        depth=0.05e-3,
+        depth=0.1e-3,
         mass_scaling=400.0,
         ramp_time=4.0e-6,
         settle_time=2.0e-6,

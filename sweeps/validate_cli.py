@@ -1,0 +1,183 @@
+"""``groovewear validate``: the model against paper A's tests and the papers' trends (MODEL.md 13)."""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+
+import numpy as np
+
+from model import evaluate
+from model.calibration import WearTest, test_params
+from model.outputs import PSI_DEG
+from model.parameters import Params
+from sweeps.calibrate_cli import PAPER_A_DESIGN, default_data, read_tests
+from sweeps.config import load_config, params_from_raw
+
+
+@dataclass(frozen=True)
+class Trend:
+    claim: str
+    source: str
+    holds: bool
+    evidence: str
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "validate",
+        help="model vs paper A's measured wear, and the papers' trends",
+        description="Print measured vs predicted wear mass and wear rate for paper A's tests "
+        "with the error, and whether the trends the papers report hold.",
+    )
+    p.add_argument("--data", help="test CSV (default: paper A's tests)")
+    p.add_argument("--config", help="design and numerics (default: paper A's bearing, 45 steel)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    tests = read_tests(args.data or default_data())
+    raw = load_config(args.config, args.overrides)
+    if not args.config:
+        raw = {**PAPER_A_DESIGN, **raw}
+    base = params_from_raw(raw, args.config or "<paper A tests>")
+    print(test_table(base, tests))
+    print()
+    print("trends reported by the papers (MODEL.md 13):")
+    for trend in trends(base):
+        print(
+            f"  [{'holds' if trend.holds else 'FAILS'}] {trend.claim} ({trend.source}): "
+            f"{trend.evidence}"
+        )
+    return 0
+
+
+def test_table(base: Params, tests: list[WearTest]) -> str:
+    lines = [
+        f"{'test':>5} {'load_N':>7} {'speed_rpm':>9} {'meas_mg':>8} {'model_mg':>9} "
+        f"{'error':>7} {'meas_rate':>10} {'model_rate':>10}"
+    ]
+    errors = []
+    for t in tests:
+        r = evaluate(test_params(base, t))
+        err = r.wear_mass_mg / (t.wear_mass * 1e6) - 1.0
+        errors.append(err)
+        meas_rate = t.wear_mass / t.ring_mass if np.isfinite(t.ring_mass) else np.nan
+        # paper A's wear rate is wear mass over the ring's own mass before the test
+        ring = t.ring_mass if np.isfinite(t.ring_mass) else base.bearing.outer_ring_mass
+        model_rate = r.wear_mass_mg * 1e-6 / ring
+        lines.append(
+            f"{t.name:>5} {t.radial_load:7.0f} {t.speed:9.0f} {t.wear_mass * 1e6:8.3f} "
+            f"{r.wear_mass_mg:9.3f} {err * 100:6.1f}% {meas_rate:10.4e} {model_rate:10.4e}"
+        )
+    errors = np.asarray(errors)
+    lines.append(
+        f"mean |error| {np.mean(np.abs(errors)) * 100:.1f} %, worst "
+        f"{np.max(np.abs(errors)) * 100:.1f} %, within 30 %: "
+        f"{int(np.sum(np.abs(errors) <= 0.3))} of {errors.size}"
+    )
+    return "\n".join(lines)
+
+
+def trends(base: Params) -> list[Trend]:
+    """The trends of MODEL.md 13, each evaluated on the model."""
+
+    def at(load: float, speed: float, **changes) -> object:
+        p = base.with_(operating={"radial_load": load, "speed": speed}, **changes)
+        return evaluate(p)
+
+    out = []
+    speeds = [3000.0, 4000.0, 5000.0, 6000.0]
+    w_speed = [at(2000.0, n).wear_mass_mg for n in speeds]
+    out.append(
+        Trend(
+            "wear rises with speed",
+            "paper A",
+            bool(np.all(np.diff(w_speed) > 0)),
+            "2000 N, 3000..6000 rpm: " + ", ".join(f"{w:.3g}" for w in w_speed) + " mg",
+        )
+    )
+    loads = [2000.0, 2500.0, 3000.0]
+    w_load = [at(F, 4000.0).wear_mass_mg for F in loads]
+    out.append(
+        Trend(
+            "wear rises with load",
+            "paper A",
+            bool(np.all(np.diff(w_load) > 0)),
+            "4000 rpm, 2000..3000 N: " + ", ".join(f"{w:.3g}" for w in w_load) + " mg",
+        )
+    )
+    # the same relative change (x1.5) of speed and of load, from 2000 N and 4000 rpm
+    ratio_speed = at(2000.0, 6000.0).wear_mass_mg / w_load[0]
+    ratio_load = w_load[2] / w_load[0]
+    out.append(
+        Trend(
+            "speed matters more than load",
+            "paper A",
+            bool(ratio_speed > ratio_load),
+            f"x1.5 speed (4000->6000 rpm): wear x{ratio_speed:.3g}; "
+            f"x1.5 load (2000->3000 N): wear x{ratio_load:.3g} (tests: x2.68 and x1.45)",
+        )
+    )
+    prof = evaluate(base.with_(numerics={"profiles": True}))
+    load = prof.contact_load_N
+    g = base.groove
+    half = np.degrees(g.span) / 2.0
+    rel = (PSI_DEG - np.degrees(g.center) + 180.0) % 360.0 - 180.0
+    # profile points a full degree inside the groove ends (the profile is sampled at ball
+    # positions, nearest neighbour), and the load zone |psi| < 80 deg outside the groove
+    inside = np.abs(rel) < half - 1.0
+    near = (np.abs(rel) >= half) & (np.abs(rel) < half + 360.0 / base.bearing.balls)
+    loaded = (np.abs(PSI_DEG) < 80.0) & (np.abs(rel) >= half)
+    peak_near = float(np.max(load[near]))
+    peak_far = float(np.max(load[loaded & ~near & ~inside], initial=0.0))
+    out.append(
+        Trend(
+            "contact load highest next to the groove",
+            "paper A, Fig. 8",
+            peak_near > peak_far,
+            f"within one ball pitch of the groove ends {peak_near:.4g} N, elsewhere in "
+            f"the load zone {peak_far:.4g} N",
+        )
+    )
+    out.append(
+        Trend(
+            "contact load lowest in the groove",
+            "paper A, Fig. 8",
+            float(np.max(load[inside])) < float(np.min(load[loaded & ~inside])),
+            f"in the groove at most {np.max(load[inside]):.3g} N, load zone at least "
+            f"{np.min(load[loaded & ~inside]):.3g} N",
+        )
+    )
+    layer_max = prof.max_force_per_layer_N
+    out.append(
+        Trend(
+            "layer maxima fall with depth",
+            "paper A, Fig. 12",
+            bool(np.all(np.diff(layer_max) <= 1e-12)),
+            "largest particle force per layer "
+            + ", ".join(f"{v:.3g}" for v in layer_max[:5])
+            + " ... N",
+        )
+    )
+    out.append(
+        Trend(
+            "groove exit harder than entry",
+            "paper B",
+            prof.impact_force_exit_N > prof.impact_force_entry_N,
+            f"impact peak force exit {prof.impact_force_exit_N:.3g} N, entry "
+            f"{prof.impact_force_entry_N:.3g} N",
+        )
+    )
+    side = prof.edge_force_N
+    out.append(
+        Trend(
+            "loaded side wears more than the other",
+            "paper B",
+            bool(side[0] > side[1]),
+            f"side-edge forces {side[0]:.3g} N (loaded) vs {side[1]:.3g} N at contact "
+            f"angle {np.degrees(base.bearing.contact_angle):.3g} deg",
+        )
+    )
+    return out
