@@ -20,6 +20,7 @@ stand-in slow enough for tests that kill processes mid-run and for benchmarks.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -384,21 +385,11 @@ def run_sweep(
         if manifest.get("n_points") != n:
             raise ConfigError(f"--resume {output}: the interrupted sweep had another grid")
         size = int(manifest["batch_size"])
+        done = {b for b in done_batches(parts) if b < math.ceil(n / size)}
     else:
         size = batch_size or auto_batch_size(n, workers, plan.evaluator.name)
-        parts.mkdir()
-        _write_json(
-            parts / MANIFEST,
-            {
-                "config_sha256": plan.sha256,
-                "n_points": n,
-                "batch_size": size,
-                "n_batches": math.ceil(n / size),
-                "fidelity": plan.evaluator.name,
-            },
-        )
+        done = set()
     n_batches = math.ceil(n / size)
-    done = {b for b in done_batches(parts) if b < n_batches}
     todo = [b for b in range(n_batches) if b not in done]
     report = SweepReport(output, n, n_batches, size, reused_batches=len(done))
     report.dims = dict(zip(sweep.dims, sweep.shape, strict=True))
@@ -408,12 +399,23 @@ def run_sweep(
             file=sys.stderr,
         )
 
-    if todo:
-        if client is not None:
+    with contextlib.ExitStack() as stack:
+        if todo and client is None:  # connect before creating anything on disk
+            client = stack.enter_context(open_client(scheduler, workers))
+        if not parts.exists():
+            parts.mkdir()
+            _write_json(
+                parts / MANIFEST,
+                {
+                    "config_sha256": plan.sha256,
+                    "n_points": n,
+                    "batch_size": size,
+                    "n_batches": n_batches,
+                    "fidelity": plan.evaluator.name,
+                },
+            )
+        if todo:
             _compute(plan, client, todo, size, parts, progress, n - _points_in(todo, size, n))
-        else:
-            with open_client(scheduler, workers) as own:
-                _compute(plan, own, todo, size, parts, progress, n - _points_in(todo, size, n))
     report.computed_batches = len(todo)
 
     attrs = global_attributes(plan.raw, title or "groovewear sweep")
