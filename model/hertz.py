@@ -107,16 +107,17 @@ def contact_shape(
     if sum_rho <= 0:
         raise ValueError(f"curvature sum must be positive, got {sum_rho:g} 1/m (conformal bodies)")
     F_rho = abs((rho_I1 - rho_I2) + (rho_II1 - rho_II2)) / sum_rho
-    if F_rho < 1e-12:
-        k = 1.0
+    if F_rho < 1e-3:
+        # near k = 1 the elliptic expression cancels catastrophically; its expansion
+        # F = (3/4) x (1 - x/2) + O(x^3), k = 1 + x, inverted by fixed point (error < 1e-9)
+        x = 4.0 * F_rho / 3.0
+        for _ in range(4):
+            x = 4.0 * F_rho / (3.0 * (1.0 - x / 2.0))
+        k = 1.0 + x
     else:
-        # F(k) rises monotonically from 0 at k = 1 to 1 as k -> infinity
+        # F(k) rises monotonically from F(1.001) = 7.5e-4 to 1 as k -> infinity
         k = brentq(
-            lambda kk: _curvature_difference_of_k(kk) - F_rho,
-            1.0 + 1e-12,
-            _K_MAX,
-            xtol=1e-14,
-            rtol=1e-13,
+            lambda kk: _curvature_difference_of_k(kk) - F_rho, 1.001, _K_MAX, xtol=1e-14, rtol=1e-13
         )
     m = 1.0 - 1.0 / k**2
     return ContactShape(
