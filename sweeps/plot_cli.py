@@ -20,14 +20,14 @@ def run(args: argparse.Namespace) -> int:
     sel = parse_selections(args.sel)
     if args.z is not None and args.hue is not None:
         raise PlotError("--hue and --z cannot be combined: a heat map has no lines")
-    ds = open_many(args.dataset)
-    if args.z is None:
-        summary = plot_line(ds, args.x, args.y, args.out, hue=args.hue, sel=sel)
-        what = f"line plot of {args.y} over {args.x}"
-        what += f", {summary.lines} lines by {args.hue}" if args.hue else ""
-    else:
-        summary = plot_heatmap(ds, args.x, args.y, args.z, args.out, sel=sel)
-        what = f"heat map of {args.z} over {args.x} and {args.y}"
+    with open_many(args.dataset) as ds:
+        if args.z is None:
+            summary = plot_line(ds, args.x, args.y, args.out, hue=args.hue, sel=sel)
+            what = f"line plot of {args.y} over {args.x}"
+            what += f", {summary.lines} lines by {args.hue}" if args.hue else ""
+        else:
+            summary = plot_heatmap(ds, args.x, args.y, args.z, args.out, sel=sel)
+            what = f"heat map of {args.z} over {args.x} and {args.y}"
     for note in summary.notes:
         print(note, file=sys.stderr)
     print(f"wrote {summary.path} ({what}, {summary.points} points)")

@@ -114,7 +114,8 @@ def open_many(paths: Sequence[str | Path]) -> xr.Dataset:
 
     Two sweeps over disjoint ranges of one axis (say speeds 3000-4000 and 5000-6000 rpm, the
     other axes equal) become one dataset over the union, with
-    :func:`xarray.combine_by_coords`. Sources with different configs may be combined; global
+    :func:`xarray.combine_by_coords`. Sampled designs (``sample`` or ``point`` dimension) are
+    appended and renumbered, with a ``source_index`` coordinate naming each point's file. Sources with different configs may be combined; global
     attributes that differ between the sources are dropped, and the combined dataset keeps every
     source's file name and ``config_sha256`` in the list attributes ``source_files`` and
     ``source_config_sha256`` (in the order of ``paths``).
@@ -140,8 +141,24 @@ def open_many(paths: Sequence[str | Path]) -> xr.Dataset:
         raise DatasetError("no results file given")
     if len(paths) == 1:
         return open_results(paths[0])
-    datasets = [open_results(p, chunks={}) for p in paths]
+    datasets: list[xr.Dataset] = []
+    try:
+        for p in paths:
+            datasets.append(open_results(p, chunks={}))
+        combined = _combine(datasets, paths)
+    except DatasetError:
+        for d in datasets:
+            d.close()
+        raise
+    combined.set_close(lambda: [d.close() for d in datasets])
+    return combined
+
+
+def _combine(datasets: list[xr.Dataset], paths: list[Path]) -> xr.Dataset:
     hashes = [str(d.attrs.get("config_sha256", "")) for d in datasets]
+    shapes = {point_dims(d) for d in datasets}
+    if len(shapes) == 1 and next(iter(shapes)) in (("sample",), ("point",)):
+        return _concat_points(datasets, paths, hashes)
     try:
         combined = xr.combine_by_coords(
             datasets,
@@ -166,6 +183,34 @@ def open_many(paths: Sequence[str | Path]) -> xr.Dataset:
                 f"{names}: the files overlap in {dim} (at {dim}={twice}); "
                 "combine files over disjoint coordinates"
             )
+    combined.attrs["source_files"] = [str(p) for p in paths]
+    combined.attrs["source_config_sha256"] = hashes
+    combined.attrs["source"] = "groovewear"
+    return combined
+
+
+def _concat_points(datasets: list[xr.Dataset], paths: list[Path], hashes: list[str]) -> xr.Dataset:
+    """Sampled designs (``sample`` / ``point`` numbered 0..n-1 in every file) are appended,
+    renumbered, with ``source_index`` saying which file each point came from."""
+    dim = point_dims(datasets[0])[0]
+    tagged = [
+        d.assign_coords(source_index=(dim, np.full(d.sizes[dim], i, dtype=np.int64)))
+        for i, d in enumerate(datasets)
+    ]
+    try:
+        combined = xr.concat(
+            tagged, dim=dim, data_vars="all", join="outer", combine_attrs="drop_conflicts"
+        )
+    except (ValueError, KeyError) as exc:
+        names = ", ".join(str(p) for p in paths)
+        reason = str(exc).strip().splitlines()[0]
+        raise DatasetError(f"{names}: cannot append the {dim}s ({reason})") from None
+    attrs = dict(combined[dim].attrs) if dim in combined.coords else {}
+    combined = combined.assign_coords({dim: (dim, np.arange(combined.sizes[dim]), attrs)})
+    combined["source_index"].attrs = {
+        "units": "1",
+        "long_name": "position of the point's file in the source_files attribute",
+    }
     combined.attrs["source_files"] = [str(p) for p in paths]
     combined.attrs["source_config_sha256"] = hashes
     combined.attrs["source"] = "groovewear"

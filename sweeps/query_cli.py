@@ -90,7 +90,7 @@ def columns_of(ds: xr.Dataset, names: list[str]) -> list[Column]:
         missing = {d: ds.sizes[d] for d in order if d not in da.dims}
         full = da.expand_dims(missing) if missing else da
         values = np.asarray(full.transpose(*order).values).reshape(size)
-        labels = _flag_labels(da)
+        labels = _flag_labels(da) if name == "status" else None  # booleans stay 0/1
         if labels is not None:
             values = np.array(
                 [labels.get(int(v), str(v)) if v == v else "missing" for v in values],
@@ -160,7 +160,11 @@ def query(args: argparse.Namespace) -> tuple[str, list[str]]:
     if (args.argmin is None) != (args.over is None):
         raise DatasetError("--argmin VAR and --over DIM go together; give both")
     sel = parse_selections(args.sel)
-    ds = open_many(args.dataset)
+    with open_many(args.dataset) as ds:
+        return _query(ds, args, sel)
+
+
+def _query(ds: xr.Dataset, args: argparse.Namespace, sel: dict[str, str]) -> tuple[str, list[str]]:
     names = list(dict.fromkeys(args.var))
     check_variables(ds, names)
     ds, notes = select(ds, sel)

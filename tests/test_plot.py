@@ -28,6 +28,20 @@ def grid_file(tmp_path_factory) -> Path:
     return write_standin_dataset(path, axes=GRID, failed=FAILED)
 
 
+@pytest.fixture
+def opened():
+    """open_results, with every file closed at teardown (also when the test fails)."""
+    handles: list[xr.Dataset] = []
+
+    def open_(path: Path) -> xr.Dataset:
+        handles.append(open_results(path))
+        return handles[-1]
+
+    yield open_
+    for ds in handles:
+        ds.close()
+
+
 def decoded(path: Path, width: int, height: int) -> np.ndarray:
     """Read a PNG back; check its size and that it is not blank."""
     image = matplotlib.image.imread(path)
@@ -36,8 +50,8 @@ def decoded(path: Path, width: int, height: int) -> np.ndarray:
     return image
 
 
-def test_line_plot_draws_the_dataset_values(grid_file, tmp_path):
-    ds = open_results(grid_file)
+def test_line_plot_draws_the_dataset_values(grid_file, tmp_path, opened):
+    ds = opened(grid_file)
     out = tmp_path / "line.png"
     summary = plot_line(
         ds, "speed_rpm", "wear_mass_mg", out, hue="span_deg", sel={"radial_load_N": 2000}
@@ -49,17 +63,16 @@ def test_line_plot_draws_the_dataset_values(grid_file, tmp_path):
     assert summary.lines == 7 and summary.points == 26 and summary.excluded == 2
     assert summary.notes == ("note: 2 points not ok are not drawn",)
     lines = summary.figure.axes[0].lines
-    plain = xr.open_dataset(grid_file)
+    plain = xr.load_dataset(grid_file)
     for i, span in enumerate(GRID["span_deg"]):
         expected = plain["wear_mass_mg"].sel(radial_load_N=2000.0, span_deg=span)
         np.testing.assert_array_equal(lines[i].get_xdata(), GRID["speed_rpm"])
         np.testing.assert_array_equal(lines[i].get_ydata(), expected.values)  # NaN where failed
     assert np.isnan(lines[2].get_ydata()[-1])  # 6000 rpm, 20 deg failed: a gap, not a point
-    plain.close()
 
 
-def test_per_layer_and_string_axes(grid_file, tmp_path):
-    ds = open_results(grid_file)
+def test_per_layer_and_string_axes(grid_file, tmp_path, opened):
+    ds = opened(grid_file)
     layers = plot_line(
         ds,
         "layer",
@@ -96,8 +109,8 @@ def test_scatter_over_a_sampled_parameter(tmp_path):
     np.testing.assert_array_equal(offsets[:, 1], ds["wear_mass_mg"].values)
 
 
-def test_heat_map(grid_file, tmp_path):
-    ds = open_results(grid_file)
+def test_heat_map(grid_file, tmp_path, opened):
+    ds = opened(grid_file)
     out = tmp_path / "heat.png"
     summary = plot_heatmap(
         ds, "span_deg", "speed_rpm", "wear_mass_mg", out, sel={"radial_load_N": 2000}
@@ -110,7 +123,7 @@ def test_heat_map(grid_file, tmp_path):
     )
     axis = summary.figure.axes[0]
     mesh = axis.collections[0]
-    grid = xr.open_dataset(grid_file)["wear_mass_mg"].sel(radial_load_N=2000.0)
+    grid = xr.load_dataset(grid_file)["wear_mass_mg"].sel(radial_load_N=2000.0)
     np.testing.assert_array_equal(mesh.get_array().filled(np.nan).reshape(4, 7), grid.values)
     star = axis.lines[0]  # the smallest ok value: 3000 rpm, 20 deg
     assert (star.get_xdata()[0], star.get_ydata()[0]) == (20.0, 3000.0)

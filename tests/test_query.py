@@ -38,6 +38,20 @@ def grid_file(tmp_path_factory) -> Path:
     return write_standin_dataset(path, axes=GRID, failed=FAILED)
 
 
+@pytest.fixture
+def opened():
+    """open_results, with every file closed at teardown (also when the test fails)."""
+    handles: list[xr.Dataset] = []
+
+    def open_(path: Path) -> xr.Dataset:
+        handles.append(open_results(path))
+        return handles[-1]
+
+    yield open_
+    for ds in handles:
+        ds.close()
+
+
 def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
     code = main(["query", *argv])
     captured = capsys.readouterr()
@@ -56,13 +70,12 @@ def bad_input(capsys, *argv: str) -> str:
 # open
 
 
-def test_open_results_is_lazy_and_checked(grid_file):
-    ds = open_results(grid_file)
+def test_open_results_is_lazy_and_checked(grid_file, opened):
+    ds = opened(grid_file)
     assert not ds["wear_mass_mg"].variable._in_memory  # read only when used
     assert float(ds["wear_mass_mg"].sel(speed_rpm=4000, radial_load_N=1000, span_deg=32)) == (
         standin_wear_mg(4000, 1000, 32, WIDTH_MM, EDGE_MM)
     )
-    ds.close()
 
 
 def test_refuses_files_that_are_not_groovewear_datasets(tmp_path, capsys):
@@ -88,8 +101,8 @@ def test_refuses_files_that_are_not_groovewear_datasets(tmp_path, capsys):
 # select
 
 
-def test_select_exact_nearest_and_strings(grid_file):
-    ds = open_results(grid_file)
+def test_select_exact_nearest_and_strings(grid_file, opened):
+    ds = opened(grid_file)
     exact, notes = select(ds, {"speed_rpm": "5000", "span_deg": 28})
     assert notes == []
     xr.testing.assert_identical(exact, ds.sel(speed_rpm=5000.0, span_deg=28.0))
@@ -117,7 +130,6 @@ def test_select_exact_nearest_and_strings(grid_file):
         select(ds, {"load": 1})
     with pytest.raises(DatasetError, match=r"--sel span_deg=wide: not a number"):
         select(ds, {"span_deg": "wide"})
-    ds.close()
 
 
 def test_select_on_a_sampled_parameter():
@@ -155,7 +167,7 @@ def test_select_on_a_sampled_parameter():
 
 def argmin_by_loops(path: Path, var: str, over: str) -> dict[tuple[float, ...], tuple]:
     """The same query with plain xarray and Python loops: combination -> (value, minimum, left out)."""
-    ds = xr.open_dataset(path)
+    ds = xr.load_dataset(path)
     others = [d for d in ds["status"].dims if d != over]
     out = {}
     for combo in np.ndindex(*(ds.sizes[d] for d in others)):
@@ -170,12 +182,11 @@ def argmin_by_loops(path: Path, var: str, over: str) -> dict[tuple[float, ...], 
                 best, value = v, float(point[over][i])
         key = tuple(float(point[d]) for d in others)
         out[key] = (value, best if value == value else math.nan, left_out)
-    ds.close()
     return out
 
 
-def test_argmin_equals_the_loop_computation(grid_file):
-    ds = open_results(grid_file)
+def test_argmin_equals_the_loop_computation(grid_file, opened):
+    ds = opened(grid_file)
     result = argmin(ds, "wear_mass_mg", "span_deg")
     expected = argmin_by_loops(grid_file, "wear_mass_mg", "span_deg")
     for (speed, load), (value, minimum, left_out) in expected.items():
@@ -190,17 +201,16 @@ def test_argmin_equals_the_loop_computation(grid_file):
     )
     assert result.attrs["excluded_total"] == 3
     assert result["span_deg_at_min"].attrs["units"] == "degree"
-    ds.close()
 
 
-def test_argmin_without_any_ok_point_gives_nan(tmp_path):
+def test_argmin_without_any_ok_point_gives_nan(tmp_path, opened):
     failed = tuple({"speed_rpm": 3000.0, "span_deg": s} for s in (12.0, 20.0, 28.0))
     path = write_standin_dataset(
         tmp_path / "f.nc",
         axes={"speed_rpm": [3000.0, 6000.0], "span_deg": [12.0, 20.0, 28.0]},
         failed=failed,
     )
-    result = argmin(open_results(path), "wear_mass_mg", "span_deg", report=["groove_drop_um"])
+    result = argmin(opened(path), "wear_mass_mg", "span_deg", report=["groove_drop_um"])
     assert math.isnan(float(result["span_deg_at_min"].sel(speed_rpm=3000)))
     assert math.isnan(float(result["wear_mass_mg_min"].sel(speed_rpm=3000)))
     assert math.isnan(float(result["groove_drop_um_at_min"].sel(speed_rpm=3000)))
@@ -208,8 +218,8 @@ def test_argmin_without_any_ok_point_gives_nan(tmp_path):
     assert float(result["span_deg_at_min"].sel(speed_rpm=6000)) == 20.0
 
 
-def test_argmin_errors(grid_file):
-    ds = open_results(grid_file)
+def test_argmin_errors(grid_file, opened):
+    ds = opened(grid_file)
     with pytest.raises(
         DatasetError, match=r"--argmin wear: unknown variable; valid: wear_mass_mg, "
     ):
@@ -219,7 +229,6 @@ def test_argmin_errors(grid_file):
         match=r"--over layer: not a dimension of wear_mass_mg; valid: speed_rpm, radial_load_N, span_deg$",
     ):
         argmin(ds, "wear_mass_mg", "layer")
-    ds.close()
 
 
 # --------------------------------------------------------------------------------------------
@@ -272,14 +281,14 @@ def test_query_several_files_on_the_command_line(tmp_path, capsys):
 # the command
 
 
-def test_csv_reads_back_to_the_file_values(grid_file, capsys):
+def test_csv_reads_back_to_the_file_values(grid_file, capsys, opened):
     code, out, err = run_cli(capsys, str(grid_file), "--sel", "speed_rpm=5000", "--format", "csv")
     assert code == 0 and err == ""
     rows = list(csv.DictReader(io.StringIO(out)))
-    ds = xr.open_dataset(grid_file).sel(speed_rpm=5000.0)
+    ds = xr.load_dataset(grid_file).sel(speed_rpm=5000.0)
     assert len(rows) == ds.sizes["radial_load_N"] * ds.sizes["span_deg"]
     assert list(rows[0])[:3] == ["speed_rpm", "radial_load_N", "span_deg"]
-    names = default_variables(open_results(grid_file))
+    names = default_variables(opened(grid_file))
     assert list(rows[0])[3:] == names and "shed_per_layer" not in names
     for row in rows:
         point = ds.sel(radial_load_N=float(row["radial_load_N"]), span_deg=float(row["span_deg"]))
@@ -287,7 +296,6 @@ def test_csv_reads_back_to_the_file_values(grid_file, capsys):
         for name in names[:-1]:
             assert float(row[name]) == float(point[name]), name  # exact round trip
         assert row["status"] == "ok"
-    ds.close()
 
 
 def test_table_has_units_and_notes_go_to_stderr(grid_file, capsys):
@@ -327,7 +335,7 @@ def test_table_has_units_and_notes_go_to_stderr(grid_file, capsys):
     assert len({len(line) for line in lines}) == 1  # aligned
 
 
-def test_argmin_json_equals_the_api(grid_file, capsys):
+def test_argmin_json_equals_the_api(grid_file, capsys, opened):
     code, out, err = run_cli(
         capsys,
         str(grid_file),
@@ -343,9 +351,7 @@ def test_argmin_json_equals_the_api(grid_file, capsys):
     assert code == 0 and err == "note: 3 points not ok were left out\n"
     doc = json.loads(out)
     assert doc["units"]["span_deg_at_min"] == "degree" and doc["units"]["wear_mass_mg_min"] == "mg"
-    expected = argmin(
-        open_results(grid_file), "wear_mass_mg", "span_deg", report=["groove_drop_um"]
-    )
+    expected = argmin(opened(grid_file), "wear_mass_mg", "span_deg", report=["groove_drop_um"])
     assert len(doc["rows"]) == 8
     for row in doc["rows"]:
         point = expected.sel(speed_rpm=row["speed_rpm"], radial_load_N=row["radial_load_N"])

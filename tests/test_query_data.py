@@ -87,7 +87,11 @@ def standin_dataset(
             np.asarray(axes[n], dtype=float),
             {"units": units, "long_name": long_name, "config_path": path},
         )
-    coords["layer"] = xr.Variable("layer", np.arange(1, LAYERS + 1), {"long_name": "lattice layer"})
+    coords["layer"] = xr.Variable(
+        "layer",
+        np.arange(1, LAYERS + 1),
+        {"units": "1", "long_name": "lattice layer (1 = surface)"},
+    )
     coords["side"] = xr.Variable("side", np.array(SIDES), {"long_name": "groove side"})
     if profiles:
         coords["psi_deg"] = xr.Variable(
@@ -101,6 +105,9 @@ def standin_dataset(
         )
         for spec in specs
     }
+    variables["ball_unloaded_in_groove"].attrs.update(
+        flag_values=np.array([0, 1], dtype="int8"), flag_meanings="false true"
+    )
     variables["status"] = xr.Variable(
         names,
         status,
@@ -120,7 +127,12 @@ def standin_dataset(
         "config_sha256": config_sha256,
         "source": "groovewear",
     }
-    return xr.Dataset(variables, coords=coords, attrs=attrs)
+    # coordinates first in the file, as sweeps.dataset writes them: netCDF-C 4.10.1 crashes on a
+    # second open of a file whose string coordinate (side) is defined after a variable using it
+    ds = xr.Dataset(coords=coords, attrs=attrs)
+    for name, variable in variables.items():
+        ds[name] = variable
+    return ds
 
 
 def write_standin_dataset(path: Path, **kwargs) -> Path:
