@@ -1,0 +1,288 @@
+"""The model chain from loads to wear: reproducibility, resolution, the cycle threshold and its
+static limit, the groove impacts, and evaluate_batch (MODEL.md sections 6, 10, 11, 12)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import fields
+
+import numpy as np
+import pytest
+
+from model import evaluate, evaluate_batch, force_field
+from model.bonds import bond_strength, fatigue_threshold
+from model.groove import groove_geometry
+from model.hertz import effective_modulus, hertz_impact
+from model.kinematics import kinematics
+from model.lattice import HcpGeometry
+from model.outputs import WearResult, output_specs
+from model.parameters import GRAVITY, Params
+
+FAST = {"layers": 6, "cage_steps": 6}
+DEFAULT = Params()
+
+
+def _fast(**tables) -> Params:
+    numerics = {**FAST, **tables.pop("numerics", {})}
+    return DEFAULT.with_(numerics=numerics, **tables)
+
+
+def assert_same_result(r1: WearResult, r2: WearResult) -> None:
+    d1, d2 = r1.to_dict(), r2.to_dict()
+    assert d1.keys() == d2.keys()
+    for key in d1:
+        v1, v2 = d1[key], d2[key]
+        if isinstance(v1, np.ndarray):
+            np.testing.assert_array_equal(v1, v2, err_msg=key)
+        elif isinstance(v1, float) and math.isnan(v1):
+            assert math.isnan(v2), key
+        else:
+            assert v1 == v2, key
+
+
+# ---------------------------------------------------------------------------------------------
+# reproducibility and resolution
+
+
+def test_same_seed_same_result_with_fluctuation() -> None:
+    p = _fast(numerics={"fluctuation_sigma": 0.1, "seed": 7})
+    assert_same_result(evaluate(p), evaluate(p))
+
+
+def test_different_seed_different_result_with_fluctuation() -> None:
+    r1 = evaluate(_fast(numerics={"fluctuation_sigma": 0.1, "seed": 1}))
+    r2 = evaluate(_fast(numerics={"fluctuation_sigma": 0.1, "seed": 2}))
+    # the surface layer is loaded directly; the fluctuation acts from the second layer on
+    assert r1.max_force_per_layer_N[0] == r2.max_force_per_layer_N[0]
+    assert np.abs(r1.max_force_per_layer_N[1:] - r2.max_force_per_layer_N[1:]).max() > 1e-3
+    assert r1.shed_particles != r2.shed_particles
+
+
+def test_no_fluctuation_ignores_the_seed() -> None:
+    assert_same_result(evaluate(_fast(numerics={"seed": 1})), evaluate(_fast(numerics={"seed": 2})))
+
+
+def test_halving_the_ball_position_step_changes_the_shed_count_by_under_one_percent() -> None:
+    # issue 2 acceptance, at the default point (d = 0.1 mm, 12 layers, 36 cage steps)
+    coarse = evaluate(DEFAULT.with_(numerics={"position_substeps": 2}))
+    fine = evaluate(DEFAULT.with_(numerics={"position_substeps": 4}))
+    assert coarse.shed_particles > 0
+    change = abs(fine.shed_particles - coarse.shed_particles) / coarse.shed_particles
+    assert change < 0.01, (coarse.shed_particles, fine.shed_particles)
+
+
+def test_layer_maxima_fall_with_depth_at_the_defaults() -> None:
+    result = evaluate(DEFAULT)
+    layer_max = result.max_force_per_layer_N
+    assert layer_max.shape == (DEFAULT.numerics.layers,)
+    assert np.all(np.diff(layer_max) <= 0.0)
+    assert result.q_max_N == pytest.approx(layer_max[0], rel=1e-12)
+
+
+# ---------------------------------------------------------------------------------------------
+# outputs, bond strength and the cycle threshold (MODEL.md 10, 11, 12)
+
+
+def test_outputs_are_consistent_with_each_other() -> None:
+    p = _fast()
+    r = evaluate(p)
+    assert r.status == "ok" and r.message == ""
+    m_p_mg = HcpGeometry(p.numerics.particle_diameter).particle_mass(p.ring.density) * 1e6
+    assert r.shed_particles > 0
+    assert r.wear_mass_mg == pytest.approx(r.shed_particles * m_p_mg, rel=1e-12)
+    assert r.wear_mass_mg == pytest.approx(
+        r.wear_mass_raceway_mg + r.wear_mass_groove_mg, rel=1e-12
+    )
+    assert r.wear_rate == pytest.approx(
+        r.wear_mass_mg * 1e-6 / p.bearing.outer_ring_mass, rel=1e-12
+    )
+    assert r.shed_per_layer.sum() == pytest.approx(r.shed_particles, rel=1e-12)
+    deepest = np.nonzero(r.shed_per_layer)[0].max() + 1
+    h_mm = HcpGeometry(p.numerics.particle_diameter).layer_spacing * 1e3
+    assert r.wear_depth_mm == pytest.approx(deepest * h_mm, rel=1e-12)
+    assert 0.0 < r.broken_bond_fraction < 1.0
+    assert r.bond_strength_N == pytest.approx(36.8858, rel=1e-12)
+    assert r.threshold_N == pytest.approx(
+        36.8858 * max(1.0, r.cycles / p.numerics.fatigue_n0) ** (-1 / p.numerics.fatigue_exponent),
+        rel=1e-12,
+    )
+    # every declared output is set, with the declared shape
+    for spec in output_specs(profiles=False):
+        value = getattr(r, spec.name)
+        if spec.dims == ("layer",):
+            assert value.shape == (p.numerics.layers,), spec.name
+        elif spec.dims == ("side",):
+            assert value.shape == (2,), spec.name
+        elif spec.dtype == "f8":
+            assert math.isfinite(value), spec.name
+
+
+def test_profiles_only_when_asked() -> None:
+    without = evaluate(_fast())
+    with_profiles = evaluate(_fast(numerics={"profiles": True}))
+    assert without.contact_load_N is None
+    assert with_profiles.contact_load_N.shape == (720,)
+    assert "contact_load_N" not in without.to_dict()
+    assert with_profiles.wear_mass_mg == without.wear_mass_mg
+
+
+@pytest.mark.parametrize("d_mm", [0.05, 0.1, 0.2])
+def test_bond_strength_scales_with_the_particle_area(d_mm: float) -> None:
+    p = _fast(numerics={"particle_diameter": d_mm * 1e-3})
+    assert bond_strength(p.numerics, p.ring) == pytest.approx(36.8858 * (d_mm / 0.1) ** 2)
+
+
+def test_paper_eq12_mode_evaluates_the_paper_expression_in_si() -> None:
+    p = _fast(numerics={"bond_strength_mode": "paper_eq12"})
+    d = p.numerics.particle_diameter
+    V = d**3 / math.sqrt(2)
+    kn_h = 3 * V * p.ring.E / (4 * d**2 * (1 - 2 * p.ring.nu))  # A(10), l0 = d
+    assert bond_strength(p.numerics, p.ring) == pytest.approx(kn_h * (d / 2) ** 1.5, rel=1e-12)
+    assert evaluate(p).bond_strength_N == pytest.approx(kn_h * (d / 2) ** 1.5, rel=1e-12)
+
+
+def test_fatigue_threshold_closed_form() -> None:
+    N = np.array([0.0, 1e3, 1e6, 1e7, 1e9])
+    F_th = fatigue_threshold(36.8858, N, 1e6, 10.0)
+    expected = 36.8858 * np.maximum(1.0, N / 1e6) ** -0.1
+    np.testing.assert_allclose(F_th, expected, rtol=1e-12)
+    assert np.all(np.diff(F_th) <= 0)
+    np.testing.assert_array_equal(fatigue_threshold(36.8858, N, 1e6, math.inf), 36.8858)
+
+
+def _static_shed_count(p: Params, F_b: float) -> float:
+    """Paper A's criterion applied to the force field: particles whose largest force > F_b."""
+    field = force_field(p)
+    total = 0.0
+    for env in field.samples:
+        total += float(((env.uniform > F_b).sum(axis=2) * env.weight[:, None]).sum())
+        total += float(sum((local > F_b).sum() for local in env.local))
+    return total / len(field.samples)
+
+
+def test_static_limit_is_paper_a_criterion() -> None:
+    static = _fast(numerics={"fatigue_exponent": math.inf})
+    r = evaluate(static)
+    assert r.threshold_N == r.bond_strength_N
+    assert r.shed_particles == pytest.approx(_static_shed_count(static, r.bond_strength_N))
+    # k_b very large: the same result as the static criterion
+    r_large = evaluate(_fast(numerics={"fatigue_exponent": 1e12}))
+    assert r_large.threshold_N == pytest.approx(r.bond_strength_N, rel=1e-9)
+    assert r_large.shed_particles == r.shed_particles
+    assert r_large.wear_mass_mg == r.wear_mass_mg
+    # a duration shorter than N_0 passes: no fatigue yet, the static result again
+    short = _fast(operating={"duration": 1.0})
+    r_short = evaluate(short)
+    assert r_short.cycles < short.numerics.fatigue_n0
+    assert r_short.threshold_N == r.bond_strength_N
+    assert r_short.shed_particles == r.shed_particles
+    # with fatigue, more sheds after the default duration
+    assert evaluate(_fast()).shed_particles >= r.shed_particles
+
+
+# ---------------------------------------------------------------------------------------------
+# groove entry and exit impacts (MODEL.md 6)
+
+
+def _johnson_impact(m: float, v: float, R: float, E_star: float) -> tuple[float, float]:
+    """Peak force and contact radius of a sphere striking a flat (Johnson 1985, 11.2)."""
+    delta_max = (15 * m * v**2 / (16 * E_star * math.sqrt(R))) ** 0.4
+    force = 4 / 3 * E_star * math.sqrt(R) * delta_max**1.5
+    return force, math.sqrt(R * delta_max)
+
+
+@pytest.mark.parametrize("v", [0.01, 0.3, 1.0, 5.0])
+@pytest.mark.parametrize("R", [0.2e-3, 3.175e-3])
+def test_hertz_impact_matches_the_textbook(v: float, R: float) -> None:
+    E_star = effective_modulus(DEFAULT.ball, DEFAULT.ring)
+    m = 1.3e-4
+    impact = hertz_impact(m, v, R, E_star)
+    force, radius = _johnson_impact(m, v, R, E_star)
+    assert float(impact.force) == pytest.approx(force, rel=1e-3)
+    assert float(impact.radius) == pytest.approx(radius, rel=1e-3)
+    assert float(impact.p0) == pytest.approx(3 * force / (2 * math.pi * radius**2), rel=1e-3)
+    # energy check: the work of the Hertz force up to the peak is the kinetic energy
+    delta_max = radius**2 / R
+    work = 2 / 5 * 4 / 3 * E_star * math.sqrt(R) * delta_max**2.5
+    assert work == pytest.approx(0.5 * m * v**2, rel=1e-3)
+
+
+def _impact_speeds(p: Params) -> tuple[float, float]:
+    """(v_in, v_out) of MODEL.md 6 [m/s]."""
+    geo = groove_geometry(p)
+    kin = kinematics(p)
+    R = p.bearing.ball_diameter / 2
+    v_out = kin.v_c * math.sqrt(1 - ((R - geo.drop) / R) ** 2)
+    a_c = kin.omega_c**2 * p.bearing.pitch_diameter / 2 + GRAVITY * math.cos(p.groove.center)
+    return math.sqrt(2 * a_c * geo.drop), v_out
+
+
+@pytest.mark.parametrize("speed", [3000.0, 6000.0])
+def test_evaluated_impacts_are_textbook_impacts_at_the_groove_speeds(speed: float) -> None:
+    p = _fast(operating={"speed": speed})
+    r = evaluate(p)
+    v_in, v_out = _impact_speeds(p)
+    R = p.bearing.ball_diameter / 2
+    R_e = 1 / (1 / R + 1 / p.groove.edge_radius)
+    E_star = effective_modulus(p.ball, p.ring)
+    m_b = kinematics(p).ball_mass
+    assert r.impact_force_entry_N == pytest.approx(
+        _johnson_impact(m_b, v_in, R_e, E_star)[0], rel=1e-3
+    )
+    assert r.impact_force_exit_N == pytest.approx(
+        _johnson_impact(m_b, v_out, R_e, E_star)[0], rel=1e-3
+    )
+
+
+def test_exit_impact_exceeds_entry_at_the_defaults() -> None:
+    v_in, v_out = _impact_speeds(DEFAULT)
+    assert v_out > v_in
+    r = evaluate(_fast())
+    assert r.impact_force_exit_N > r.impact_force_entry_N > 0.0
+
+
+# ---------------------------------------------------------------------------------------------
+# one force field for many durations
+
+
+def test_force_field_wear_equals_evaluate_for_each_duration() -> None:
+    p = _fast()
+    field = force_field(p)
+    for hours in (0.0, 0.5, 3.0, 30.0):
+        assert_same_result(
+            field.wear(hours * 3600.0), evaluate(p.with_(operating={"duration": hours * 3600.0}))
+        )
+
+
+def test_evaluate_batch_equals_evaluate_point_by_point() -> None:
+    base = _fast()
+    points = [
+        base,
+        base.with_(operating={"duration": 1800.0}),  # differs only in duration
+        base.with_(operating={"duration": 36000.0}),
+        base.with_(operating={"speed": 3000.0}),
+        base.with_(operating={"speed": 3000.0, "duration": 1800.0}),
+        base.with_(groove={"width": 7e-3}),  # infeasible
+        base.with_(operating={"radial_load": 2500.0}, numerics={"fluctuation_sigma": 0.1}),
+        base,
+    ]
+    batch = evaluate_batch(points)
+    assert len(batch) == len(points)
+    for p, r in zip(points, batch, strict=True):
+        assert_same_result(r, evaluate(p))
+    # durations differ: the results do
+    assert batch[0].cycles != batch[1].cycles
+    assert batch[1].shed_particles <= batch[0].shed_particles <= batch[2].shed_particles
+
+
+def test_wear_result_failed_has_every_output_missing() -> None:
+    r = WearResult.failed("infeasible", "why", layers=5, profiles=True)
+    assert r.status == "infeasible" and r.message == "why"
+    for f in fields(WearResult):
+        if "units" not in f.metadata:
+            continue
+        value = getattr(r, f.name)
+        if isinstance(value, np.ndarray):
+            assert np.all(np.isnan(value)), f.name
+        elif f.metadata["dtype"] == "f8":
+            assert math.isnan(value), f.name
