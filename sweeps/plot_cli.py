@@ -12,7 +12,7 @@ import sys
 from typing import Any
 
 from sweeps.plot import PlotError, plot_heatmap, plot_line
-from sweeps.query import open_many
+from sweeps.query import combine_notes, open_many
 from sweeps.query_cli import parse_selections
 
 
@@ -21,6 +21,7 @@ def run(args: argparse.Namespace) -> int:
     if args.z is not None and args.hue is not None:
         raise PlotError("--hue and --z cannot be combined: a heat map has no lines")
     with open_many(args.dataset) as ds:
+        combined = combine_notes(ds)
         if args.z is None:
             summary = plot_line(ds, args.x, args.y, args.out, hue=args.hue, sel=sel)
             what = f"line plot of {args.y} over {args.x}"
@@ -28,7 +29,7 @@ def run(args: argparse.Namespace) -> int:
         else:
             summary = plot_heatmap(ds, args.x, args.y, args.z, args.out, sel=sel)
             what = f"heat map of {args.z} over {args.x} and {args.y}"
-    for note in summary.notes:
+    for note in [*combined, *summary.notes]:
         print(note, file=sys.stderr)
     print(f"wrote {summary.path} ({what}, {summary.points} points)")
     return 0

@@ -30,6 +30,7 @@ __all__ = [
     "STATUS_OK",
     "argmin",
     "check_results",
+    "combine_notes",
     "default_variables",
     "open_many",
     "open_results",
@@ -215,6 +216,17 @@ def _concat_points(datasets: list[xr.Dataset], paths: list[Path], hashes: list[s
     combined.attrs["source_config_sha256"] = hashes
     combined.attrs["source"] = "groovewear"
     return combined
+
+
+def combine_notes(ds: xr.Dataset) -> list[str]:
+    """A note when a combined dataset's files were computed with different configs."""
+    hashes = ds.attrs.get("source_config_sha256")
+    if hashes is None or len(set(hashes)) <= 1:
+        return []
+    return [
+        f"note: the {len(hashes)} files were computed with {len(set(hashes))} different configs "
+        "(attribute source_config_sha256)"
+    ]
 
 
 # --------------------------------------------------------------------------------------------

@@ -24,6 +24,7 @@ from sweeps.query import (
     argmin,
     check_dim,
     check_variables,
+    combine_notes,
     default_variables,
     open_many,
     point_dims,
@@ -86,6 +87,11 @@ def columns_of(ds: xr.Dataset, names: list[str]) -> list[Column]:
             columns.append(Column(name, units, values[grids[order.index(name)]]))
         else:
             columns.append(Column(name, units, np.full(size, ds[name].values.item())))
+    for name, coord in ds.coords.items():  # parameters along sample / point
+        if coord.ndim == 1 and name not in order and coord.dims[0] in order:
+            axis = order.index(coord.dims[0])
+            units = coord.attrs.get("units", "")
+            columns.append(Column(str(name), units, coord.values[grids[axis]]))
     for name, da in zip(names, arrays, strict=True):
         missing = {d: ds.sizes[d] for d in order if d not in da.dims}
         full = da.expand_dims(missing) if missing else da
@@ -167,7 +173,9 @@ def query(args: argparse.Namespace) -> tuple[str, list[str]]:
 def _query(ds: xr.Dataset, args: argparse.Namespace, sel: dict[str, str]) -> tuple[str, list[str]]:
     names = list(dict.fromkeys(args.var))
     check_variables(ds, names)
+    combined = combine_notes(ds)
     ds, notes = select(ds, sel)
+    notes = combined + notes
     if args.argmin is not None:
         check_variables(ds, [args.argmin], "--argmin")
         if args.over in sel:

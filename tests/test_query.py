@@ -440,3 +440,51 @@ def test_bad_format_is_refused_by_the_parser(grid_file, capsys):
         main(["query", str(grid_file), "--format", "xml"])
     assert exit_info.value.code == 2
     assert "invalid choice: 'xml'" in capsys.readouterr().err
+
+
+def sampled(axes: dict[str, list[float]], sha: str) -> xr.Dataset:
+    """A results dataset of sampled points (``sample`` numbered 0..n-1, parameters along it)."""
+    ds = standin_dataset(axes, config_sha256=sha).stack(sample=tuple(axes)).reset_index("sample")
+    ds = ds.drop_vars([c for c in ("sample",) if c in ds.coords])
+    return ds.assign_coords(sample=("sample", np.arange(ds.sizes["sample"])))
+
+
+def test_sampled_files_are_appended_and_renumbered(tmp_path, capsys):
+    a = tmp_path / "a.nc"
+    b = tmp_path / "b.nc"
+    sampled(dict(GRID, speed_rpm=[3000.0]), "a" * 64).to_netcdf(a)
+    sampled(dict(GRID, speed_rpm=[6000.0], radial_load_N=[2000.0]), "b" * 64).to_netcdf(b)
+    with open_many([a, b]) as ds:
+        assert ds["sample"].values.tolist() == list(range(14 + 7))
+        assert ds["source_index"].values.tolist() == [0] * 14 + [1] * 7
+        assert ds["speed_rpm"].values.tolist() == [3000.0] * 14 + [6000.0] * 7
+        expected = [
+            standin_wear_mg(s, f, t, WIDTH_MM, EDGE_MM)
+            for s, f, t in zip(
+                ds["speed_rpm"].values,
+                ds["radial_load_N"].values,
+                ds["span_deg"].values,
+                strict=True,
+            )
+        ]
+        np.testing.assert_allclose(ds["wear_mass_mg"].values, expected, rtol=1e-15)
+    code, out, err = run_cli(
+        capsys,
+        str(a),
+        str(b),
+        "--sel",
+        "speed_rpm=6000",
+        "--var",
+        "wear_mass_mg",
+        "--format",
+        "csv",
+    )
+    assert code == 0
+    assert (
+        err
+        == "note: the 2 files were computed with 2 different configs (attribute source_config_sha256)\n"
+    )
+    rows = list(csv.DictReader(io.StringIO(out)))
+    assert [int(r["sample"]) for r in rows] == list(range(14, 21))
+    assert [float(r["span_deg"]) for r in rows] == GRID["span_deg"]
+    assert [int(r["source_index"]) for r in rows] == [1] * 7
