@@ -184,8 +184,9 @@ def plot_line(
         lines = 1
     else:
         positions, ticks = _positions(ds[x])
+        style = "o-" if positions.size <= 40 else "-"  # markers hide dense profiles
         if hue is None:
-            ax.plot(positions, da.transpose(x_dim).values, "o-", markersize=4)
+            ax.plot(positions, da.transpose(x_dim).values, style, markersize=4)
             lines = 1
         else:
             hue_values = ds[hue].values
@@ -195,7 +196,7 @@ def plot_line(
                 ax.plot(
                     positions,
                     line,
-                    "o-",
+                    style,
                     markersize=4,
                     color=colours[i],
                     label=_value_text(ds[hue].isel({hue: i}), hue),
