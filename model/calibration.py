@@ -63,8 +63,10 @@ class WearCurve:
         values, weights = [], []
         n_samples = len(field.samples)
         for env in field.samples:
-            values.append(env.uniform.ravel())
-            weights.append(np.repeat(env.weight, env.uniform[0].size) / n_samples)
+            env.ensure(-np.inf)  # every contact: the curve spans all thresholds
+            for uniform in (env.raceway, env.side):
+                values.append(uniform.env.ravel())
+                weights.append(np.full(uniform.env.size, env.weight / n_samples))
             for local in env.local:
                 values.append(local.ravel())
                 weights.append(np.full(local.size, 1.0 / n_samples))

@@ -46,19 +46,32 @@ _CHUNK = 48
 class _Envelopes:
     """Largest force of every particle over the ball positions, for one fluctuation sample.
 
-    uniform : (n, layers, rows) envelopes of fields uniform along the rolling direction
-        (raceway passes, groove side edges); each entry stands for ``weight`` particles
-    weight : (n,) particles per entry (arc length of the sample over d)
-    uniform_groove : (n,) entry belongs to the groove part
-    local : list of (layers, rows, cols) envelopes of the end-edge patches (one particle each)
+    raceway, side : contacts uniform along the rolling direction (raceway passes, groove side
+        edges); each entry of their envelopes stands for ``weight`` particles
+    weight : particles per entry (arc length of an azimuth sample over d)
+    local : (layers, rows, cols) envelopes of the end-edge patches (one particle each)
     """
 
-    uniform: np.ndarray
-    weight: np.ndarray
-    uniform_groove: np.ndarray
+    raceway: _UniformSet
+    side: _UniformSet
+    weight: float
     local: list[np.ndarray]
-    layer_max: np.ndarray
-    q_max: float
+    local_layer_max: np.ndarray
+    local_q_max: float
+
+    @property
+    def layer_max(self) -> np.ndarray:
+        return np.maximum(
+            self.local_layer_max, np.maximum(self.raceway.layer_max, self.side.layer_max)
+        )
+
+    @property
+    def q_max(self) -> float:
+        return max(self.local_q_max, self.raceway.q_max, self.side.q_max)
+
+    def ensure(self, threshold: float) -> None:
+        self.raceway.ensure(threshold)
+        self.side.ensure(threshold)
 
 
 @dataclass
@@ -107,20 +120,27 @@ class ForceField:
 
 def _shed(env: _Envelopes, F_th: float, layers: int) -> tuple:
     """Shed particles per layer, raceway and groove totals, broken bonds, deepest layer."""
-    S = env.uniform > F_th  # (n, layers, rows)
-    per_entry_layer = S.sum(axis=2) * env.weight[:, None]  # (n, layers)
-    shed_layer = per_entry_layer.sum(axis=0)
-    groove = float(per_entry_layer[env.uniform_groove].sum())
-    raceway = float(per_entry_layer[~env.uniform_groove].sum())
-    broken = float((bonds_touching(S[..., None], periodic_cols=True) * env.weight).sum())
-    deepest = int(np.max(np.nonzero(S.any(axis=(0, 2)))[0], initial=-1)) + 1
+    env.ensure(F_th)
+    shed_layer = np.zeros(layers)
+    parts = {"raceway": 0.0, "groove": 0.0}
+    broken = 0.0
+    deepest = 0
+    for part, uniform in (("raceway", env.raceway), ("groove", env.side)):
+        S = uniform.env[: uniform.env.shape[0]] > F_th  # (n, layers, rows)
+        per_layer = S.sum(axis=(0, 2)) * env.weight
+        shed_layer = shed_layer + per_layer
+        parts[part] += float(per_layer.sum())
+        if S.any():
+            broken += float(bonds_touching(S[..., None], periodic_cols=True).sum()) * env.weight
+            deepest = max(deepest, int(np.max(np.nonzero(S.any(axis=(0, 2)))[0])) + 1)
     for local in env.local:
         L = local > F_th
         shed_layer = shed_layer + L.sum(axis=(1, 2))
-        groove += float(L.sum())
-        broken += float(bonds_touching(L))
-        deepest = max(deepest, int(np.max(np.nonzero(L.any(axis=(1, 2)))[0], initial=-1)) + 1)
-    return shed_layer, raceway, groove, broken, deepest
+        parts["groove"] += float(L.sum())
+        if L.any():
+            broken += float(bonds_touching(L))
+            deepest = max(deepest, int(np.max(np.nonzero(L.any(axis=(1, 2)))[0])) + 1)
+    return shed_layer, parts["raceway"], parts["groove"], broken, deepest
 
 
 # ---------------------------------------------------------------------------------------------
@@ -188,40 +208,71 @@ def _fields(
     return env, layer_max, q_max
 
 
-def _chunked_fields(semi_x, semi_y, p0, positions, incline_radius, geom, layers, rng, sigma, kind):
-    """Uniform-field envelopes for many contacts, in chunks of similar size."""
-    order = np.argsort(semi_x, kind="stable")
-    rows_env = [None] * len(order)
-    layer_max = np.zeros(layers)
-    q_max = 0.0
-    envs = {}
-    for start in range(0, len(order), _CHUNK):
-        idx = order[start : start + _CHUNK]
+class _UniformSet:
+    """Contacts of one shape (one ContactShape, so a, b, p0 all grow with the load) whose fields
+    are uniform along the rolling direction (raceway passes, groove side edges), with their
+    envelopes (n, layers, width) computed lazily.
+
+    Exact pruning for the deterministic transfer: the pressure of such a contact grows with its
+    load at every point, the cell forces with it, and the transfer is linear with non-negative
+    shares, so a contact's envelope is pointwise at least that of any contact with a smaller
+    load. Contacts are therefore transferred in descending load; once one contact's envelope
+    stays at or below a threshold, no contact after it sheds anything, and the first contact
+    alone gives every layer's maximum. No particle force exceeds p0 times the cell area either,
+    which stops the list before any transfer when even the largest contact cannot reach the
+    threshold. With fluctuation (shares drawn at random, so neither argument holds) every
+    contact is transferred, in ascending size and fixed chunks, so a seed gives one result.
+    """
+
+    def __init__(
+        self, semi_x, semi_y, p0, positions, incline_radius, geom, layers, rng, sigma, kind
+    ):
+        self.semi_x = np.asarray(semi_x, float)
+        self.semi_y = np.asarray(semi_y, float)
+        self.p0 = np.asarray(p0, float)
+        self.args = (positions, incline_radius, geom, layers, rng, sigma, kind)
+        self.layers = layers
+        self.bound = self.p0 * geom.cell_area
+        self.random = sigma > 0
+        if self.random:
+            self.order = np.argsort(self.semi_x, kind="stable")
+        else:
+            self.order = np.argsort(-self.p0, kind="stable")
+        n = self.semi_x.size
+        half_x = float(self.semi_x.max(initial=0.0)) + geom.row_spacing
+        self.width = patch_around(half_x, geom.d, layers, geom).rows
+        self.env = np.zeros((n, layers, self.width))
+        self.layer_max = np.zeros(layers)
+        self.q_max = 0.0
+        self.done = 0
+        self.last_max = np.inf  # envelope maximum of the last contact transferred
+        if self.random:
+            while self.done < n:
+                self.step(_CHUNK)
+        elif n:
+            self.step(1)  # the most loaded contact: every layer's maximum over the set
+
+    def step(self, chunk: int) -> None:
+        """Transfer the next ``chunk`` contacts of the order."""
+        idx = self.order[self.done : self.done + chunk]
         env, lm, qm = _fields(
-            semi_x[idx],
-            semi_y[idx],
-            p0[idx],
-            positions,
-            incline_radius,
-            geom,
-            layers,
-            rng,
-            sigma,
-            kind,
-            reduce_cols=True,
+            self.semi_x[idx], self.semi_y[idx], self.p0[idx], *self.args, reduce_cols=True
         )
-        layer_max = np.maximum(layer_max, lm)
-        q_max = max(q_max, qm)
-        for k, i in enumerate(idx):
-            envs[i] = env[k]
-    width = max((e.shape[1] for e in envs.values()), default=1)
-    out = np.zeros((len(order), layers, width))
-    for i, e in envs.items():
-        # rows are centred on x = 0: pad symmetrically to the widest patch
-        pad = (width - e.shape[1]) // 2
-        out[i, :, pad : pad + e.shape[1]] = e
-    del rows_env
-    return out, layer_max, q_max
+        pad = (self.width - env.shape[2]) // 2  # rows are centred on x = 0
+        self.env[idx, :, pad : pad + env.shape[2]] = env
+        self.layer_max = np.maximum(self.layer_max, lm)
+        self.q_max = max(self.q_max, qm)
+        self.last_max = float(env[-1].max())
+        self.done += idx.size
+
+    def ensure(self, floor: float) -> None:
+        """Transfer every contact whose envelope can exceed ``floor``."""
+        chunk = 8
+        while self.done < self.order.size:
+            if self.last_max <= floor or self.bound[self.order[self.done]] <= floor:
+                return
+            self.step(chunk)
+            chunk = min(2 * chunk, _CHUNK)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -321,16 +372,10 @@ def force_field(params: Params) -> ForceField | WearResult:
     for sample in range(num.samples):
         rng = np.random.default_rng([num.seed, sample])
         args = (geom, layers, rng, num.fluctuation_sigma, num.fluctuation_kind)
-        env_r, lm_r, qm_r = _chunked_fields(
-            a_r, b_r, p0_r, rolling_positions, b.outer_curvature, *args
-        )
-        env_s, lm_s, qm_s = _chunked_fields(sx_s, sy_s, p0_s, rolling_positions, None, *args)
-        width = max(env_r.shape[2], env_s.shape[2])
-        uniform = np.concatenate([_pad_rows(env_r, width), _pad_rows(env_s, width)])
-        weight = np.full(uniform.shape[0], weight_each)
-        is_groove = np.r_[np.zeros(env_r.shape[0], bool), np.ones(env_s.shape[0], bool)]
-        layer_max = np.maximum(lm_r, lm_s)
-        q_max = max(qm_r, qm_s)
+        raceway = _UniformSet(a_r, b_r, p0_r, rolling_positions, b.outer_curvature, *args)
+        side_set = _UniformSet(sx_s, sy_s, p0_s, rolling_positions, None, *args)
+        layer_max = np.zeros(layers)
+        q_max = 0.0
         local = []
         for contacts in end_contacts:
             envs = []
@@ -359,7 +404,7 @@ def force_field(params: Params) -> ForceField | WearResult:
                 layer_max = np.maximum(layer_max, lm)
                 q_max = max(q_max, qm)
             local.append(merged)
-        samples.append(_Envelopes(uniform, weight, is_groove, local, layer_max, q_max))
+        samples.append(_Envelopes(raceway, side_set, weight_each, local, layer_max, q_max))
 
     # all bonds of the ring: the band reached by any contact plus M particles each side
     band_half = (
@@ -403,13 +448,6 @@ def force_field(params: Params) -> ForceField | WearResult:
         pass_frequency=kin.pass_frequency,
         F_b=bond_strength(num, params.ring),
     )
-
-
-def _pad_rows(env: np.ndarray, width: int) -> np.ndarray:
-    pad = (width - env.shape[2]) // 2
-    out = np.zeros((env.shape[0], env.shape[1], width))
-    out[:, :, pad : pad + env.shape[2]] = env
-    return out
 
 
 def _pad_2d(env: np.ndarray, rows: int, cols: int) -> np.ndarray:

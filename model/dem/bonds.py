@@ -155,7 +155,7 @@ def make_bonds(
     )
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=True)
 def bond_forces(
     pos,
     pos0,
@@ -268,7 +268,7 @@ def bond_forces(
     return broken
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=True)
 def bond_energy(pos, pos0, theta, radius, bi, bj, n0, area, inertia, polar, kn, ks, intact):
     """Elastic energy stored in the intact bonds [J]."""
     e = 0.0

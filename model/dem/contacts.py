@@ -117,7 +117,7 @@ def hertz_collision(m_star: float, R_star: float, E_star: float, v0: float) -> t
     return 2.0 * d_max / v0 * integral, K * d_max**1.5
 
 
-@nb.njit(cache=True, fastmath=False)
+@nb.njit(cache=True, fastmath=True)
 def hertz_mindlin(
     delta: float,
     nx: float,
@@ -148,8 +148,9 @@ def hertz_mindlin(
     sqrt_rd = math.sqrt(R_star * delta)
     K_n = 4.0 / 3.0 * E_star * math.sqrt(R_star)  # B(17)
     vn = vrx * nx + vry * ny + vrz * nz  # separation speed (negative while approaching)
-    F_el = K_n * delta**1.5  # B(16)
-    F_d = -alpha_d * math.sqrt(m_star * K_n) * delta**0.25 * vn  # B(18)
+    sd = math.sqrt(delta)
+    F_el = K_n * delta * sd  # B(16)
+    F_d = -alpha_d * math.sqrt(m_star * K_n) * math.sqrt(sd) * vn  # B(18)
     F_n = F_el + F_d
     if F_n < 0.0:
         F_n = 0.0

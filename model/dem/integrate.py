@@ -109,6 +109,7 @@ class System:
     time: float = 0.0
     pairs: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
     xi: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    pair_bond: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     built_at: np.ndarray | None = None
     free: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     force: np.ndarray | None = None
@@ -149,6 +150,16 @@ class System:
                 same = key_new[where] == key_old
                 xi[where[same]] = self.xi[same]
         self.pairs, self.xi = pairs, xi
+        # the bond of each pair (-1: none), so the kernel can skip intact bonded pairs
+        bkey = self.bonds.i.astype(np.int64) * self.n + self.bonds.j
+        border = np.argsort(bkey)
+        where = np.searchsorted(bkey[border], key_new)
+        where = np.minimum(where, max(bkey.size - 1, 0))
+        pair_bond = np.full(key_new.size, -1, dtype=np.int64)
+        if bkey.size:
+            same = bkey[border][where] == key_new
+            pair_bond[same] = border[where[same]]
+        self.pair_bond = pair_bond
         self.built_at = self.pos.copy()
         self.rebuilds += 1
 
@@ -193,7 +204,7 @@ def critical_time_step(
     return 2.0 / math.sqrt(w2max) if w2max > 0 else math.inf
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=True)
 def _pair_contacts(
     pos,
     vel,
@@ -202,6 +213,8 @@ def _pair_contacts(
     mass,
     inertia,
     pairs,
+    pair_bond,
+    intact,
     xi,
     E_star,
     G_star,
@@ -217,6 +230,9 @@ def _pair_contacts(
     force [N]."""
     fmax = 0.0
     for p in range(pairs.shape[0]):
+        b = pair_bond[p]
+        if b >= 0 and intact[b]:
+            continue  # the intact parallel bond carries the pair (docs/dem.md)
         i = pairs[p, 0]
         j = pairs[p, 1]
         dx = pos[j, 0] - pos[i, 0]
@@ -302,7 +318,7 @@ def _pair_contacts(
     return fmax
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=True)
 def _ball_contacts(
     pos,
     vel,
@@ -408,7 +424,7 @@ def _ball_contacts(
     return fmax
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=True)
 def _interp(x, xs, ys):
     if x <= xs[0]:
         return ys[0]
@@ -420,7 +436,7 @@ def _interp(x, xs, ys):
     return ys[k] + t * (ys[k + 1] - ys[k])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=True)
 def _ball_load(bpos, bvel, load, ring_x, ring_s, out):
     """External force on the ball: its body force, plus the ramped load (mode 0) or the inner
     ring as a Hertz spring Q = K_i max(s_i(x) - s, 0)^(3/2) along the load direction (mode 1).
@@ -445,7 +461,7 @@ def _ball_load(bpos, bvel, load, ring_x, ring_s, out):
     return Q
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=True)
 def _forces(
     pos,
     vel,
@@ -472,6 +488,7 @@ def _forces(
     break_step,
     step,
     pairs,
+    pair_bond,
     xi,
     E_star,
     G_star,
@@ -535,6 +552,8 @@ def _forces(
         mass,
         inertia,
         pairs,
+        pair_bond,
+        intact,
         xi,
         E_star,
         G_star,
@@ -579,7 +598,7 @@ def _forces(
     return broken
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=True)
 def run_chunk(
     nsteps,
     step0,
@@ -609,6 +628,7 @@ def run_chunk(
     intact,
     break_step,
     pairs,
+    pair_bond,
     xi,
     E_star,
     G_star,
@@ -694,6 +714,7 @@ def run_chunk(
             break_step,
             step,
             pairs,
+            pair_bond,
             xi,
             E_star,
             G_star,
@@ -846,6 +867,7 @@ def _call(system: System, nsteps: int, stats: np.ndarray) -> None:
             b.break_step,
             system.step,
             system.pairs,
+            system.pair_bond,
             system.xi,
             system.E_star,
             system.G_star,
@@ -902,6 +924,7 @@ def _call(system: System, nsteps: int, stats: np.ndarray) -> None:
         b.intact,
         b.break_step,
         system.pairs,
+        system.pair_bond,
         system.xi,
         system.E_star,
         system.G_star,
@@ -1007,3 +1030,86 @@ def potential_energy(system: System) -> float:
         K = 4.0 / 3.0 * system.E_star * np.sqrt(R_star)
         e += float((0.4 * K * delta**2.5).sum())
     return float(e)
+
+
+def particle_system(
+    pos: np.ndarray,
+    radius: float,
+    density: float,
+    E: float,
+    nu: float,
+    *,
+    vel: np.ndarray | None = None,
+    fixed: np.ndarray | None = None,
+    bonded: bool = False,
+    restitution: float = 1.0,
+    friction: float = 0.0,
+    rolling_friction: float = 0.0,
+    surface_energy: float = 0.0,
+    stiffness_ratio: float = 2.5,
+    radius_ratio: float = 1.0,
+    tensile_strength: float = math.inf,
+    shear_strength: float = math.inf,
+    bond_damping: float = 0.0,
+    time_step_fraction: float = 0.5,
+    dt: float | None = None,
+) -> System:
+    """A system of equal particles of one material (for verification and small studies).
+
+    Parameters
+    ----------
+    pos : centres [m], shape (N, 3); radius : particle radius [m]; density : [kg/m^3]
+    E, nu : Young's modulus [Pa] and Poisson's ratio [-] (particles and bonds, E_c = E)
+    vel : initial velocities [m/s]; fixed : particles held fixed
+    bonded : bond every touching pair (parallel bonds)
+    restitution, friction, rolling_friction, surface_energy : contact constants [-], [J/m^2]
+    stiffness_ratio, radius_ratio, tensile_strength [Pa], shear_strength [Pa], bond_damping :
+        bond constants (:func:`model.dem.bonds.make_bonds`)
+    time_step_fraction : dt over the critical step (used when ``dt`` is None and bonds exist)
+    dt : time step [s]
+    """
+    from model.dem.bonds import bond_pairs, make_bonds
+    from model.dem.contacts import effective_modulus, effective_shear_modulus, tsuji_alpha
+
+    pos = np.array(pos, dtype=float)
+    n = pos.shape[0]
+    radii = np.full(n, float(radius))
+    mass = np.full(n, density * 4.0 / 3.0 * math.pi * radius**3)
+    inertia = 0.4 * mass * radius**2
+    fixed = np.zeros(n, dtype=bool) if fixed is None else np.asarray(fixed, dtype=bool)
+    pairs = bond_pairs(pos, radii) if bonded else np.zeros((0, 2), dtype=np.int64)
+    bonds = make_bonds(
+        pos,
+        radii,
+        mass,
+        fixed,
+        pairs,
+        E,
+        stiffness_ratio,
+        radius_ratio,
+        tensile_strength,
+        shear_strength,
+        bond_damping,
+    )
+    if dt is None:
+        dt = time_step_fraction * critical_time_step(mass, inertia, radii, bonds)
+    return System(
+        pos=pos,
+        vel=np.zeros((n, 3)) if vel is None else np.array(vel, dtype=float),
+        omega=np.zeros((n, 3)),
+        theta=np.zeros((n, 3)),
+        pos0=pos.copy(),
+        radius=radii,
+        mass=mass,
+        inertia=inertia,
+        fixed=fixed,
+        bonds=bonds,
+        E_star=effective_modulus(E, nu, E, nu),
+        G_star=effective_shear_modulus(E, nu, E, nu),
+        alpha=tsuji_alpha(restitution),
+        mu=friction,
+        mu_r=rolling_friction,
+        dgamma=surface_energy,
+        dt=float(dt),
+        skin=0.1 * 2.0 * radius,
+    )

@@ -21,7 +21,10 @@ DIM_COORDS["pass_bin"] = None
 @dataclass(frozen=True)
 class DemResult:
     """One DEM groove pass. Arrays over ``region``, ``side`` and ``pass_bin``; broken bonds
-    are counted during the pass only (the initial loading of the ball is reported apart)."""
+    are counted during the pass only (the initial loading of the ball is reported apart).
+    ``broken_bonds`` counts the whole region; the regions and sides count the groove zone
+    (the recess's edges and its end fillets, x in [-r_e - d, L_g + r_e + d]), the rest of
+    the raceway is ``broken_bonds_raceway``."""
 
     status: str = "ok"
     message: str = ""
@@ -42,6 +45,9 @@ class DemResult:
         "1", "bonds broken on the side the contact angle loads"
     )
     broken_bonds_other: float = output_field("1", "bonds broken on the other side")
+    broken_bonds_raceway: float = output_field(
+        "1", "bonds broken on the raceway before and after the groove (not in any region)"
+    )
     broken_bonds_settle: float = output_field(
         "1", "bonds broken while the ball's load was applied before the pass"
     )

@@ -115,7 +115,7 @@ class DemParams:
     surface_energy: float = 0.0
     restitution_ball: float | None = None
     restitution_particles: float | None = None
-    time_step_fraction: float = 0.5
+    time_step_fraction: float = 0.35
     mass_scaling: float = 100.0
     ramp_time: float = 10.0e-6
     settle_time: float = 5.0e-6

@@ -53,6 +53,7 @@ class Setup:
     system: System
     path: Trajectory
     critical_dt: float
+    edge_radius: float
 
 
 def groove_length(dem: DemParams) -> float:
@@ -153,14 +154,14 @@ def build(params: Params, dem: DemParams) -> Setup:
         skin=0.1 * dem.particle_diameter,
         ball=ball,
     )
-    return Setup(dem, pack, system, path, dt_crit)
+    return Setup(dem, pack, system, path, dt_crit, params.groove.edge_radius)
 
 
 def planned_steps(setup: Setup) -> tuple[int, int]:
     """(load steps, pass steps) of the run."""
     dt = setup.system.dt
     load_steps = int(math.ceil((setup.dem.ramp_time + setup.dem.settle_time) / dt))
-    return load_steps, int(math.ceil(setup.path.duration / dt))
+    return load_steps, int(math.ceil((setup.path.duration + 0.5 * setup.dem.ramp_time) / dt))
 
 
 def evaluate_dem(params: Params) -> DemResult:
@@ -233,7 +234,6 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
     ball.load[L_CBALL] = 0.0
     ball.load[L_MOVE] = 1.0
     ball.vel[:] = 0.0
-    ball.omega[:] = path.spin
     z0 = float(ball.pos[2])
     stats_all = np.zeros(8)
     stats_all[4] = np.inf
@@ -243,6 +243,11 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
     done = 0
     while done < pass_steps and ball.pos[0] < path.x_end:
         n = min(CHUNK, pass_steps - done)
+        # the ball accelerates to its speed (rolling, spin with it) over ramp_time
+        f = min(1.0, (done + 0.5 * n) * dt / dem.ramp_time) if dem.ramp_time > 0 else 1.0
+        ball.load[L_VOUT] = f * path.speed_outside
+        ball.load[L_VIN] = f * path.speed_inside
+        ball.omega[:] = f * path.spin
         stats = np.zeros(8)
         stats[4] = np.inf
         x_before = float(ball.pos[0])
@@ -261,9 +266,12 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
     broke = (~b.intact) & (b.break_step > log_step[0])
     mid = 0.5 * (system.pos0[b.i] + system.pos0[b.j])
     region = _region_of(mid[:, 0], L_g, dem.end_length)
+    # the groove zone: the recess's side edges and its end edges with their fillets
+    reach = setup.edge_radius + dem.particle_diameter
+    groove = broke & (mid[:, 0] >= -reach) & (mid[:, 0] <= L_g + reach)
     loaded = mid[:, 1] >= 0.0
-    by_region = np.array([np.sum(broke & (region == k)) for k in range(len(REGIONS))], float)
-    by_side = np.array([np.sum(broke & loaded), np.sum(broke & ~loaded)], float)
+    by_region = np.array([np.sum(groove & (region == k)) for k in range(len(REGIONS))], float)
+    by_side = np.array([np.sum(groove & loaded), np.sum(groove & ~loaded)], float)
     # pass bins by the ball's travel at the step of breaking
     x_at = np.interp(b.break_step[broke], np.array(log_step), np.array(log_x))
     frac = (x_at - path.x_start) / (path.x_end - path.x_start)
@@ -288,6 +296,7 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
         "broken_bonds_loaded": by_side[0],
         "broken_bonds_other": by_side[1],
         "broken_bonds_settle": float(settle_broken),
+        "broken_bonds_raceway": total - float(groove.sum()),
         "broken_bond_fraction": total / max(b.count, 1),
         "peak_ball_force_region_N": peak_region,
         "peak_contact_force_N": stats_all[1],
@@ -308,5 +317,5 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
 
 
 def _region_of(x: np.ndarray, L_g: float, end_length: float) -> np.ndarray:
-    """0 entry (x < end_length), 2 exit (x > L_g - end_length), 1 middle."""
+    """0 entry (x < end_length), 2 exit (x > L_g - end_length), 1 middle (by x [m])."""
     return np.where(x < end_length, 0, np.where(x > L_g - end_length, 2, 1))
