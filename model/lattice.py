@@ -261,14 +261,19 @@ class Transfer:
         out = F * sh[0]  # (j, o) -> (j, o)
         second = F * sh[1]
         third = F * sh[2]
+        R = F.shape[-2]
         if m % 2 == 0:  # A -> B: (j, o - 1) and (j - 1, o - even(j))
             out[..., :, :-1] += second[..., :, 1:]
-            out[..., 1::2, :-1] += third[..., 2::2, 1:]
-            out[..., 0:-1:2, :] += third[..., 1::2, :]
+            n_even = len(range(2, R, 2))  # even rows j >= 2 -> row j - 1, column o - 1
+            out[..., 1 : 2 * n_even : 2, :-1] += third[..., 2::2, 1:]
+            n_odd = len(range(1, R, 2))  # odd rows j -> row j - 1, column o
+            out[..., 0 : 2 * n_odd - 1 : 2, :] += third[..., 1::2, :]
         else:  # B -> A: (j, o + 1) and (j + 1, o + odd(j))
             out[..., :, 1:] += second[..., :, :-1]
-            out[..., 1::2, :] += third[..., 0:-1:2, :]
-            out[..., 2::2, 1:] += third[..., 1::2, :-1]
+            n_even = len(range(0, R - 1, 2))  # even rows j < R - 1 -> row j + 1, column o
+            out[..., 1 : 2 * n_even : 2, :] += third[..., 0 : 2 * n_even - 1 : 2, :]
+            n_odd = len(range(1, R - 1, 2))  # odd rows j < R - 1 -> row j + 1, column o + 1
+            out[..., 2 : 2 * n_odd + 1 : 2, 1:] += third[..., 1 : 2 * n_odd : 2, :-1]
         return out
 
 
