@@ -1,0 +1,195 @@
+"""The objective over a duty cycle and the constraints of a groove design.
+
+A design is evaluated at every operating point of ``[[optimise.conditions]]``; each objective is
+the weighted sum of one scalar model output over those points. Two constraints, in Optuna's
+convention (a value <= 0 is feasible):
+
+- ``geometry``: 1 when the design is infeasible at any point (model status "infeasible": width
+  at or above the ball diameter, the ball reaching the recess floor), else 0;
+- ``unloaded``: ``drop_margin_um - min_c margin_c``, where ``margin_c`` is the groove's clearance
+  margin at point c: the drop Delta minus the largest approach ``delta_r cos(psi) - Pd/2`` of a
+  ball inside the groove (MODEL.md 3). The ball is unloaded in the groove exactly when the
+  margin is >= 0, so the constraint is continuous in the design and feasible only when the ball
+  leaves the inner ring with ``drop_margin_um`` to spare at every point.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from model.outputs import WearResult
+from model.parameters import Params
+from optimise._space import Condition, OptimiseConfig, design_raw
+from sweeps.config import ConfigError, params_from_raw
+
+Evaluator = Callable[[Sequence[Params]], list[WearResult]]
+
+
+class EvaluationError(RuntimeError):
+    """The model failed (status "error") at an operating point: the trial fails."""
+
+
+def evaluator_for(raw: dict[str, Any], source: str = "<config>") -> tuple[str, Evaluator]:
+    """The batch evaluator chosen by ``[model] fidelity``.
+
+    Returns
+    -------
+    (fidelity, evaluate_batch) : evaluate_batch maps a list of Params to a list of WearResult
+    """
+    fidelity = raw.get("model", {}).get("fidelity", "analytic")
+    if fidelity == "standin":
+        from model.standin import evaluate_standin
+
+        return fidelity, lambda points: [evaluate_standin(p) for p in points]
+    if fidelity == "analytic":
+        from model import evaluate_batch
+
+        return fidelity, evaluate_batch
+    raise ConfigError(
+        f"{source}: model.fidelity: {fidelity!r} is not supported by optimise; "
+        "allowed: analytic, standin"
+    )
+
+
+def clearance_margin_um(params: Params, fidelity: str) -> float:
+    """The groove's clearance margin at one operating point [um]: drop minus the largest
+    approach of a ball inside the groove (>= 0: the ball is unloaded in the groove).
+
+    For the stand-in the approach is :func:`model.standin.approach_um`; for the analytic model it
+    comes from the ball-set equilibrium of MODEL.md 3 (the same solve as ``model.evaluate``).
+    NaN when the geometry is infeasible.
+    """
+    from model.groove import groove_geometry
+
+    geo = groove_geometry(params)
+    if not geo.feasible:
+        return math.nan
+    if fidelity == "standin":
+        from model.standin import approach_um
+
+        return geo.drop * 1e6 - approach_um(params.operating.radial_load)
+    from model.hertz import combined_stiffness, inner_race_shape, outer_race_shape
+    from model.kinematics import kinematics
+    from model.loads import load_distribution
+
+    b, g = params.bearing, params.groove
+    kin = kinematics(params, drop=geo.drop)  # MODEL.md 2
+    outer = outer_race_shape(
+        b.ball_diameter, b.outer_curvature, kin.gamma, params.ball, params.ring
+    )
+    inner = inner_race_shape(
+        b.ball_diameter, b.inner_curvature, kin.gamma, params.ball, params.ring
+    )
+    K_n = combined_stiffness(inner.stiffness, outer.stiffness)  # MODEL.md 3
+    dist = load_distribution(
+        params.operating.radial_load,
+        b.balls,
+        K_n,
+        b.contact_angle,
+        b.clearance,
+        g.center,
+        g.span,
+        geo.drop,
+        params.numerics.cage_steps,
+    )
+    if not dist.inside.any():  # no cage configuration puts a ball in the groove
+        return math.inf
+    approach = dist.delta_r[:, None] * np.cos(dist.psi) - b.clearance / 2.0  # MODEL.md 3
+    return float((geo.drop - approach[dist.inside].max()) * 1e6)
+
+
+@dataclass
+class Evaluation:
+    """One design over the duty cycle.
+
+    Attributes
+    ----------
+    values : {path: value} of the design variables
+    objectives : weighted sums, one per objective (NaN when infeasible)
+    per_condition : {objective: [value at each condition]}
+    margins_um : clearance margin at each condition [um]
+    results : the model's results, one per condition
+    geometry_violation : 1.0 if infeasible at any condition, else 0.0
+    unloaded_violation : drop_margin_um - min margin [um] (<= 0 feasible)
+    """
+
+    values: dict[str, Any]
+    objectives: list[float]
+    per_condition: dict[str, list[float]]
+    margins_um: list[float]
+    results: list[WearResult] = field(repr=False)
+    geometry_violation: float
+    unloaded_violation: float
+    status: list[str]
+
+    @property
+    def feasible(self) -> bool:
+        return self.geometry_violation <= 0.0 and self.unloaded_violation <= 0.0
+
+    @property
+    def constraints(self) -> dict[str, float]:
+        return {"geometry": self.geometry_violation, "unloaded": self.unloaded_violation}
+
+
+def condition_params(
+    raw: dict[str, Any], values: dict[str, Any], conditions: Sequence[Condition]
+) -> list[Params]:
+    """Params of one design at every operating point of the duty cycle."""
+    design = design_raw(raw, values)
+    return [params_from_raw(c.apply(design)) for c in conditions]
+
+
+def evaluate_design(
+    raw: dict[str, Any],
+    values: dict[str, Any],
+    cfg: OptimiseConfig,
+    fidelity: str,
+    evaluate: Evaluator,
+) -> Evaluation:
+    """Evaluate a design at every condition; objectives, margins and constraint values.
+
+    Raises
+    ------
+    EvaluationError
+        The model reports status "error" at some condition.
+    """
+    points = condition_params(raw, values, cfg.conditions)
+    results = evaluate(points)
+    status = [r.status for r in results]
+    for r, c in zip(results, cfg.conditions, strict=True):
+        if r.status == "error":
+            raise EvaluationError(
+                f"model error at speed_rpm={c.speed_rpm:g}, radial_load_N={c.radial_load_N:g}: "
+                f"{r.message}"
+            )
+    infeasible = any(s != "ok" for s in status)
+    weights = np.array([c.weight for c in cfg.conditions])
+    per_condition = {name: [float(getattr(r, name)) for r in results] for name in cfg.objectives}
+    if infeasible:
+        objectives = [math.nan] * len(cfg.objectives)
+        margins = [math.nan] * len(points)
+        unloaded = 1.0
+    else:
+        objectives = [float(weights @ np.array(per_condition[n])) for n in cfg.objectives]
+        margins = [clearance_margin_um(p, fidelity) for p in points]
+        # the ball must be unloaded in the groove at every condition, with the margin
+        worst = min(margins)
+        unloaded = cfg.drop_margin_um - worst if math.isfinite(worst) else -math.inf
+        if not all(r.ball_unloaded_in_groove for r in results):
+            unloaded = max(unloaded, 1e-9)  # the model's own verdict wins
+        unloaded = max(unloaded, -1e6)  # finite for Optuna's storage
+    return Evaluation(
+        values=values,
+        objectives=objectives,
+        per_condition=per_condition,
+        margins_um=margins,
+        results=results,
+        geometry_violation=1.0 if infeasible else 0.0,
+        unloaded_violation=float(unloaded),
+        status=status,
+    )

@@ -1,0 +1,183 @@
+"""``groovewear optimise``: open (or resume) a study, run its workers, write the results."""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from optimise._objective import evaluator_for
+from optimise._results import (
+    Report,
+    best_trials,
+    build_dataset,
+    format_best,
+    reevaluate,
+    write_csv,
+    write_plots,
+)
+from optimise._space import OptimiseConfig, parse_optimise
+from optimise._study import (
+    WorkerSpec,
+    counted_trials,
+    display_storage,
+    is_url,
+    open_study,
+    storage_url,
+    work,
+)
+from sweeps.config import ConfigError, get_path, load_config
+
+
+def output_path(raw: dict[str, Any], study: str, cli_output: str | None) -> Path:
+    """``--output``, else [output] path, else ``results/<study>.nc``."""
+    path = Path(cli_output or get_path(raw, "output.path") or f"results/{study}.nc")
+    if path.suffix != ".nc":
+        raise ConfigError(f"output path {path}: must end in .nc (netCDF)")
+    return path
+
+
+def run_optimisation(
+    config: str | Path | None,
+    *,
+    overrides: Sequence[str] = (),
+    storage: str | None = None,
+    study: str | None = None,
+    n_trials: int | None = None,
+    timeout: float | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    output: str | None = None,
+    echo: Callable[[str], None] = print,
+) -> Report:
+    """Run (or resume, or report) the study of a config.
+
+    Parameters
+    ----------
+    config : path of the TOML config
+    overrides : ``--set PATH=VALUE`` texts
+    storage : database URL or journal path (default: [optimise] storage, else
+        ``<output stem>.journal``)
+    study : study name (default: [optimise] study, else the config file's stem)
+    n_trials : the study's total number of trials, all workers together [-]
+    timeout : no new trial starts after this many seconds [s]
+    workers : local Dask worker processes (1: run in this process) [-]
+    scheduler : address of a running Dask scheduler
+    output : netCDF path of the results (CSV and PNG files beside it)
+    echo : where progress and the best design are printed
+
+    Returns
+    -------
+    Report
+    """
+    raw = load_config(config, list(overrides))
+    source = str(config) if config is not None else "<config>"
+    cfg = parse_optimise(raw, source)
+    evaluator_for(raw, source)  # an unsupported fidelity fails before any trial
+    if n_trials is not None:
+        if n_trials < 1:
+            raise ConfigError(f"--n-trials {n_trials}: must be >= 1")
+        cfg = replace(cfg, n_trials=n_trials)
+    if timeout is not None and timeout <= 0:
+        raise ConfigError(f"--timeout {timeout}: must be > 0 seconds")
+    if workers is not None and workers < 1:
+        raise ConfigError(f"--workers {workers}: must be an integer >= 1")
+    if study is not None:
+        cfg = replace(cfg, study=study)
+    out = output_path(raw, cfg.study, output)
+    url = storage_url(cfg, storage, out)
+    if not is_url(url):
+        url = str(Path(url).resolve())  # Dask workers may run elsewhere in the tree
+    shown = display_storage(url)
+    s, failed = open_study(raw, source, cfg, url, cfg.study)
+    if failed:
+        echo(
+            f"failed {len(failed)} trial(s) left running by a dead worker and enqueued them "
+            f"again: {', '.join(map(str, failed))}"
+        )
+    done, running = counted_trials(s.get_trials(deepcopy=False))
+    if done >= cfg.n_trials:
+        echo(
+            f"study {cfg.study!r} ({shown}) already has {done} of {cfg.n_trials} trials: "
+            "reporting it, running none"
+        )
+    else:
+        echo(
+            f"study {cfg.study!r} ({shown}): {done} of {cfg.n_trials} trials done, "
+            f"running {cfg.n_trials - done} more ({cfg.sampler} sampler)"
+        )
+        spec = WorkerSpec(
+            raw=raw,
+            source=source,
+            storage=url,
+            study=cfg.study,
+            n_trials=cfg.n_trials,
+            deadline=None if timeout is None else time.time() + timeout,
+        )
+        _run_workers(spec, workers, scheduler)
+    return _finish(raw, source, cfg, url, out, echo)
+
+
+def _run_workers(spec: WorkerSpec, workers: int | None, scheduler: str | None) -> int:
+    if scheduler is None and (workers is None or workers == 1):
+        return work(spec)
+    from sweeps.cluster import open_client
+
+    with open_client(scheduler, workers or 1) as client:
+        n = workers or len(client.scheduler_info()["workers"]) or 1  # type: ignore[attr-defined]
+        futures = [
+            client.submit(work, spec, pure=False, key=f"optimise-{spec.study}-{i}-{time.time_ns()}")  # type: ignore[attr-defined]
+            for i in range(n)
+        ]
+        return sum(client.gather(futures))  # type: ignore[attr-defined]
+
+
+def _finish(
+    raw: dict[str, Any],
+    source: str,
+    cfg: OptimiseConfig,
+    url: str,
+    out: Path,
+    echo: Callable[[str], None],
+) -> Report:
+    import optuna
+
+    from optimise._study import open_storage
+
+    s = optuna.load_study(study_name=cfg.study, storage=open_storage(url))
+    trials = s.get_trials(deepcopy=False)
+    states: dict[str, int] = {}
+    for t in trials:
+        states[t.state.name] = states.get(t.state.name, 0) + 1
+    feasible_n = sum(
+        1
+        for t in trials
+        if t.state.name == "COMPLETE" and all(v <= 0 for v in t.constraints.values())
+    )
+    echo(
+        f"{len(trials)} trials: "
+        + ", ".join(f"{v} {k.lower()}" for k, v in sorted(states.items()))
+        + f"; {feasible_n} feasible"
+    )
+    best = best_trials(s, cfg)
+    evaluations = reevaluate(raw, source, cfg, best)
+    echo(format_best(cfg, best, evaluations))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    ds = build_dataset(s, raw, cfg, best, evaluations, display_storage(url))
+    ds.to_netcdf(out)
+    csv_path = out.with_suffix(".csv")
+    write_csv(ds, csv_path)
+    paths = {"netcdf": out, "csv": csv_path}
+    plots, notes = write_plots(s, cfg, out.with_suffix(""))
+    paths.update(plots)
+    for note in notes:
+        echo(note)
+    echo("wrote " + ", ".join(str(p) for p in paths.values()))
+    return Report(best=best, evaluations=evaluations, paths=paths)
+
+
+def _stderr(text: str) -> None:
+    print(text, file=sys.stderr)

@@ -1,0 +1,430 @@
+"""Studies: storage, samplers, the worker loop, crash recovery and exact trial budgets.
+
+Every worker (the command itself, a Dask task, or another ``groovewear optimise`` process on the
+same storage) runs :func:`work`: under the study's lock it counts the finished and running trials
+and asks for a new trial only while that count is below ``n_trials``, so several workers together
+run exactly ``n_trials`` trials. The lock is a file lock beside a journal or SQLite file, and a
+PostgreSQL advisory lock for a PostgreSQL URL.
+
+A trial left RUNNING by a worker that died (same host, process gone; or, for a database, a
+heartbeat older than the grace period) is marked FAIL when a study is opened, and its parameters
+are enqueued again (optuna's :class:`~optuna.storages.RetryHeartbeatStaleTrialCallback`), so it is retried
+and the failed attempt does not count toward ``n_trials``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import hashlib
+import math
+import os
+import socket
+import threading
+import time
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import optuna
+from optuna.exceptions import ExperimentalWarning
+from optuna.storages import RetryHeartbeatStaleTrialCallback
+from optuna.trial import FrozenTrial, TrialState
+
+from optimise._objective import EvaluationError, evaluate_design, evaluator_for
+from optimise._space import OptimiseConfig, parse_optimise, suggest
+from sweeps.config import ConfigError, strip_secrets
+
+warnings.filterwarnings("ignore", category=ExperimentalWarning)
+
+#: seconds between heartbeats of a running trial in a database storage
+HEARTBEAT_INTERVAL_S = 10
+#: a database trial whose heartbeat is older than this is stale
+GRACE_PERIOD_S = 40
+#: attempts of one set of parameters before its failure counts
+MAX_RETRY = 3
+#: test hook: a worker exits abruptly (as if killed) inside the trial with this number
+CRASH_ENV = "GROOVEWEAR_OPTIMISE_CRASH_AT_TRIAL"
+#: states that use up the study's budget
+COUNTED_STATES = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL)
+#: samplers that read the trials' constraints; the others get a penalised value
+CONSTRAINT_AWARE = ("tpe", "nsga2", "gp")
+
+
+def storage_url(cfg: OptimiseConfig, cli_storage: str | None, output: Path) -> str:
+    """The storage: ``--storage``, else [optimise] storage, else ``<output stem>.journal``."""
+    url = cli_storage or cfg.storage
+    if url:
+        return url
+    return str(output.with_suffix(".journal"))
+
+
+def is_url(storage: str) -> bool:
+    return "://" in storage
+
+
+def open_storage(storage: str) -> optuna.storages.BaseStorage:
+    """An Optuna storage for a database URL or a journal file path."""
+    if not is_url(storage):
+        path = Path(storage)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        from optuna.storages.journal import JournalFileBackend
+
+        return optuna.storages.JournalStorage(JournalFileBackend(str(path)))
+    try:
+        return optuna.storages.RDBStorage(
+            storage,
+            heartbeat_interval=HEARTBEAT_INTERVAL_S,
+            grace_period=GRACE_PERIOD_S,
+            heartbeat_stale_trial_callback=RetryHeartbeatStaleTrialCallback(max_retry=MAX_RETRY),
+        )
+    except Exception as exc:  # driver errors can quote the URL: never show the password
+        text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        text = hide_password(text, storage)
+        raise ConfigError(f"--storage {display_storage(storage)}: cannot open ({text})") from None
+
+
+def display_storage(storage: str) -> str:
+    """The storage as it may be printed or saved: any password replaced by ***."""
+    return strip_secrets({"s": storage})["s"]
+
+
+def hide_password(text: str, storage: str) -> str:
+    from urllib.parse import unquote, urlsplit
+
+    if is_url(storage):
+        password = urlsplit(storage).password
+        if password:
+            text = text.replace(password, "***").replace(unquote(password), "***")
+    return text
+
+
+# ------------------------------------------------------------------------------------------
+# the study's lock
+
+
+@contextlib.contextmanager
+def _file_lock(path: Path) -> Iterator[None]:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "a+") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+class StudyLock:
+    """Mutual exclusion of the workers of one study around counting and asking."""
+
+    def __init__(self, storage: str, study: str, backend: optuna.storages.BaseStorage) -> None:
+        self._storage = storage
+        self._study = study
+        self._backend = backend
+        self.exact = True
+        if not is_url(storage):
+            self._path: Path | None = Path(storage + ".study-lock")
+        elif storage.startswith("sqlite:///"):
+            self._path = Path(storage.removeprefix("sqlite:///") + ".study-lock")
+        else:
+            self._path = None
+            self.exact = storage.startswith(("postgresql", "postgres"))
+
+    @contextlib.contextmanager
+    def __call__(self) -> Iterator[None]:
+        if self._path is not None:
+            with _file_lock(self._path):
+                yield
+            return
+        if not self.exact:  # other databases: no lock (a few trials over n_trials possible)
+            yield
+            return
+        from sqlalchemy import text
+
+        key = int.from_bytes(hashlib.sha256(self._study.encode()).digest()[:8], "big", signed=True)
+        engine = self._backend.engine  # type: ignore[attr-defined]
+        with engine.connect() as conn:
+            conn.execute(text("SELECT pg_advisory_lock(:k)"), {"k": key})
+            conn.commit()
+            try:
+                yield
+            finally:
+                conn.execute(text("SELECT pg_advisory_unlock(:k)"), {"k": key})
+                conn.commit()
+
+
+# ------------------------------------------------------------------------------------------
+# samplers and trial bookkeeping
+
+
+def make_sampler(cfg: OptimiseConfig, seed: int) -> optuna.samplers.BaseSampler:
+    """The configured sampler, seeded."""
+    name = cfg.sampler
+    if name == "tpe":
+        return optuna.samplers.TPESampler(seed=seed, multivariate=True, n_startup_trials=10)
+    if name == "nsga2":
+        return optuna.samplers.NSGAIISampler(seed=seed, population_size=20)
+    if name == "gp":
+        return optuna.samplers.GPSampler(
+            seed=seed, n_startup_trials=10, deterministic_objective=True
+        )
+    if name == "cmaes":
+        return optuna.samplers.CmaEsSampler(seed=seed, n_startup_trials=5)
+    if name == "random":
+        return optuna.samplers.RandomSampler(seed=seed)
+    raise ConfigError(f"optimise.sampler: unknown sampler {name!r}")  # parse_optimise checks
+
+
+def counted_trials(trials: list[FrozenTrial]) -> tuple[int, int]:
+    """(trials that used up the budget, trials running). A failed trial that was enqueued again
+    (retried) does not count; its retry does."""
+    retried = {RetryHeartbeatStaleTrialCallback.retried_trial_number(t) for t in trials}
+    done = sum(
+        1
+        for t in trials
+        if t.state in COUNTED_STATES and not (t.state == TrialState.FAIL and t.number in retried)
+    )
+    running = sum(1 for t in trials if t.state == TrialState.RUNNING)
+    return done, running
+
+
+def _process_start(pid: int) -> str | None:
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[19]
+    except (OSError, IndexError):
+        return None
+
+
+def _worker_record() -> dict[str, Any]:
+    pid = os.getpid()
+    return {"host": socket.gethostname(), "pid": pid, "start": _process_start(pid)}
+
+
+def _is_dead(record: Any) -> bool:
+    """A RUNNING trial's worker is known to be gone (only decidable on this host)."""
+    if not isinstance(record, dict):
+        return True  # every trial gets its record under the lock right after it is created
+    if record.get("host") != socket.gethostname():
+        return False
+    start = _process_start(int(record.get("pid", -1)))
+    return start is None or start != record.get("start")
+
+
+def recover_stale(study: optuna.Study) -> list[int]:
+    """Fail the RUNNING trials whose worker died and enqueue their parameters again.
+    Call under the study's lock. Returns the numbers of the trials failed here."""
+    optuna.storages.fail_stale_trials(study)  # databases: heartbeat older than the grace period
+    failed = []
+    retry = RetryHeartbeatStaleTrialCallback(max_retry=MAX_RETRY)
+    for t in study.get_trials(deepcopy=True, states=(TrialState.RUNNING,)):
+        if not _is_dead(t.user_attrs.get("worker")):
+            continue
+        try:
+            study._storage.set_trial_state_values(t._trial_id, state=TrialState.FAIL)
+        except optuna.exceptions.UpdateFinishedTrialError:
+            continue
+        failed.append(t.number)
+        t = study._storage.get_trial(t._trial_id)
+        retry(study, t)
+    return failed
+
+
+@contextlib.contextmanager
+def _heartbeat(storage: optuna.storages.BaseStorage, trial_id: int) -> Iterator[None]:
+    record = getattr(storage, "record_heartbeat", None)
+    if record is None or not isinstance(storage, optuna.storages.RDBStorage):
+        yield
+        return
+    stop = threading.Event()
+
+    def beat() -> None:
+        while not stop.is_set():
+            with contextlib.suppress(Exception):
+                record(trial_id)
+            stop.wait(HEARTBEAT_INTERVAL_S)
+
+    thread = threading.Thread(target=beat, daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        thread.join()
+
+
+# ------------------------------------------------------------------------------------------
+# the worker loop
+
+
+@dataclass(frozen=True)
+class WorkerSpec:
+    """What a worker needs (picklable, for Dask)."""
+
+    raw: dict[str, Any]
+    source: str
+    storage: str
+    study: str
+    n_trials: int
+    deadline: float | None  # time.time() after which no new trial starts
+
+
+def _objective_values(ev: Any, cfg: OptimiseConfig, study: optuna.Study) -> list[float]:
+    """The values told to Optuna. Feasible designs: the objectives. Infeasible geometry (no
+    objective): 10x the largest magnitude seen so far, in the bad direction. Samplers that ignore
+    constraints (cmaes, random) get the objective plus a penalty growing with the violation."""
+    signs = [1.0 if d == "minimize" else -1.0 for d in cfg.directions]
+    if ev.geometry_violation > 0:
+        worst = [1.0] * len(signs)
+        for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+            raw = t.user_attrs.get("evaluation", {}).get("objectives")
+            if raw:
+                worst = [
+                    max(w, abs(v)) for w, v in zip(worst, raw, strict=True) if math.isfinite(v)
+                ] or worst
+        return [s * 10.0 * w for s, w in zip(signs, worst, strict=True)]
+    if cfg.sampler in CONSTRAINT_AWARE or ev.unloaded_violation <= 0:
+        return list(ev.objectives)
+    return [
+        v + s * max(abs(v), 1.0) * ev.unloaded_violation
+        for v, s in zip(ev.objectives, signs, strict=True)
+    ]
+
+
+def run_trial(
+    trial: optuna.Trial, study: optuna.Study, spec: WorkerSpec, cfg: OptimiseConfig
+) -> list[float]:
+    """Suggest a design, evaluate it over the duty cycle, record constraints and attributes."""
+    fidelity, evaluate = _evaluator(spec.raw, spec.source)
+    values = suggest(trial, cfg.space)
+    if os.environ.get(CRASH_ENV) == str(trial.number):
+        os._exit(3)  # simulate a killed worker: the trial stays RUNNING
+    ev = evaluate_design(spec.raw, values, cfg, fidelity, evaluate)
+    # one attribute, one journal write
+    trial.set_user_attr(
+        "evaluation",
+        {
+            "objectives": ev.objectives,
+            "per_condition": ev.per_condition,
+            "margins_um": ev.margins_um,
+            "min_margin_um": min(ev.margins_um),
+            "status": ev.status,
+            "feasible": ev.feasible,
+        },
+    )
+    for key, value in ev.constraints.items():
+        trial.set_constraint(key, value)
+    return _objective_values(ev, cfg, study)
+
+
+_EVALUATORS: dict[str, Any] = {}
+
+
+def _evaluator(raw: dict[str, Any], source: str) -> Any:
+    fidelity = raw.get("model", {}).get("fidelity", "analytic")
+    if fidelity not in _EVALUATORS:
+        _EVALUATORS[fidelity] = evaluator_for(raw, source)
+    return _EVALUATORS[fidelity]
+
+
+def work(spec: WorkerSpec) -> int:
+    """Run trials on the shared study until it holds ``n_trials`` (or the deadline passes).
+
+    Returns
+    -------
+    int : trials this worker finished
+    """
+    import logging
+
+    optuna.logging.set_verbosity(logging.WARNING)
+    cfg = parse_optimise(spec.raw, spec.source)
+    storage = open_storage(spec.storage)
+    lock = StudyLock(spec.storage, spec.study, storage)
+    with lock():
+        probe = optuna.load_study(study_name=spec.study, storage=storage)
+        index = int(probe.user_attrs.get("workers_started", 0))
+        probe.set_user_attr("workers_started", index + 1)
+    # each worker its own stream, reproducible for a given history
+    sampler = make_sampler(cfg, seed=cfg.seed + index)
+    study = optuna.load_study(study_name=spec.study, storage=storage, sampler=sampler)
+    finished = 0
+    while spec.deadline is None or time.time() < spec.deadline:
+        with lock():
+            done, running = counted_trials(study.get_trials(deepcopy=False))
+            if done + running >= spec.n_trials:
+                break
+            trial = study.ask()
+            trial.set_user_attr("worker", _worker_record())
+        with _heartbeat(storage, trial._trial_id):
+            try:
+                values = run_trial(trial, study, spec, cfg)
+            except EvaluationError as exc:
+                trial.set_user_attr("evaluation", {"error": str(exc)})
+                study.tell(trial, state=TrialState.FAIL)
+            except BaseException:  # interrupted or a bug: fail it, and retry it next time
+                study.tell(trial, state=TrialState.FAIL)
+                with lock():
+                    frozen = study._storage.get_trial(trial._trial_id)
+                    RetryHeartbeatStaleTrialCallback(max_retry=MAX_RETRY)(study, frozen)
+                raise
+            else:
+                study.tell(trial, values)
+        finished += 1
+    return finished
+
+
+# ------------------------------------------------------------------------------------------
+# opening and running a study
+
+
+def config_fingerprint(raw: dict[str, Any], cfg: OptimiseConfig) -> str:
+    """What must not change between runs of one study: the design tables and the search."""
+    from sweeps.config import to_toml, validate_design
+
+    design = validate_design(raw).model_dump(mode="json")
+    search = {
+        k: v
+        for k, v in raw["optimise"].items()
+        if k not in ("n_trials", "storage", "study", "seed")
+    }
+    text = to_toml({"design": design, "search": search})
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def open_study(
+    raw: dict[str, Any], source: str, cfg: OptimiseConfig, storage: str, study: str
+) -> tuple[optuna.Study, list[int]]:
+    """Create or load the study; refuse a study made by a different search; recover trials of
+    dead workers. Returns (study, numbers of the trials failed and re-enqueued)."""
+    import logging
+
+    optuna.logging.set_verbosity(logging.WARNING)
+    backend = open_storage(storage)
+    lock = StudyLock(storage, study, backend)
+    fingerprint = config_fingerprint(raw, cfg)
+    with lock():
+        s = optuna.create_study(
+            study_name=study,
+            storage=backend,
+            directions=list(cfg.directions),
+            load_if_exists=True,
+        )
+        if "config_fingerprint" not in s.user_attrs:
+            s.set_user_attr("config_fingerprint", fingerprint)
+            s.set_user_attr("objectives", list(cfg.objectives))
+        elif s.user_attrs["config_fingerprint"] != fingerprint:
+            raise ConfigError(
+                f"{source}: study {study!r} in {display_storage(storage)} was made by a different "
+                "search (design tables or [optimise] space/objectives/conditions changed); give "
+                "another study name (--study) or storage"
+            )
+        directions = [d.name.lower() for d in s.directions]
+        if directions != list(cfg.directions):
+            raise ConfigError(
+                f"{source}: study {study!r} has directions {directions}, the config "
+                f"{list(cfg.directions)}"
+            )
+        failed = recover_stale(s)
+    return s, failed

@@ -1,0 +1,59 @@
+"""``groovewear optimise CONFIG``: an Optuna search over the config's [optimise] space."""
+
+from __future__ import annotations
+
+import argparse
+
+from optimise._run import run_optimisation
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Register the ``optimise`` subcommand."""
+    p = subparsers.add_parser(
+        "optimise",
+        help="Optuna search of the groove geometry over a duty cycle",
+        description="Search the groove geometry of CONFIG's [optimise] space that minimises the "
+        "duty-cycle objective with the ball unloaded in the groove. Rerunning resumes the study.",
+    )
+    p.add_argument("config", help="TOML config with an [optimise] table")
+    p.add_argument(
+        "--storage",
+        help="database URL (postgresql://user:pw@host/db); default a journal file "
+        "<output stem>.journal",
+    )
+    p.add_argument("--study", help="study name (default: [optimise] study or the config's stem)")
+    p.add_argument("--n-trials", type=int, help="the study's total trials, all workers together")
+    p.add_argument("--timeout", type=float, help="start no new trial after S seconds")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786)")
+    p.add_argument(
+        "--workers", type=int, help="local Dask worker processes (default 1: in-process)"
+    )
+    p.add_argument(
+        "--output", help="results netCDF path (default [output] path or results/<study>.nc)"
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="override one config value, e.g. groove.depth_mm=0.6",
+    )
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the study; 0 on success (ConfigError -> exit 2 in sweeps.cli)."""
+    run_optimisation(
+        args.config,
+        overrides=args.overrides,
+        storage=args.storage,
+        study=args.study,
+        n_trials=args.n_trials,
+        timeout=args.timeout,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        output=args.output,
+    )
+    return 0
