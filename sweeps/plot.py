@@ -160,7 +160,8 @@ def plot_line(
     sampled = x not in da.dims and x in ds.coords and ds[x].ndim == 1 and ds[x].dims[0] in da.dims
     valid_x = [*da.dims, *(n for n, c in ds.coords.items() if c.ndim == 1 and n not in ds.dims)]
     if x not in da.dims and not sampled:
-        raise PlotError(f"--x {x}: not a dimension of {y}; valid: {', '.join(map(str, valid_x))}")
+        valid = ", ".join(map(str, valid_x)) or f"(none: {y} has one value here)"
+        raise PlotError(f"--x {x}: not a dimension of {y}; valid: {valid}")
     x_dim = ds[x].dims[0] if sampled else x
     hue_is_param = False
     if hue is not None:
@@ -217,7 +218,7 @@ def plot_line(
     points = int(da.notnull().sum())
     return PlotSummary(
         out,
-        "line",
+        "scatter" if sampled else "line",
         lines,
         points,
         excluded,

@@ -24,8 +24,11 @@ def run(args: argparse.Namespace) -> int:
         combined = combine_notes(ds)
         if args.z is None:
             summary = plot_line(ds, args.x, args.y, args.out, hue=args.hue, sel=sel)
-            what = f"line plot of {args.y} over {args.x}"
-            what += f", {summary.lines} lines by {args.hue}" if args.hue else ""
+            what = f"{summary.kind} plot of {args.y} over {args.x}"
+            if args.hue and summary.kind == "scatter":
+                what += f", coloured by {args.hue}"
+            elif args.hue:
+                what += f", {summary.lines} lines by {args.hue}"
         else:
             summary = plot_heatmap(ds, args.x, args.y, args.z, args.out, sel=sel)
             what = f"heat map of {args.z} over {args.x} and {args.y}"

@@ -103,7 +103,8 @@ def test_scatter_over_a_sampled_parameter(tmp_path):
     ds = ds.reset_index("sample")
     summary = plot_line(ds, "span_deg", "wear_mass_mg", tmp_path / "s.png", hue="speed_rpm")
     decoded(tmp_path / "s.png", 770, 495)
-    assert summary.points == 56 and summary.xlabel == "groove span angle [degree]"
+    assert summary.kind == "scatter" and summary.points == 56
+    assert summary.xlabel == "groove span angle [degree]"
     offsets = summary.figure.axes[0].collections[0].get_offsets()
     np.testing.assert_array_equal(offsets[:, 0], ds["span_deg"].values)
     np.testing.assert_array_equal(offsets[:, 1], ds["wear_mass_mg"].values)
