@@ -148,9 +148,21 @@ def _shed(env: _Envelopes, F_th: float, layers: int) -> tuple:
 
 
 def _fields(
-    semi_x, semi_y, p0, positions, incline_radius, geom, layers, rng, sigma, kind, reduce_cols
+    semi_x,
+    semi_y,
+    p0,
+    positions,
+    incline_radius,
+    geom,
+    layers,
+    rng,
+    sigma,
+    kind,
+    reduce_cols,
+    depth=None,
 ):
-    """Envelopes of contacts centred at x = 0 and at y = each of ``positions``.
+    """Envelopes of contacts centred at x = 0 and at y = each of ``positions``, down to layer
+    ``depth`` (default: all; deeper envelopes are left at zero).
 
     Returns (envelopes, layer_max, q_max) with envelopes (n, layers, rows) when
     ``reduce_cols`` (max over the row: fields uniform along the rolling direction) or
@@ -187,14 +199,15 @@ def _fields(
     q_max = float(F.max()) if F.size else 0.0
     transfer = transfer_for(patch, layers)
     shape_env = (n, layers, patch.rows) if reduce_cols else (n, layers, patch.rows, patch.cols)
-    env = np.empty(shape_env)
-    layer_max = np.empty(layers)
-    for m in range(layers):
+    env = np.zeros(shape_env)
+    layer_max = np.zeros(layers)
+    depth = layers if depth is None else depth
+    for m in range(depth):
         # the largest force over the ball positions, taken per instantaneous field (MODEL.md 8)
         over_positions = F.max(axis=1)
         env[:, m] = over_positions.max(axis=-1) if reduce_cols else over_positions
         layer_max[m] = over_positions.max()
-        if m == layers - 1:
+        if m == depth - 1:
             break
         eps = None
         if sigma > 0:
@@ -244,34 +257,54 @@ class _UniformSet:
         self.env = np.zeros((n, layers, self.width))
         self.layer_max = np.zeros(layers)
         self.q_max = 0.0
-        self.done = 0
-        self.last_max = np.inf  # envelope maximum of the last contact transferred
+        self.depth = np.zeros(n, dtype=int)  # layers computed per contact
+        self.peak = np.full(n, np.inf)  # largest envelope value per contact (layer 1)
         if self.random:
-            while self.done < n:
-                self.step(_CHUNK)
+            for start in range(0, n, _CHUNK):
+                self.step(self.order[start : start + _CHUNK], layers)
         elif n:
-            self.step(1)  # the most loaded contact: every layer's maximum over the set
+            # the most loaded contact, to full depth: every layer's maximum over the set
+            self.step(self.order[:1], layers)
 
-    def step(self, chunk: int) -> None:
-        """Transfer the next ``chunk`` contacts of the order."""
-        idx = self.order[self.done : self.done + chunk]
+    def step(self, idx: np.ndarray, depth: int) -> None:
+        """Transfer the contacts ``idx`` down to layer ``depth``."""
         env, lm, qm = _fields(
-            self.semi_x[idx], self.semi_y[idx], self.p0[idx], *self.args, reduce_cols=True
+            self.semi_x[idx],
+            self.semi_y[idx],
+            self.p0[idx],
+            *self.args,
+            reduce_cols=True,
+            depth=depth,
         )
         pad = (self.width - env.shape[2]) // 2  # rows are centred on x = 0
+        self.env[idx] = 0.0
         self.env[idx, :, pad : pad + env.shape[2]] = env
         self.layer_max = np.maximum(self.layer_max, lm)
         self.q_max = max(self.q_max, qm)
-        self.last_max = float(env[-1].max())
-        self.done += idx.size
+        self.peak[idx] = env[:, 0].max(axis=-1)
+        self.depth[idx] = depth
 
     def ensure(self, floor: float) -> None:
-        """Transfer every contact whose envelope can exceed ``floor``."""
-        chunk = 8
-        while self.done < self.order.size:
-            if self.last_max <= floor or self.bound[self.order[self.done]] <= floor:
+        """Transfer, as deep as needed, every contact whose envelope can exceed ``floor``.
+
+        The most loaded contact's layer maxima bound every contact's: below the last layer
+        whose maximum exceeds ``floor`` nothing can shed, so no deeper transfer is needed.
+        """
+        if self.random or self.order.size == 0:
+            return
+        needed = int(np.count_nonzero(self.layer_max > floor))
+        k, chunk = 0, 8
+        while k < self.order.size and needed:
+            first = self.order[k]
+            if self.bound[first] <= floor or self.peak[first] <= floor:
                 return
-            self.step(chunk)
+            block = self.order[k : k + chunk]
+            todo = block[self.depth[block] < needed]
+            if todo.size:
+                self.step(todo, needed)
+            if self.peak[block[-1]] <= floor:  # dominance: the rest stay below too
+                return
+            k += block.size
             chunk = min(2 * chunk, _CHUNK)
 
 

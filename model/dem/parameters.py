@@ -85,9 +85,13 @@ class DemParams:
     mass_scaling : float
         Density scaling of the particles (1: none) [-]; raises the time step by its square root.
     ramp_time : float
-        Time over which the ball's load is raised before it moves [s].
+        Time over which the ball's load is raised before it moves, and over which it then
+        accelerates to its speed [s].
     settle_time : float
-        Time the loaded ball rests before it moves [s].
+        Time the loaded ball rests (critically damped) before it moves [s].
+    ball_damping : float
+        Critical damping ratio of the ball's axial and radial motion during the pass, standing
+        for the damping of its inner-ring contact [-].
     pass_bins : int
         Bins of the pass (by the ball's travel) for the broken-bond history [-].
     seed : int
@@ -117,8 +121,9 @@ class DemParams:
     restitution_particles: float | None = None
     time_step_fraction: float = 0.35
     mass_scaling: float = 100.0
-    ramp_time: float = 10.0e-6
-    settle_time: float = 5.0e-6
+    ramp_time: float = 20.0e-6
+    settle_time: float = 10.0e-6
+    ball_damping: float = 0.2
     pass_bins: int = 20
     seed: int = 0
     max_steps: int = 2_000_000
@@ -179,7 +184,7 @@ def reduced() -> DemParams:
         half_width=1.7e-3,
         depth=0.1e-3,
         mass_scaling=400.0,
-        ramp_time=4.0e-6,
-        settle_time=2.0e-6,
+        ramp_time=15.0e-6,
+        settle_time=10.0e-6,
         pass_bins=8,
     )

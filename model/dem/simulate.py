@@ -222,8 +222,10 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
     Q0 = path.load_entry
     ball.load[L_Q0] = Q0
     ball.load[L_TRAMP] = dem.ramp_time
+    # linear stiffness of the ball on its outer contact at Q0: dQ/ddelta = 1.5 K^(2/3) Q^(1/3)
     k_eff = 1.5 * path.K_outer ** (2.0 / 3.0) * max(Q0, 1.0) ** (1.0 / 3.0)
-    ball.load[L_CBALL] = 2.0 * math.sqrt(ball.mass * k_eff)
+    c_crit = 2.0 * math.sqrt(ball.mass * k_eff)
+    ball.load[L_CBALL] = c_crit
     compute_forces(system)
     advance(system, load_steps, CHUNK)
     settle_broken = int((~system.bonds.intact).sum())
@@ -231,7 +233,7 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
     s0 = float(ball.pos @ path.direction)
     ball.ring_s = s0 + (Q0 / path.K_inner) ** (2.0 / 3.0) + path.table_delta
     ball.load[L_MODE] = MODE_RING
-    ball.load[L_CBALL] = 0.0
+    ball.load[L_CBALL] = dem.ball_damping * c_crit
     ball.load[L_MOVE] = 1.0
     ball.vel[:] = 0.0
     z0 = float(ball.pos[2])
