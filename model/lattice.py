@@ -68,20 +68,19 @@ class HcpGeometry:
 # first-layer forces (MODEL.md 8)
 
 
+def _antiderivative(c2: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """G(t) = (t sqrt(c^2 - t^2) + c^2 arcsin(t/c)) / 2 at t clipped to [-c, c] (c2 = c^2 >= 0):
+    G(t2) - G(t1) is the integral of sqrt(c^2 - t^2) over [t1, t2] within the ellipse."""
+    c = np.sqrt(c2)
+    t = np.minimum(np.maximum(t, -c), c)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.where(c > 0, t / np.where(c > 0, c, 1.0), 0.0)
+    return 0.5 * (t * np.sqrt(np.maximum(c2 - t * t, 0.0)) + c2 * np.arcsin(ratio))
+
+
 def _segment_integral(c2: np.ndarray, t1: np.ndarray, t2: np.ndarray) -> np.ndarray:
     """Integral of sqrt(c^2 - t^2) over [t1, t2] clipped to [-c, c] (c2 = c^2 >= 0)."""
-    c = np.sqrt(c2)
-    t1 = np.clip(t1, -c, c)
-    t2 = np.clip(t2, -c, c)
-
-    def antiderivative(t: np.ndarray) -> np.ndarray:
-        with np.errstate(invalid="ignore", divide="ignore"):
-            ratio = np.where(c > 0, t / np.where(c > 0, c, 1.0), 0.0)
-        return 0.5 * (
-            t * np.sqrt(np.maximum(c2 - t * t, 0.0)) + c2 * np.arcsin(np.clip(ratio, -1, 1))
-        )
-
-    return antiderivative(t2) - antiderivative(t1)
+    return _antiderivative(c2, t2) - _antiderivative(c2, t1)
 
 
 def cell_forces(
@@ -132,6 +131,47 @@ def cell_forces(
         t2 = (yc + d / 2.0) / semi_y
         # p = p0 sqrt(c^2 - t^2) with t = y / semi_y: integral dy = semi_y * integral dt
         total = total + (w * half) * semi_y * _segment_integral(c2, t1, t2)
+    return p0 * total * row_spacing
+
+
+def cell_forces_grid(
+    semi_x: np.ndarray,
+    semi_y: np.ndarray,
+    p0: np.ndarray,
+    x_rows: np.ndarray,
+    y_left: np.ndarray,
+    cols: int,
+    row_spacing: float,
+    d: float,
+    nodes: int = 8,
+) -> np.ndarray:
+    """:func:`cell_forces` on a patch: rows of ``cols`` adjacent cells, so that the exact
+    y-integrals share the antiderivative at the cells' common edges.
+
+    Parameters
+    ----------
+    semi_x, semi_y, p0 : as :func:`cell_forces`, shape (n, 1, 1, 1)
+    x_rows : particle x of each row relative to the contact centre, shape (1, 1, rows, 1) [m]
+    y_left : y of column 0's particle relative to the contact centre, (1, positions, rows, 1) [m]
+    cols : cells per row [-]
+
+    Returns
+    -------
+    q : (n, positions, rows, cols) [N]
+    """
+    t_k, w_k = np.polynomial.legendre.leggauss(nodes)
+    v_lo = np.maximum(-0.5, (-semi_x - x_rows) / row_spacing)
+    v_hi = np.minimum(0.5, (semi_x - x_rows) / row_spacing)
+    half = np.maximum(v_hi - v_lo, 0.0) / 2.0
+    mid = (v_hi + v_lo) / 2.0
+    edges = y_left - d / 2.0 + d * np.arange(cols + 1)  # (1, positions, rows, cols + 1)
+    total = 0.0
+    for t, w in zip(t_k, w_k, strict=True):
+        v = mid + half * t  # (n, 1, rows, 1)
+        xs = x_rows + v * row_spacing
+        c2 = np.maximum(1.0 - (xs / semi_x) ** 2, 0.0)
+        G = _antiderivative(c2, (edges + v * d / 2.0) / semi_y)
+        total = total + (w * half) * semi_y * np.diff(G, axis=-1)
     return p0 * total * row_spacing
 
 

@@ -30,7 +30,7 @@ from model.kinematics import kinematics
 from model.lattice import (
     HcpGeometry,
     bonds_touching,
-    cell_forces,
+    cell_forces_grid,
     patch_around,
     transfer_for,
 )
@@ -182,12 +182,13 @@ def _fields(
     c_in = np.nonzero(np.abs(np.arange(patch.cols) + patch.col0) * geom.d <= half_y + geom.d)[0]
     win = (slice(r_in[0], r_in[-1] + 1), slice(c_in[0], c_in[-1] + 1))
     xw, yw = x[win], y[win]
-    q = cell_forces(
+    q = cell_forces_grid(
         semi_x[:, None, None, None],
         semi_y[:, None, None, None],
         p0[:, None, None, None],
-        xw[None, None],
-        yw[None, None] - pos[None, :, None, None],
+        xw[None, None, :, :1],
+        yw[None, None, :, :1] - pos[None, :, None, None],
+        xw.shape[1],
         geom.row_spacing,
         geom.d,
     )  # (n, positions, window rows, window cols), MODEL.md 8

@@ -102,7 +102,7 @@ class DemParams:
 
     particle_diameter: float = 0.02e-3
     outside_length: float = 0.55e-3
-    end_length: float = 0.15e-3
+    end_length: float = 0.4e-3
     middle_length: float = 0.2e-3
     half_width: float = 1.75e-3
     depth: float = 0.06e-3
@@ -179,8 +179,8 @@ def reduced() -> DemParams:
     return DemParams(
         particle_diameter=0.04e-3,
         outside_length=0.55e-3,
-        end_length=0.1e-3,
-        middle_length=0.08e-3,
+        end_length=0.35e-3,
+        middle_length=0.1e-3,
         half_width=1.7e-3,
         depth=0.1e-3,
         mass_scaling=400.0,
