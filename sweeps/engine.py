@@ -415,7 +415,15 @@ def run_sweep(
                 },
             )
         if todo:
-            _compute(plan, client, todo, size, parts, progress, n - _points_in(todo, size, n))
+            try:
+                _compute(plan, client, todo, size, parts, progress, n - _points_in(todo, size, n))
+            except KeyboardInterrupt:
+                print(
+                    f"groovewear sweep: stopped; {len(done_batches(parts))} of {n_batches} "
+                    f"batches are in {parts}: rerun with --resume to finish",
+                    file=sys.stderr,
+                )
+                raise
     report.computed_batches = len(todo)
 
     attrs = global_attributes(plan.raw, title or "groovewear sweep")

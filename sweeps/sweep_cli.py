@@ -1,6 +1,7 @@
 """``groovewear sweep CONFIG``: run the config's [sweep] and write one netCDF dataset.
 
-Precedence: ``--output`` > ``[output] path`` > ``results/<config stem>.nc``; ``--workers`` >
+Precedence: ``--output`` > ``[output] path`` > ``results/<config stem>.nc`` (the default
+``results/`` folder is created when missing; a folder you name must exist); ``--workers`` >
 ``[execution] workers`` > 2; ``--scheduler`` > ``[execution] scheduler`` > a local cluster;
 ``--batch-size`` > ``[execution] batch_size`` > chosen by the engine.
 """
@@ -83,6 +84,8 @@ def run(args: argparse.Namespace) -> int:
     if batch_size < 0:
         raise ConfigError(f"--batch-size {batch_size}: must be >= 0 (0: chosen)")
     output = resolve_output(args, raw)
+    if not args.output and not get_path(raw, "output.path") and not output.parent.exists():
+        output.parent.mkdir(parents=True)  # the default results/ folder; a given one must exist
 
     plan = plan_sweep(raw, source)
     report = run_sweep(

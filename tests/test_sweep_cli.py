@@ -181,3 +181,16 @@ def test_unreachable_scheduler_exits_2_quickly(tmp_path, capsys):
     assert "--scheduler tcp://127.0.0.1:9: no Dask scheduler answers there" in err
     assert not os.path.exists(tmp_path / "out.nc")
     assert not os.path.exists(tmp_path / "out.nc.parts")
+
+
+def test_default_output_goes_to_a_created_results_folder(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    cfg = tmp_path / "tiny.toml"
+    cfg.write_text(GOOD + "[execution]\nworkers = 1\n")
+    code, out, err = run_sweep_cli(capsys, cfg, "--quiet")
+    assert code == 0, err
+    assert "wrote results/tiny.nc: 2 points: 2 ok, 0 infeasible, 0 failed" in out
+    assert (tmp_path / "results" / "tiny.nc").is_file()
+    # the same again: the file exists now
+    code, out, err = run_sweep_cli(capsys, cfg)
+    assert code == 2 and "results/tiny.nc: file exists" in err
