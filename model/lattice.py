@@ -321,6 +321,32 @@ class Transfer:
 # bonds (for the broken-bond fraction, MODEL.md 12)
 
 
+def count_broken_bonds(shed: np.ndarray, periodic_cols: bool = False) -> int:
+    """Total of :func:`bonds_touching` over all leading indices, on the smallest block of the
+    array that holds every shed particle and its neighbours (the same count, much faster when
+    few particles are shed)."""
+    S = shed.astype(bool)
+    if not S.any():
+        return 0
+    S = S.reshape(-1, *S.shape[-3:])
+    S = S[S.any(axis=(1, 2, 3))]
+    layers = np.nonzero(S.any(axis=(0, 2, 3)))[0]
+    rows = np.nonzero(S.any(axis=(0, 1, 3)))[0]
+    # one layer below the deepest shed one; rows and columns one beyond, first row even
+    m1 = min(int(layers[-1]) + 2, S.shape[1])
+    r0 = max(int(rows[0]) - 1, 0)
+    r0 -= r0 % 2
+    r1 = min(int(rows[-1]) + 2, S.shape[2])
+    if periodic_cols:
+        block = S[:, :m1, r0:r1, :]
+    else:
+        cols = np.nonzero(S.any(axis=(0, 1, 2)))[0]
+        c0 = max(int(cols[0]) - 1, 0)
+        c1 = min(int(cols[-1]) + 2, S.shape[3])
+        block = S[:, :m1, r0:r1, c0:c1]
+    return int(bonds_touching(block, periodic_cols=periodic_cols).sum())
+
+
 def bonds_touching(shed: np.ndarray, periodic_cols: bool = False) -> np.ndarray:
     """Number of bonds with at least one shed end, per leading index.
 

@@ -31,6 +31,7 @@ from model.lattice import (
     HcpGeometry,
     bonds_touching,
     cell_forces_grid,
+    count_broken_bonds,
     patch_around,
     transfer_for,
 )
@@ -131,14 +132,14 @@ def _shed(env: _Envelopes, F_th: float, layers: int) -> tuple:
         shed_layer = shed_layer + per_layer
         parts[part] += float(per_layer.sum())
         if S.any():
-            broken += float(bonds_touching(S[..., None], periodic_cols=True).sum()) * env.weight
+            broken += count_broken_bonds(S[..., None], periodic_cols=True) * env.weight
             deepest = max(deepest, int(np.max(np.nonzero(S.any(axis=(0, 2)))[0])) + 1)
     for local in env.local:
         L = local > F_th
         shed_layer = shed_layer + L.sum(axis=(1, 2))
         parts["groove"] += float(L.sum())
         if L.any():
-            broken += float(bonds_touching(L))
+            broken += count_broken_bonds(L)
             deepest = max(deepest, int(np.max(np.nonzero(L.any(axis=(1, 2)))[0])) + 1)
     return shed_layer, parts["raceway"], parts["groove"], broken, deepest
 
