@@ -106,42 +106,44 @@ def columns_of(ds: xr.Dataset, names: list[str]) -> list[Column]:
     return columns
 
 
-def _cell(value: Any, fmt: str) -> Any:
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, bytes):
-        value = value.decode()
-    if isinstance(value, float):
-        if fmt == "json":
-            return value if math.isfinite(value) else None
+def _cells(values: np.ndarray, fmt: str) -> list[Any]:
+    """One column's values for ``fmt``: floats as ``repr`` in CSV (exact round trip), ``%.6g``
+    in tables, numbers or null in JSON; integers and strings as they are."""
+    items = values.tolist()  # Python scalars, fast
+    if values.dtype.kind == "f":
         if fmt == "csv":
-            return repr(value)
-        return f"{value:.6g}"
-    return value
+            return [repr(v) for v in items]
+        if fmt == "json":
+            return [v if math.isfinite(v) else None for v in items]
+        return [f"{v:.6g}" for v in items]
+    out = [v.decode() if isinstance(v, bytes) else v for v in items]
+    if values.dtype.kind == "O":  # mixed objects: floats among them formatted like floats
+        out = [_cells(np.array([v]), fmt)[0] if isinstance(v, float) else v for v in out]
+    return out
 
 
 def render(columns: list[Column], fmt: str) -> str:
     """The table as text in ``fmt`` (table, csv or json)."""
-    rows = len(columns[0].values) if columns else 0
+    cells = [_cells(np.asarray(c.values), fmt) for c in columns]
     if fmt == "json":
-        records = [{c.name: _cell(c.values[i], "json") for c in columns} for i in range(rows)]
-        doc = {
-            "units": {c.name: c.units for c in columns},
-            "rows": records,
-        }
+        names = [c.name for c in columns]
+        records = [dict(zip(names, row, strict=True)) for row in zip(*cells, strict=True)]
+        doc = {"units": {c.name: c.units for c in columns}, "rows": records}
         return json.dumps(doc, indent=1, allow_nan=False) + "\n"
     if fmt == "csv":
         buffer = io.StringIO()
         writer = csv.writer(buffer, lineterminator="\n")
         writer.writerow([c.name for c in columns])
-        for i in range(rows):
-            writer.writerow([_cell(c.values[i], "csv") for c in columns])
+        writer.writerows(zip(*cells, strict=True))
         return buffer.getvalue()
     header = [f"{c.name} [{c.units}]" if c.units else c.name for c in columns]
-    cells = [[str(_cell(c.values[i], "table")) for c in columns] for i in range(rows)]
-    widths = [max([len(h), *(len(r[j]) for r in cells)]) for j, h in enumerate(header)]
+    texts = [[str(v) for v in column] for column in cells]
+    widths = [max([len(h), *map(len, t)]) for h, t in zip(header, texts, strict=True)]
     lines = ["  ".join(h.rjust(w) for h, w in zip(header, widths, strict=True))]
-    lines += ["  ".join(v.rjust(w) for v, w in zip(r, widths, strict=True)) for r in cells]
+    lines += [
+        "  ".join(v.rjust(w) for v, w in zip(row, widths, strict=True))
+        for row in zip(*texts, strict=True)
+    ]
     return "\n".join(lines) + "\n"
 
 
