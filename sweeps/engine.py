@@ -309,6 +309,7 @@ def plan_sweep(
     if evaluator is None:
         evaluator = get_evaluator(summary.fidelity)
     layout = make_layout(evaluator.result_type, summary.profiles, summary.max_layers)
+    sweep = sweep.avoiding({s.name for s in layout.specs} | {"status", "message"})
     return Plan(
         raw=raw,
         source=source,

@@ -10,7 +10,8 @@ A sweep is a base config (the design tables) plus a [sweep] table whose values b
     [sweep.groove]
     span_deg = {start = 12, stop = 36, step = 4}           # stop included when it lands on it
 
-Each axis is a dimension named by its key (``speed_rpm``); the grid is the outer product of the
+Each axis is a dimension named by its key (``speed_rpm``), or ``<table>_<key>`` when the key is
+also the name of an output variable (``model.bond_strength_N`` -> ``model_bond_strength_N``); the grid is the outer product of the
 axes in the order the config gives them (C order: the last axis varies fastest). ``sobol`` and
 ``lhs`` draw ``samples`` points over the ranges' ``[start, stop]`` (scipy.stats.qmc) along one
 dimension ``sample``; ``points`` lists the points themselves::
@@ -30,7 +31,7 @@ from __future__ import annotations
 import copy
 import math
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -178,6 +179,17 @@ class Sweep:
                 node = child
             node[parts[-1]] = copy.deepcopy(value)
         return raw
+
+    def avoiding(self, taken: set[str]) -> Sweep:
+        """This sweep with every axis whose name is in ``taken`` (an output variable's name,
+        e.g. ``bond_strength_N``) renamed ``<table>_<key>`` (``model_bond_strength_N``)."""
+        if not any(a.name in taken for a in self.axes):
+            return self
+        axes = tuple(
+            replace(a, name=a.path.replace(".", "_")) if a.name in taken else a for a in self.axes
+        )
+        dims = tuple(a.name for a in axes) if self.mode == "grid" else self.dims
+        return replace(self, axes=axes, dims=dims)
 
     def iter_raw(self) -> Iterator[dict[str, Any]]:
         for i in range(self.n_points):

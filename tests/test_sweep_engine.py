@@ -270,3 +270,25 @@ span_deg = [16, 32]
             for spec in output_specs(profiles=False):
                 want = np.asarray(getattr(expected, spec.name), dtype=float)
                 np.testing.assert_array_equal(sel[spec.name].values, want, err_msg=spec.name)
+
+
+def test_axis_named_like_an_output_is_renamed_table_key(tmp_path, dask_client):
+    text = """
+[model]
+fidelity = "standin"
+[sweep.model]
+bond_strength_N = [30.0, 40.0]
+"""
+    raw, plan, out, report = _sweep(tmp_path, text, dask_client)
+    ds = xr.open_dataset(out)
+    assert ds["wear_mass_mg"].dims == ("model_bond_strength_N",)
+    assert ds["model_bond_strength_N"].attrs["config_path"] == "model.bond_strength_N"
+    # the output keeps its name: the stand-in reports the bond strength it was given
+    assert ds["bond_strength_N"].values.tolist() == [30.0, 40.0]
+
+
+def test_a_config_without_sweep_is_one_point(tmp_path, dask_client):
+    raw, plan, out, report = _sweep(tmp_path, '[model]\nfidelity = "standin"\n', dask_client)
+    ds = xr.open_dataset(out)
+    assert report.n_points == 1 and ds["wear_mass_mg"].dims == ()
+    assert float(ds["wear_mass_mg"]) == evaluate_standin(params_from_raw({})).wear_mass_mg
