@@ -134,6 +134,11 @@ def cell_forces(
     return p0 * total * row_spacing
 
 
+@functools.lru_cache(maxsize=8)
+def _gauss_legendre(nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.polynomial.legendre.leggauss(nodes)
+
+
 def cell_forces_grid(
     semi_x: np.ndarray,
     semi_y: np.ndarray,
@@ -159,7 +164,7 @@ def cell_forces_grid(
     -------
     q : (n, positions, rows, cols) [N]
     """
-    t_k, w_k = np.polynomial.legendre.leggauss(nodes)
+    t_k, w_k = _gauss_legendre(nodes)
     v_lo = np.maximum(-0.5, (-semi_x - x_rows) / row_spacing)
     v_hi = np.minimum(0.5, (semi_x - x_rows) / row_spacing)
     half = np.maximum(v_hi - v_lo, 0.0) / 2.0

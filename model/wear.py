@@ -127,7 +127,8 @@ def _shed(env: _Envelopes, F_th: float, layers: int) -> tuple:
     broken = 0.0
     deepest = 0
     for part, uniform in (("raceway", env.raceway), ("groove", env.side)):
-        S = uniform.env[: uniform.env.shape[0]] > F_th  # (n, layers, rows)
+        # contacts never transferred have zero envelopes (they cannot reach the threshold)
+        S = uniform.env[uniform.depth > 0] > F_th  # (n transferred, layers, rows)
         per_layer = S.sum(axis=(0, 2)) * env.weight
         shed_layer = shed_layer + per_layer
         parts[part] += float(per_layer.sum())
@@ -249,10 +250,21 @@ class _UniformSet:
         self.layers = layers
         self.bound = self.p0 * geom.cell_area
         self.random = sigma > 0
+        self.copies: dict[int, np.ndarray] = {}  # representative -> contacts equal to it
         if self.random:
             self.order = np.argsort(self.semi_x, kind="stable")
         else:
-            self.order = np.argsort(-self.p0, kind="stable")
+            # contacts equal to 1e-12 (the mirror images of a groove centred on the load line)
+            # have one envelope: transfer one of each
+            desc = np.argsort(-self.p0, kind="stable")
+            keys = np.stack([self.p0[desc], self.semi_x[desc], self.semi_y[desc]])
+            same = np.all(np.abs(np.diff(keys, axis=1)) <= 1e-12 * np.abs(keys[:, 1:]), axis=0)
+            starts = np.r_[True, ~same]
+            group = np.cumsum(starts) - 1
+            self.order = desc[starts]
+            for g in np.nonzero(np.bincount(group) > 1)[0]:
+                members = desc[group == g]
+                self.copies[int(members[0])] = members[1:]
         n = self.semi_x.size
         half_x = float(self.semi_x.max(initial=0.0)) + geom.row_spacing
         self.width = patch_around(half_x, geom.d, layers, geom).rows
@@ -285,6 +297,12 @@ class _UniformSet:
         self.q_max = max(self.q_max, qm)
         self.peak[idx] = env[:, 0].max(axis=-1)
         self.depth[idx] = depth
+        for i in idx:
+            others = self.copies.get(int(i))
+            if others is not None:
+                self.env[others] = self.env[i]
+                self.peak[others] = self.peak[i]
+                self.depth[others] = depth
 
     def ensure(self, floor: float) -> None:
         """Transfer, as deep as needed, every contact whose envelope can exceed ``floor``.
@@ -295,10 +313,17 @@ class _UniformSet:
         if self.random or self.order.size == 0:
             return
         needed = int(np.count_nonzero(self.layer_max > floor))
-        k, chunk = 0, 8
-        while k < self.order.size and needed:
-            first = self.order[k]
-            if self.bound[first] <= floor or self.peak[first] <= floor:
+        if not needed:
+            return
+        # first guess of how far down the order envelopes exceed the floor: the peak-to-bound
+        # ratio of the most loaded contact, a little optimistic; then small blocks to the end
+        first = self.order[0]
+        ratio = self.peak[first] / self.bound[first] if self.bound[first] > 0 else 1.0
+        guess = int(np.count_nonzero(self.bound[self.order] * ratio * 0.99 > floor))
+        k, chunk = 0, max(guess, 1)
+        while k < self.order.size:
+            head = self.order[k]
+            if self.bound[head] <= floor or self.peak[head] <= floor:
                 return
             block = self.order[k : k + chunk]
             todo = block[self.depth[block] < needed]
@@ -307,7 +332,7 @@ class _UniformSet:
             if self.peak[block[-1]] <= floor:  # dominance: the rest stay below too
                 return
             k += block.size
-            chunk = min(2 * chunk, _CHUNK)
+            chunk = 4
 
 
 # ---------------------------------------------------------------------------------------------

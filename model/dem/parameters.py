@@ -120,7 +120,7 @@ class DemParams:
     restitution_ball: float | None = None
     restitution_particles: float | None = None
     time_step_fraction: float = 0.35
-    mass_scaling: float = 100.0
+    mass_scaling: float = 1000.0
     ramp_time: float = 20.0e-6
     settle_time: float = 10.0e-6
     ball_damping: float = 0.2
