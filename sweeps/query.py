@@ -160,6 +160,15 @@ def _combine(datasets: list[xr.Dataset], paths: list[Path]) -> xr.Dataset:
     shapes = {point_dims(d) for d in datasets}
     if len(shapes) == 1 and next(iter(shapes)) in (("sample",), ("point",)):
         return _concat_points(datasets, paths, hashes)
+    if len({frozenset(shape) for shape in shapes}) > 1:
+        described = "; ".join(
+            f"{p.name}: {', '.join(point_dims(d)) or '(none)'}"
+            for p, d in zip(paths, datasets, strict=True)
+        )
+        raise DatasetError(
+            f"cannot combine files with different sweep axes ({described}); "
+            "combine sweeps over the same axes"
+        )
     try:
         combined = xr.combine_by_coords(
             datasets,

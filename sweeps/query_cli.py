@@ -63,11 +63,15 @@ def _flag_labels(var: xr.DataArray) -> dict[int, str] | None:
     return {int(v): m for v, m in zip(np.atleast_1d(flags), str(meanings).split(), strict=False)}
 
 
-def columns_of(ds: xr.Dataset, names: list[str]) -> list[Column]:
-    """Columns of a long-format table of ``names``: first the coordinates (scalar selections,
-    then one per dimension), then the variables, broadcast over the union of their dims.
+def columns_of(
+    ds: xr.Dataset, names: list[str], dim_order: list[str] | None = None
+) -> list[Column]:
+    """Columns of a long-format table of ``names``: first the coordinates (one per dimension and
+    one per scalar selection, in ``dim_order`` when given), then the parameters along
+    ``sample`` / ``point``, then the variables, broadcast over the union of their dims.
 
-    Flag variables (``status``) show their meanings ("ok", "infeasible", "error").
+    ``status`` shows its flag meanings ("ok", "infeasible", "error"; "missing" for a point in
+    none of several combined files).
     """
     arrays = [ds[n] for n in names]
     dims: list[str] = []
@@ -80,6 +84,9 @@ def columns_of(ds: xr.Dataset, names: list[str]) -> list[Column]:
     grids = np.indices(shape).reshape(len(order), size) if order else np.zeros((0, 1), int)
     leading = [str(n) for n, c in ds.coords.items() if c.ndim == 0 or n in order]
     leading += [d for d in order if d not in leading]  # dimensions without coordinate
+    if dim_order:  # the file's order, also for dims fixed by --sel
+        rank = {d: i for i, d in enumerate(dim_order)}
+        leading.sort(key=lambda d: rank.get(d, len(rank)))
     for name in leading:
         units = ds[name].attrs.get("units", "") if name in ds.coords else ""
         if name in order:
@@ -176,6 +183,8 @@ def _query(ds: xr.Dataset, args: argparse.Namespace, sel: dict[str, str]) -> tup
     names = list(dict.fromkeys(args.var))
     check_variables(ds, names)
     combined = combine_notes(ds)
+    points = point_dims(ds)
+    dim_order = [*points, *(str(d) for d in ds.dims if d not in points)]
     ds, notes = select(ds, sel)
     notes = combined + notes
     if args.argmin is not None:
@@ -189,11 +198,11 @@ def _query(ds: xr.Dataset, args: argparse.Namespace, sel: dict[str, str]) -> tup
             points = "1 point not ok was" if excluded == 1 else f"{excluded} points not ok were"
             notes.append(f"note: {points} left out")
         shown = list(result.data_vars)
-        return render(columns_of(result, shown), args.format), notes
+        return render(columns_of(result, shown, dim_order), args.format), notes
     if not names:
         names = default_variables(ds)
     _check_extra_dims(ds, names)
-    return render(columns_of(ds, names), args.format), notes
+    return render(columns_of(ds, names, dim_order), args.format), notes
 
 
 def run(args: argparse.Namespace) -> int:

@@ -488,3 +488,33 @@ def test_sampled_files_are_appended_and_renumbered(tmp_path, capsys):
     assert [int(r["sample"]) for r in rows] == list(range(14, 21))
     assert [float(r["span_deg"]) for r in rows] == GRID["span_deg"]
     assert [int(r["source_index"]) for r in rows] == [1] * 7
+
+
+def test_combining_files_that_do_not_tile(tmp_path, capsys):
+    a = write_standin_dataset(tmp_path / "a.nc", axes=dict(GRID, speed_rpm=[3000.0]))
+    b = write_standin_dataset(
+        tmp_path / "b.nc", axes=dict(GRID, speed_rpm=[6000.0], radial_load_N=[1000.0])
+    )
+    code, out, err = run_cli(
+        capsys, str(a), str(b), "--sel", "span_deg=20", "--var", "wear_mass_mg", "--var", "status"
+    )
+    assert code == 0 and err == ""
+    rows = [line.split() for line in out.splitlines()[1:]]
+    assert rows[3] == ["6000", "2000", "20", "nan", "missing"]  # in neither file
+    assert rows[2][:3] == ["6000", "1000", "20"] and rows[2][4] == "ok"
+    with open_many([a, b]) as both:
+        result = argmin(both, "wear_mass_mg", "span_deg")
+        assert math.isnan(float(result["span_deg_at_min"].sel(speed_rpm=6000, radial_load_N=2000)))
+        assert int(result["excluded"].sel(speed_rpm=6000, radial_load_N=2000)) == 7
+    c = write_standin_dataset(tmp_path / "c.nc", axes={"speed_rpm": [5000.0]})
+    line = bad_input(capsys, str(a), str(c))
+    assert line == (
+        "groovewear query: cannot combine files with different sweep axes (a.nc: speed_rpm, "
+        "radial_load_N, span_deg; c.nc: speed_rpm); combine sweeps over the same axes"
+    )
+
+
+def test_non_finite_selection_is_refused(grid_file):
+    with open_results(grid_file) as ds:
+        with pytest.raises(DatasetError, match=r"--sel span_deg=nan: not a finite number"):
+            select(ds, {"span_deg": "nan"})
