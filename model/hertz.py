@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -90,6 +91,7 @@ class ContactShape:
         return 1.0 / float(self.approach(1.0)) ** 1.5
 
 
+@functools.lru_cache(maxsize=4096)
 def contact_shape(
     rho_I1: float,
     rho_I2: float,

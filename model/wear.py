@@ -11,6 +11,7 @@ that differ only in duration.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -474,9 +475,7 @@ def force_field(params: Params) -> ForceField | WearResult:
         + layers * geom.d
     )
     band_rows = 2 * math.ceil(band_half / geom.row_spacing) + 1
-    per_row_length = float(
-        bonds_touching(np.ones((layers, band_rows, 1), bool), periodic_cols=True)
-    )
+    per_row_length = _bonds_per_row_length(layers, band_rows)
     total_bonds = per_row_length * (2.0 * math.pi * race_radius / geom.d)
 
     p0_all = (
@@ -508,6 +507,12 @@ def force_field(params: Params) -> ForceField | WearResult:
         pass_frequency=kin.pass_frequency,
         F_b=bond_strength(num, params.ring),
     )
+
+
+@functools.lru_cache(maxsize=256)
+def _bonds_per_row_length(layers: int, rows: int) -> float:
+    """Bonds per particle spacing along a band of ``rows`` rows, ``layers`` deep."""
+    return float(bonds_touching(np.ones((layers, rows, 1), bool), periodic_cols=True))
 
 
 def _pad_2d(env: np.ndarray, rows: int, cols: int) -> np.ndarray:
