@@ -150,21 +150,29 @@ def test_fatigue_threshold_closed_form() -> None:
     np.testing.assert_array_equal(fatigue_threshold(36.8858, N, 1e6, math.inf), 36.8858)
 
 
-def _static_shed_count(p: Params, F_b: float) -> float:
-    """Paper A's criterion applied to the force field: particles whose largest force > F_b."""
-    field = force_field(p)
-    total = 0.0
-    for env in field.samples:
-        total += float(((env.uniform > F_b).sum(axis=2) * env.weight[:, None]).sum())
-        total += float(sum((local > F_b).sum() for local in env.local))
-    return total / len(field.samples)
-
-
 def test_static_limit_is_paper_a_criterion() -> None:
     static = _fast(numerics={"fatigue_exponent": math.inf})
     r = evaluate(static)
     assert r.threshold_N == r.bond_strength_N
-    assert r.shed_particles == pytest.approx(_static_shed_count(static, r.bond_strength_N))
+    # the criterion is F > F_b: no particle force exceeds the largest first-layer force (layer
+    # maxima fall with depth), so a strength just above it sheds nothing, just below it sheds
+    q_max = r.q_max_N
+    above = evaluate(
+        _fast(numerics={"fatigue_exponent": math.inf, "bond_strength": q_max * (1 + 1e-9)})
+    )
+    below = evaluate(
+        _fast(numerics={"fatigue_exponent": math.inf, "bond_strength": q_max * (1 - 1e-6)})
+    )
+    assert above.shed_particles == 0.0 and above.wear_mass_mg == 0.0
+    assert below.shed_particles >= 1.0
+    # a fatigued threshold equal to F_b sheds exactly what the static criterion does
+    fatigued = _fast()
+    r_fatigued = evaluate(fatigued)
+    num = fatigued.numerics
+    scale = max(1.0, r_fatigued.cycles / num.fatigue_n0) ** (1 / num.fatigue_exponent)
+    matched = evaluate(_fast(numerics={"bond_strength": num.bond_strength * scale}))
+    assert matched.threshold_N == pytest.approx(r.bond_strength_N, rel=1e-12)
+    assert matched.shed_particles == r.shed_particles
     # k_b very large: the same result as the static criterion
     r_large = evaluate(_fast(numerics={"fatigue_exponent": 1e12}))
     assert r_large.threshold_N == pytest.approx(r.bond_strength_N, rel=1e-9)
