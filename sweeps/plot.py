@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from model.outputs import PSI_DEG, WearResult, output_specs
@@ -57,6 +58,13 @@ def axis_label(da: xr.DataArray | xr.Variable, name: str = "") -> str:
     long_name = da.attrs.get("long_name") or name or getattr(da, "name", "") or ""
     units = da.attrs.get("units", "")
     return f"{long_name} [{units}]" if units and units != "1" else str(long_name)
+
+
+def _figure(width: float, height: float) -> Figure:
+    """A figure drawn by the Agg canvas (no pyplot, no display needed); size in [inch]."""
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
 
 
 def _check_out(path: str | Path) -> Path:
@@ -171,7 +179,7 @@ def plot_line(
             raise PlotError(f"--hue {hue}: not a dimension of {y}; valid: {', '.join(valid)}")
     keep = [x_dim] + ([hue] if hue is not None and not hue_is_param else [])
     da = _reduce_to(da, keep, " or plot them with --hue" if hue is None else "")
-    fig = Figure(figsize=(7.0, 4.5), layout="constrained")
+    fig = _figure(7.0, 4.5)
     ax = fig.add_subplot()
     lines = 0
     if sampled:
@@ -292,7 +300,7 @@ def plot_heatmap(
     grid = da.transpose(y, x).values.astype(float)
     xs, xticks = _positions(ds[x])
     ys, yticks = _positions(ds[y])
-    fig = Figure(figsize=(7.0, 5.0), layout="constrained")
+    fig = _figure(7.0, 5.0)
     ax = fig.add_subplot()
     from matplotlib import colormaps
 
@@ -364,7 +372,7 @@ def plot_point(result: WearResult, path: str, params: Params | None = None) -> N
     load = np.asarray(result.contact_load_N, dtype=float)
     layer_force = np.asarray(result.max_force_per_layer_N, dtype=float)
     layers = np.arange(1, layer_force.size + 1)
-    fig = Figure(figsize=(11.0, 4.2), layout="constrained")
+    fig = _figure(11.0, 4.2)
     left, right = fig.subplots(1, 2, width_ratios=(1.6, 1.0))
     left.plot(PSI_DEG, load, color="tab:blue", linewidth=1.2)
     if params is not None:
