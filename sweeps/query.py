@@ -207,14 +207,9 @@ def _concat_points(datasets: list[xr.Dataset], paths: list[Path], hashes: list[s
         d.assign_coords(source_index=(dim, np.full(d.sizes[dim], i, dtype=np.int64)))
         for i, d in enumerate(datasets)
     ]
-    try:
-        combined = xr.concat(
-            tagged, dim=dim, data_vars="all", join="outer", combine_attrs="drop_conflicts"
-        )
-    except (ValueError, KeyError) as exc:
-        names = ", ".join(str(p) for p in paths)
-        reason = str(exc).strip().splitlines()[0]
-        raise DatasetError(f"{names}: cannot append the {dim}s ({reason})") from None
+    combined = xr.concat(
+        tagged, dim=dim, data_vars="all", join="outer", combine_attrs="drop_conflicts"
+    )
     attrs = dict(combined[dim].attrs) if dim in combined.coords else {}
     combined = combined.assign_coords({dim: (dim, np.arange(combined.sizes[dim]), attrs)})
     combined["source_index"].attrs = {

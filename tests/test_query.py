@@ -518,3 +518,27 @@ def test_non_finite_selection_is_refused(grid_file):
     with open_results(grid_file) as ds:
         with pytest.raises(DatasetError, match=r"--sel span_deg=nan: not a finite number"):
             select(ds, {"span_deg": "nan"})
+
+
+def test_more_bad_input(tmp_path, grid_file, opened):
+    with pytest.raises(DatasetError, match=r"^no results file given$"):
+        open_many([])
+    same = write_standin_dataset(tmp_path / "same.nc", axes=GRID)
+    with pytest.raises(
+        DatasetError, match=r"same.nc, .*grid.nc: cannot combine along the coordinates \("
+    ):
+        open_many([same, grid_file])  # the same grid twice: nothing to concatenate along
+    ds = opened(grid_file)
+    with pytest.raises(DatasetError, match=r"--argmin message: not a numeric variable"):
+        argmin(ds, "message", "span_deg")
+    few = ds.drop_vars("span_deg")  # a dimension without coordinate takes an index
+    with pytest.raises(DatasetError, match=r"--sel span_deg=2.5: not an integer index"):
+        select(few, {"span_deg": "2.5"})
+    assert (
+        float(
+            select(few, {"span_deg": 2, "speed_rpm": 3000, "radial_load_N": 1000})[0][
+                "wear_mass_mg"
+            ]
+        )
+        == 0.1875
+    )
