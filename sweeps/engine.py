@@ -478,7 +478,10 @@ def _compute(
 
     sweep = plan.sweep
     n = sweep.n_points
-    n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+    n_workers = len(client.scheduler_info().get("workers", {}))
+    if n_workers == 0:
+        print("groovewear sweep: the scheduler has no workers yet; waiting", file=sys.stderr)
+        n_workers = 1
     window = max(2, 2 * n_workers)
     evaluate = plan.evaluator.evaluate_batch
     layout = plan.layout
@@ -506,7 +509,9 @@ def _compute(
         unit="pt",
         file=sys.stderr,
         disable=(not sys.stderr.isatty()) if progress is None else not progress,
-        dynamic_ncols=True,
+        # a pty that reports 0 x 0 (script, some CI) would hide the bar: fall back to 80 x 24
+        ncols=min(100, shutil.get_terminal_size().columns),
+        nrows=shutil.get_terminal_size().lines,
     )
     try:
         first = [submit(b) for _, b in zip(range(window), pending, strict=False)]
