@@ -255,8 +255,12 @@ def test_plot_command_writes_png(grid_file, tmp_path, capsys):
             ["--x", "speed_rpm", "--y", "span_deg", "--z", "message"],
             r"message: not a numeric variable",
         ),
+        (
+            ["--x", "speed_rpm", "--y", "layer", "--z", "wear_mass_mg"],
+            r"--y layer: not a dimension of wear_mass_mg; valid: speed_rpm, radial_load_N, span_deg$",
+        ),
     ],
-    ids=["unfixed", "x", "y", "hue", "range", "same-xy", "hue-z", "string-z"],
+    ids=["unfixed", "x", "y", "hue", "range", "same-xy", "hue-z", "string-z", "heat-y"],
 )
 def test_plot_bad_input_exits_2(grid_file, tmp_path, capsys, argv, message):
     out = tmp_path / "bad.png"
