@@ -199,3 +199,19 @@ def test_infeasible_points_do_not_stop_a_batch() -> None:
     results = evaluate_batch([good, bad, good])
     assert [r.status for r in results] == ["ok", "infeasible", "ok"]
     assert results[0].wear_mass_mg == results[2].wear_mass_mg
+
+
+def test_end_edge_ellipse_longer_than_the_edge_is_capped_at_half_the_width() -> None:
+    # MODEL.md 6: a > w/2 at an end edge -> a = w/2, p0 scaled so the pressure still
+    # integrates to the load; at w = 1 mm this capped p0 is the largest of the point
+    width = 1.0e-3
+    p = DEFAULT.with_(groove={"width": width}, numerics=FAST)
+    result = evaluate(p)
+    assert result.status == "ok"
+    P = max(result.end_edge_load_entry_N, result.end_edge_load_exit_N)
+    shape = end_edge_shape(p)
+    a, b = (float(v) for v in shape.semi_axes(P))
+    assert a > width / 2
+    capped_p0 = 3 * P / (2 * math.pi * (width / 2) * b)
+    assert result.max_p0_GPa == pytest.approx(capped_p0 / 1e9, rel=1e-9)
+    assert capped_p0 == pytest.approx(float(shape.peak_pressure(P)) * a / (width / 2), rel=1e-12)
