@@ -188,6 +188,15 @@ def test_static_limit_is_paper_a_criterion() -> None:
     assert evaluate(_fast()).shed_particles >= r.shed_particles
 
 
+def test_static_criterion_sheds_nothing_in_the_load_zone_at_2000_N() -> None:
+    # MODEL.md 10: the most loaded raceway contact gives the centre particle about 23-26 N,
+    # below 36.9 N; the end edges concentrate load on few particles and shed
+    r = evaluate(DEFAULT.with_(numerics={"fatigue_exponent": math.inf}))
+    assert r.wear_mass_raceway_mg == 0.0
+    assert r.wear_mass_groove_mg > 0.0
+    assert r.wear_mass_mg == r.wear_mass_groove_mg
+
+
 # ---------------------------------------------------------------------------------------------
 # groove entry and exit impacts (MODEL.md 6)
 
