@@ -478,7 +478,7 @@ def _compute(
 
     sweep = plan.sweep
     n = sweep.n_points
-    n_workers = len(client.scheduler_info().get("workers", {}))
+    n_workers = sum(client.nthreads().values())  # worker threads (scheduler_info truncates)
     if n_workers == 0:
         print("groovewear sweep: the scheduler has no workers yet; waiting", file=sys.stderr)
         n_workers = 1
