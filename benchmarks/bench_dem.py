@@ -1,0 +1,63 @@
+"""Throughput of the DEM kernels: particle-steps per second on one core.
+
+    python benchmarks/bench_dem.py            # reduced region, 2000 steps after warm-up
+    python benchmarks/bench_dem.py --full     # paper B's region (d = 0.02 mm), 500 steps
+    python benchmarks/bench_dem.py --pass     # a whole groove pass of the reduced region
+
+Numba compiles on the first call (cached on disk afterwards); the warm-up steps are not timed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+from model.dem import DemParams, evaluate_dem, reduced  # noqa: E402
+from model.dem.integrate import advance, compute_forces  # noqa: E402
+from model.dem.simulate import build, planned_steps  # noqa: E402
+from model.parameters import Params  # noqa: E402
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--full", action="store_true", help="paper B's region instead")
+    parser.add_argument("--pass", dest="whole", action="store_true", help="time a whole pass")
+    parser.add_argument("--steps", type=int, default=None)
+    args = parser.parse_args()
+    dem = DemParams() if args.full else reduced()
+    params = Params(dem=dem)
+    if args.whole:
+        result = evaluate_dem(params)
+        print(f"status {result.status}: {result.message}")
+        print(
+            f"particles {result.particles:.0f}  bonds {result.bonds:.0f}  steps {result.steps:.0f}"
+            f"  wall {result.wall_time_s:.1f} s  particle-steps/s {result.particle_steps_per_s:.3g}"
+        )
+        return
+    t0 = time.perf_counter()
+    setup = build(params, dem)
+    system = setup.system
+    compute_forces(system)
+    advance(system, 100)  # warm-up (compiles or loads the cache)
+    t_build = time.perf_counter() - t0
+    steps = args.steps or (500 if args.full else 2000)
+    t0 = time.perf_counter()
+    advance(system, steps)
+    wall = time.perf_counter() - t0
+    rate = system.n * steps / wall
+    load_steps, pass_steps = planned_steps(setup)
+    print(
+        f"{'paper B' if args.full else 'reduced'} region: particles {system.n} "
+        f"(free {system.free.size}), bonds {system.bonds.count}, dt {system.dt:.3g} s"
+    )
+    print(f"build + warm-up {t_build:.1f} s; {steps} steps in {wall:.2f} s")
+    print(f"particle-steps per second per core: {rate:.3g}")
+    total = load_steps + pass_steps
+    print(f"a pass needs {total} steps: about {total * system.n / rate:.0f} s at this rate")
+
+
+if __name__ == "__main__":
+    main()

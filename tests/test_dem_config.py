@@ -1,0 +1,67 @@
+"""The [model.dem] config table (sweeps/dem_config.py)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from model.dem import DemParams, reduced
+from sweeps.config import ConfigError
+from sweeps.dem_config import DemTable, dem_params_from_raw, to_dem_params, validate_dem_table
+
+
+def test_empty_table_gives_paper_b_defaults():
+    assert to_dem_params(DemTable()) == DemParams()
+    assert dem_params_from_raw({}) is None
+    assert dem_params_from_raw({"model": {"dem": {}}}) == DemParams()
+
+
+def test_units_become_si_and_preset_is_overridden_by_given_keys():
+    table = validate_dem_table(
+        {
+            "preset": "reduced",
+            "particle_diameter_mm": 0.05,
+            "tensile_strength_MPa": 1500,
+            "ramp_time_us": 12,
+            "bond_modulus_GPa": 200,
+            "pass_bins": 4,
+        }
+    )
+    dem = to_dem_params(table)
+    base = reduced()
+    assert dem.particle_diameter == pytest.approx(0.05e-3)
+    assert dem.tensile_strength == pytest.approx(1.5e9)
+    assert dem.ramp_time == pytest.approx(12e-6)
+    assert dem.bond_modulus == pytest.approx(200e9)
+    assert dem.pass_bins == 4
+    # untouched keys keep the preset's values, not paper B's
+    assert dem.depth == base.depth and dem.mass_scaling == base.mass_scaling
+    assert dem.shear_strength == base.shear_strength
+
+
+def test_round_trip_of_every_default_key():
+    table = DemTable()
+    explicit = validate_dem_table(
+        {k: v for k, v in table.model_dump().items() if v is not None and k != "preset"}
+    )
+    got, want = to_dem_params(explicit), DemParams()
+    for name, value in dataclasses.asdict(want).items():
+        assert getattr(got, name) == pytest.approx(value, rel=1e-12), name
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        ({"particle_size": 1}, r"f.toml: model.dem.particle_size: unknown key; allowed: preset, "),
+        ({"mass_scaling": "10"}, r"f.toml: model.dem.mass_scaling: input should be a valid number"),
+        ({"particle_diameter_mm": 0}, r"model.dem.particle_diameter_mm: input should be greater"),
+        ({"preset": "big"}, r"model.dem.preset: input should be 'paper-b' or 'reduced'"),
+        ({"pass_bins": 2.5}, r"model.dem.pass_bins: input should be a valid integer"),
+        ({"time_step_fraction": 2}, r"model.dem.time_step_fraction: input should be less than"),
+        ({"mass_scaling": 0.5}, r"model.dem.mass_scaling: input should be greater than or equal"),
+    ],
+)
+def test_bad_keys_are_rejected_with_the_full_key(data, message):
+    with pytest.raises(ConfigError, match=message):
+        validate_dem_table(data, "f.toml")
