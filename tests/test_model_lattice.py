@@ -21,6 +21,7 @@ from model.lattice import (
     Transfer,
     bonds_touching,
     cell_forces,
+    cell_forces_grid,
     patch_around,
 )
 from model.parameters import Params
@@ -336,6 +337,30 @@ def test_first_layer_forces_add_up_to_the_contact_load(contact, offset) -> None:
     q = cell_forces(a, b, p0, x - offset[0], y - offset[1], GEOM.row_spacing, GEOM.d)
     assert np.all(q >= 0.0)
     assert q.sum() == pytest.approx(Q, rel=0.01)  # MODEL.md 8 invariant
+
+
+@pytest.mark.parametrize("contact", [_reference_contact, _end_edge_contact, _impact_contact])
+def test_cell_forces_on_a_patch_grid_equal_cell_by_cell(contact) -> None:
+    # the model's patch form (shared antiderivatives) against the per-cell form
+    Q, a, b, p0 = contact()
+    positions = np.array([0.0, D / 4, D / 2])
+    patch = patch_around(a + H_R, b + D / 2 + D, 1, GEOM)
+    x, y = patch.a_positions(GEOM)
+    grid = cell_forces_grid(
+        np.full((1, 1, 1, 1), a),
+        np.full((1, 1, 1, 1), b),
+        np.full((1, 1, 1, 1), p0),
+        x[None, None, :, :1],
+        y[None, None, :, :1] - positions[None, :, None, None],
+        patch.cols,
+        GEOM.row_spacing,
+        GEOM.d,
+    )
+    assert grid.shape == (1, 3, patch.rows, patch.cols)
+    for k, y0 in enumerate(positions):
+        single = cell_forces(a, b, p0, x, y - y0, GEOM.row_spacing, GEOM.d)
+        np.testing.assert_allclose(grid[0, k], single, rtol=1e-9, atol=1e-12 * Q)
+        assert grid[0, k].sum() == pytest.approx(Q, rel=0.01)
 
 
 def _dense_cell_integral(a, b, p0, xc, yc, n=600) -> float:
