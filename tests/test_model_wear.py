@@ -62,10 +62,13 @@ def test_no_fluctuation_ignores_the_seed() -> None:
     assert_same_result(evaluate(_fast(numerics={"seed": 1})), evaluate(_fast(numerics={"seed": 2})))
 
 
-def test_halving_the_ball_position_step_changes_the_shed_count_by_under_one_percent() -> None:
+@pytest.mark.parametrize("substeps", [2, 3])  # step d/2 (the default), and d/3 (also <= d/2)
+def test_halving_the_ball_position_step_changes_the_shed_count_by_under_one_percent(
+    substeps: int,
+) -> None:
     # issue 2 acceptance, at the default point (d = 0.1 mm, 12 layers, 36 cage steps)
-    coarse = evaluate(DEFAULT.with_(numerics={"position_substeps": 2}))
-    fine = evaluate(DEFAULT.with_(numerics={"position_substeps": 4}))
+    coarse = evaluate(DEFAULT.with_(numerics={"position_substeps": substeps}))
+    fine = evaluate(DEFAULT.with_(numerics={"position_substeps": 2 * substeps}))
     assert coarse.shed_particles > 0
     change = abs(fine.shed_particles - coarse.shed_particles) / coarse.shed_particles
     assert change < 0.01, (coarse.shed_particles, fine.shed_particles)
