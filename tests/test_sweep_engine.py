@@ -292,3 +292,52 @@ def test_a_config_without_sweep_is_one_point(tmp_path, dask_client):
     ds = xr.open_dataset(out)
     assert report.n_points == 1 and ds["wear_mass_mg"].dims == ()
     assert float(ds["wear_mass_mg"]) == evaluate_standin(params_from_raw({})).wear_mass_mg
+
+
+def fake_dem_batch(points):
+    """DemResult-shaped outputs with known values: exercises the ``region`` and ``pass_bin``
+    dims (the latter of a length only the results know) without running the DEM."""
+    from model.dem import DemResult
+
+    out = []
+    for p in points:
+        n = p.operating.speed
+        if n > 5000:
+            out.append(DemResult.failed("infeasible", "too fast for the test", p))
+            continue
+        out.append(
+            DemResult(
+                broken_bonds=n,
+                broken_bonds_region=np.array([1.0, 2.0, 3.0]) * n,
+                broken_bonds_pass=np.arange(1.0, 6.0) * n,
+            )
+        )
+    return out
+
+
+def test_result_types_with_other_dims_store_them(tmp_path, dask_client):
+    from model.dem import DemParams, DemResult
+
+    text = """
+[model]
+fidelity = "standin"
+[sweep.operating]
+speed_rpm = [3000, 4000, 6000]
+"""
+    dem = Evaluator("fake-dem", fake_dem_batch, DemResult)
+    raw, plan, out, report = _sweep(tmp_path, text, dask_client, evaluator=dem, batch_size=1)
+    assert (report.ok, report.infeasible) == (2, 1)
+    ds = xr.open_dataset(out)
+    assert ds["region"].values.tolist() == ["entry", "middle", "exit"]
+    # the infeasible point's NaN row has the default pass_bins; ok points give 5
+    bins = max(5, DemParams().pass_bins)
+    assert ds.sizes["pass_bin"] == bins
+    assert ds["pass_bin"].values.tolist() == list(range(1, bins + 1))
+    row = ds["broken_bonds_pass"].sel(speed_rpm=4000).values
+    np.testing.assert_array_equal(row[:5], np.arange(1.0, 6.0) * 4000)
+    assert np.isnan(row[5:]).all()
+    np.testing.assert_array_equal(
+        ds["broken_bonds_region"].sel(speed_rpm=3000).values, [3000.0, 6000.0, 9000.0]
+    )
+    assert str(ds["message"].sel(speed_rpm=6000).values) == "too fast for the test"
+    assert ds["peak_particle_speed_m_s"].attrs["units"] == "m s-1"
