@@ -65,8 +65,8 @@ class WearCurve:
         for env in field.samples:
             env.ensure(-np.inf)  # every contact: the curve spans all thresholds
             for uniform in (env.raceway, env.side):
-                values.append(uniform.env.ravel())
-                weights.append(np.full(uniform.env.size, env.weight / n_samples))
+                values.append(uniform.env[:, env.sample].ravel())
+                weights.append(np.full(values[-1].size, env.weight / n_samples))
             for local in env.local:
                 values.append(local.ravel())
                 weights.append(np.full(local.size, 1.0 / n_samples))

@@ -49,13 +49,16 @@ class _Envelopes:
     """Largest force of every particle over the ball positions, for one fluctuation sample.
 
     raceway, side : contacts uniform along the rolling direction (raceway passes, groove side
-        edges); each entry of their envelopes stands for ``weight`` particles
+        edges), shared by all samples (their envelopes carry a sample axis); each entry stands
+        for ``weight`` particles
+    sample : this sample's index into them
     weight : particles per entry (arc length of an azimuth sample over d)
     local : (layers, rows, cols) envelopes of the end-edge patches (one particle each)
     """
 
     raceway: _UniformSet
     side: _UniformSet
+    sample: int
     weight: float
     local: list[np.ndarray]
     local_layer_max: np.ndarray
@@ -63,17 +66,24 @@ class _Envelopes:
 
     @property
     def layer_max(self) -> np.ndarray:
+        s = self.sample
         return np.maximum(
-            self.local_layer_max, np.maximum(self.raceway.layer_max, self.side.layer_max)
+            self.local_layer_max, np.maximum(self.raceway.layer_max[s], self.side.layer_max[s])
         )
 
     @property
     def q_max(self) -> float:
-        return max(self.local_q_max, self.raceway.q_max, self.side.q_max)
+        s = self.sample
+        return max(self.local_q_max, self.raceway.q_max[s], self.side.q_max[s])
 
     def ensure(self, threshold: float) -> None:
         self.raceway.ensure(threshold)
         self.side.ensure(threshold)
+
+    def uniform_envelopes(self, uniform: _UniformSet) -> np.ndarray:
+        """This sample's envelopes (n transferred, layers, rows) of a set's transferred
+        contacts (the others have zero envelopes: they cannot reach the threshold)."""
+        return uniform.env[uniform.depth > 0, self.sample]
 
 
 @dataclass
@@ -90,16 +100,12 @@ class ForceField:
     F_b: float
 
     def wear(self, duration: float) -> WearResult:
-        """Outputs after ``duration`` [s] of running (MODEL.md 11, 12)."""
+        """Outputs after ``duration`` [s] of running (MODEL.md 11, 12); with fluctuation, the
+        mean over the samples."""
         num = self.params.numerics
         cycles = self.pass_frequency * duration
         F_th = float(fatigue_threshold(self.F_b, cycles, num.fatigue_n0, num.fatigue_exponent))
-        per_sample = [_shed(env, F_th, num.layers) for env in self.samples]
-        shed_layer = np.mean([s[0] for s in per_sample], axis=0)
-        raceway = float(np.mean([s[1] for s in per_sample]))
-        groove = float(np.mean([s[2] for s in per_sample]))
-        broken = float(np.mean([s[3] for s in per_sample]))
-        depth_layers = np.mean([s[4] for s in per_sample])
+        shed_layer, raceway, groove, broken, deepest = _shed(self.samples, F_th, num.layers)
         total = raceway + groove
         m_p_mg = self.particle_mass * 1e6
         return WearResult(
@@ -109,7 +115,7 @@ class ForceField:
             wear_mass_groove_mg=groove * m_p_mg,
             wear_rate=total * self.particle_mass / self.params.bearing.outer_ring_mass,
             broken_bond_fraction=broken / self.total_bonds,
-            wear_depth_mm=float(depth_layers) * self.layer_spacing * 1e3,
+            wear_depth_mm=deepest * self.layer_spacing * 1e3,
             shed_particles=total,
             shed_per_layer=shed_layer,
             max_force_per_layer_N=np.mean([e.layer_max for e in self.samples], axis=0),
@@ -120,34 +126,67 @@ class ForceField:
         )
 
 
-def _shed(env: _Envelopes, F_th: float, layers: int) -> tuple:
-    """Shed particles per layer, raceway and groove totals, broken bonds, deepest layer."""
-    env.ensure(F_th)
-    shed_layer = np.zeros(layers)
-    parts = {"raceway": 0.0, "groove": 0.0}
-    broken = 0.0
-    deepest = 0
-    for part, uniform in (("raceway", env.raceway), ("groove", env.side)):
-        # contacts never transferred have zero envelopes (they cannot reach the threshold)
-        S = uniform.env[uniform.depth > 0] > F_th  # (n transferred, layers, rows)
-        per_layer = S.sum(axis=(0, 2)) * env.weight
-        shed_layer = shed_layer + per_layer
-        parts[part] += float(per_layer.sum())
-        if S.any():
-            broken += count_broken_bonds(S[..., None], periodic_cols=True) * env.weight
-            deepest = max(deepest, int(np.max(np.nonzero(S.any(axis=(0, 2)))[0])) + 1)
-    for local in env.local:
-        L = local > F_th
-        shed_layer = shed_layer + L.sum(axis=(1, 2))
-        parts["groove"] += float(L.sum())
-        if L.any():
-            broken += count_broken_bonds(L)
-            deepest = max(deepest, int(np.max(np.nonzero(L.any(axis=(1, 2)))[0])) + 1)
-    return shed_layer, parts["raceway"], parts["groove"], broken, deepest
+def _shed(samples: list[_Envelopes], F_th: float, layers: int) -> tuple:
+    """Shed particles per layer, raceway and groove totals, broken bonds and deepest shed layer
+    (in layers), each the mean over the samples."""
+    n_samples = len(samples)
+    first = samples[0]
+    first.ensure(F_th)  # the sets are shared by all samples
+    shed_layer = np.zeros((n_samples, layers))
+    parts = {"raceway": np.zeros(n_samples), "groove": np.zeros(n_samples)}
+    broken = np.zeros(n_samples)
+    deepest = np.zeros(n_samples)
+    layer_index = np.arange(1, layers + 1)
+    for part, uniform in (("raceway", first.raceway), ("groove", first.side)):
+        S = uniform.env[uniform.depth > 0] > F_th  # (n transferred, samples, layers, rows)
+        if not S.any():
+            continue
+        per_layer = S.sum(axis=(0, 3)) * first.weight  # (samples, layers)
+        shed_layer += per_layer
+        parts[part] += per_layer.sum(axis=1)
+        by_sample = np.moveaxis(S, 1, 0)[..., None]  # (samples, n, layers, rows, 1)
+        broken += (
+            np.array([count_broken_bonds(b, periodic_cols=True) for b in by_sample]) * first.weight
+        )
+        any_layer = S.any(axis=(0, 3))  # (samples, layers)
+        deepest = np.maximum(deepest, np.max(np.where(any_layer, layer_index, 0), axis=1))
+    for k, env in enumerate(samples):
+        for local in env.local:
+            L = local > F_th
+            if not L.any():
+                continue
+            shed_layer[k] += L.sum(axis=(1, 2))
+            parts["groove"][k] += float(L.sum())
+            broken[k] += count_broken_bonds(L)
+            deepest[k] = max(deepest[k], int(np.max(np.nonzero(L.any(axis=(1, 2)))[0])) + 1)
+    return (
+        shed_layer.mean(axis=0),
+        float(parts["raceway"].mean()),
+        float(parts["groove"].mean()),
+        float(broken.mean()),
+        float(deepest.mean()),
+    )
 
 
 # ---------------------------------------------------------------------------------------------
 # lattice fields of a set of contacts
+
+
+def _patch_for(semi_x, semi_y, positions, geom, layers):
+    """Half extents of the loaded window and the patch of a group of contacts."""
+    half_x = float(np.max(semi_x)) + geom.row_spacing
+    half_y = float(np.max(semi_y)) + float(np.max(np.abs(positions))) + geom.d
+    return half_x, half_y, patch_around(half_x, half_y, layers, geom)
+
+
+def _draws(rngs, sigma, kind, size) -> np.ndarray:
+    """One array of fluctuations per sample, each from that sample's generator."""
+    return np.stack(
+        [
+            rng.normal(0.0, sigma, size) if kind == "normal" else rng.uniform(-sigma, sigma, size)
+            for rng in rngs
+        ]
+    )
 
 
 def _fields(
@@ -163,21 +202,25 @@ def _fields(
     kind,
     reduce_cols,
     depth=None,
+    eps_field=None,
 ):
     """Envelopes of contacts centred at x = 0 and at y = each of ``positions``, down to layer
     ``depth`` (default: all; deeper envelopes are left at zero).
 
-    Returns (envelopes, layer_max, q_max) with envelopes (n, layers, rows) when
+    ``eps_field`` = (master patch, draws (samples, layers - 1, rows, cols)): the fluctuation of
+    the shares for each of several samples, on a patch the contacts' patch is centred in; the
+    contacts are then transferred for every sample at once. Otherwise there is one sample, and
+    with sigma > 0 its fluctuation is drawn from ``rng`` for each contact.
+
+    Returns (envelopes, layer_max, q_max): envelopes (n, samples, layers, rows) when
     ``reduce_cols`` (max over the row: fields uniform along the rolling direction) or
-    (n, layers, rows, cols) otherwise.
+    (n, samples, layers, rows, cols) otherwise; layer_max (samples, layers); q_max (samples,).
     """
     semi_x = np.asarray(semi_x, float)
     semi_y = np.asarray(semi_y, float)
     p0 = np.asarray(p0, float)
     n = semi_x.size
-    half_x = float(semi_x.max()) + geom.row_spacing
-    half_y = float(semi_y.max()) + float(np.max(np.abs(positions))) + geom.d
-    patch = patch_around(half_x, half_y, layers, geom)
+    half_x, half_y, patch = _patch_for(semi_x, semi_y, positions, geom, layers)
     x, y = patch.a_positions(geom)
     pos = np.asarray(positions, float)
     # pressure acts only inside the contact window; the rest of the patch is transfer margin
@@ -198,24 +241,32 @@ def _fields(
     if incline_radius is not None:
         chi = np.arcsin(np.clip(xw / incline_radius, -1.0, 1.0))  # groove surface inclination
         q = q * np.cos(chi)
-    F = np.zeros((n, pos.size, patch.rows, patch.cols))
-    F[:, :, win[0], win[1]] = q
-    q_max = float(F.max()) if F.size else 0.0
+    samples = 1 if eps_field is None else eps_field[1].shape[0]
+    F = np.zeros((n, samples, pos.size, patch.rows, patch.cols))
+    F[:, :, :, win[0], win[1]] = q[:, None]
+    q_max = np.full(samples, float(q.max()) if q.size else 0.0)
     transfer = transfer_for(patch, layers)
-    shape_env = (n, layers, patch.rows) if reduce_cols else (n, layers, patch.rows, patch.cols)
-    env = np.zeros(shape_env)
-    layer_max = np.zeros(layers)
+    lead = (n, samples, layers)
+    env = np.zeros((*lead, patch.rows) if reduce_cols else (*lead, patch.rows, patch.cols))
+    layer_max = np.zeros((samples, layers))
     depth = layers if depth is None else depth
     for m in range(depth):
         # the largest force over the ball positions, taken per instantaneous field (MODEL.md 8)
-        over_positions = F.max(axis=1)
-        env[:, m] = over_positions.max(axis=-1) if reduce_cols else over_positions
-        layer_max[m] = over_positions.max()
+        over_positions = F.max(axis=2)  # (n, samples, rows, cols)
+        env[:, :, m] = over_positions.max(axis=-1) if reduce_cols else over_positions
+        layer_max[:, m] = over_positions.max(axis=(0, 2, 3)) if n else 0.0
         if m == depth - 1:
             break
         eps = None
-        if sigma > 0:
-            size = (n, 1, patch.rows, patch.cols)
+        if sigma > 0 and eps_field is not None:
+            # the set's shared realisations, at the same lattice sites (both patches are
+            # centred on row 0 and column 0, and both first rows are even)
+            master, draws = eps_field
+            r = patch.row0 - master.row0
+            c = patch.col0 - master.col0
+            eps = draws[:, m, None, r : r + patch.rows, c : c + patch.cols]  # (S, 1, R, C)
+        elif sigma > 0:
+            size = (n, 1, 1, patch.rows, patch.cols)
             eps = (
                 rng.normal(0.0, sigma, size)
                 if kind == "normal"
@@ -230,54 +281,56 @@ class _UniformSet:
     are uniform along the rolling direction (raceway passes, groove side edges), with their
     envelopes (n, layers, width) computed lazily.
 
-    Exact pruning for the deterministic transfer: the pressure of such a contact grows with its
-    load at every point, the cell forces with it, and the transfer is linear with non-negative
-    shares, so a contact's envelope is pointwise at least that of any contact with a smaller
-    load. Contacts are therefore transferred in descending load; once one contact's envelope
-    stays at or below a threshold, no contact after it sheds anything, and the first contact
-    alone gives every layer's maximum. No particle force exceeds p0 times the cell area either,
-    which stops the list before any transfer when even the largest contact cannot reach the
-    threshold. With fluctuation (shares drawn at random, so neither argument holds) every
-    contact is transferred, in ascending size and fixed chunks, so a seed gives one result.
+    Exact pruning. The pressure of such a contact grows with its load at every point, and so do
+    its cell forces; the transfer is linear with non-negative shares, and every contact of the
+    set is transferred through the same shares (with fluctuation: one realisation of the lattice
+    per sample, shared by the set's contacts, MODEL.md 9). So a contact's envelope is pointwise
+    at least that of any contact with a smaller load. Contacts are transferred in descending
+    load; once one contact's envelope stays at or below a threshold, no contact after it sheds
+    anything; the first contact alone gives every layer's maximum, and below the deepest layer
+    where that maximum exceeds the threshold nothing can shed, so nothing deeper is transferred.
+    Deterministically no particle force exceeds p0 times the cell area either, which stops the
+    list without any transfer when even the largest contact cannot reach the threshold.
     """
 
     def __init__(
-        self, semi_x, semi_y, p0, positions, incline_radius, geom, layers, rng, sigma, kind
+        self, semi_x, semi_y, p0, positions, incline_radius, geom, layers, rngs, sigma, kind
     ):
         self.semi_x = np.asarray(semi_x, float)
         self.semi_y = np.asarray(semi_y, float)
         self.p0 = np.asarray(p0, float)
-        self.args = (positions, incline_radius, geom, layers, rng, sigma, kind)
         self.layers = layers
         self.bound = self.p0 * geom.cell_area
         self.random = sigma > 0
-        self.copies: dict[int, np.ndarray] = {}  # representative -> contacts equal to it
-        if self.random:
-            self.order = np.argsort(self.semi_x, kind="stable")
-        else:
-            # contacts equal to 1e-12 (the mirror images of a groove centred on the load line)
-            # have one envelope: transfer one of each
-            desc = np.argsort(-self.p0, kind="stable")
-            keys = np.stack([self.p0[desc], self.semi_x[desc], self.semi_y[desc]])
-            same = np.all(np.abs(np.diff(keys, axis=1)) <= 1e-12 * np.abs(keys[:, 1:]), axis=0)
-            starts = np.r_[True, ~same]
-            group = np.cumsum(starts) - 1
-            self.order = desc[starts]
-            for g in np.nonzero(np.bincount(group) > 1)[0]:
-                members = desc[group == g]
-                self.copies[int(members[0])] = members[1:]
         n = self.semi_x.size
+        # contacts equal to 1e-12 (the mirror images of a groove centred on the load line) have
+        # one envelope: transfer one of each
+        self.copies: dict[int, np.ndarray] = {}  # representative -> contacts equal to it
+        desc = np.argsort(-self.p0, kind="stable")
+        keys = np.stack([self.p0[desc], self.semi_x[desc], self.semi_y[desc]])
+        same = np.all(np.abs(np.diff(keys, axis=1)) <= 1e-12 * np.abs(keys[:, 1:]), axis=0)
+        starts = np.r_[True, ~same] if n else np.zeros(0, bool)
+        group = np.cumsum(starts) - 1
+        self.order = desc[starts]
+        for g in np.nonzero(np.bincount(group, minlength=1) > 1)[0]:
+            members = desc[group == g]
+            self.copies[int(members[0])] = members[1:]
         half_x = float(self.semi_x.max(initial=0.0)) + geom.row_spacing
         self.width = patch_around(half_x, geom.d, layers, geom).rows
-        self.env = np.zeros((n, layers, self.width))
-        self.layer_max = np.zeros(layers)
-        self.q_max = 0.0
+        # the shared realisation of the shares' fluctuation, on the largest contact's patch
+        eps_field = None
+        if self.random and n:
+            master = _patch_for(self.semi_x, self.semi_y, positions, geom, layers)[2]
+            eps_field = (master, _draws(rngs, sigma, kind, (layers - 1, master.rows, master.cols)))
+        samples = len(rngs)
+        self.args = (positions, incline_radius, geom, layers, None, sigma, kind)
+        self.eps_field = eps_field
+        self.env = np.zeros((n, samples, layers, self.width))
+        self.layer_max = np.zeros((samples, layers))
+        self.q_max = np.zeros(samples)
         self.depth = np.zeros(n, dtype=int)  # layers computed per contact
-        self.peak = np.full(n, np.inf)  # largest envelope value per contact (layer 1)
-        if self.random:
-            for start in range(0, n, _CHUNK):
-                self.step(self.order[start : start + _CHUNK], layers)
-        elif n:
+        self.peak = np.full((n, samples), np.inf)  # largest envelope value per contact
+        if n:
             # the most loaded contact, to full depth: every layer's maximum over the set
             self.step(self.order[:1], layers)
 
@@ -290,13 +343,18 @@ class _UniformSet:
             *self.args,
             reduce_cols=True,
             depth=depth,
+            eps_field=self.eps_field,
         )
-        pad = (self.width - env.shape[2]) // 2  # rows are centred on x = 0
+        if self.eps_field is None and env.shape[1] != self.env.shape[1]:
+            env = np.broadcast_to(env, (env.shape[0], self.env.shape[1], *env.shape[2:]))
+            lm = np.broadcast_to(lm, self.layer_max.shape)
+            qm = np.broadcast_to(qm, self.q_max.shape)
+        pad = (self.width - env.shape[3]) // 2  # rows are centred on x = 0
         self.env[idx] = 0.0
-        self.env[idx, :, pad : pad + env.shape[2]] = env
+        self.env[idx, :, :, pad : pad + env.shape[3]] = env
         self.layer_max = np.maximum(self.layer_max, lm)
-        self.q_max = max(self.q_max, qm)
-        self.peak[idx] = env[:, 0].max(axis=-1)
+        self.q_max = np.maximum(self.q_max, qm)
+        self.peak[idx] = env.max(axis=(2, 3))
         self.depth[idx] = depth
         for i in idx:
             others = self.copies.get(int(i))
@@ -306,31 +364,30 @@ class _UniformSet:
                 self.depth[others] = depth
 
     def ensure(self, floor: float) -> None:
-        """Transfer, as deep as needed, every contact whose envelope can exceed ``floor``.
-
-        The most loaded contact's layer maxima bound every contact's: below the last layer
-        whose maximum exceeds ``floor`` nothing can shed, so no deeper transfer is needed.
-        """
-        if self.random or self.order.size == 0:
+        """Transfer, as deep as needed, every contact whose envelope can exceed ``floor``."""
+        if self.order.size == 0:
             return
-        needed = int(np.count_nonzero(self.layer_max > floor))
-        if not needed:
+        above = np.nonzero((self.layer_max > floor).any(axis=0))[0]
+        if above.size == 0:
             return
+        needed = int(above[-1]) + 1
         # first guess of how far down the order envelopes exceed the floor: the peak-to-bound
         # ratio of the most loaded contact, a little optimistic; then small blocks to the end
         first = self.order[0]
-        ratio = self.peak[first] / self.bound[first] if self.bound[first] > 0 else 1.0
+        top = float(self.peak[first].max())
+        ratio = top / self.bound[first] if self.bound[first] > 0 else 1.0
         guess = int(np.count_nonzero(self.bound[self.order] * ratio * 0.99 > floor))
         k, chunk = 0, max(guess, 1)
         while k < self.order.size:
             head = self.order[k]
-            if self.bound[head] <= floor or self.peak[head] <= floor:
+            if np.all(self.peak[head] <= floor) or (not self.random and self.bound[head] <= floor):
                 return
-            block = self.order[k : k + chunk]
+            # with several samples each contact is a stack of fields: smaller blocks
+            block = self.order[k : k + (min(chunk, 16) if self.random else chunk)]
             todo = block[self.depth[block] < needed]
             if todo.size:
                 self.step(todo, needed)
-            if self.peak[block[-1]] <= floor:  # dominance: the rest stay below too
+            if np.all(self.peak[block[-1]] <= floor):  # dominance: the rest stay below too
                 return
             k += block.size
             chunk = 4
@@ -429,31 +486,43 @@ def force_field(params: Params) -> ForceField | WearResult:
             )
         )
 
+    rngs = [np.random.default_rng([num.seed, sample]) for sample in range(num.samples)]
+    fluct = (num.fluctuation_sigma, num.fluctuation_kind)
+    raceway = _UniformSet(
+        a_r, b_r, p0_r, rolling_positions, b.outer_curvature, geom, layers, rngs, *fluct
+    )
+    side_set = _UniformSet(sx_s, sy_s, p0_s, rolling_positions, None, geom, layers, rngs, *fluct)
+    # end edges: each contact of each end for all samples at once (its own fluctuation)
+    local_envs = []  # per end: list of (env (samples, layers, rows, cols), lm, qm)
+    for contacts in end_contacts:
+        envs = []
+        for sx, sy, p0, positions in contacts:
+            if p0 <= 0:
+                continue
+            one = (np.array([sx]), np.array([sy]), np.array([p0]))
+            eps_field = None
+            if num.fluctuation_sigma > 0:
+                patch = _patch_for(*one[:2], positions, geom, layers)[2]
+                eps_field = (patch, _draws(rngs, *fluct, (layers - 1, patch.rows, patch.cols)))
+            env, lm, qm = _fields(
+                *one,
+                positions,
+                None,
+                geom,
+                layers,
+                None,
+                *fluct,
+                reduce_cols=False,
+                eps_field=eps_field,
+            )
+            envs.append((env[0], lm, qm))
+        local_envs.append(envs)
     samples = []
     for sample in range(num.samples):
-        rng = np.random.default_rng([num.seed, sample])
-        args = (geom, layers, rng, num.fluctuation_sigma, num.fluctuation_kind)
-        raceway = _UniformSet(a_r, b_r, p0_r, rolling_positions, b.outer_curvature, *args)
-        side_set = _UniformSet(sx_s, sy_s, p0_s, rolling_positions, None, *args)
         layer_max = np.zeros(layers)
         q_max = 0.0
         local = []
-        for contacts in end_contacts:
-            envs = []
-            for sx, sy, p0, positions in contacts:
-                if p0 <= 0:
-                    continue
-                envs.append(
-                    _fields(
-                        np.array([sx]),
-                        np.array([sy]),
-                        np.array([p0]),
-                        positions,
-                        None,
-                        *args,
-                        reduce_cols=False,
-                    )
-                )
+        for envs in local_envs:
             if not envs:
                 continue
             # quasi-static and impact load the same edge: each particle keeps its largest
@@ -461,11 +530,12 @@ def force_field(params: Params) -> ForceField | WearResult:
             cols = max(e[0].shape[3] for e in envs)
             merged = np.zeros((layers, rows, cols))
             for e, lm, qm in envs:
-                merged = np.maximum(merged, _pad_2d(e[0], rows, cols))
-                layer_max = np.maximum(layer_max, lm)
-                q_max = max(q_max, qm)
+                k = sample if e.shape[0] > 1 else 0
+                merged = np.maximum(merged, _pad_2d(e[k], rows, cols))
+                layer_max = np.maximum(layer_max, lm[k])
+                q_max = max(q_max, float(qm[k]))
             local.append(merged)
-        samples.append(_Envelopes(raceway, side_set, weight_each, local, layer_max, q_max))
+        samples.append(_Envelopes(raceway, side_set, sample, weight_each, local, layer_max, q_max))
 
     # all bonds of the ring: the band reached by any contact plus M particles each side
     band_half = (

@@ -165,6 +165,7 @@ def bond_forces(
     radius,
     bi,
     bj,
+    bidx,
     n0,
     area,
     inertia,
@@ -182,10 +183,12 @@ def bond_forces(
     force,
     moment,
 ):
-    """Add the intact bonds' forces and moments to ``force``/``moment``; break the bonds whose
-    stress exceeds their strength ([PC] eq. 13). Returns the number broken in this call."""
+    """Add the forces and moments of the intact bonds listed in ``bidx`` to ``force``/``moment``;
+    break the bonds whose stress exceeds their strength ([PC] eq. 13). Returns the number broken
+    in this call."""
     broken = 0
-    for b in range(bi.size):
+    for kb in range(bidx.size):
+        b = bidx[kb]
         if not intact[b]:
             continue
         i = bi[b]

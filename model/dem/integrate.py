@@ -110,6 +110,7 @@ class System:
     pairs: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
     xi: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     pair_bond: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    active_bonds: np.ndarray | None = None
     built_at: np.ndarray | None = None
     free: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     force: np.ndarray | None = None
@@ -119,6 +120,8 @@ class System:
 
     def __post_init__(self) -> None:
         self.free = np.flatnonzero(~self.fixed).astype(np.int64)
+        if self.active_bonds is None:
+            self.active_bonds = np.arange(self.bonds.count, dtype=np.int64)
         self.vel[self.fixed] = 0.0
         self.omega[self.fixed] = 0.0
         self.rebuild()
@@ -162,6 +165,18 @@ class System:
         self.pair_bond = pair_bond
         self.built_at = self.pos.copy()
         self.rebuilds += 1
+
+    def activate(self, x: float, half_length: float) -> None:
+        """Integrate only the free particles whose bonding-time x lies within ``half_length`` of
+        ``x`` (and the bonds touching them); the others are frozen at rest."""
+        near = np.abs(self.pos0[:, 0] - x) < half_length
+        active = near & ~self.fixed
+        frozen = ~active
+        self.vel[frozen] = 0.0
+        self.omega[frozen] = 0.0
+        self.free = np.flatnonzero(active).astype(np.int64)
+        b = self.bonds
+        self.active_bonds = np.flatnonzero(active[b.i] | active[b.j]).astype(np.int64)
 
     def refresh_ball(self, reach: float) -> None:
         """Candidate particles of the ball contact: centres within R + r_max + reach."""
@@ -473,6 +488,7 @@ def _forces(
     inertia,
     bi,
     bj,
+    bidx,
     n0,
     area,
     binertia,
@@ -527,6 +543,7 @@ def _forces(
         radius,
         bi,
         bj,
+        bidx,
         n0,
         area,
         binertia,
@@ -614,6 +631,7 @@ def run_chunk(
     inertia,
     bi,
     bj,
+    bidx,
     n0,
     area,
     binertia,
@@ -699,6 +717,7 @@ def run_chunk(
             inertia,
             bi,
             bj,
+            bidx,
             n0,
             area,
             binertia,
@@ -852,6 +871,7 @@ def _call(system: System, nsteps: int, stats: np.ndarray) -> None:
             system.inertia,
             b.i,
             b.j,
+            system.active_bonds,
             b.n0,
             b.area,
             b.inertia,
@@ -910,6 +930,7 @@ def _call(system: System, nsteps: int, stats: np.ndarray) -> None:
         system.inertia,
         b.i,
         b.j,
+        system.active_bonds,
         b.n0,
         b.area,
         b.inertia,

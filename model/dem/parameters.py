@@ -92,6 +92,9 @@ class DemParams:
     ball_damping : float
         Critical damping ratio of the ball's axial and radial motion during the pass, standing
         for the damping of its inner-ring contact [-].
+    active_length : float
+        Half-length along x of the window around the ball in which particles are integrated;
+        the particles beyond it are frozen at rest (inf: all move) [m].
     pass_bins : int
         Bins of the pass (by the ball's travel) for the broken-bond history [-].
     seed : int
@@ -124,6 +127,7 @@ class DemParams:
     ramp_time: float = 20.0e-6
     settle_time: float = 10.0e-6
     ball_damping: float = 0.2
+    active_length: float = 0.4e-3
     pass_bins: int = 20
     seed: int = 0
     max_steps: int = 2_000_000
@@ -139,6 +143,7 @@ class DemParams:
             "shear_strength",
             "time_step_fraction",
             "mass_scaling",
+            "active_length",
         )
         for name in positive:
             value = getattr(self, name)

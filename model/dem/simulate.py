@@ -226,6 +226,7 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
     k_eff = 1.5 * path.K_outer ** (2.0 / 3.0) * max(Q0, 1.0) ** (1.0 / 3.0)
     c_crit = 2.0 * math.sqrt(ball.mass * k_eff)
     ball.load[L_CBALL] = c_crit
+    system.activate(float(ball.pos[0]), dem.active_length)
     compute_forces(system)
     advance(system, load_steps, CHUNK)
     settle_broken = int((~system.bonds.intact).sum())
@@ -243,6 +244,7 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
     L_g = path.groove_length
     log_step, log_x = [system.step], [float(ball.pos[0])]
     done = 0
+    x_active = float(ball.pos[0])
     while done < pass_steps and ball.pos[0] < path.x_end:
         n = min(CHUNK, pass_steps - done)
         # the ball accelerates to its speed (rolling, spin with it) over ramp_time
@@ -253,6 +255,9 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
         stats = np.zeros(8)
         stats[4] = np.inf
         x_before = float(ball.pos[0])
+        if abs(x_before - x_active) > 0.5 * dem.particle_diameter:
+            system.activate(x_before, dem.active_length)
+            x_active = x_before
         advance(system, n, CHUNK, stats, ball_reach=system.skin + 2 * n * dt * path.speed_outside)
         region = _region_of(np.array([0.5 * (x_before + ball.pos[0])]), L_g, dem.end_length)[0]
         peak_region[region] = max(peak_region[region], stats[2])

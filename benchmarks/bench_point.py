@@ -1,0 +1,60 @@
+"""Time of one model evaluation (issue 2 and issue 7 targets), median of repeats, one core.
+
+    python benchmarks/bench_point.py [--repeats N]
+
+Prints the wall and CPU time of: the default point (d = 0.1 mm, 12 layers, no fluctuation),
+the default with fluctuation (sigma 0.05, 16 samples) and its ratio to the deterministic time,
+and d = 0.05 mm; plus the machine's core count. Times are medians; run on a quiet machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import statistics  # noqa: E402
+import time  # noqa: E402
+
+from model import Params, evaluate  # noqa: E402
+
+
+def timed(params: Params, repeats: int) -> tuple[float, float]:
+    evaluate(params)  # warm caches (contact shapes, transfer objects)
+    wall, cpu = [], []
+    for _ in range(repeats):
+        w0, c0 = time.perf_counter(), time.process_time()
+        evaluate(params)
+        wall.append(time.perf_counter() - w0)
+        cpu.append(time.process_time() - c0)
+    return statistics.median(wall), statistics.median(cpu)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=15)
+    args = parser.parse_args()
+    base = Params()
+    cases = {
+        "default point (d 0.1 mm, 12 layers, deterministic)": base,
+        "fluctuation sigma 0.05, 16 samples": base.with_(
+            numerics={"fluctuation_sigma": 0.05, "samples": 16}
+        ),
+        "d 0.05 mm": base.with_(numerics={"particle_diameter": 0.05e-3}),
+    }
+    print(f"cores: {os.cpu_count()}, repeats: {args.repeats}")
+    results = {}
+    for name, params in cases.items():
+        repeats = args.repeats if params.numerics.samples == 1 else max(3, args.repeats // 5)
+        wall, cpu = timed(params, repeats)
+        results[name] = cpu
+        print(f"{name:55s} wall {wall * 1e3:9.1f} ms  cpu {cpu * 1e3:9.1f} ms")
+    det = results["default point (d 0.1 mm, 12 layers, deterministic)"]
+    print(f"fluctuation / deterministic (cpu): {results['fluctuation sigma 0.05, 16 samples'] / det:.1f}x")
+    print(f"d 0.05 mm / d 0.1 mm (cpu): {results['d 0.05 mm'] / det:.1f}x")
+
+
+if __name__ == "__main__":
+    main()
