@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from sweeps.plot import plot_point
 
-        plot_point(result, args.plot)
+        plot_point(result, args.plot, params=params)
         print(f"plot written to {args.plot}", file=sys.stderr)
     return 0
 
@@ -106,6 +106,8 @@ def _fmt(value: Any) -> str:
         return str(bool(value)).lower()
     if isinstance(value, np.ndarray):
         if value.size > 16:
+            if not np.any(np.isfinite(value)):
+                return f"[{value.size} values, all missing]"
             return f"[{value.size} values, min {np.nanmin(value):.4g}, max {np.nanmax(value):.4g}]"
         return "[" + ", ".join(f"{v:.4g}" for v in value.tolist()) + "]"
     if isinstance(value, float):
