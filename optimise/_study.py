@@ -47,6 +47,8 @@ GRACE_PERIOD_S = 40
 MAX_RETRY = 3
 #: test hook: a worker exits abruptly (as if killed) inside the trial with this number
 CRASH_ENV = "GROOVEWEAR_OPTIMISE_CRASH_AT_TRIAL"
+#: test hook: seconds each trial sleeps (lets tests overlap two worker processes)
+DELAY_ENV = "GROOVEWEAR_OPTIMISE_TRIAL_DELAY_S"
 #: states that use up the study's budget
 COUNTED_STATES = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL)
 #: samplers that read the trials' constraints; the others get a penalised value
@@ -167,8 +169,15 @@ def make_sampler(cfg: OptimiseConfig, seed: int) -> optuna.samplers.BaseSampler:
     if name == "nsga2":
         return optuna.samplers.NSGAIISampler(seed=seed, population_size=20)
     if name == "gp":
+        try:
+            import torch  # noqa: F401
+        except ModuleNotFoundError:
+            raise ConfigError(
+                "optimise.sampler: 'gp' needs torch (pip install 'groovewear[gp]'); "
+                "or use one of tpe, nsga2, cmaes, random"
+            ) from None
         return optuna.samplers.GPSampler(
-            seed=seed, n_startup_trials=10, deterministic_objective=True
+            seed=seed, n_startup_trials=6, deterministic_objective=True
         )
     if name == "cmaes":
         return optuna.samplers.CmaEsSampler(seed=seed, n_startup_trials=5)
@@ -301,6 +310,8 @@ def run_trial(
     values = suggest(trial, cfg.space)
     if os.environ.get(CRASH_ENV) == str(trial.number):
         os._exit(3)  # simulate a killed worker: the trial stays RUNNING
+    if os.environ.get(DELAY_ENV):
+        time.sleep(float(os.environ[DELAY_ENV]))
     ev = evaluate_design(spec.raw, values, cfg, fidelity, evaluate)
     # one attribute, one journal write
     trial.set_user_attr(
