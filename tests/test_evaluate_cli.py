@@ -169,8 +169,17 @@ BAD_INPUTS = {
 
 
 @pytest.mark.parametrize("case", list(BAD_INPUTS), ids=list(BAD_INPUTS))
-def test_bad_input_exits_2_with_one_line_naming_the_key(tmp_path, capsys, case: str) -> None:
+def test_bad_input_exits_2_with_one_line_naming_the_key(
+    tmp_path, capsys, monkeypatch, case: str
+) -> None:
     text, extra, pattern = BAD_INPUTS[case]
+    # rejected before any computation: the model is never called
+    import model
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the model was evaluated for a bad config")
+
+    monkeypatch.setattr(model, "evaluate", refuse)
     config = write(tmp_path, text)
     code, out, err = run(capsys, str(config), *extra)
     assert code == 2
@@ -180,6 +189,18 @@ def test_bad_input_exits_2_with_one_line_naming_the_key(tmp_path, capsys, case: 
     assert re.search(pattern, err), err
     if text and case not in ("invalid TOML",):
         assert str(config) in err  # the message names the file
+
+
+def test_infeasible_json_reports_missing_values_as_null(tmp_path, capsys) -> None:
+    code, out, _ = run(
+        capsys, str(write(tmp_path, "[groove]\ndepth_mm = 0.01\n")), "--json", *FAST_SET
+    )
+    assert code == 0
+    data = json.loads(out)
+    assert data["status"] == "infeasible"
+    assert "floor" in data["message"]
+    assert data["wear_mass_mg"]["value"] is None
+    assert data["shed_per_layer"]["value"] == [None, None, None]
 
 
 def test_missing_file_exits_2(tmp_path, capsys) -> None:
