@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from model import Params, evaluate
+from model import MATERIALS, Params, evaluate
 from model.outputs import output_specs
 from sweeps.cli import main
 
@@ -81,6 +81,44 @@ def test_set_overrides_a_config_value(tmp_path, capsys) -> None:
     R, ro, w = 3.175, 3.38, 2.5
     expected = (R - math.sqrt(R**2 - w**2 / 4) - (ro - math.sqrt(ro**2 - w**2 / 4))) * 1e3
     assert drop == pytest.approx(expected, rel=1e-9)
+
+
+def test_config_units_become_the_model_si_inputs(tmp_path, capsys) -> None:
+    text = (
+        "[bearing]\ncontact_angle_deg = 10\nclearance_um = 4\n"
+        '[materials]\nring = "steel-45"\n'
+        "[groove]\nspan_deg = 30\ncenter_deg = 5\nwidth_mm = 2.8\nedge_radius_mm = 0.3\n"
+        "[operating]\nspeed_rpm = 4000\nradial_load_N = 2500\nduration_h = 2\n"
+        "[model]\nlayers = 4\ncage_steps = 6\nbond_strength_N = 30\n"
+    )
+    code, out, err = run(capsys, str(write(tmp_path, text)), "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    expected = evaluate(
+        Params(ring=MATERIALS["steel-45"]).with_(
+            bearing={"contact_angle": math.radians(10.0), "clearance": 4e-6},
+            groove={
+                "span": math.radians(30.0),
+                "center": math.radians(5.0),
+                "width": 2.8e-3,
+                "edge_radius": 0.3e-3,
+            },
+            operating={"speed": 4000.0, "radial_load": 2500.0, "duration": 7200.0},
+            numerics={"layers": 4, "cage_steps": 6, "bond_strength": 30.0},
+        )
+    )
+    for name in (
+        "wear_mass_mg",
+        "cycles",
+        "max_contact_load_N",
+        "end_edge_load_entry_N",
+        "end_edge_load_exit_N",
+        "groove_drop_um",
+        "bond_strength_N",
+        "threshold_N",
+    ):
+        assert data[name]["value"] == pytest.approx(getattr(expected, name), rel=1e-12), name
+    assert data["shed_per_layer"]["value"] == pytest.approx(list(expected.shed_per_layer))
 
 
 def test_profiles_add_the_profile_outputs(tmp_path, capsys) -> None:
