@@ -22,7 +22,7 @@ from model.parameters import MATERIALS, Params
 
 FAST = {"layers": 6, "cage_steps": 6}
 MODEL_SETTINGS = settings(
-    max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+    max_examples=15, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
 )
 COMPONENT_SETTINGS = settings(max_examples=40, deadline=None, derandomize=True)
 
@@ -77,7 +77,7 @@ def test_wear_never_falls_with_radial_load(design, speed, f1, f2):
     assert _wear(_point(design, speed, high)) >= _wear(_point(design, speed, low))
 
 
-@settings(max_examples=3, deadline=None, derandomize=True)
+@settings(max_examples=5, deadline=None, derandomize=True)
 @given(s1=speeds, s2=speeds, f1=loads, f2=loads)
 def test_wear_monotone_at_the_default_numerics(s1, s2, f1, f2):
     # the same properties at the shipped numerics (12 layers, 36 cage steps), few examples
@@ -87,6 +87,22 @@ def test_wear_monotone_at_the_default_numerics(s1, s2, f1, f2):
     base = _wear(_point(design, sl, fl, **default))
     assert _wear(_point(design, sh, fl, **default)) >= base
     assert _wear(_point(design, sl, fh, **default)) >= base
+
+
+@MODEL_SETTINGS
+@given(design=designs, speed=speeds, load=loads, duration_h=hours)
+def test_pruned_transfer_equals_the_full_transfer(design, speed, load, duration_h):
+    # without fluctuation the model transfers only the contacts that can shed (exact pruning);
+    # a vanishing fluctuation takes the path that transfers every contact: same wear
+    pruned = evaluate(_point(design, speed, load, duration_h))
+    full = evaluate(_point(design, speed, load, duration_h, fluctuation_sigma=1e-12))
+    assert pruned.status == full.status == "ok"
+    assert pruned.shed_particles == pytest.approx(full.shed_particles, rel=1e-12)
+    assert pruned.wear_mass_groove_mg == pytest.approx(full.wear_mass_groove_mg, rel=1e-12)
+    assert pruned.broken_bond_fraction == pytest.approx(full.broken_bond_fraction, rel=1e-12)
+    assert pruned.wear_depth_mm == pytest.approx(full.wear_depth_mm, rel=1e-12)
+    np.testing.assert_allclose(pruned.shed_per_layer, full.shed_per_layer, rtol=1e-12)
+    np.testing.assert_allclose(pruned.max_force_per_layer_N, full.max_force_per_layer_N, rtol=1e-9)
 
 
 # ---------------------------------------------------------------------------------------------
