@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import warnings
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -363,7 +364,9 @@ def write_plots(
             fig = ax.figure if hasattr(ax, "figure") else np.ravel(ax)[0].figure
             fig.set_size_inches(8, 5)
             fig.tight_layout()
-            fig.savefig(path, dpi=100)
+            tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.png")
+            fig.savefig(tmp, dpi=100)
+            os.replace(tmp, path)
             plt.close(fig)
             paths[key] = path
         except Exception as exc:  # e.g. too few complete trials for importances

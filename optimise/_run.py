@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -118,7 +119,31 @@ def run_optimisation(
             deadline=None if timeout is None else time.time() + timeout,
         )
         _run_workers(spec, workers, scheduler)
+        _wait_for_running(s, echo)
     return _finish(raw, source, cfg, url, out, echo)
+
+
+def _wait_for_running(study: Any, echo: Callable[[str], None], limit_s: float = 600.0) -> None:
+    """Other workers (another process on the same storage) may still be finishing the last
+    trials: wait for them, so that the report covers the whole budget."""
+    from optuna.trial import TrialState
+
+    from optimise._study import _is_dead
+
+    start = time.time()
+    told = False
+    while time.time() - start < limit_s:
+        running = [
+            t
+            for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
+            if not _is_dead(t.user_attrs.get("worker"))
+        ]
+        if not running:
+            return
+        if not told:
+            echo(f"waiting for {len(running)} trial(s) of other workers to finish")
+            told = True
+        time.sleep(0.2)
 
 
 def _run_workers(spec: WorkerSpec, workers: int | None, scheduler: str | None) -> int:
@@ -167,9 +192,14 @@ def _finish(
     echo(format_best(cfg, best, evaluations))
     out.parent.mkdir(parents=True, exist_ok=True)
     ds = build_dataset(s, raw, cfg, best, evaluations, display_storage(url))
-    ds.to_netcdf(out)
+    # written aside and renamed: another process finishing the same study may write too
+    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
+    ds.to_netcdf(tmp)
+    os.replace(tmp, out)
     csv_path = out.with_suffix(".csv")
-    write_csv(ds, csv_path)
+    tmp = csv_path.with_name(f".{csv_path.name}.{os.getpid()}.tmp")
+    write_csv(ds, tmp)
+    os.replace(tmp, csv_path)
     paths = {"netcdf": out, "csv": csv_path}
     plots, notes = write_plots(s, cfg, out.with_suffix(""))
     paths.update(plots)
