@@ -91,9 +91,9 @@ def test_wear_monotone_at_the_default_numerics(s1, s2, f1, f2):
 
 @MODEL_SETTINGS
 @given(design=designs, speed=speeds, load=loads, duration_h=hours)
-def test_pruned_transfer_equals_the_full_transfer(design, speed, load, duration_h):
-    # without fluctuation the model transfers only the contacts that can shed (exact pruning);
-    # a vanishing fluctuation takes the path that transfers every contact: same wear
+def test_vanishing_fluctuation_gives_the_deterministic_wear(design, speed, load, duration_h):
+    # the deterministic transfer (shared equal shares, contacts pruned by load dominance) and
+    # the sampled one with a vanishing fluctuation (shares drawn per particle) give one wear
     pruned = evaluate(_point(design, speed, load, duration_h))
     full = evaluate(_point(design, speed, load, duration_h, fluctuation_sigma=1e-12))
     assert pruned.status == full.status == "ok"
