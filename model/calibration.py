@@ -69,7 +69,7 @@ class WearCurve:
                 weights.append(np.full(values[-1].size, env.weight / n_samples))
             for local in env.local:
                 values.append(local.ravel())
-                weights.append(np.full(local.size, 1.0 / n_samples))
+                weights.append(np.full(local.size, env.local_weight / n_samples))
         v = np.concatenate(values)
         w = np.concatenate(weights)
         keep = v > 0

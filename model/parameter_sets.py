@@ -3,12 +3,13 @@
 ``PAPER_A_FATIGUE``: the cycle-threshold parameters of MODEL.md section 11, fitted by
 ``groovewear calibrate`` (model.calibration) to paper A's six dry wear tests
 (/shared/data/paper_a_tests.csv: Table 1 and Table 3 of paper A, 45 steel rings, 3 h each) with the
-default numerics (d = 0.1 mm, 12 layers, 36 cage steps, no fluctuation), the steel-45 ring and the
+default numerics (d = 0.1 mm, 12 layers, 36 cage steps, ball positions every d/4, no
+fluctuation), the steel-45 ring and the
 Si3N4 balls of paper B. F_b is held at paper A's 36.8858 N; only F_b N_0^(1/k_b) and k_b are
 determined by those tests (see model.calibration).
 
-What it does not claim: the fit reproduces the speed tests (2000 N, 3000-6000 rpm) within about
-30 %, but not the load tests (2500 and 3000 N at 4000 rpm), whose wear the model over-predicts
+What it does not claim: the fit reproduces the speed tests (2000 N, 3000-6000 rpm) within -8 % to
+-32 %, but not the load tests (2500 and 3000 N at 4000 rpm), whose wear the model over-predicts
 3-7 fold: a threshold criterion on per-particle forces makes wear far more sensitive to load than
 the tests show. The uncertainties are those of the least-squares fit on log wear mass.
 """
@@ -17,10 +18,10 @@ from __future__ import annotations
 
 PAPER_A_FATIGUE: dict[str, float | str] = {
     "bond_strength_N": 36.8858,
-    "fatigue_n0": 3.0214e4,
-    "fatigue_exponent": 12.194,
-    "fatigue_n0_log_std": 0.99,
-    "fatigue_exponent_std": 1.94,
-    "rms_log_error": 1.04,
+    "fatigue_n0": 2.3842e4,
+    "fatigue_exponent": 12.770,
+    "fatigue_n0_log_std": 0.755,
+    "fatigue_exponent_std": 1.3,
+    "rms_log_error": 1.041,
     "source": "groovewear calibrate on paper A Table 3 (shared/data/paper_a_tests.csv)",
 }

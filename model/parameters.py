@@ -182,7 +182,7 @@ class Numerics:
     particle_diameter: float = 0.1e-3
     layers: int = 12
     cage_steps: int = 36
-    position_substeps: int = 2
+    position_substeps: int = 4
     fluctuation_sigma: float = 0.0
     fluctuation_kind: FluctuationKind = "normal"
     samples: int = 1

@@ -53,7 +53,8 @@ class _Envelopes:
         for ``weight`` particles
     sample : this sample's index into them
     weight : particles per entry (arc length of an azimuth sample over d)
-    local : (layers, rows, cols) envelopes of the end-edge patches (one particle each)
+    local : (layers, rows, cols) envelopes of the end-edge patches, one per end and alignment
+        of the lattice with the contact path; each particle of one counts ``local_weight``
     """
 
     raceway: _UniformSet
@@ -63,6 +64,7 @@ class _Envelopes:
     local: list[np.ndarray]
     local_layer_max: np.ndarray
     local_q_max: float
+    local_weight: float = 1.0
 
     @property
     def layer_max(self) -> np.ndarray:
@@ -151,13 +153,14 @@ def _shed(samples: list[_Envelopes], F_th: float, layers: int) -> tuple:
         any_layer = S.any(axis=(0, 3))  # (samples, layers)
         deepest = np.maximum(deepest, np.max(np.where(any_layer, layer_index, 0), axis=1))
     for k, env in enumerate(samples):
+        w = env.local_weight
         for local in env.local:
             L = local > F_th
             if not L.any():
                 continue
-            shed_layer[k] += L.sum(axis=(1, 2))
-            parts["groove"][k] += float(L.sum())
-            broken[k] += count_broken_bonds(L)
+            shed_layer[k] += L.sum(axis=(1, 2)) * w
+            parts["groove"][k] += float(L.sum()) * w
+            broken[k] += count_broken_bonds(L) * w
             deepest[k] = max(deepest[k], int(np.max(np.nonzero(L.any(axis=(1, 2)))[0])) + 1)
     return (
         shed_layer.mean(axis=0),
@@ -175,7 +178,7 @@ def _shed(samples: list[_Envelopes], F_th: float, layers: int) -> tuple:
 def _patch_for(semi_x, semi_y, positions, geom, layers):
     """Half extents of the loaded window and the patch of a group of contacts."""
     half_x = float(np.max(semi_x)) + geom.row_spacing
-    half_y = float(np.max(semi_y)) + float(np.max(np.abs(positions))) + geom.d
+    half_y = float(np.max(semi_y)) + float(np.max(np.abs(positions))) + geom.d  # any shape
     return half_x, half_y, patch_around(half_x, half_y, layers, geom)
 
 
@@ -222,7 +225,13 @@ def _fields(
     n = semi_x.size
     half_x, half_y, patch = _patch_for(semi_x, semi_y, positions, geom, layers)
     x, y = patch.a_positions(geom)
+    # ball positions along y: one list for all contacts, or one row per contact
     pos = np.asarray(positions, float)
+    pos = (
+        np.broadcast_to(pos, (n, pos.shape[-1]))
+        if pos.ndim == 2
+        else np.broadcast_to(pos, (1, pos.size))
+    )
     # pressure acts only inside the contact window; the rest of the patch is transfer margin
     r_in = np.nonzero(np.abs(x[:, 0]) <= half_x + geom.row_spacing)[0]
     c_in = np.nonzero(np.abs(np.arange(patch.cols) + patch.col0) * geom.d <= half_y + geom.d)[0]
@@ -233,7 +242,7 @@ def _fields(
         semi_y[:, None, None, None],
         p0[:, None, None, None],
         xw[None, None, :, :1],
-        yw[None, None, :, :1] - pos[None, :, None, None],
+        yw[None, None, :, :1] - pos[:, :, None, None],
         xw.shape[1],
         geom.row_spacing,
         geom.d,
@@ -242,7 +251,7 @@ def _fields(
         chi = np.arcsin(np.clip(xw / incline_radius, -1.0, 1.0))  # groove surface inclination
         q = q * np.cos(chi)
     samples = 1 if eps_field is None else eps_field[1].shape[0]
-    F = np.zeros((n, samples, pos.size, patch.rows, patch.cols))
+    F = np.zeros((n, samples, pos.shape[-1], patch.rows, patch.cols))
     F[:, :, :, win[0], win[1]] = q[:, None]
     q_max = np.full(samples, float(q.max()) if q.size else 0.0)
     transfer = transfer_for(patch, layers)
@@ -466,10 +475,12 @@ def force_field(params: Params) -> ForceField | WearResult:
     v_in = math.sqrt(2.0 * max(a_c, 0.0) * geo.drop)
     imp_in = hertz_impact(kin.ball_mass, v_in, R_e, E_star)
     imp_out = hertz_impact(kin.ball_mass, v_out, R_e, E_star)
+    # the quasi-static contact moves over the fillet as the ball climbs (path along y); where
+    # the lattice sits relative to that path is unknown, so the shed count is averaged over
+    # the alignments u = 0, d/n, ..., (n - 1) d/n (the impact acts at the path's start)
     climb_angle = math.acos((R - geo.drop) / R)
     path = np.arange(0.0, g.edge_radius * climb_angle + step / 2, step)
-    if path.size < num.position_substeps:
-        path = rolling_positions
+    alignments = rolling_positions
     end_loads = {}
     end_contacts = []
     for name, psi_end, impact in (("entry", psi_entry, imp_in), ("exit", psi_exit, imp_out)):
@@ -479,10 +490,11 @@ def force_field(params: Params) -> ForceField | WearResult:
         a_e, b_e = (float(v) for v in end.semi_axes(P_end))
         a_cap = min(a_e, g.width / 2.0)  # the ellipse cannot be longer than the edge
         p0_e = 3.0 * P_end / (2.0 * math.pi * a_cap * b_e) if P_end > 0 else 0.0
+        r_i = float(impact.radius)
         end_contacts.append(
             (
-                (a_cap, b_e, p0_e, path),
-                (float(impact.radius), float(impact.radius), float(impact.p0), np.array([0.0])),
+                (a_cap, b_e, p0_e, alignments[:, None] + path[None, :]),
+                (r_i, r_i, float(impact.p0), alignments[:, None]),
             )
         )
 
@@ -493,13 +505,14 @@ def force_field(params: Params) -> ForceField | WearResult:
     )
     side_set = _UniformSet(sx_s, sy_s, p0_s, rolling_positions, None, geom, layers, rngs, *fluct)
     # end edges: each contact of each end for all samples at once (its own fluctuation)
-    local_envs = []  # per end: list of (env (samples, layers, rows, cols), lm, qm)
+    local_envs = []  # per end: list of (env (alignments, samples, layers, rows, cols), lm, qm)
+    n_align = alignments.size
     for contacts in end_contacts:
         envs = []
         for sx, sy, p0, positions in contacts:
             if p0 <= 0:
                 continue
-            one = (np.array([sx]), np.array([sy]), np.array([p0]))
+            one = tuple(np.full(n_align, v) for v in (sx, sy, p0))
             eps_field = None
             if num.fluctuation_sigma > 0:
                 patch = _patch_for(*one[:2], positions, geom, layers)[2]
@@ -515,7 +528,7 @@ def force_field(params: Params) -> ForceField | WearResult:
                 reduce_cols=False,
                 eps_field=eps_field,
             )
-            envs.append((env[0], lm, qm))
+            envs.append((env, lm, qm))
         local_envs.append(envs)
     samples = []
     for sample in range(num.samples):
@@ -526,16 +539,30 @@ def force_field(params: Params) -> ForceField | WearResult:
             if not envs:
                 continue
             # quasi-static and impact load the same edge: each particle keeps its largest
-            rows = max(e[0].shape[2] for e in envs)
-            cols = max(e[0].shape[3] for e in envs)
-            merged = np.zeros((layers, rows, cols))
-            for e, lm, qm in envs:
-                k = sample if e.shape[0] > 1 else 0
-                merged = np.maximum(merged, _pad_2d(e[k], rows, cols))
-                layer_max = np.maximum(layer_max, lm[k])
-                q_max = max(q_max, float(qm[k]))
-            local.append(merged)
-        samples.append(_Envelopes(raceway, side_set, sample, weight_each, local, layer_max, q_max))
+            rows = max(e[0].shape[3] for e in envs)
+            cols = max(e[0].shape[4] for e in envs)
+            for k in range(n_align):
+                merged = np.zeros((layers, rows, cols))
+                for e, _, _ in envs:
+                    s_k = sample if e.shape[1] > 1 else 0
+                    merged = np.maximum(merged, _pad_2d(e[k, s_k], rows, cols))
+                local.append(merged)
+            for _, lm, qm in envs:
+                s_k = sample if lm.shape[0] > 1 else 0
+                layer_max = np.maximum(layer_max, lm[s_k])
+                q_max = max(q_max, float(qm[s_k]))
+        samples.append(
+            _Envelopes(
+                raceway,
+                side_set,
+                sample,
+                weight_each,
+                local,
+                layer_max,
+                q_max,
+                local_weight=1.0 / n_align,
+            )
+        )
 
     # all bonds of the ring: the band reached by any contact plus M particles each side
     band_half = (

@@ -106,7 +106,7 @@ class ModelTable(_Table):
     particle_diameter_mm: float = Field(0.1, gt=0.005, le=1.0)
     layers: int = Field(12, ge=1, le=64)
     cage_steps: int = Field(36, ge=1, le=720)
-    position_substeps: int = Field(2, ge=2, le=64)
+    position_substeps: int = Field(Numerics.position_substeps, ge=2, le=64)
     fluctuation_sigma: float = Field(0.0, ge=0, le=1)
     fluctuation_kind: Literal["normal", "uniform"] = "normal"
     samples: int = Field(1, ge=1, le=1024)

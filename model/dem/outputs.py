@@ -78,7 +78,10 @@ class DemResult:
     fixed_particles: float = output_field("1", "particles held fixed")
     bonds: float = output_field("1", "parallel bonds at the start")
     wall_time_s: float = output_field("s", "wall-clock time of the simulation")
-    particle_steps_per_s: float = output_field("s-1", "particle steps per second of wall time")
+    cpu_time_s: float = output_field("s", "CPU time of the simulation (one core)")
+    particle_steps_per_s: float = output_field(
+        "s-1", "particle steps per second of CPU time (one core)"
+    )
 
     @classmethod
     def failed(cls, status: str, message: str, params: Any = None) -> DemResult:

@@ -191,6 +191,7 @@ def evaluate_dem(params: Params) -> DemResult:
             params,
         )
     start = time.perf_counter()
+    cpu_start = time.process_time()
     setup = build(params, dem)
     load_steps, pass_steps = planned_steps(setup)
     if load_steps + pass_steps > dem.max_steps:
@@ -204,12 +205,14 @@ def evaluate_dem(params: Params) -> DemResult:
     if result is None:
         return DemResult.failed("error", "the integration diverged (non-finite state)", params)
     wall = time.perf_counter() - start
-    steps = load_steps + pass_steps
+    cpu = time.process_time() - cpu_start
+    steps = result["steps"]
     return DemResult(
         **{
             **result,
             "wall_time_s": wall,
-            "particle_steps_per_s": setup.packing.count * steps / wall,
+            "cpu_time_s": cpu,
+            "particle_steps_per_s": setup.packing.count * steps / max(cpu, 1e-9),
         }
     )
 
