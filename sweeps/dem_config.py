@@ -54,6 +54,7 @@ class DemTable(BaseModel):
     mass_scaling: float = Field(_D.mass_scaling, ge=1)
     ramp_time_us: float = Field(_D.ramp_time * 1e6, ge=0)
     settle_time_us: float = Field(_D.settle_time * 1e6, ge=0)
+    active_length_mm: float = Field(_D.active_length * 1e3, gt=0)
     pass_bins: int = Field(_D.pass_bins, ge=1, le=1000)
     seed: int = Field(_D.seed, ge=0)
     max_steps: int = Field(_D.max_steps, ge=1)
@@ -84,6 +85,7 @@ _FIELDS: dict[str, tuple[str, float]] = {
     "mass_scaling": ("mass_scaling", 1.0),
     "ramp_time_us": ("ramp_time", 1e-6),
     "settle_time_us": ("settle_time", 1e-6),
+    "active_length_mm": ("active_length", 1e-3),
     "pass_bins": ("pass_bins", 1),
     "seed": ("seed", 1),
     "max_steps": ("max_steps", 1),

@@ -149,3 +149,34 @@ def test_bond_pairs_of_an_hcp_lattice_have_twelve_neighbours_inside():
     assert counts.max() == 12
     centre = np.argmin(np.linalg.norm(pts - pts.mean(axis=0), axis=1))
     assert counts[centre] == 12
+
+
+def test_runs_are_reproducible_bit_for_bit():
+    def run():
+        rng = np.random.default_rng(3)
+        pts = hcp_lattice(np.zeros(3), np.array([4, 4, 3]) * 2 * R, 2 * R)
+        vel = rng.normal(scale=2.0, size=pts.shape)
+        system = particle_system(
+            pts,
+            R,
+            RHO,
+            E,
+            NU,
+            vel=vel,
+            bonded=True,
+            restitution=0.56,
+            friction=0.08,
+            rolling_friction=0.05,
+            tensile_strength=3e7,
+            shear_strength=3e7,
+            bond_damping=0.1,
+        )
+        compute_forces(system)
+        advance(system, 3000)
+        return system
+
+    a, b = run(), run()
+    assert (~a.bonds.intact).sum() > 0  # bonds broke, contacts formed
+    np.testing.assert_array_equal(a.pos, b.pos)
+    np.testing.assert_array_equal(a.omega, b.omega)
+    np.testing.assert_array_equal(a.bonds.break_step, b.bonds.break_step)

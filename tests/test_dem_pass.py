@@ -49,7 +49,8 @@ def test_tiny_pass_runs_and_its_counts_add_up(tiny_result):
     assert r.broken_bonds_pass.shape == (TINY.pass_bins,)
     assert r.time_step_s == pytest.approx(TINY.time_step_fraction * r.critical_time_step_s)
     assert 0 < r.fixed_particles < r.particles
-    assert r.particle_steps_per_s == pytest.approx(r.particles * r.steps / r.wall_time_s)
+    assert r.particle_steps_per_s == pytest.approx(r.particles * r.steps / r.cpu_time_s)
+    assert r.cpu_time_s > 0 and r.wall_time_s > 0
 
 
 def test_tiny_pass_physics(tiny_result):
@@ -66,15 +67,6 @@ def test_tiny_pass_physics(tiny_result):
     assert peak[2] == pytest.approx(r.inner_ring_load_exit_N, rel=0.25)
     # the contact angle loads the +y side: the groove's broken bonds lie there
     assert r.broken_bonds_loaded >= r.broken_bonds_other
-
-
-def test_pass_is_reproducible(tiny_result):
-    again = evaluate_dem(Params(dem=TINY)).to_dict()
-    first = tiny_result.to_dict()
-    for key, value in first.items():
-        if key in ("wall_time_s", "particle_steps_per_s"):
-            continue
-        np.testing.assert_array_equal(np.asarray(again[key]), np.asarray(value), err_msg=key)
 
 
 def test_infeasible_geometry_is_a_status_not_an_exception():
