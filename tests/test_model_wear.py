@@ -62,11 +62,16 @@ def test_no_fluctuation_ignores_the_seed() -> None:
     assert_same_result(evaluate(_fast(numerics={"seed": 1})), evaluate(_fast(numerics={"seed": 2})))
 
 
-@pytest.mark.parametrize("substeps", [2, 3])  # step d/2 (the default), and d/3 (also <= d/2)
+@pytest.mark.parametrize(
+    "substeps",
+    [DEFAULT.numerics.position_substeps, 2, 3],
+    ids=["default step", "step d/2", "step d/3"],
+)
 def test_halving_the_ball_position_step_changes_the_shed_count_by_under_one_percent(
     substeps: int,
 ) -> None:
-    # issue 2 acceptance, at the default point (d = 0.1 mm, 12 layers, 36 cage steps)
+    # issue 2 acceptance at the default point (d = 0.1 mm, 12 layers, 36 cage steps); MODEL.md 1
+    # allows any step up to d/2, so d/2 and d/3 must be converged too
     coarse = evaluate(DEFAULT.with_(numerics={"position_substeps": substeps}))
     fine = evaluate(DEFAULT.with_(numerics={"position_substeps": 2 * substeps}))
     assert coarse.shed_particles > 0
