@@ -109,9 +109,10 @@ def test_outputs_are_consistent_with_each_other() -> None:
     h_mm = HcpGeometry(p.numerics.particle_diameter).layer_spacing * 1e3
     assert r.wear_depth_mm == pytest.approx(deepest * h_mm, rel=1e-12)
     assert 0.0 < r.broken_bond_fraction < 1.0
-    assert r.bond_strength_N == pytest.approx(36.8858, rel=1e-12)
+    F_b = p.numerics.bond_strength
+    assert r.bond_strength_N == pytest.approx(F_b, rel=1e-12)
     assert r.threshold_N == pytest.approx(
-        36.8858 * max(1.0, r.cycles / p.numerics.fatigue_n0) ** (-1 / p.numerics.fatigue_exponent),
+        F_b * max(1.0, r.cycles / p.numerics.fatigue_n0) ** (-1 / p.numerics.fatigue_exponent),
         rel=1e-12,
     )
     # every declared output is set, with the declared shape
@@ -136,7 +137,7 @@ def test_profiles_only_when_asked() -> None:
 
 @pytest.mark.parametrize("d_mm", [0.05, 0.1, 0.2])
 def test_bond_strength_scales_with_the_particle_area(d_mm: float) -> None:
-    p = _fast(numerics={"particle_diameter": d_mm * 1e-3})
+    p = _fast(numerics={"particle_diameter": d_mm * 1e-3, "bond_strength": 36.8858})
     assert bond_strength(p.numerics, p.ring) == pytest.approx(36.8858 * (d_mm / 0.1) ** 2)
 
 
@@ -199,7 +200,7 @@ def test_static_limit_is_paper_a_criterion() -> None:
 def test_static_criterion_sheds_nothing_in_the_load_zone_at_2000_N() -> None:
     # MODEL.md 10: the most loaded raceway contact gives the centre particle about 23-26 N,
     # below 36.9 N; the end edges concentrate load on few particles and shed
-    r = evaluate(DEFAULT.with_(numerics={"fatigue_exponent": math.inf}))
+    r = evaluate(DEFAULT.with_(numerics={"fatigue_exponent": math.inf, "bond_strength": 36.8858}))
     assert r.wear_mass_raceway_mg == 0.0
     assert r.wear_mass_groove_mg > 0.0
     assert r.wear_mass_mg == r.wear_mass_groove_mg
