@@ -428,6 +428,8 @@ def run_sweep(
     report.computed_batches = len(todo)
 
     attrs = global_attributes(plan.raw, title or "groovewear sweep")
+    for stale in output.parent.glob(f".{output.name}.*.tmp"):  # a run killed while assembling
+        stale.unlink(missing_ok=True)
     tmp = output.with_name(f".{output.name}.{os.getpid()}.tmp")
     try:
         status = assemble(parts, tmp, sweep, plan.layout, n_batches, size, attrs)

@@ -341,3 +341,32 @@ speed_rpm = [3000, 4000, 6000]
     )
     assert str(ds["message"].sel(speed_rpm=6000).values) == "too fast for the test"
     assert ds["peak_particle_speed_m_s"].attrs["units"] == "m s-1"
+
+
+def dying_batch(points):
+    """Kills its worker process at a 30 degree span (a segfault, an OOM kill)."""
+    import os
+
+    if any(math.isclose(math.degrees(p.groove.span), 30.0) for p in points):
+        os._exit(1)
+    return _batch_standin(points)
+
+
+def test_a_batch_that_keeps_killing_workers_is_recorded_as_error(tmp_path):
+    import dask
+
+    from sweeps.cluster import open_client
+
+    # the batch at 30 degrees kills its worker; the one at 20 degrees shares the batch
+    text = '[model]\nfidelity = "standin"\n[sweep.groove]\nspan_deg = [20, 30]\n'
+    dying = Evaluator("dying", dying_batch, WearResult)
+    # give up on a task after its first worker death (the default allows 3)
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        with open_client(None, 1, quiet=True) as client:
+            raw, plan, out, report = _sweep(tmp_path, text, client, evaluator=dying, batch_size=2)
+    assert (report.n_batches, report.ok, report.failed) == (1, 0, 2)
+    ds = xr.open_dataset(out)
+    assert ds["status"].values.tolist() == [2, 2]
+    for message in ds["message"].values:
+        assert str(message).startswith("batch lost: KilledWorker: Attempted to run task")
+    assert np.isnan(ds["wear_mass_mg"]).all()
