@@ -75,17 +75,58 @@ def open_storage(storage: str) -> optuna.storages.BaseStorage:
         from optuna.storages.journal import JournalFileBackend
 
         return optuna.storages.JournalStorage(JournalFileBackend(str(path)))
+    url = _with_driver(storage)
     try:
-        return optuna.storages.RDBStorage(
-            storage,
-            heartbeat_interval=HEARTBEAT_INTERVAL_S,
-            grace_period=GRACE_PERIOD_S,
-            heartbeat_stale_trial_callback=RetryHeartbeatStaleTrialCallback(max_retry=MAX_RETRY),
-        )
+        # optuna creates its tables on first use; two workers doing that at once collide, so
+        # PostgreSQL workers take an advisory lock around it
+        with _schema_lock(url):
+            return optuna.storages.RDBStorage(
+                url,
+                heartbeat_interval=HEARTBEAT_INTERVAL_S,
+                grace_period=GRACE_PERIOD_S,
+                heartbeat_stale_trial_callback=RetryHeartbeatStaleTrialCallback(
+                    max_retry=MAX_RETRY
+                ),
+            )
     except Exception as exc:  # driver errors can quote the URL: never show the password
         text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         text = hide_password(text, storage)
         raise ConfigError(f"--storage {display_storage(storage)}: cannot open ({text})") from None
+
+
+_SCHEMA_LOCK_KEY = 0x67726F6F7665  # "groove"
+
+
+@contextlib.contextmanager
+def _schema_lock(url: str) -> Iterator[None]:
+    if not url.startswith(("postgresql", "postgres")):
+        yield
+        return
+    from sqlalchemy import create_engine, text
+
+    engine = create_engine(url, poolclass=None)
+    try:
+        with engine.connect() as conn:
+            conn.execute(text("SELECT pg_advisory_lock(:k)"), {"k": _SCHEMA_LOCK_KEY})
+            conn.commit()
+            try:
+                yield
+            finally:
+                conn.execute(text("SELECT pg_advisory_unlock(:k)"), {"k": _SCHEMA_LOCK_KEY})
+                conn.commit()
+    finally:
+        engine.dispose()
+
+
+def _with_driver(url: str) -> str:
+    """``postgresql://`` without a driver: SQLAlchemy >= 2.1 picks psycopg (3); use psycopg2
+    (the test extra's psycopg2-binary) when psycopg is not installed."""
+    import importlib.util
+
+    for scheme in ("postgresql://", "postgres://"):
+        if url.startswith(scheme) and importlib.util.find_spec("psycopg") is None:
+            return "postgresql+psycopg2://" + url.removeprefix(scheme)
+    return url
 
 
 def display_storage(storage: str) -> str:
@@ -350,6 +391,8 @@ def work(spec: WorkerSpec) -> int:
     import logging
 
     optuna.logging.set_verbosity(logging.WARNING)
+    # the ask/tell loop records heartbeats itself (see _heartbeat)
+    warnings.filterwarnings("ignore", message="Heartbeat of storage is supposed to be used")
     cfg = parse_optimise(spec.raw, spec.source)
     storage = open_storage(spec.storage)
     lock = StudyLock(spec.storage, spec.study, storage)
