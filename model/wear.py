@@ -107,7 +107,10 @@ class ForceField:
         num = self.params.numerics
         cycles = self.pass_frequency * duration
         F_th = float(fatigue_threshold(self.F_b, cycles, num.fatigue_n0, num.fatigue_exponent))
-        shed_layer, raceway, groove, broken, deepest = _shed(self.samples, F_th, num.layers)
+        if cycles < 1.0:  # before the first ball pass nothing has loaded the raceway
+            shed_layer, raceway, groove, broken, deepest = np.zeros(num.layers), 0.0, 0.0, 0.0, 0
+        else:
+            shed_layer, raceway, groove, broken, deepest = _shed(self.samples, F_th, num.layers)
         total = raceway + groove
         m_p_mg = self.particle_mass * 1e6
         return WearResult(

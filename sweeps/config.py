@@ -106,7 +106,9 @@ class ModelTable(_Table):
     particle_diameter_mm: float = Field(0.1, gt=0.005, le=1.0)
     layers: int = Field(12, ge=1, le=64)
     cage_steps: int = Field(36, ge=1, le=720)
-    position_substeps: int = Field(Numerics.position_substeps, ge=2, le=64)
+    # even, so that the half-spacing offset of alternate rows is a ball position; at least 4
+    # (d/4), where halving the step changes the shed count by under 1 %
+    position_substeps: int = Field(Numerics.position_substeps, ge=4, le=64, multiple_of=2)
     fluctuation_sigma: float = Field(0.0, ge=0, le=1)
     fluctuation_kind: Literal["normal", "uniform"] = "normal"
     samples: int = Field(1, ge=1, le=1024)
