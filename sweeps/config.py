@@ -120,6 +120,9 @@ class ModelTable(_Table):
     profiles: bool = False
     # "standin": the closed-form stand-in of model.standin, for testing sweeps and studies
     fidelity: Literal["analytic", "dem", "standin"] = "analytic"
+    # [model.dem]: paper B's DEM (sweeps.dem_config.DemTable), validated in validate_design so
+    # that configs of the analytic model never import the DEM
+    dem: dict[str, Any] | None = None
 
 
 class DesignConfig(_Table):
@@ -245,7 +248,13 @@ def check_tables(raw: dict[str, Any], source: str) -> None:
 def validate_design(raw: dict[str, Any], source: str = "<config>") -> DesignConfig:
     """Validate the design tables of a raw config; ConfigError names the key on failure."""
     design = {k: raw[k] for k in DESIGN_TABLES if k in raw}
-    return _validate(DesignConfig, design, source)
+    validated = _validate(DesignConfig, design, source)
+    dem = design.get("model", {}).get("dem") if isinstance(design.get("model"), dict) else None
+    if dem is not None:
+        from sweeps.dem_config import validate_dem_table
+
+        validate_dem_table(dem, source)
+    return validated
 
 
 def _validate(model: type[BaseModel], data: Any, source: str, prefix: tuple = ()) -> Any:
@@ -364,7 +373,16 @@ def to_params(design: DesignConfig) -> Params:
             fatigue_exponent=m.fatigue_exponent,
             profiles=m.profiles,
         ),
+        dem=_dem_params(m.dem),
     )
+
+
+def _dem_params(table: dict[str, Any] | None) -> Any:
+    if table is None:
+        return None
+    from sweeps.dem_config import DemTable, to_dem_params
+
+    return to_dem_params(DemTable.model_validate(table))
 
 
 def params_from_raw(raw: dict[str, Any], source: str = "<config>") -> Params:
