@@ -65,18 +65,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def evaluate_fidelity(params: Any, fidelity: str) -> Any:
-    """Evaluate with the model that ``[model] fidelity`` names."""
-    if fidelity == "standin":
-        from model.standin import evaluate_standin
+    """Evaluate with the model that ``[model] fidelity`` names (the sweep engine's evaluators)."""
+    from sweeps.engine import get_evaluator
 
-        return evaluate_standin(params)
-    if fidelity == "dem":
-        from model.dem import evaluate_dem
-
-        return evaluate_dem(params)
-    from model import evaluate
-
-    return evaluate(params)
+    (result,) = get_evaluator(fidelity).evaluate_batch([params])
+    return result
 
 
 def _plain(value: Any) -> Any:
