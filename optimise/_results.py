@@ -377,12 +377,15 @@ def write_plots(
 
     for i, name in enumerate(cfg.objectives):
         key = "history" if n == 1 else f"history_{name}"
-        save(
-            key,
-            lambda i=i, name=name: ovm.plot_optimization_history(
-                study, target=target(i), target_name=name
-            ),
-        )
+        if n == 1:  # without a target optuna also draws the best value (feasible trials)
+            save(key, lambda name=name: ovm.plot_optimization_history(study, target_name=name))
+        else:
+            save(
+                key,
+                lambda i=i, name=name: ovm.plot_optimization_history(
+                    study, target=target(i), target_name=name
+                ),
+            )
         key = "importances" if n == 1 else f"importances_{name}"
         save(
             key,
