@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from model.parameters import Params
+
 
 def wrap_angle(psi: np.ndarray | float) -> np.ndarray:
     """Angle wrapped to [-pi, pi) [rad]."""
@@ -131,3 +133,43 @@ def stribeck_qmax(
 ) -> float:
     """Q_max = Fr / (Z J_r cos alpha), zero clearance limit (J_r(0.5) = 0.2288) [N]."""
     return radial_load / (balls * J_r * math.cos(contact_angle))
+
+
+@dataclass(frozen=True)
+class BallSetLoads:
+    """The load distribution of a design with its contact stiffnesses (MODEL.md 3, 4).
+
+    Attributes
+    ----------
+    distribution : ball loads for every cage configuration
+    K_n : combined load-deflection constant of a ball's two contacts [N/m^1.5]
+    outer, inner : the Hertz shapes of the outer and inner raceway contacts
+    """
+
+    distribution: LoadDistribution
+    K_n: float
+    outer: object
+    inner: object
+
+
+def ball_set_loads(params: Params, drop: float) -> BallSetLoads:
+    """Solve MODEL.md 3 for a design whose groove drops a ball by ``drop`` [m]."""
+    from model.hertz import combined_stiffness, inner_race_shape, outer_race_shape
+
+    b, g = params.bearing, params.groove
+    gamma = b.ball_diameter * math.cos(b.contact_angle) / b.pitch_diameter
+    outer = outer_race_shape(b.ball_diameter, b.outer_curvature, gamma, params.ball, params.ring)
+    inner = inner_race_shape(b.ball_diameter, b.inner_curvature, gamma, params.ball, params.ring)
+    K_n = combined_stiffness(inner.stiffness, outer.stiffness)  # MODEL.md 3
+    dist = load_distribution(
+        params.operating.radial_load,
+        b.balls,
+        K_n,
+        b.contact_angle,
+        b.clearance,
+        g.center,
+        g.span,
+        drop,
+        params.numerics.cage_steps,
+    )
+    return BallSetLoads(distribution=dist, K_n=K_n, outer=outer, inner=inner)

@@ -21,11 +21,8 @@ import numpy as np
 from model.bonds import bond_strength, fatigue_threshold
 from model.groove import edge_forces, end_edge_shape, groove_geometry, side_edge_shape
 from model.hertz import (
-    combined_stiffness,
     effective_modulus,
     hertz_impact,
-    inner_race_shape,
-    outer_race_shape,
 )
 from model.kinematics import kinematics
 from model.lattice import (
@@ -36,7 +33,7 @@ from model.lattice import (
     patch_around,
     transfer_for,
 )
-from model.loads import in_groove, load_distribution, raceway_load_at, wrap_angle
+from model.loads import ball_set_loads, in_groove, raceway_load_at, wrap_angle
 from model.outputs import PSI_DEG, WearResult
 from model.parameters import Params
 
@@ -419,22 +416,10 @@ def force_field(params: Params) -> ForceField | WearResult:
     if not geo.feasible:
         return WearResult.failed("infeasible", geo.reason, layers, num.profiles)
     kin = kinematics(params, drop=geo.drop)  # MODEL.md 2
-    Dw, R = b.ball_diameter, b.ball_diameter / 2.0
-    outer = outer_race_shape(Dw, b.outer_curvature, kin.gamma, params.ball, params.ring)
-    inner = inner_race_shape(Dw, b.inner_curvature, kin.gamma, params.ball, params.ring)
-    K_n = combined_stiffness(inner.stiffness, outer.stiffness)  # MODEL.md 3
+    R = b.ball_diameter / 2.0
     g = params.groove
-    dist = load_distribution(
-        params.operating.radial_load,
-        b.balls,
-        K_n,
-        b.contact_angle,
-        b.clearance,
-        g.center,
-        g.span,
-        geo.drop,
-        num.cage_steps,
-    )
+    loads = ball_set_loads(params, geo.drop)  # MODEL.md 3, 4
+    outer, K_n, dist = loads.outer, loads.K_n, loads.distribution
     psi = dist.psi.ravel()
     Q = dist.Q.ravel()
     inside = dist.inside.ravel()
