@@ -55,6 +55,11 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"groovewear {args.command}: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into head & co.
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except KeyboardInterrupt:
         print(f"groovewear {args.command}: interrupted", file=sys.stderr)
         return 130
