@@ -248,3 +248,10 @@ def test_cli_rejects_bad_options(write_config, tmp_path, capsys):
     code = main(["optimise", str(path), "--output", str(tmp_path / "r.csv")])
     assert code == 2
     assert "must end in .nc" in capsys.readouterr().err
+
+
+def test_unsupported_fidelity_exits_2(write_config, tmp_path, capsys):
+    path = write_config(GOOD.replace('fidelity = "standin"', 'fidelity = "dem"'))
+    assert main(["optimise", str(path), "--output", str(tmp_path / "r.nc")]) == 2
+    err = capsys.readouterr().err
+    assert "model.fidelity: 'dem' is not supported by optimise; allowed: analytic, standin" in err

@@ -196,3 +196,31 @@ def test_pareto_front_of_two_objectives(write_config, tmp_path):
     assert ds["groove_drop_um"].attrs["direction"] == "maximize"
     assert (tmp_path / "pareto_pareto.png").read_bytes()[:4] == b"\x89PNG"
     assert (tmp_path / "pareto_history_groove_drop_um.png").is_file()
+
+
+def test_timeout_stops_early_and_a_rerun_finishes_the_rest(write_config, tmp_path, monkeypatch):
+    monkeypatch.setenv(DELAY_ENV, "0.2")
+    path = _config(write_config)
+    out = tmp_path / "t.nc"
+    run_optimisation(path, n_trials=40, timeout=0.5, output=str(out), echo=lambda s: None)
+    first = _trials(out.with_suffix(".journal"))
+    assert 1 <= len(first) < 40
+    monkeypatch.delenv(DELAY_ENV)
+    lines = []
+    run_optimisation(path, n_trials=40, output=str(out), echo=lines.append)
+    assert lines[0].endswith(
+        f"{len(first)} of 40 trials done, running {40 - len(first)} more (tpe sampler)"
+    )
+    after = _trials(out.with_suffix(".journal"))
+    assert len(after) == 40 and all(t.state == TrialState.COMPLETE for t in after)
+    assert [t.params for t in after[: len(first)]] == [t.params for t in first]
+
+
+def test_same_seed_same_trials(write_config, tmp_path):
+    path = _config(write_config)
+    runs = []
+    for name in ("a", "b"):
+        out = tmp_path / f"{name}.nc"
+        run_optimisation(path, n_trials=14, output=str(out), echo=lambda s: None)
+        runs.append([t.params for t in _trials(out.with_suffix(".journal"))])
+    assert runs[0] == runs[1]
