@@ -5,6 +5,7 @@
     python benchmarks/bench_dem.py --pass     # a whole groove pass of the reduced region
 
 Numba compiles on the first call (cached on disk afterwards); the warm-up steps are not timed.
+Rates are per CPU second of this process (one core), so a busy machine does not distort them.
 """
 
 from __future__ import annotations
@@ -34,7 +35,8 @@ def main() -> None:
         print(f"status {result.status}: {result.message}")
         print(
             f"particles {result.particles:.0f}  bonds {result.bonds:.0f}  steps {result.steps:.0f}"
-            f"  wall {result.wall_time_s:.1f} s  particle-steps/s {result.particle_steps_per_s:.3g}"
+            f"  CPU {result.cpu_time_s:.1f} s  wall {result.wall_time_s:.1f} s  particle-steps per CPU s"
+            f" {result.particle_steps_per_s:.3g}"
         )
         return
     t0 = time.perf_counter()
@@ -44,19 +46,22 @@ def main() -> None:
     advance(system, 100)  # warm-up (compiles or loads the cache)
     t_build = time.perf_counter() - t0
     steps = args.steps or (500 if args.full else 2000)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     advance(system, steps)
-    wall = time.perf_counter() - t0
-    rate = system.n * steps / wall
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    rate = system.n * steps / cpu
     load_steps, pass_steps = planned_steps(setup)
     print(
         f"{'paper B' if args.full else 'reduced'} region: particles {system.n} "
         f"(free {system.free.size}), bonds {system.bonds.count}, dt {system.dt:.3g} s"
     )
-    print(f"build + warm-up {t_build:.1f} s; {steps} steps in {wall:.2f} s")
-    print(f"particle-steps per second per core: {rate:.3g}")
+    print(f"build + warm-up {t_build:.1f} s; {steps} steps in {cpu:.2f} s CPU ({wall:.2f} s wall)")
+    print(f"particle-steps per second per core (all particles moving): {rate:.3g}")
     total = load_steps + pass_steps
-    print(f"a pass needs {total} steps: about {total * system.n / rate:.0f} s at this rate")
+    print(
+        f"a pass needs {total} steps: at most {total * system.n / rate:.0f} s CPU at this rate "
+        "(less: only particles near the ball move, dem.active_length)"
+    )
 
 
 if __name__ == "__main__":
