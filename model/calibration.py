@@ -152,14 +152,20 @@ def test_params(base: Params, test: WearTest) -> Params:
 
 
 def wear_curves(base: Params, tests: Sequence[WearTest]) -> tuple[list[WearCurve], np.ndarray]:
-    """Force field of every test (computed once) as a wear curve, and the tests' passes."""
+    """Force field of every test as a wear curve (tests that differ only in duration share
+    one), and the tests' passes."""
     curves, cycles = [], []
+    by_point: dict[tuple[float, float], tuple[WearCurve, float]] = {}
     for test in tests:
-        field = force_field(test_params(base, test))
-        if not isinstance(field, ForceField):
-            raise ValueError(f"test {test.name}: design is infeasible: {field.message}")
-        curves.append(WearCurve(field))
-        cycles.append(field.pass_frequency * test.duration)
+        key = (test.radial_load, test.speed)
+        if key not in by_point:
+            field = force_field(test_params(base, test))
+            if not isinstance(field, ForceField):
+                raise ValueError(f"test {test.name}: design is infeasible: {field.message}")
+            by_point[key] = (WearCurve(field), field.pass_frequency)
+        curve, pass_frequency = by_point[key]
+        curves.append(curve)
+        cycles.append(pass_frequency * test.duration)
     return curves, np.asarray(cycles)
 
 
