@@ -84,6 +84,10 @@ def run_optimisation(
         cfg = replace(cfg, n_trials=n_trials)
     if timeout is not None and timeout <= 0:
         raise ConfigError(f"--timeout {timeout}: must be > 0 seconds")
+    # [execution] workers / scheduler, when the config sets them, stand in for the options
+    if workers is None and scheduler is None:
+        workers = get_path(raw, "execution.workers")
+        scheduler = get_path(raw, "execution.scheduler")
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers {workers}: must be an integer >= 1")
     if study is not None:

@@ -400,6 +400,8 @@ def work(spec: WorkerSpec) -> int:
         probe = optuna.load_study(study_name=spec.study, storage=storage)
         index = int(probe.user_attrs.get("workers_started", 0))
         probe.set_user_attr("workers_started", index + 1)
+        # a Dask task restarted after its worker died picks up that worker's lost trial
+        recover_stale(probe)
     # each worker its own stream, reproducible for a given history
     sampler = make_sampler(cfg, seed=cfg.seed + index)
     study = optuna.load_study(study_name=spec.study, storage=storage, sampler=sampler)
