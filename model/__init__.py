@@ -1,21 +1,34 @@
-"""groovewear's wear model (MODEL.md): pure, vectorised numpy/scipy functions in SI units."""
+"""groovewear's wear model (MODEL.md): pure, vectorised numpy/scipy functions in SI units.
 
-from model.outputs import WearResult, output_specs
-from model.parameters import MATERIALS, Bearing, Groove, Material, Numerics, Operating, Params
-from model.wear import ForceField, evaluate, evaluate_batch, force_field
+The public names are loaded on first use, so that ``import model.parameters`` (configs, the
+command line) does not import the whole chain and scipy.
+"""
 
-__all__ = [
-    "MATERIALS",
-    "Bearing",
-    "ForceField",
-    "Groove",
-    "Material",
-    "Numerics",
-    "Operating",
-    "Params",
-    "WearResult",
-    "evaluate",
-    "evaluate_batch",
-    "force_field",
-    "output_specs",
-]
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "MATERIALS": "model.parameters",
+    "Bearing": "model.parameters",
+    "Groove": "model.parameters",
+    "Material": "model.parameters",
+    "Numerics": "model.parameters",
+    "Operating": "model.parameters",
+    "Params": "model.parameters",
+    "WearResult": "model.outputs",
+    "output_specs": "model.outputs",
+    "ForceField": "model.wear",
+    "evaluate": "model.wear",
+    "evaluate_batch": "model.wear",
+    "force_field": "model.wear",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'model' has no attribute {name!r}")
