@@ -126,3 +126,14 @@ def test_dem_params_reject_bad_values(change, message):
 def test_default_bond_strength_is_model_md_10_equivalent_stress():
     d_ref = 0.1e-3
     assert DemParams().tensile_strength == pytest.approx(36.8858 / (math.pi * (d_ref / 2) ** 2))
+
+
+def test_zero_contact_angle_loads_both_sides(tiny_result):
+    """The side asymmetry comes from the contact angle: at alpha = 0 both side edges break
+    alike, at 15 deg (tiny_result) the side the angle loads breaks several times more."""
+    r0 = evaluate_dem(Params(dem=TINY).with_(bearing={"contact_angle": 0.0}))
+    assert r0.status == "ok"
+    loaded, other = r0.broken_bonds_side
+    assert loaded > 0 and other > 0
+    assert abs(loaded - other) < 0.3 * (loaded + other)
+    assert tiny_result.broken_bonds_other < 0.3 * tiny_result.broken_bonds_loaded
