@@ -92,7 +92,7 @@ def test_crashed_study_resumes_and_retries_the_lost_trial(write_config, tmp_path
     crashed = subprocess.run(
         cmd, cwd=REPO, env=cli_env(**{CRASH_ENV: "5"}), capture_output=True, text=True, timeout=120
     )
-    assert crashed.returncode == 3  # killed inside trial 5
+    assert crashed.returncode == 3, crashed.stderr  # killed inside trial 5
     before = _trials(journal)
     assert [t.state for t in before] == [TrialState.COMPLETE] * 5 + [TrialState.RUNNING]
     lost = before[5].params
@@ -224,3 +224,44 @@ def test_same_seed_same_trials(write_config, tmp_path):
         run_optimisation(path, n_trials=14, output=str(out), echo=lambda s: None)
         runs.append([t.params for t in _trials(out.with_suffix(".journal"))])
     assert runs[0] == runs[1]
+
+
+def test_interrupted_trial_is_retried_on_rerun(write_config, tmp_path, monkeypatch):
+    import optimise._study as study_mod
+
+    path = _config(write_config)
+    out = tmp_path / "int.nc"
+    real = study_mod.evaluate_design
+    calls = []
+
+    def interrupt_fourth(*args, **kw):
+        calls.append(1)
+        if len(calls) == 4:
+            raise KeyboardInterrupt
+        return real(*args, **kw)
+
+    monkeypatch.setattr(study_mod, "evaluate_design", interrupt_fourth)
+    with pytest.raises(KeyboardInterrupt):
+        run_optimisation(path, output=str(out), echo=lambda s: None)
+    before = _trials(out.with_suffix(".journal"))
+    assert [t.state for t in before] == [TrialState.COMPLETE] * 3 + [
+        TrialState.FAIL,
+        TrialState.WAITING,
+    ]
+    monkeypatch.setattr(study_mod, "evaluate_design", real)
+    run_optimisation(path, output=str(out), echo=lambda s: None)
+    after = _trials(out.with_suffix(".journal"))
+    assert sum(t.state == TrialState.COMPLETE for t in after) == 10 and len(after) == 11
+    assert after[4].system_attrs["failed_trial"] == 3 and after[4].params == before[3].params
+
+
+def test_scheduler_address_runs_the_study_on_that_cluster(write_config, tmp_path, dask_client):
+    path = _config(write_config)
+    out = tmp_path / "sched.nc"
+    address = dask_client.scheduler.address
+    run_optimisation(path, n_trials=8, scheduler=address, output=str(out), echo=lambda s: None)
+    trials = _trials(out.with_suffix(".journal"))
+    assert len(trials) == 8 and all(t.state == TrialState.COMPLETE for t in trials)
+    assert len(set(_param_sets(trials))) == 8
+    worker_pids = set(dask_client.run(__import__("os").getpid).values())
+    assert {t.user_attrs["worker"]["pid"] for t in trials} <= worker_pids
