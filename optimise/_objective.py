@@ -153,6 +153,18 @@ def evaluate_design(
 ) -> Evaluation:
     """Evaluate a design at every condition; objectives, margins and constraint values.
 
+    Parameters
+    ----------
+    raw : the raw config (design tables and [optimise])
+    values : {config path: value} of the design variables (config units: deg, mm)
+    cfg : the validated [optimise] table
+    fidelity : "standin" or "analytic" (selects how the clearance margin is computed)
+    evaluate : batch evaluator, list of Params -> list of WearResult
+
+    Returns
+    -------
+    Evaluation : objectives (weighted sums, output units), margins [um], constraints
+
     Raises
     ------
     EvaluationError

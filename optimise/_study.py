@@ -203,7 +203,13 @@ class StudyLock:
 
 
 def make_sampler(cfg: OptimiseConfig, seed: int) -> optuna.samplers.BaseSampler:
-    """The configured sampler, seeded."""
+    """The configured sampler, seeded.
+
+    Parameters
+    ----------
+    cfg : the validated [optimise] table (its ``sampler``)
+    seed : the sampler's seed [-] ([optimise] seed plus the worker's index)
+    """
     name = cfg.sampler
     if name == "tpe":
         return optuna.samplers.TPESampler(seed=seed, multivariate=True, n_startup_trials=10)
@@ -453,7 +459,25 @@ def open_study(
     raw: dict[str, Any], source: str, cfg: OptimiseConfig, storage: str, study: str
 ) -> tuple[optuna.Study, list[int]]:
     """Create or load the study; refuse a study made by a different search; recover trials of
-    dead workers. Returns (study, numbers of the trials failed and re-enqueued)."""
+    dead workers.
+
+    Parameters
+    ----------
+    raw, source : the raw config and its file name (for messages)
+    cfg : the validated [optimise] table
+    storage : database URL or journal file path
+    study : study name
+
+    Returns
+    -------
+    (optuna.Study, list[int]) : the study, and the numbers of the trials failed and re-enqueued
+
+    Raises
+    ------
+    ConfigError
+        The study exists with another search (design tables, space, objectives, conditions)
+        or other directions.
+    """
     import logging
 
     optuna.logging.set_verbosity(logging.WARNING)
