@@ -24,7 +24,7 @@ import numpy as np
 
 from model.outputs import WearResult
 from model.parameters import Params
-from optimise._space import Condition, OptimiseConfig, design_raw
+from optimise._space import MARGIN_OBJECTIVE, Condition, OptimiseConfig, design_raw
 from sweeps.config import ConfigError, params_from_raw
 
 Evaluator = Callable[[Sequence[Params]], list[WearResult]]
@@ -181,14 +181,27 @@ def evaluate_design(
             )
     infeasible = any(s != "ok" for s in status)
     weights = np.array([c.weight for c in cfg.conditions])
-    per_condition = {name: [float(getattr(r, name)) for r in results] for name in cfg.objectives}
+    if infeasible:
+        margins = [math.nan] * len(points)
+    else:
+        margins = [clearance_margin_um(p, fidelity) for p in points]
+    per_condition = {
+        name: list(margins)
+        if name == MARGIN_OBJECTIVE
+        else [float(getattr(r, name)) for r in results]
+        for name in cfg.objectives
+    }
     if infeasible:
         objectives = [math.nan] * len(cfg.objectives)
-        margins = [math.nan] * len(points)
         unloaded = 1.0
     else:
-        objectives = [float(weights @ np.array(per_condition[n])) for n in cfg.objectives]
-        margins = [clearance_margin_um(p, fidelity) for p in points]
+        # outputs: the weighted sum over the duty cycle; the margin: its smallest value
+        objectives = [
+            min(per_condition[n])
+            if n == MARGIN_OBJECTIVE
+            else float(weights @ np.array(per_condition[n]))
+            for n in cfg.objectives
+        ]
         # the ball must be unloaded in the groove at every condition, with the margin
         worst = min(margins)
         unloaded = cfg.drop_margin_um - worst if math.isfinite(worst) else -math.inf

@@ -15,9 +15,9 @@ import numpy as np
 import optuna
 from optuna.trial import FrozenTrial, TrialState
 
-from model.outputs import output_specs
+from model.outputs import OutputSpec, output_specs
 from optimise._objective import Evaluation, evaluate_design, evaluator_for
-from optimise._space import OptimiseConfig, scalar_outputs
+from optimise._space import MARGIN_OBJECTIVE, OptimiseConfig, scalar_outputs
 from sweeps.config import config_sha256, resolved_config, to_toml
 
 #: CF flag values of the ``state`` variable (optuna's TrialState numbering)
@@ -123,6 +123,13 @@ def build_dataset(
 
     trials = sorted(study.get_trials(deepcopy=False), key=lambda t: t.number)
     specs = {s.name: s for s in output_specs(profiles=False)}
+    specs[MARGIN_OBJECTIVE] = OutputSpec(
+        MARGIN_OBJECTIVE,
+        "um",
+        "groove clearance margin (drop minus the approach of a ball in the groove)",
+        (),
+        "f8",
+    )
     n_obj = len(cfg.objectives)
     numbers = np.array([t.number for t in trials], dtype=np.int64)
     ds = xr.Dataset(coords={"trial": ("trial", numbers, {"long_name": "optuna trial number"})})
@@ -168,7 +175,11 @@ def build_dataset(
             np.array([raw_objectives(t, n_obj)[i] for t in trials]),
             {
                 "units": spec.units,
-                "long_name": f"duty-cycle weighted sum of the {spec.long_name}",
+                "long_name": (
+                    f"smallest over the operating points of the {spec.long_name}"
+                    if name == MARGIN_OBJECTIVE
+                    else f"duty-cycle weighted sum of the {spec.long_name}"
+                ),
                 "direction": cfg.directions[i],
             },
         )

@@ -45,6 +45,16 @@ OPTIMISE_KEYS: tuple[str, ...] = (
 SPACE_KEYS: tuple[str, ...] = ("low", "high", "log", "step", "choices")
 
 
+#: an objective computed by optimise itself rather than by the model: the smallest groove
+#: clearance margin over the conditions (see optimise._objective), for a wear-vs-margin front
+MARGIN_OBJECTIVE = "clearance_margin_um"
+
+
+def objective_names() -> list[str]:
+    """The allowed objectives: the model's scalar outputs and :data:`MARGIN_OBJECTIVE`."""
+    return [*scalar_outputs(), MARGIN_OBJECTIVE]
+
+
 def scalar_outputs() -> list[str]:
     """Names of the model's scalar floating-point outputs (the possible objectives)."""
     return [s.name for s in output_specs(profiles=False) if s.dims == () and s.dtype == "f8"]
@@ -234,7 +244,7 @@ def parse_optimise(raw: dict[str, Any], source: str = "<config>") -> OptimiseCon
 def _parse_objectives(
     table: dict[str, Any], source: str
 ) -> tuple[tuple[str, ...], tuple[str, ...]]:
-    allowed = scalar_outputs()
+    allowed = objective_names()
     if "objectives" in table:
         if "objective" in table or "direction" in table:
             raise _fail(
@@ -262,7 +272,10 @@ def _parse_objectives(
     for name in objectives:
         if name not in allowed:
             raise _fail(
-                source, key, f"unknown objective {name!r}; scalar outputs: {', '.join(allowed)}"
+                source,
+                key,
+                f"unknown objective {name!r}; allowed: the scalar outputs {', '.join(allowed[:-1])}, "
+                f"or {allowed[-1]}",
             )
     if len(set(objectives)) != len(objectives):
         raise _fail(source, key, f"objectives repeat: {objectives}")

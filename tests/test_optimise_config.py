@@ -122,8 +122,8 @@ BAD = [
     (
         "unknown objective",
         ("n_trials = 5", 'n_trials = 5\nobjective = "wear_mg"'),
-        r"optimise\.objective: unknown objective 'wear_mg'; scalar outputs: wear_mass_mg, "
-        r"wear_mass_raceway_mg",
+        r"optimise\.objective: unknown objective 'wear_mg'; allowed: the scalar outputs "
+        r"wear_mass_mg, wear_mass_raceway_mg, .*, impact_force_exit_N, or clearance_margin_um$",
     ),
     (
         "unknown direction",
@@ -212,7 +212,7 @@ EMPTY_CONDITIONS = GOOD.split("[[optimise.conditions]]")[0]
         ),
         (
             GOOD.replace("n_trials = 5", 'n_trials = 5\nobjective = "x"'),
-            "scalar outputs: wear_mass_mg",
+            "allowed: the scalar outputs wear_mass_mg",
         ),
         ('[model]\nfidelity = "standin"\n', r"\[optimise\]: table missing"),
     ],

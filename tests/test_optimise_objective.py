@@ -88,3 +88,14 @@ def test_analytic_margin_sign_matches_the_model(width_mm, load_N):
     heavier = clearance_margin_um(p.with_(operating={"radial_load": load_N * 1.2}), "analytic")
     wider = clearance_margin_um(p.with_(groove={"width": (width_mm + 0.1) * 1e-3}), "analytic")
     assert heavier < margin < wider
+
+
+def test_margin_objective_is_the_smallest_margin():
+    raw = {
+        **RAW,
+        "optimise": {**RAW["optimise"], "objectives": ["wear_mass_mg", "clearance_margin_um"]},
+    }
+    ev = _evaluate(raw, {"groove.span_deg": 18.0, "groove.width_mm": 3.2})
+    drop_um = groove_geometry(Params().with_(groove={"width": 3.2e-3})).drop * 1e6
+    assert ev.objectives[1] == pytest.approx(drop_um - approach_um(3000), rel=1e-12)
+    assert ev.per_condition["clearance_margin_um"] == ev.margins_um
