@@ -66,10 +66,13 @@ def best_trials(study: optuna.Study, cfg: OptimiseConfig) -> list[FrozenTrial]:
     if len(signs) == 1:
         return [trials[int(np.argmin(values[:, 0]))]]
     front = []
+    seen = set()
     for i, v in enumerate(values):
         dominated = np.any(np.all(values <= v, axis=1) & np.any(values < v, axis=1))
-        if not dominated:
+        design = tuple(sorted(trials[i].params.items()))
+        if not dominated and design not in seen:  # a sampler may propose a design twice
             front.append(trials[i])
+            seen.add(design)
     return sorted(front, key=lambda t: raw_objectives(t, len(signs))[0] * signs[0])
 
 
@@ -425,7 +428,7 @@ def format_best(cfg: OptimiseConfig, best: list[FrozenTrial], evaluations: list[
         )
         objs = ", ".join(f"{n}={v:.6g}" for n, v in zip(cfg.objectives, ev.objectives, strict=True))
         lines.append(f"  trial {t.number}: {design}")
-        lines.append(f"    objective (weighted sum): {objs}")
+        lines.append(f"    objectives (weighted sums; a margin: its smallest value): {objs}")
         lines.append(
             "    speed_rpm  radial_load_N  weight  "
             + "  ".join(cfg.objectives)

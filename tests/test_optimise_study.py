@@ -188,8 +188,10 @@ def test_pareto_front_of_two_objectives(write_config, tmp_path):
     study = optuna.load_study(
         study_name="study", storage=open_storage(str(out.with_suffix(".journal")))
     )
-    # optuna's feasible Pareto front is ours
-    assert {t.number for t in report.best} == {t.number for t in study.best_trials}
+    # optuna's feasible Pareto front is ours, less repeated designs
+    ours = {tuple(sorted(t.params.items())) for t in report.best}
+    assert ours == {tuple(sorted(t.params.items())) for t in study.best_trials}
+    assert len(ours) == len(report.best)
     assert len(report.best) >= 2
     ds = xr.open_dataset(out)
     assert ds.sizes["best"] == len(report.best)
