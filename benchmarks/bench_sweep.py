@@ -4,7 +4,8 @@ Two workloads:
 
 - the stand-in with a fixed per-point delay (``GROOVEWEAR_STANDIN_DELAY``), so the cost per
   point is known and the rest is the engine (batching, Dask, packing, part files, assembly);
-- a small real grid (configs/quick.toml, the analytic model).
+- small real grids (configs/quick.toml, 36 points, and the same with 9 spans, 108 points; the
+  analytic model).
 
 For each: the time to evaluate the same points directly in this process (no Dask, no files),
 then ``run_sweep`` on an already-open LocalCluster of 1 and of 2 workers (cluster start-up is
@@ -46,22 +47,24 @@ def _points(plan) -> list:
     return [to_params(_design(plan.sweep, i)) for i in range(plan.sweep.n_points)]
 
 
-def _direct(plan, repeat: int) -> float:
-    """Seconds to evaluate every point of a plan in this process, as the workers would (after
-    one warm-up point; best of ``repeat``)."""
+def _direct(plan, repeat: int) -> tuple[float, float]:
+    """(first, best) seconds to evaluate every point of a plan in this process, as a worker
+    would, after one warm-up point. The first pass pays the model's per-process caches (the
+    analytic model caches transfer objects per contact patch); the best of ``repeat`` reuses
+    them."""
     points = _points(plan)
     plan.evaluator.evaluate_batch(points[:1])
-    best = float("inf")
+    times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
         plan.evaluator.evaluate_batch(points)
-        best = min(best, time.perf_counter() - t0)
-    return best
+        times.append(time.perf_counter() - t0)
+    return times[0], min(times)
 
 
-def _engine(plan, workers: int, batch_size: int, repeat: int) -> tuple[float, float]:
-    """(cluster start-up, best sweep time of ``repeat``) on a LocalCluster whose workers have
-    evaluated one point each beforehand (imports and first-call caches are not timed)."""
+def _engine(plan, workers: int, batch_size: int, repeat: int) -> tuple[float, float, float]:
+    """(cluster start-up, first, best sweep time of ``repeat``) on a fresh LocalCluster whose
+    workers have evaluated one point each beforehand."""
     from sweeps.cluster import open_client
     from sweeps.engine import run_sweep
 
@@ -70,7 +73,7 @@ def _engine(plan, workers: int, batch_size: int, repeat: int) -> tuple[float, fl
     with open_client(None, workers, quiet=True) as client:
         startup = time.perf_counter() - t0
         client.run(plan.evaluator.evaluate_batch, first)
-        best = float("inf")
+        times = []
         for _ in range(repeat):
             with tempfile.TemporaryDirectory() as tmp:
                 t1 = time.perf_counter()
@@ -81,28 +84,33 @@ def _engine(plan, workers: int, batch_size: int, repeat: int) -> tuple[float, fl
                     batch_size=batch_size,
                     progress=False,
                 )
-                best = min(best, time.perf_counter() - t1)
-    return startup, best
+                times.append(time.perf_counter() - t1)
+    return startup, times[0], min(times)
 
 
 def _report(name: str, plan, batch_size: int, repeat: int) -> None:
     n = plan.sweep.n_points
-    direct = _direct(plan, repeat)
-    print(f"\n{name}: {n} points, batch size {batch_size or 'auto'}")
-    print(f"  direct in-process       {direct:7.2f} s   {n / direct:8.1f} points/s")
+    first, best = _direct(plan, repeat)
+    print(f"\n{name}: {n} points, batch size {batch_size or 'auto'}; first run / best of {repeat}")
+    print(
+        f"  direct in-process   {first:6.2f} s {n / first:7.1f} pt/s  /  "
+        f"{best:6.2f} s {n / best:7.1f} pt/s"
+    )
     results = {}
     for workers in (1, 2):
-        startup, elapsed = _engine(plan, workers, batch_size, repeat)
-        results[workers] = elapsed
+        startup, e_first, e_best = _engine(plan, workers, batch_size, repeat)
+        results[workers] = (e_first, e_best)
         print(
-            f"  engine, {workers} worker{'s' if workers > 1 else ' '}       {elapsed:7.2f} s   "
-            f"{n / elapsed:8.1f} points/s   (cluster start {startup:.1f} s, not included)"
+            f"  engine, {workers} worker{'s' if workers > 1 else ' '}    {e_first:6.2f} s "
+            f"{n / e_first:7.1f} pt/s  /  {e_best:6.2f} s {n / e_best:7.1f} pt/s"
+            f"   (cluster start {startup:.1f} s, not included)"
         )
-    overhead = results[1] - direct
-    print(
-        f"  overhead (1 worker - direct): {overhead:.2f} s = {1e3 * overhead / n:.2f} ms/point; "
-        f"speed-up 2 vs 1 workers: {results[1] / results[2]:.2f}x"
-    )
+    for label, k, direct in (("first", 0, first), ("best", 1, best)):
+        overhead = results[1][k] - direct
+        print(
+            f"  {label:5s}: overhead 1 worker - direct {overhead:5.2f} s = "
+            f"{1e3 * overhead / n:6.2f} ms/point; 2 vs 1 workers {results[1][k] / results[2][k]:.2f}x"
+        )
 
 
 def main() -> None:
@@ -123,6 +131,10 @@ def main() -> None:
 
     plan = plan_sweep(load_config(REPO / "configs" / "quick.toml"), "quick.toml")
     _report("analytic model, configs/quick.toml", plan, args.batch_size, args.repeat)
+
+    wider = ["sweep.groove.span_deg={start = 16, stop = 32, step = 2}"]  # 4 x 3 x 9
+    plan = plan_sweep(load_config(REPO / "configs" / "quick.toml", wider), "quick.toml")
+    _report("analytic model, quick.toml with 9 spans", plan, args.batch_size, args.repeat)
 
 
 if __name__ == "__main__":
