@@ -359,6 +359,14 @@ def run_trial(
         os._exit(3)  # simulate a killed worker: the trial stays RUNNING
     if os.environ.get(DELAY_ENV):
         time.sleep(float(os.environ[DELAY_ENV]))
+    # the model is deterministic: a design the sampler proposes again is not recomputed
+    twin = _same_design(study, trial)
+    if twin is not None:
+        record = {**twin.user_attrs["evaluation"], "reused_from": twin.number}
+        trial.set_user_attr("evaluation", record)
+        for key, value in twin.constraints.items():
+            trial.set_constraint(key, value)
+        return list(twin.values)
     ev = evaluate_design(spec.raw, values, cfg, fidelity, evaluate)
     # one attribute, one journal write
     trial.set_user_attr(
@@ -375,6 +383,15 @@ def run_trial(
     for key, value in ev.constraints.items():
         trial.set_constraint(key, value)
     return _objective_values(ev, cfg, study)
+
+
+def _same_design(study: optuna.Study, trial: optuna.Trial) -> FrozenTrial | None:
+    """A complete trial with exactly this trial's parameters, if any."""
+    params = trial.params
+    for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+        if t.params == params and "objectives" in t.user_attrs.get("evaluation", {}):
+            return t
+    return None
 
 
 _EVALUATORS: dict[str, Any] = {}

@@ -267,3 +267,24 @@ def test_scheduler_address_runs_the_study_on_that_cluster(write_config, tmp_path
     assert len(set(_param_sets(trials))) == 8
     worker_pids = set(dask_client.run(__import__("os").getpid).values())
     assert {t.user_attrs["worker"]["pid"] for t in trials} <= worker_pids
+
+
+def test_a_repeated_design_reuses_the_first_result(write_config, tmp_path):
+    from optimise import open_study, parse_optimise, work
+    from optimise._study import WorkerSpec
+    from sweeps.config import load_config
+
+    path = _config(write_config)
+    raw = load_config(path)
+    cfg = parse_optimise(raw, str(path))
+    journal = str(tmp_path / "dup.journal")
+    study, _ = open_study(raw, str(path), cfg, journal, "dup")
+    design = {"groove.span_deg": 18.0, "groove.width_mm": 3.1, "groove.edge_radius_mm": 0.25}
+    study.enqueue_trial(design)
+    study.enqueue_trial(design)
+    work(WorkerSpec(raw, str(path), journal, "dup", 2, None))
+    first, second = study.get_trials()
+    assert first.params == second.params == design
+    assert second.user_attrs["evaluation"]["reused_from"] == 0
+    assert second.values == first.values and second.constraints == first.constraints
+    assert "reused_from" not in first.user_attrs["evaluation"]
