@@ -151,7 +151,8 @@ class DesignConfig(_Table):
 
 
 class OutputTable(_Table):
-    path: str = "results/sweep.nc"
+    # None: results/<config file stem>.nc (sweeps) or results/<study>.nc (studies)
+    path: str | None = None
 
 
 class ExecutionTable(_Table):
