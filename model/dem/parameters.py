@@ -104,7 +104,7 @@ class DemParams:
     """
 
     particle_diameter: float = 0.02e-3
-    outside_length: float = 0.55e-3
+    outside_length: float = 0.62e-3
     end_length: float = 0.4e-3
     middle_length: float = 0.2e-3
     half_width: float = 1.75e-3
@@ -183,7 +183,7 @@ def reduced() -> DemParams:
     """A small region (a few hundred particles) for tests: the same physics, seconds to run."""
     return DemParams(
         particle_diameter=0.04e-3,
-        outside_length=0.55e-3,
+        outside_length=0.62e-3,
         end_length=0.35e-3,
         middle_length=0.1e-3,
         half_width=1.7e-3,

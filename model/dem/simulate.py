@@ -181,7 +181,7 @@ def evaluate_dem(params: Params) -> DemResult:
     path = trajectory(params, groove_length(dem), dem.outside_length)
     if not path.geometry.feasible:
         return DemResult.failed("infeasible", path.geometry.reason, params)
-    need = params.groove.edge_radius + 2.0 * path.contact_half_length
+    need = params.groove.edge_radius + 2.5 * path.contact_half_length
     if dem.outside_length < need:
         return DemResult.failed(
             "infeasible",

@@ -140,9 +140,9 @@ def trajectory(params: Params, groove_length: float, outside_length: float) -> T
     drop = geo.drop if geo.feasible else 0.0
     Q_ends, _ = _ball_loads(params, drop, K_n, np.array([psi_entry, psi_exit]))
     # the ball starts (and ends) with its whole raceway contact ellipse (semi-axis b along x)
-    # before the entry edge's fillet (after the exit edge's)
+    # before the entry edge's fillet (after the exit edge's), half an ellipse clear of it
     _, b_half = outer.semi_axes(float(max(Q_ends.max(), 1.0)))
-    reach = g.edge_radius + float(b_half)
+    reach = g.edge_radius + 1.5 * float(b_half)
     x_start = -reach
     x_end = groove_length + reach
     table_x = np.linspace(x_start, x_end, 33)
