@@ -99,6 +99,9 @@ class WearResult:
     )
     impact_force_entry_N: float = output_field("N", "Hertz impact peak force at groove entry")
     impact_force_exit_N: float = output_field("N", "Hertz impact peak force at groove exit")
+    groove_clearance_margin_um: float = output_field(
+        "um", "groove drop minus the largest approach of a ball in the groove (> 0: unloaded)"
+    )
     ball_unloaded_in_groove: bool = output_field(
         "1", "ball carries no radial load anywhere inside the groove", dtype="bool"
     )

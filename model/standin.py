@@ -96,6 +96,7 @@ def evaluate_standin(params: Params) -> WearResult:
         end_edge_load_exit_N=Fr * 0.4,
         impact_force_entry_N=20.0 * n / 6000.0,
         impact_force_exit_N=40.0 * n / 6000.0,
+        groove_clearance_margin_um=drop_um - approach_um(Fr),
         ball_unloaded_in_groove=bool(drop_um > approach_um(Fr)),
         **profiles,
     )

@@ -578,6 +578,7 @@ def force_field(params: Params) -> ForceField | WearResult:
         end_edge_load_exit_N=end_loads["exit"],
         impact_force_entry_N=float(imp_in.force),
         impact_force_exit_N=float(imp_out.force),
+        groove_clearance_margin_um=_clearance_margin(dist, geo.drop, b.clearance) * 1e6,
         ball_unloaded_in_groove=bool(np.all(Q[inside] <= 0.0)),
     )
     if num.profiles:
@@ -592,6 +593,15 @@ def force_field(params: Params) -> ForceField | WearResult:
         pass_frequency=kin.pass_frequency,
         F_b=bond_strength(num, params.ring),
     )
+
+
+def _clearance_margin(dist, drop: float, clearance: float) -> float:
+    """Drop minus the largest approach delta_r cos(psi) - Pd/2 of a ball inside the groove
+    (MODEL.md 3): positive while the groove does its job [m]; inf when no ball enters it."""
+    if not dist.inside.any():
+        return math.inf
+    approach = dist.delta_r[:, None] * np.cos(dist.psi) - clearance / 2.0
+    return float(drop - approach[dist.inside].max())
 
 
 @functools.lru_cache(maxsize=256)

@@ -58,49 +58,12 @@ def evaluator_for(raw: dict[str, Any], source: str = "<config>") -> tuple[str, E
 
 def clearance_margin_um(params: Params, fidelity: str) -> float:
     """The groove's clearance margin at one operating point [um]: drop minus the largest
-    approach of a ball inside the groove (>= 0: the ball is unloaded in the groove).
+    approach of a ball inside the groove (>= 0: the ball is unloaded in the groove), the model's
+    ``groove_clearance_margin_um`` output. NaN when the geometry is infeasible."""
+    from sweeps.engine import get_evaluator
 
-    For the stand-in the approach is :func:`model.standin.approach_um`; for the analytic model it
-    comes from the ball-set equilibrium of MODEL.md 3 (the same solve as ``model.evaluate``).
-    NaN when the geometry is infeasible.
-    """
-    from model.groove import groove_geometry
-
-    geo = groove_geometry(params)
-    if not geo.feasible:
-        return math.nan
-    if fidelity == "standin":
-        from model.standin import approach_um
-
-        return geo.drop * 1e6 - approach_um(params.operating.radial_load)
-    from model.hertz import combined_stiffness, inner_race_shape, outer_race_shape
-    from model.kinematics import kinematics
-    from model.loads import load_distribution
-
-    b, g = params.bearing, params.groove
-    kin = kinematics(params, drop=geo.drop)  # MODEL.md 2
-    outer = outer_race_shape(
-        b.ball_diameter, b.outer_curvature, kin.gamma, params.ball, params.ring
-    )
-    inner = inner_race_shape(
-        b.ball_diameter, b.inner_curvature, kin.gamma, params.ball, params.ring
-    )
-    K_n = combined_stiffness(inner.stiffness, outer.stiffness)  # MODEL.md 3
-    dist = load_distribution(
-        params.operating.radial_load,
-        b.balls,
-        K_n,
-        b.contact_angle,
-        b.clearance,
-        g.center,
-        g.span,
-        geo.drop,
-        params.numerics.cage_steps,
-    )
-    if not dist.inside.any():  # no cage configuration puts a ball in the groove
-        return math.inf
-    approach = dist.delta_r[:, None] * np.cos(dist.psi) - b.clearance / 2.0  # MODEL.md 3
-    return float((geo.drop - approach[dist.inside].max()) * 1e6)
+    (result,) = get_evaluator(fidelity).evaluate_batch([params])
+    return float(result.groove_clearance_margin_um)
 
 
 @dataclass
@@ -184,7 +147,7 @@ def evaluate_design(
     if infeasible:
         margins = [math.nan] * len(points)
     else:
-        margins = [clearance_margin_um(p, fidelity) for p in points]
+        margins = [float(r.groove_clearance_margin_um) for r in results]
     per_condition = {
         name: list(margins)
         if name == MARGIN_OBJECTIVE

@@ -31,7 +31,7 @@ def _decode(value):
 def test_outputs_equal_the_saved_reference(record: dict) -> None:
     params = Params(ring=MATERIALS["steel-45"]).with_(**_decode(record["changes"]))
     out = evaluate(params).to_dict()
-    assert set(out) == set(record["outputs"])
+    assert set(record["outputs"]) <= set(out)  # outputs added since are not in the file
     for name, expected in record["outputs"].items():
         got = out[name]
         if isinstance(expected, str):
