@@ -119,6 +119,13 @@ def main() -> None:
     parser.add_argument("--points", type=int, default=200, help="stand-in points (x10)")
     parser.add_argument("--batch-size", type=int, default=0, help="points per batch (0: auto)")
     parser.add_argument("--repeat", type=int, default=2, help="best of N runs")
+    parser.add_argument(
+        "--overnight-subset",
+        type=int,
+        default=0,
+        metavar="K",
+        help="also time K^4 points over overnight.toml's ranges (e.g. 5)",
+    )
     args = parser.parse_args()
 
     os.environ["GROOVEWEAR_STANDIN_DELAY"] = str(args.delay)  # inherited by the workers
@@ -135,6 +142,24 @@ def main() -> None:
     wider = ["sweep.groove.span_deg={start = 16, stop = 32, step = 2}"]  # 4 x 3 x 9
     plan = plan_sweep(load_config(REPO / "configs" / "quick.toml", wider), "quick.toml")
     _report("analytic model, quick.toml with 9 spans", plan, args.batch_size, args.repeat)
+
+    if args.overnight_subset:
+        # configs/overnight.toml's ranges, k values per axis (k^4 points): the per-point cost
+        # mix of the overnight sweep, small enough to time
+        k = args.overnight_subset
+        axes = [
+            f"sweep.operating.speed_rpm={{start = 1000, stop = 10000, num = {k}}}",
+            f"sweep.operating.radial_load_N={{start = 500, stop = 4000, num = {k}}}",
+            f"sweep.groove.span_deg={{start = 8, stop = 56, num = {k}}}",
+            f"sweep.groove.width_mm={{start = 1.0, stop = 4.8, num = {k}}}",
+        ]
+        plan = plan_sweep(load_config(REPO / "configs" / "overnight.toml", axes), "overnight.toml")
+        _report(
+            f"analytic model, overnight.toml ranges, {k}^4 points",
+            plan,
+            args.batch_size,
+            args.repeat,
+        )
 
 
 if __name__ == "__main__":
