@@ -32,6 +32,7 @@ DIM_COORDS: dict[str, Any] = {
     "side": np.array(SIDES),
     "psi_deg": PSI_DEG,
     "region": np.array(REGIONS),
+    "pass_bin": None,  # the DEM's bins of the ball's travel (model.dem.outputs)
 }
 
 

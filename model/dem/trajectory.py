@@ -89,27 +89,15 @@ class Trajectory:
         return outside / self.speed_outside + inside / self.speed_inside
 
 
-def _ball_loads(params: Params, drop: float, K_n: float, psi: np.ndarray) -> tuple[np.ndarray, str]:
-    """Quasi-static load of a ball on the raceway at azimuths psi [N]: the ball-set
-    equilibrium of model.loads when present, else Stribeck's Q_max cos^(3/2) psi."""
-    b, g = params.bearing, params.groove
-    try:
-        from model.loads import load_distribution, raceway_load_at
-    except ImportError:  # pragma: no cover - model.loads is part of the package now
-        q_max = params.operating.radial_load / (b.balls * 0.2288 * math.cos(b.contact_angle))
-        return q_max * np.maximum(np.cos(psi), 0.0) ** 1.5, "stribeck"
-    dist = load_distribution(
-        params.operating.radial_load,
-        b.balls,
-        K_n,
-        b.contact_angle,
-        b.clearance,
-        g.center,
-        g.span,
-        drop,
-        params.numerics.cage_steps,
-    )
-    return np.array([raceway_load_at(float(p), dist, K_n, b.clearance) for p in psi]), "model.loads"
+def _ball_loads(params: Params, drop: float, psi: np.ndarray) -> tuple[np.ndarray, str]:
+    """Quasi-static load of a ball on the raceway at azimuths psi [N]: the largest over the
+    cage angles of the ball-set equilibrium (MODEL.md 3, model.loads)."""
+    from model.loads import ball_set_loads, raceway_load_at
+
+    loads = ball_set_loads(params, drop)
+    clearance = params.bearing.clearance
+    Q = [raceway_load_at(float(p), loads.distribution, loads.K_n, clearance) for p in psi]
+    return np.array(Q), "model.loads"
 
 
 def trajectory(params: Params, groove_length: float, outside_length: float) -> Trajectory:
@@ -138,7 +126,7 @@ def trajectory(params: Params, groove_length: float, outside_length: float) -> T
     psi_entry = g.center - g.span / 2.0
     psi_exit = g.center + g.span / 2.0
     drop = geo.drop if geo.feasible else 0.0
-    Q_ends, _ = _ball_loads(params, drop, K_n, np.array([psi_entry, psi_exit]))
+    Q_ends, _ = _ball_loads(params, drop, np.array([psi_entry, psi_exit]))
     # the ball starts (and ends) with its whole raceway contact ellipse (semi-axis b along x)
     # before the entry edge's fillet (after the exit edge's), half an ellipse clear of it
     _, b_half = outer.semi_axes(float(max(Q_ends.max(), 1.0)))
@@ -151,7 +139,7 @@ def trajectory(params: Params, groove_length: float, outside_length: float) -> T
         psi_entry + table_x / r_race,
         psi_exit + (table_x - groove_length) / r_race,
     )
-    Q, source = _ball_loads(params, drop, K_n, np.concatenate([psi, [psi_entry, psi_exit]]))
+    Q, source = _ball_loads(params, drop, np.concatenate([psi, [psi_entry, psi_exit]]))
     Q_path, Q_entry, Q_exit = Q[:-2], float(Q[-2]), float(Q[-1])
     delta_tot = (Q_path / K_n) ** (2.0 / 3.0)  # MODEL.md 3: Q = K_n delta^(3/2)
     body = np.array([0.0, 0.0, -(kin.centrifugal_force + kin.weight * math.cos(psi_entry))])
