@@ -14,6 +14,23 @@ from collections.abc import Iterator
 
 from sweeps.config import ConfigError
 
+
+def worker_environ() -> dict[str, object]:
+    """Dask's environment for new worker processes without its MALLOC_TRIM_THRESHOLD_.
+
+    Dask sets MALLOC_TRIM_THRESHOLD_=65536 in every worker to give memory back to the system
+    sooner. Setting it also switches off glibc's dynamic mmap threshold, so every array of more
+    than 128 KiB is mapped and unmapped afresh: the wear model, which makes many such temporary
+    arrays, then runs 1.5 times slower (benchmarks/bench_sweep.py). The one-thread settings for
+    the numeric libraries are kept.
+    """
+    import dask
+
+    environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}))
+    environ.pop("MALLOC_TRIM_THRESHOLD_", None)
+    return environ
+
+
 #: seconds to wait for a remote scheduler to answer before giving up
 CONNECT_TIMEOUT_S = 3.0
 
@@ -43,18 +60,20 @@ def open_client(scheduler: str | None, workers: int, *, quiet: bool = False) -> 
         ``workers`` < 1, or no Dask scheduler answers at ``scheduler`` within
         :data:`CONNECT_TIMEOUT_S`.
     """
+    import dask
     from dask.distributed import Client, LocalCluster
 
     if scheduler is None:
         if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
             raise ConfigError(f"--workers {workers}: must be an integer >= 1")
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=":0",
-            silence_logs=40,  # logging.ERROR: keep worker chatter off the terminal
-        )
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": worker_environ()}):
+            cluster = LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",
+                silence_logs=40,  # logging.ERROR: keep worker chatter off the terminal
+            )
         try:
             client = Client(cluster)
             try:
