@@ -52,7 +52,9 @@ def main() -> None:
         results[name] = cpu
         print(f"{name:55s} wall {wall * 1e3:9.1f} ms  cpu {cpu * 1e3:9.1f} ms")
     det = results["default point (d 0.1 mm, 12 layers, deterministic)"]
-    print(f"fluctuation / deterministic (cpu): {results['fluctuation sigma 0.05, 16 samples'] / det:.1f}x")
+    print(
+        f"fluctuation / deterministic (cpu): {results['fluctuation sigma 0.05, 16 samples'] / det:.1f}x"
+    )
     print(f"d 0.05 mm / d 0.1 mm (cpu): {results['d 0.05 mm'] / det:.1f}x")
 
 

@@ -31,8 +31,15 @@ POINTS: list[dict] = [
     {"numerics": {"fatigue_exponent": math.inf}},
     {"numerics": {"fatigue_exponent": 3.0, "fatigue_n0": 1e3}},
     {"numerics": {"layers": 6, "cage_steps": 12}},
-    {"numerics": {"fluctuation_sigma": 0.05, "samples": 3, "seed": 7, "layers": 8,
-                  "cage_steps": 12}},
+    {
+        "numerics": {
+            "fluctuation_sigma": 0.05,
+            "samples": 3,
+            "seed": 7,
+            "layers": 8,
+            "cage_steps": 12,
+        }
+    },
     {"numerics": {"profiles": True, "cage_steps": 12}},
 ]
 
@@ -48,12 +55,16 @@ def encode(value):
 
 
 def main() -> None:
-    commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
+    commit = subprocess.run(
+        ["git", "rev-parse", "HEAD"], capture_output=True, text=True
+    ).stdout.strip()
     records = []
     for changes in POINTS:
         params = Params(ring=MATERIALS["steel-45"]).with_(**changes)
         out = evaluate(params).to_dict()
-        records.append({"changes": encode(changes), "outputs": {k: encode(v) for k, v in out.items()}})
+        records.append(
+            {"changes": encode(changes), "outputs": {k: encode(v) for k, v in out.items()}}
+        )
     path = Path(__file__).resolve().parents[1] / "tests" / "data" / "reference_outputs.json"
     path.write_text(json.dumps({"commit": commit, "points": records}, indent=1))
     print(f"wrote {len(records)} points to {path} (model at {commit[:10]})")
