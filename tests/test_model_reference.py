@@ -38,6 +38,9 @@ def test_outputs_equal_the_saved_reference(record: dict) -> None:
             assert got == expected or str(got) == expected, name
             continue
         np.testing.assert_allclose(
-            np.asarray(got, dtype=float), np.asarray(_decode(expected), dtype=float),
-            rtol=1e-9, atol=1e-12, err_msg=name,
+            np.asarray(got, dtype=float),
+            np.asarray(_decode(expected), dtype=float),
+            rtol=1e-9,
+            atol=1e-12,
+            err_msg=name,
         )
