@@ -156,6 +156,33 @@ def make_bonds(
 
 
 @nb.njit(cache=True, fastmath=True)
+def _bond_deformation(b, pos, pos0, theta, radius, bi, bj, n0):
+    """Bond b's relative displacement of its two contact points (dx, dy, dz), its normal part dn
+    (along the bond's axis n0) and the relative rotation (wx, wy, wz) of its particles.
+
+    The contact points sit at c_i = r_i n0 from particle i and c_j = -r_j n0 from j; each moves
+    with its particle's displacement from its bonded position plus theta x c."""
+    i = bi[b]
+    j = bj[b]
+    nx, ny, nz = n0[b, 0], n0[b, 1], n0[b, 2]
+    ri = radius[i]
+    rj = radius[j]
+    tix, tiy, tiz = theta[i, 0], theta[i, 1], theta[i, 2]
+    tjx, tjy, tjz = theta[j, 0], theta[j, 1], theta[j, 2]
+    rix = (tiy * nz - tiz * ny) * ri
+    riy = (tiz * nx - tix * nz) * ri
+    riz = (tix * ny - tiy * nx) * ri
+    rjx = -(tjy * nz - tjz * ny) * rj
+    rjy = -(tjz * nx - tjx * nz) * rj
+    rjz = -(tjx * ny - tjy * nx) * rj
+    dx = (pos[j, 0] - pos0[j, 0] + rjx) - (pos[i, 0] - pos0[i, 0] + rix)
+    dy = (pos[j, 1] - pos0[j, 1] + rjy) - (pos[i, 1] - pos0[i, 1] + riy)
+    dz = (pos[j, 2] - pos0[j, 2] + rjz) - (pos[i, 2] - pos0[i, 2] + riz)
+    dn = dx * nx + dy * ny + dz * nz
+    return dx, dy, dz, dn, tjx - tix, tjy - tiy, tjz - tiz
+
+
+@nb.njit(cache=True, fastmath=True)
 def bond_forces(
     pos,
     pos0,
@@ -196,24 +223,10 @@ def bond_forces(
         nx, ny, nz = n0[b, 0], n0[b, 1], n0[b, 2]
         ri = radius[i]
         rj = radius[j]
-        # contact-point offsets: c_i = r_i n0 from i, c_j = -r_j n0 from j
-        tix, tiy, tiz = theta[i, 0], theta[i, 1], theta[i, 2]
-        tjx, tjy, tjz = theta[j, 0], theta[j, 1], theta[j, 2]
-        # theta x c
-        rix = (tiy * nz - tiz * ny) * ri
-        riy = (tiz * nx - tix * nz) * ri
-        riz = (tix * ny - tiy * nx) * ri
-        rjx = -(tjy * nz - tjz * ny) * rj
-        rjy = -(tjz * nx - tjx * nz) * rj
-        rjz = -(tjx * ny - tjy * nx) * rj
-        dx = (pos[j, 0] - pos0[j, 0] + rjx) - (pos[i, 0] - pos0[i, 0] + rix)
-        dy = (pos[j, 1] - pos0[j, 1] + rjy) - (pos[i, 1] - pos0[i, 1] + riy)
-        dz = (pos[j, 2] - pos0[j, 2] + rjz) - (pos[i, 2] - pos0[i, 2] + riz)
-        dn = dx * nx + dy * ny + dz * nz
+        dx, dy, dz, dn, wx, wy, wz = _bond_deformation(b, pos, pos0, theta, radius, bi, bj, n0)
         sx = dx - dn * nx
         sy = dy - dn * ny
         sz = dz - dn * nz
-        wx, wy, wz = tjx - tix, tjy - tiy, tjz - tiz
         th_n = wx * nx + wy * ny + wz * nz
         bx = wx - th_n * nx
         by = wy - th_n * ny
@@ -278,25 +291,9 @@ def bond_energy(pos, pos0, theta, radius, bi, bj, n0, area, inertia, polar, kn, 
     for b in range(bi.size):
         if not intact[b]:
             continue
-        i = bi[b]
-        j = bj[b]
         nx, ny, nz = n0[b, 0], n0[b, 1], n0[b, 2]
-        ri = radius[i]
-        rj = radius[j]
-        tix, tiy, tiz = theta[i, 0], theta[i, 1], theta[i, 2]
-        tjx, tjy, tjz = theta[j, 0], theta[j, 1], theta[j, 2]
-        rix = (tiy * nz - tiz * ny) * ri
-        riy = (tiz * nx - tix * nz) * ri
-        riz = (tix * ny - tiy * nx) * ri
-        rjx = -(tjy * nz - tjz * ny) * rj
-        rjy = -(tjz * nx - tjx * nz) * rj
-        rjz = -(tjx * ny - tjy * nx) * rj
-        dx = (pos[j, 0] - pos0[j, 0] + rjx) - (pos[i, 0] - pos0[i, 0] + rix)
-        dy = (pos[j, 1] - pos0[j, 1] + rjy) - (pos[i, 1] - pos0[i, 1] + riy)
-        dz = (pos[j, 2] - pos0[j, 2] + rjz) - (pos[i, 2] - pos0[i, 2] + riz)
-        dn = dx * nx + dy * ny + dz * nz
+        dx, dy, dz, dn, wx, wy, wz = _bond_deformation(b, pos, pos0, theta, radius, bi, bj, n0)
         s2 = dx * dx + dy * dy + dz * dz - dn * dn
-        wx, wy, wz = tjx - tix, tjy - tiy, tjz - tiz
         th_n = wx * nx + wy * ny + wz * nz
         b2 = wx * wx + wy * wy + wz * wz - th_n * th_n
         e += 0.5 * area[b] * (kn[b] * dn * dn + ks[b] * s2)
