@@ -7,7 +7,6 @@ import math
 import os
 import warnings
 from dataclasses import dataclass
-from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -18,30 +17,11 @@ from optuna.trial import FrozenTrial, TrialState
 from model.outputs import OutputSpec, output_specs
 from optimise._objective import Evaluation, evaluate_design, evaluator_for
 from optimise._space import MARGIN_OBJECTIVE, OptimiseConfig, scalar_outputs
-from sweeps.config import config_sha256, resolved_config, to_toml
+from sweeps.dataset import global_attributes
+from sweeps.grid import units_of
 
 #: CF flag values of the ``state`` variable (optuna's TrialState numbering)
 STATE_FLAGS = {s.name.lower(): int(s.value) for s in TrialState}
-
-_UNITS = {
-    "_deg": "degree",
-    "_mm": "mm",
-    "_um": "um",
-    "_N": "N",
-    "_rpm": "1/min",
-    "_h": "h",
-    "_g": "g",
-    "_GPa": "GPa",
-    "_kg_m3": "kg m-3",
-}
-
-
-def units_of(key: str) -> str:
-    """Units of a config key from its suffix (``span_deg`` -> ``degree``); ``1`` without."""
-    for suffix, units in _UNITS.items():
-        if key.endswith(suffix):
-            return units
-    return "1"
 
 
 def feasible(trial: FrozenTrial) -> bool:
@@ -142,7 +122,10 @@ def build_dataset(
         condition_speed_rpm=(
             "condition",
             [c.speed_rpm for c in cfg.conditions],
-            {"units": "1/min", "long_name": "inner ring speed of the operating point"},
+            {
+                "units": units_of("speed_rpm"),
+                "long_name": "inner ring speed of the operating point",
+            },
         ),
         condition_radial_load_N=(
             "condition",
@@ -307,19 +290,8 @@ def build_dataset(
             "flag_meanings": "loaded unloaded",
         },
     )
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        gw_version = version("groovewear")
-    except PackageNotFoundError:  # pragma: no cover - source tree without install
-        gw_version = "unknown"
     ds.attrs = {
-        "Conventions": "CF-1.8",
-        "title": f"groovewear optimisation study {cfg.study}",
-        "groovewear_version": gw_version,
-        "created": datetime.now(UTC).isoformat(timespec="seconds"),
-        "config": to_toml(resolved_config(raw)),
-        "config_sha256": config_sha256(raw),
+        **global_attributes(raw, f"groovewear optimisation study {cfg.study}"),
         "study_name": study.study_name,
         "storage": storage_display,
         "sampler": cfg.sampler,

@@ -64,6 +64,9 @@ _UNITS = {
     "_N": "N",
     "_h": "h",
     "_g": "g",
+    "_GPa": "GPa",
+    "_MPa": "MPa",
+    "_kg_m3": "kg m-3",
 }
 _LONG_NAMES = {
     "bearing.pitch_diameter_mm": "pitch diameter",

@@ -156,7 +156,7 @@ def test_outputs_netcdf_csv_and_plots(write_config, tmp_path):
 
     ds = xr.open_dataset(out)  # plain xarray, no groovewear import needed to read it
     assert ds.sizes == {"trial": 16, "condition": 2, "best": 1}
-    assert ds.attrs["Conventions"] == "CF-1.8"
+    assert ds.attrs["Conventions"] == "CF-1.10"  # the one convention of every groovewear file
     assert ds["span_deg"].attrs["units"] == "degree" and ds["width_mm"].attrs["units"] == "mm"
     assert ds["wear_mass_mg"].attrs["units"] == "mg"
     wear = ds["wear_mass_mg"].values
