@@ -66,3 +66,19 @@ def run_groovewear():
         )
 
     return run
+
+
+@pytest.fixture
+def opened():
+    """open_results, with every file closed at teardown (also when the test fails)."""
+    from sweeps.query import open_results
+
+    handles = []
+
+    def open_(path: Path):
+        handles.append(open_results(path))
+        return handles[-1]
+
+    yield open_
+    for ds in handles:
+        ds.close()

@@ -19,27 +19,12 @@ from model.parameters import Numerics, Params  # noqa: E402
 from model.standin import evaluate_standin  # noqa: E402
 from sweeps.cli import main  # noqa: E402
 from sweeps.plot import PlotError, plot_heatmap, plot_line, plot_point  # noqa: E402
-from sweeps.query import open_results  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def grid_file(tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("plot") / "grid.nc"
     return write_standin_dataset(path, axes=GRID, failed=FAILED)
-
-
-@pytest.fixture
-def opened():
-    """open_results, with every file closed at teardown (also when the test fails)."""
-    handles: list[xr.Dataset] = []
-
-    def open_(path: Path) -> xr.Dataset:
-        handles.append(open_results(path))
-        return handles[-1]
-
-    yield open_
-    for ds in handles:
-        ds.close()
 
 
 def decoded(path: Path, width: int, height: int) -> np.ndarray:

@@ -38,20 +38,6 @@ def grid_file(tmp_path_factory) -> Path:
     return write_standin_dataset(path, axes=GRID, failed=FAILED)
 
 
-@pytest.fixture
-def opened():
-    """open_results, with every file closed at teardown (also when the test fails)."""
-    handles: list[xr.Dataset] = []
-
-    def open_(path: Path) -> xr.Dataset:
-        handles.append(open_results(path))
-        return handles[-1]
-
-    yield open_
-    for ds in handles:
-        ds.close()
-
-
 def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
     code = main(["query", *argv])
     captured = capsys.readouterr()
