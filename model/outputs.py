@@ -121,15 +121,8 @@ class WearResult:
     @classmethod
     def failed(cls, status: str, message: str, layers: int, profiles: bool = False) -> WearResult:
         """A result with every output missing (NaN), for an infeasible or failed point."""
-        values: dict[str, Any] = {}
-        for spec in output_specs(profiles=profiles):
-            if spec.dims == ("layer",):
-                values[spec.name] = np.full(layers, np.nan)
-            elif spec.dims == ("side",):
-                values[spec.name] = np.full(len(SIDES), np.nan)
-            elif spec.dims == ("psi_deg",):
-                values[spec.name] = np.full(PSI_DEG.size, np.nan)
-        return cls(status=status, message=message, **values)
+        sizes = {"layer": layers, "side": len(SIDES), "psi_deg": PSI_DEG.size}
+        return cls(status=status, message=message, **missing_arrays(cls, sizes, profiles))
 
     def to_dict(self, profiles: bool | None = None) -> dict[str, Any]:
         """Outputs by name (status and message included); profiles left out when absent."""
@@ -140,6 +133,16 @@ class WearResult:
                 continue
             out[spec.name] = value
         return out
+
+
+def missing_arrays(result_type: type, sizes: dict[str, int], profiles: bool = True) -> dict:
+    """NaN arrays for every output of ``result_type`` with a dimension, sized by ``sizes``
+    (scalars keep their NaN defaults): the outputs of an infeasible or failed point."""
+    return {
+        spec.name: np.full(sizes[spec.dims[0]], np.nan)
+        for spec in output_specs(profiles=profiles, result_type=result_type)
+        if spec.dims
+    }
 
 
 def output_specs(profiles: bool = True, result_type: type = WearResult) -> list[OutputSpec]:

@@ -10,9 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
-from model.outputs import DIM_COORDS, REGIONS, SIDES, output_field, output_specs
+from model.outputs import DIM_COORDS, REGIONS, SIDES, missing_arrays, output_field, output_specs
 
 #: bins of the pass: coordinate 1..n
 DIM_COORDS["pass_bin"] = None
@@ -98,11 +96,7 @@ class DemResult:
 
         dem = getattr(params, "dem", None) or DemParams()
         sizes = {"region": len(REGIONS), "side": len(SIDES), "pass_bin": dem.pass_bins}
-        values: dict[str, Any] = {}
-        for spec in output_specs(result_type=cls):
-            if spec.dims:
-                values[spec.name] = np.full(sizes[spec.dims[0]], np.nan)
-        return cls(status=status, message=message, **values)
+        return cls(status=status, message=message, **missing_arrays(cls, sizes))
 
     def to_dict(self) -> dict[str, Any]:
         """Outputs by name, status and message included."""
