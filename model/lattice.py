@@ -258,18 +258,16 @@ class Transfer:
         shape = (patch.rows, patch.cols)
         self.mask = np.ones((layers, *shape), dtype=bool) if mask is None else mask.astype(bool)
         self._equal: dict[int, np.ndarray] = {}
-        self._flat = []  # per layer m -> m+1: (flat target index, valid) for the 3 directions
+        # per layer m -> m + 1: which of each particle's three receivers exist
+        self._valid: list[np.ndarray] = []
         for m in range(layers - 1):
-            targets = _targets(m % 2 == 0, *shape)
-            flat, valid = [], []
-            for tj, to in targets:
+            valid = []
+            for tj, to in _targets(m % 2 == 0, *shape):
                 inside = (tj >= 0) & (tj < shape[0]) & (to >= 0) & (to < shape[1])
                 tjc = np.clip(tj, 0, shape[0] - 1)
                 toc = np.clip(to, 0, shape[1] - 1)
-                ok = inside & self.mask[m + 1][tjc, toc] & self.mask[m]
-                flat.append(tjc * shape[1] + toc)
-                valid.append(ok)
-            self._flat.append((np.stack(flat), np.stack(valid)))
+                valid.append(inside & self.mask[m + 1][tjc, toc] & self.mask[m])
+            self._valid.append(np.stack(valid))
 
     def shares(self, m: int, eps: np.ndarray | None) -> np.ndarray:
         """Shares (3, ..., rows, cols) of layer m's particles to their three receivers."""
@@ -280,7 +278,7 @@ class Transfer:
         return self._shares(m, eps)
 
     def _shares(self, m: int, eps: np.ndarray | None) -> np.ndarray:
-        _, valid = self._flat[m]
+        valid = self._valid[m]
         if eps is None:
             f = np.broadcast_to(np.full((3, 1, 1), 1.0 / 3.0), valid.shape)
         else:

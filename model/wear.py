@@ -33,7 +33,7 @@ from model.lattice import (
     patch_around,
     transfer_for,
 )
-from model.loads import ball_set_loads, in_groove, raceway_load_at, wrap_angle
+from model.loads import ball_set_loads, raceway_load_at, wrap_angle
 from model.outputs import PSI_DEG, WearResult
 from model.parameters import Params
 
@@ -78,11 +78,6 @@ class _Envelopes:
     def ensure(self, threshold: float) -> None:
         self.raceway.ensure(threshold)
         self.side.ensure(threshold)
-
-    def uniform_envelopes(self, uniform: _UniformSet) -> np.ndarray:
-        """This sample's envelopes (n transferred, layers, rows) of a set's transferred
-        contacts (the others have zero envelopes: they cannot reach the threshold)."""
-        return uniform.env[uniform.depth > 0, self.sample]
 
 
 @dataclass
@@ -665,4 +660,4 @@ def evaluate_batch(points: Sequence[Params]) -> list[WearResult]:
     return out
 
 
-__all__ = ["ForceField", "evaluate", "evaluate_batch", "force_field", "in_groove"]
+__all__ = ["ForceField", "evaluate", "evaluate_batch", "force_field"]
