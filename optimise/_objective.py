@@ -41,19 +41,15 @@ def evaluator_for(raw: dict[str, Any], source: str = "<config>") -> tuple[str, E
     -------
     (fidelity, evaluate_batch) : evaluate_batch maps a list of Params to a list of WearResult
     """
+    from sweeps.engine import get_evaluator
+
     fidelity = raw.get("model", {}).get("fidelity", "analytic")
-    if fidelity == "standin":
-        from model.standin import evaluate_standin
-
-        return fidelity, lambda points: [evaluate_standin(p) for p in points]
-    if fidelity == "analytic":
-        from model import evaluate_batch
-
-        return fidelity, evaluate_batch
-    raise ConfigError(
-        f"{source}: model.fidelity: {fidelity!r} is not supported by optimise; "
-        "allowed: analytic, standin"
-    )
+    if fidelity not in ("analytic", "standin"):
+        raise ConfigError(
+            f"{source}: model.fidelity: {fidelity!r} is not supported by optimise; "
+            "allowed: analytic, standin"
+        )
+    return fidelity, get_evaluator(fidelity).evaluate_batch
 
 
 def clearance_margin_um(params: Params, fidelity: str) -> float:
