@@ -3,16 +3,20 @@
 from __future__ import annotations
 
 import argparse
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
-from model import evaluate
+from model import evaluate as _evaluate
 from model.calibration import WearTest, test_params
 from model.outputs import PSI_DEG
 from model.parameters import Params
 from sweeps.calibrate_cli import PAPER_A_DESIGN, default_data, read_tests
 from sweeps.config import load_config, params_from_raw
+
+# the tests and the trends share operating points: evaluate each design once (Params hash)
+evaluate = functools.lru_cache(maxsize=64)(_evaluate)
 
 
 @dataclass(frozen=True)
