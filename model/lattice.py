@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from model import _kernels
+
 SQRT3_2 = math.sqrt(3.0) / 2.0
 #: fluctuation coefficients (a, b, c) of A(29), a + b + c = 0
 FLUCTUATION_COEFFICIENTS = np.array([1.0, 0.0, -1.0])
@@ -151,33 +153,45 @@ def cell_forces_grid(
     nodes: int = 8,
 ) -> np.ndarray:
     """:func:`cell_forces` on a patch: rows of ``cols`` adjacent cells, so that the exact
-    y-integrals share the antiderivative at the cells' common edges.
+    y-integrals share the antiderivative at the cells' common edges (compiled:
+    model._kernels.cell_forces_into).
 
     Parameters
     ----------
     semi_x, semi_y, p0 : as :func:`cell_forces`, shape (n, 1, 1, 1)
     x_rows : particle x of each row relative to the contact centre, shape (1, 1, rows, 1) [m]
-    y_left : y of column 0's particle relative to the contact centre, (1, positions, rows, 1) [m]
+    y_left : y of column 0's particle relative to the contact centre, (1 or n, positions,
+        rows, 1) [m]
     cols : cells per row [-]
 
     Returns
     -------
     q : (n, positions, rows, cols) [N]
     """
+    semi_x = np.ascontiguousarray(semi_x, dtype=float).reshape(-1)
+    x_rows = np.ascontiguousarray(x_rows, dtype=float).reshape(-1)
+    y_left = np.asarray(y_left, dtype=float)
+    y_left = np.ascontiguousarray(y_left.reshape(y_left.shape[:3]))
+    n, positions, rows = semi_x.size, y_left.shape[1], x_rows.size
+    out = np.zeros((n, positions, rows, cols))
     t_k, w_k = _gauss_legendre(nodes)
-    v_lo = np.maximum(-0.5, (-semi_x - x_rows) / row_spacing)
-    v_hi = np.minimum(0.5, (semi_x - x_rows) / row_spacing)
-    half = np.maximum(v_hi - v_lo, 0.0) / 2.0
-    mid = (v_hi + v_lo) / 2.0
-    edges = y_left - d / 2.0 + d * np.arange(cols + 1)  # (1, positions, rows, cols + 1)
-    total = 0.0
-    for t, w in zip(t_k, w_k, strict=True):
-        v = mid + half * t  # (n, 1, rows, 1)
-        xs = x_rows + v * row_spacing
-        c2 = np.maximum(1.0 - (xs / semi_x) ** 2, 0.0)
-        G = _antiderivative(c2, (edges + v * d / 2.0) / semi_y)
-        total = total + (w * half) * semi_y * np.diff(G, axis=-1)
-    return p0 * total * row_spacing
+    _kernels.cell_forces_into(
+        semi_x,
+        np.ascontiguousarray(semi_y, dtype=float).reshape(-1),
+        np.ascontiguousarray(p0, dtype=float).reshape(-1),
+        x_rows,
+        y_left,
+        np.ones(rows),
+        row_spacing,
+        d,
+        t_k,
+        w_k,
+        out,
+        0,
+        0,
+        cols,
+    )
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -259,7 +273,7 @@ class Transfer:
         self.mask = np.ones((layers, *shape), dtype=bool) if mask is None else mask.astype(bool)
         self._equal: dict[int, np.ndarray] = {}
         # per layer m -> m + 1: which of each particle's three receivers exist
-        self._valid: list[np.ndarray] = []
+        per_layer: list[np.ndarray] = []
         for m in range(layers - 1):
             valid = []
             for tj, to in _targets(m % 2 == 0, *shape):
@@ -267,57 +281,64 @@ class Transfer:
                 tjc = np.clip(tj, 0, shape[0] - 1)
                 toc = np.clip(to, 0, shape[1] - 1)
                 valid.append(inside & self.mask[m + 1][tjc, toc] & self.mask[m])
-            self._valid.append(np.stack(valid))
+            per_layer.append(np.stack(valid))
+        #: (layers - 1, 3, rows, cols): which receivers exist, per layer
+        self.valid = np.ascontiguousarray(
+            np.stack(per_layer) if per_layer else np.zeros((0, 3, *shape), dtype=bool)
+        )
 
     def shares(self, m: int, eps: np.ndarray | None) -> np.ndarray:
-        """Shares (3, ..., rows, cols) of layer m's particles to their three receivers."""
+        """Shares (3, ..., rows, cols) of layer m's particles to their three receivers; eps is
+        None (equal shares) or an array (..., rows, cols) of fluctuations."""
         if eps is None:
             if m not in self._equal:
-                self._equal[m] = self._shares(m, None)
+                self._equal[m] = self.shares_all(None)[0, m]
             return self._equal[m]
-        return self._shares(m, eps)
+        eps = np.asarray(eps, dtype=float)
+        lead = eps.shape[:-2]
+        flat = np.ascontiguousarray(eps).reshape(-1, *eps.shape[-2:])
+        out = np.empty((3, flat.shape[0], *flat.shape[1:]))
+        _kernels.shares_into(self.valid[m], flat, True, out)
+        return out.reshape(3, *lead, *flat.shape[1:])
 
-    def _shares(self, m: int, eps: np.ndarray | None) -> np.ndarray:
-        valid = self._valid[m]
+    def equal_shares(self) -> np.ndarray:
+        """:meth:`shares_all` without fluctuation, computed once."""
+        if -1 not in self._equal:
+            self._equal[-1] = self.shares_all(None)
+        return self._equal[-1]
+
+    def shares_all(self, eps: np.ndarray | None) -> np.ndarray:
+        """Shares of every layer, (samples, layers - 1, 3, rows, cols), for fluctuations eps
+        (samples, layers - 1, rows, cols) or None (one sample of equal shares)."""
+        R, C = self.patch.rows, self.patch.cols
         if eps is None:
-            f = np.broadcast_to(np.full((3, 1, 1), 1.0 / 3.0), valid.shape)
-        else:
-            c = FLUCTUATION_COEFFICIENTS.reshape(3, *([1] * eps.ndim))
-            f = np.clip(1.0 / 3.0 + c * eps[None], 0.0, 1.0)  # A(29), clipped
-        expand = (3, *([1] * (f.ndim - 3)), *valid.shape[1:])
-        f = f * valid.reshape(expand)
-        total = f.sum(axis=0, keepdims=True)
-        # where clipping left no share on an existing receiver, split equally among them
-        nvalid = valid.sum(axis=0)
-        equal = (np.where(nvalid > 0, 1.0 / np.maximum(nvalid, 1), 0.0) * valid).reshape(expand)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(total > 0, f / np.where(total > 0, total, 1.0), equal)
+            out = np.empty((1, self.layers - 1, 3, R, C))
+            none = np.zeros((1, R, C))
+            sh = np.empty((3, 1, R, C))
+            for m in range(self.layers - 1):
+                _kernels.shares_into(self.valid[m], none, False, sh)
+                out[0, m] = sh[:, 0]
+            return out
+        eps = np.ascontiguousarray(eps, dtype=float)
+        out = np.empty((eps.shape[0], self.layers - 1, 3, R, C))
+        for m in range(self.layers - 1):
+            sh = np.empty((3, eps.shape[0], R, C))
+            _kernels.shares_into(self.valid[m], np.ascontiguousarray(eps[:, m]), True, sh)
+            out[:, m] = sh.transpose(1, 0, 2, 3)
+        return out
 
     def step(self, F: np.ndarray, m: int, shares: np.ndarray) -> np.ndarray:
-        """Forces of layer m + 1 from layer m's forces F (..., rows, cols), A(28).
-
-        Shares to receivers outside the patch are zero (see :meth:`shares`), so the shifted
-        sums below drop nothing.
-        """
-        missing = F.ndim + 1 - shares.ndim  # shares may lack leading batch axes
+        """Forces of layer m + 1 from layer m's forces F (..., rows, cols), A(28); shares
+        (3, ..., rows, cols) may lack leading axes of F. Shares to receivers outside the patch
+        are zero (see :meth:`shares`), so nothing is dropped."""
+        F = np.asarray(F, dtype=float)
+        missing = F.ndim + 1 - shares.ndim
         sh = shares.reshape(3, *([1] * missing), *shares.shape[1:])
-        out = F * sh[0]  # (j, o) -> (j, o)
-        second = F * sh[1]
-        third = F * sh[2]
-        R = F.shape[-2]
-        if m % 2 == 0:  # A -> B: (j, o - 1) and (j - 1, o - even(j))
-            out[..., :, :-1] += second[..., :, 1:]
-            n_even = len(range(2, R, 2))  # even rows j >= 2 -> row j - 1, column o - 1
-            out[..., 1 : 2 * n_even : 2, :-1] += third[..., 2::2, 1:]
-            n_odd = len(range(1, R, 2))  # odd rows j -> row j - 1, column o
-            out[..., 0 : 2 * n_odd - 1 : 2, :] += third[..., 1::2, :]
-        else:  # B -> A: (j, o + 1) and (j + 1, o + odd(j))
-            out[..., :, 1:] += second[..., :, :-1]
-            n_even = len(range(0, R - 1, 2))  # even rows j < R - 1 -> row j + 1, column o
-            out[..., 1 : 2 * n_even : 2, :] += third[..., 0 : 2 * n_even - 1 : 2, :]
-            n_odd = len(range(1, R - 1, 2))  # odd rows j < R - 1 -> row j + 1, column o + 1
-            out[..., 2 : 2 * n_odd + 1 : 2, 1:] += third[..., 1 : 2 * n_odd : 2, :-1]
-        return out
+        sh = np.broadcast_to(sh, (3, *F.shape)).reshape(3, -1, *F.shape[-2:])
+        flat = np.ascontiguousarray(F).reshape(-1, *F.shape[-2:])
+        out = np.empty_like(flat)
+        _kernels.step_batch(flat, np.ascontiguousarray(sh), m % 2 == 0, out)
+        return out.reshape(F.shape)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -325,33 +346,13 @@ class Transfer:
 
 
 def count_broken_bonds(shed: np.ndarray, periodic_cols: bool = False) -> int:
-    """Total of :func:`bonds_touching` over all leading indices, on the smallest block of the
-    array that holds every shed particle and its neighbours (the same count, much faster when
-    few particles are shed)."""
-    S = shed.astype(bool)
-    if not S.any():
-        return 0
-    S = S.reshape(-1, *S.shape[-3:])
-    S = S[S.any(axis=(1, 2, 3))]
-    layers = np.nonzero(S.any(axis=(0, 2, 3)))[0]
-    rows = np.nonzero(S.any(axis=(0, 1, 3)))[0]
-    # one layer below the deepest shed one; rows and columns one beyond, first row even
-    m1 = min(int(layers[-1]) + 2, S.shape[1])
-    r0 = max(int(rows[0]) - 1, 0)
-    r0 -= r0 % 2
-    r1 = min(int(rows[-1]) + 2, S.shape[2])
-    if periodic_cols:
-        block = S[:, :m1, r0:r1, :]
-    else:
-        cols = np.nonzero(S.any(axis=(0, 1, 2)))[0]
-        c0 = max(int(cols[0]) - 1, 0)
-        c1 = min(int(cols[-1]) + 2, S.shape[3])
-        block = S[:, :m1, r0:r1, c0:c1]
-    return int(bonds_touching(block, periodic_cols=periodic_cols).sum())
+    """Total of :func:`bonds_touching` over all leading indices."""
+    return int(bonds_touching(shed, periodic_cols=periodic_cols).sum())
 
 
 def bonds_touching(shed: np.ndarray, periodic_cols: bool = False) -> np.ndarray:
-    """Number of bonds with at least one shed end, per leading index.
+    """Number of bonds with at least one shed end, per leading index (compiled:
+    model._kernels.bonds_touching).
 
     Parameters
     ----------
@@ -363,84 +364,9 @@ def bonds_touching(shed: np.ndarray, periodic_cols: bool = False) -> np.ndarray:
     Each bond is counted once: three in-plane directions (e1, e2, e2 - e1) and three bonds from
     each particle to the layer below (none below the last layer: the lattice ends there).
     """
-    S = shed.astype(bool)
-    *lead, L, J, ncol = S.shape
-    total = np.zeros(tuple(lead), dtype=np.int64)
-    j = np.arange(J)[:, None]
-    even = j % 2 == 0
-
-    def pairs(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        return (a | b).sum(axis=(-3, -2, -1))
-
-    def shift_cols(A: np.ndarray, k: int) -> np.ndarray:
-        """B[..., o] = A[..., o + k] (periodic or padded with False)."""
-        if periodic_cols:
-            return np.roll(A, -k, axis=-1)
-        out = np.zeros_like(A)
-        if k > 0:
-            out[..., : ncol - k] = A[..., k:]
-        elif k < 0:
-            out[..., -k:] = A[..., : ncol + k]
-        else:
-            out = A.copy()
-        return out
-
-    # in-plane e1: (j, o) -- (j, o + 1)
-    if periodic_cols or ncol > 1:
-        right = shift_cols(S, 1)
-        valid = np.ones(ncol, dtype=bool) if periodic_cols else (np.arange(ncol) < ncol - 1)
-        total += ((S | right) & valid).sum(axis=(-3, -2, -1))
-    # in-plane to the next row (j + 1): per lattice rule, skew e2 -> (j+1, o + odd(j)),
-    # skew e2 - e1 -> (j+1, o + odd(j) - 1)
-    if J > 1:
-        upper = S[..., :-1, :]
-        lower = S[..., 1:, :]
-        odd = (~even[:-1]).astype(int)  # parity of the sending row j
-        for k_extra in (0, -1):
-            shifted_even = shift_cols(lower, 0 + k_extra)
-            shifted_odd = shift_cols(lower, 1 + k_extra)
-            partner = np.where(odd.astype(bool), shifted_odd, shifted_even)
-            valid = _valid_cols(ncol, periodic_cols, odd, k_extra)
-            total += ((upper | partner) & valid).sum(axis=(-3, -2, -1))
-    # to the layer below: A layers (index 0, 2, ...) -> B, B -> A, three bonds each
-    for m in range(L - 1):
-        top = S[..., m, :, :]
-        below = S[..., m + 1, :, :]
-        for tj_off, dk_even, dk_odd in _down_bonds(m % 2 == 0):
-            rows_src = np.arange(J)
-            rows_dst = rows_src + tj_off
-            ok_rows = (rows_dst >= 0) & (rows_dst < J)
-            src = top[..., ok_rows, :]
-            dst_rows = below[..., rows_dst[ok_rows], :]
-            par_even = even[ok_rows, 0]
-            a = shift_cols(dst_rows, dk_even)
-            b = shift_cols(dst_rows, dk_odd)
-            partner = np.where(par_even[:, None], a, b)
-            valid = np.where(
-                par_even[:, None],
-                _col_valid(ncol, periodic_cols, dk_even),
-                _col_valid(ncol, periodic_cols, dk_odd),
-            )
-            total += ((src | partner) & valid).sum(axis=(-2, -1))
-    return total
-
-
-def _col_valid(ncol: int, periodic: bool, k: int) -> np.ndarray:
-    cols = np.arange(ncol)
-    if periodic:
-        return np.ones(ncol, dtype=bool)
-    return (cols + k >= 0) & (cols + k < ncol)
-
-
-def _valid_cols(ncol: int, periodic: bool, odd: np.ndarray, k_extra: int) -> np.ndarray:
-    v_even = _col_valid(ncol, periodic, 0 + k_extra)
-    v_odd = _col_valid(ncol, periodic, 1 + k_extra)
-    return np.where(odd.astype(bool), v_odd[None, :], v_even[None, :])
-
-
-def _down_bonds(layer_is_a: bool) -> list[tuple[int, int, int]]:
-    """(row offset, col offset for an even sending row, col offset for an odd one) of the
-    three bonds from a particle to the layer below, in offset coordinates (see _targets)."""
-    if layer_is_a:  # A(i,j) -> B(i,j), B(i-1,j), B(i,j-1)
-        return [(0, 0, 0), (0, -1, -1), (-1, -1, 0)]
-    return [(0, 0, 0), (0, 1, 1), (1, 0, 1)]
+    S = np.asarray(shed, dtype=bool)
+    lead = S.shape[:-3]
+    flat = np.ascontiguousarray(S).reshape(-1, *S.shape[-3:])
+    out = np.zeros(flat.shape[0], dtype=np.int64)
+    _kernels.bonds_touching(flat, periodic_cols, out)
+    return out.reshape(lead)

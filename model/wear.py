@@ -18,6 +18,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from model import _kernels
 from model.bonds import bond_strength, fatigue_threshold
 from model.groove import edge_forces, end_edge_shape, groove_geometry, side_edge_shape
 from model.hertz import (
@@ -27,8 +28,8 @@ from model.hertz import (
 from model.kinematics import kinematics
 from model.lattice import (
     HcpGeometry,
+    _gauss_legendre,
     bonds_touching,
-    cell_forces_grid,
     count_broken_bonds,
     patch_around,
     transfer_for,
@@ -177,14 +178,39 @@ def _patch_for(semi_x, semi_y, positions, geom, layers):
     return half_x, half_y, patch_around(half_x, half_y, layers, geom)
 
 
-def _draws(rngs, sigma, kind, size) -> np.ndarray:
-    """One array of fluctuations per sample, each from that sample's generator."""
-    return np.stack(
-        [
-            rng.normal(0.0, sigma, size) if kind == "normal" else rng.uniform(-sigma, sigma, size)
-            for rng in rngs
-        ]
-    )
+class _Fluctuation:
+    """One realisation per sample of the shares' fluctuation (MODEL.md 9, A(29)) on a master
+    patch, shared by every contact transferred with it, and the shares it gives on the
+    (smaller, concentric) patches of those contacts."""
+
+    def __init__(self, master, rngs, sigma: float, kind: str, layers: int):
+        self.master = master
+        size = (layers - 1, master.rows, master.cols)
+        self.draws = np.stack(
+            [
+                rng.normal(0.0, sigma, size)
+                if kind == "normal"
+                else rng.uniform(-sigma, sigma, size)
+                for rng in rngs
+            ]
+        )
+        self._shares: dict = {}
+
+    @property
+    def samples(self) -> int:
+        return self.draws.shape[0]
+
+    def shares(self, transfer) -> np.ndarray:
+        """(samples, layers - 1, 3, rows, cols) on the transfer's patch: the same lattice sites
+        of the master realisation (both patches are centred on row 0 and column 0, and both
+        first rows are even)."""
+        patch = transfer.patch
+        if patch not in self._shares:
+            r = patch.row0 - self.master.row0
+            c = patch.col0 - self.master.col0
+            eps = self.draws[:, :, r : r + patch.rows, c : c + patch.cols]
+            self._shares[patch] = transfer.shares_all(eps)
+        return self._shares[patch]
 
 
 def _fields(
@@ -195,89 +221,64 @@ def _fields(
     incline_radius,
     geom,
     layers,
-    rng,
-    sigma,
-    kind,
     reduce_cols,
     depth=None,
-    eps_field=None,
+    fluctuation=None,
 ):
     """Envelopes of contacts centred at x = 0 and at y = each of ``positions``, down to layer
     ``depth`` (default: all; deeper envelopes are left at zero).
 
-    ``eps_field`` = (master patch, draws (samples, layers - 1, rows, cols)): the fluctuation of
-    the shares for each of several samples, on a patch the contacts' patch is centred in; the
-    contacts are then transferred for every sample at once. Otherwise there is one sample, and
-    with sigma > 0 its fluctuation is drawn from ``rng`` for each contact.
+    ``fluctuation``: a :class:`_Fluctuation` whose samples' shares are used (every contact is
+    transferred once per sample); None: equal shares, one sample.
 
     Returns (envelopes, layer_max, q_max): envelopes (n, samples, layers, rows) when
     ``reduce_cols`` (max over the row: fields uniform along the rolling direction) or
     (n, samples, layers, rows, cols) otherwise; layer_max (samples, layers); q_max (samples,).
     """
-    semi_x = np.asarray(semi_x, float)
-    semi_y = np.asarray(semi_y, float)
-    p0 = np.asarray(p0, float)
+    semi_x = np.ascontiguousarray(semi_x, dtype=float)
     n = semi_x.size
     half_x, half_y, patch = _patch_for(semi_x, semi_y, positions, geom, layers)
     x, y = patch.a_positions(geom)
     # ball positions along y: one list for all contacts, or one row per contact
     pos = np.asarray(positions, float)
-    pos = (
-        np.broadcast_to(pos, (n, pos.shape[-1]))
-        if pos.ndim == 2
-        else np.broadcast_to(pos, (1, pos.size))
-    )
+    pos = pos.reshape(-1, pos.shape[-1]) if pos.ndim == 2 else pos.reshape(1, -1)
     # pressure acts only inside the contact window; the rest of the patch is transfer margin
     r_in = np.nonzero(np.abs(x[:, 0]) <= half_x + geom.row_spacing)[0]
     c_in = np.nonzero(np.abs(np.arange(patch.cols) + patch.col0) * geom.d <= half_y + geom.d)[0]
-    win = (slice(r_in[0], r_in[-1] + 1), slice(c_in[0], c_in[-1] + 1))
-    xw, yw = x[win], y[win]
-    q = cell_forces_grid(
-        semi_x[:, None, None, None],
-        semi_y[:, None, None, None],
-        p0[:, None, None, None],
-        xw[None, None, :, :1],
-        yw[None, None, :, :1] - pos[:, :, None, None],
-        xw.shape[1],
+    x_rows = np.ascontiguousarray(x[r_in, 0])
+    y_left = np.ascontiguousarray(y[r_in, c_in[0]][None, None, :] - pos[:, :, None])
+    if incline_radius is not None:  # groove surface inclination chi
+        factor = np.cos(np.arcsin(np.clip(x_rows / incline_radius, -1.0, 1.0)))
+    else:
+        factor = np.ones(r_in.size)
+    t_k, w_k = _gauss_legendre(8)
+    q = np.zeros((n, pos.shape[-1], patch.rows, patch.cols))
+    _kernels.cell_forces_into(
+        semi_x,
+        np.ascontiguousarray(semi_y, dtype=float),
+        np.ascontiguousarray(p0, dtype=float),
+        x_rows,
+        y_left,
+        factor,
         geom.row_spacing,
         geom.d,
-    )  # (n, positions, window rows, window cols), MODEL.md 8
-    if incline_radius is not None:
-        chi = np.arcsin(np.clip(xw / incline_radius, -1.0, 1.0))  # groove surface inclination
-        q = q * np.cos(chi)
-    samples = 1 if eps_field is None else eps_field[1].shape[0]
-    F = np.zeros((n, samples, pos.shape[-1], patch.rows, patch.cols))
-    F[:, :, :, win[0], win[1]] = q[:, None]
-    q_max = np.full(samples, float(q.max()) if q.size else 0.0)
+        t_k,
+        w_k,
+        q,
+        int(r_in[0]),
+        int(c_in[0]),
+        int(c_in.size),
+    )  # (n, positions, rows, cols), MODEL.md 8
     transfer = transfer_for(patch, layers)
-    lead = (n, samples, layers)
-    env = np.zeros((*lead, patch.rows) if reduce_cols else (*lead, patch.rows, patch.cols))
+    shares = transfer.equal_shares() if fluctuation is None else fluctuation.shares(transfer)
+    samples = shares.shape[0]
+    q_max = np.full(samples, float(q.max()) if q.size else 0.0)
+    env = np.zeros((n, samples, layers, patch.rows, 1 if reduce_cols else patch.cols))
     layer_max = np.zeros((samples, layers))
-    depth = layers if depth is None else depth
-    for m in range(depth):
-        # the largest force over the ball positions, taken per instantaneous field (MODEL.md 8)
-        over_positions = F.max(axis=2)  # (n, samples, rows, cols)
-        env[:, :, m] = over_positions.max(axis=-1) if reduce_cols else over_positions
-        layer_max[:, m] = over_positions.max(axis=(0, 2, 3)) if n else 0.0
-        if m == depth - 1:
-            break
-        eps = None
-        if sigma > 0 and eps_field is not None:
-            # the set's shared realisations, at the same lattice sites (both patches are
-            # centred on row 0 and column 0, and both first rows are even)
-            master, draws = eps_field
-            r = patch.row0 - master.row0
-            c = patch.col0 - master.col0
-            eps = draws[:, m, None, r : r + patch.rows, c : c + patch.cols]  # (S, 1, R, C)
-        elif sigma > 0:
-            size = (n, 1, 1, patch.rows, patch.cols)
-            eps = (
-                rng.normal(0.0, sigma, size)
-                if kind == "normal"
-                else rng.uniform(-sigma, sigma, size)
-            )
-        F = transfer.step(F, m, transfer.shares(m, eps))  # A(28), A(29)
-    return env, layer_max, q_max
+    # the largest force over the ball positions, taken per instantaneous field (MODEL.md 8),
+    # layer by layer down the lattice (A(28), A(29))
+    _kernels.envelopes(q, shares, layers if depth is None else depth, env, layer_max)
+    return (env[..., 0] if reduce_cols else env), layer_max, q_max
 
 
 class _UniformSet:
@@ -322,13 +323,12 @@ class _UniformSet:
         half_x = float(self.semi_x.max(initial=0.0)) + geom.row_spacing
         self.width = patch_around(half_x, geom.d, layers, geom).rows
         # the shared realisation of the shares' fluctuation, on the largest contact's patch
-        eps_field = None
+        self.fluctuation = None
         if self.random and n:
             master = _patch_for(self.semi_x, self.semi_y, positions, geom, layers)[2]
-            eps_field = (master, _draws(rngs, sigma, kind, (layers - 1, master.rows, master.cols)))
+            self.fluctuation = _Fluctuation(master, rngs, sigma, kind, layers)
         samples = len(rngs)
-        self.args = (positions, incline_radius, geom, layers, None, sigma, kind)
-        self.eps_field = eps_field
+        self.args = (positions, incline_radius, geom, layers)
         self.env = np.zeros((n, samples, layers, self.width))
         self.layer_max = np.zeros((samples, layers))
         self.q_max = np.zeros(samples)
@@ -347,9 +347,9 @@ class _UniformSet:
             *self.args,
             reduce_cols=True,
             depth=depth,
-            eps_field=self.eps_field,
+            fluctuation=self.fluctuation,
         )
-        if self.eps_field is None and env.shape[1] != self.env.shape[1]:
+        if self.fluctuation is None and env.shape[1] != self.env.shape[1]:
             env = np.broadcast_to(env, (env.shape[0], self.env.shape[1], *env.shape[2:]))
             lm = np.broadcast_to(lm, self.layer_max.shape)
             qm = np.broadcast_to(qm, self.q_max.shape)
@@ -496,20 +496,12 @@ def force_field(params: Params) -> ForceField | WearResult:
             if p0 <= 0:
                 continue
             one = tuple(np.full(n_align, v) for v in (sx, sy, p0))
-            eps_field = None
+            fluctuation = None
             if num.fluctuation_sigma > 0:
                 patch = _patch_for(*one[:2], positions, geom, layers)[2]
-                eps_field = (patch, _draws(rngs, *fluct, (layers - 1, patch.rows, patch.cols)))
+                fluctuation = _Fluctuation(patch, rngs, *fluct, layers)
             env, lm, qm = _fields(
-                *one,
-                positions,
-                None,
-                geom,
-                layers,
-                None,
-                *fluct,
-                reduce_cols=False,
-                eps_field=eps_field,
+                *one, positions, None, geom, layers, reduce_cols=False, fluctuation=fluctuation
             )
             envs.append((env, lm, qm))
         local_envs.append(envs)

@@ -1,0 +1,286 @@
+"""Compiled kernels of the lattice model (numba, ``cache=True``): first-layer cell forces, the
+layer-by-layer transfer with its shares, the envelope over ball positions, and bond counts.
+
+They are the loops of model/lattice.py written once, element by element, in the same order of
+arithmetic as the array expressions they replaced, so that results agree with those to rounding
+(the reference outputs of tests/test_model_reference.py hold to 1e-9). Conventions (offset
+coordinates, parity of rows, the three receivers of a particle) are those of model/lattice.py.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+_THIRD = 1.0 / 3.0
+
+
+# ---------------------------------------------------------------------------------------------
+# first-layer forces (MODEL.md 8)
+
+
+@nb.njit(cache=True)
+def _antiderivative(c2: float, c: float, t: float) -> float:
+    """G(t) = (t sqrt(c^2 - t^2) + c^2 arcsin(t/c)) / 2 with t clipped to [-c, c]."""
+    t = min(max(t, -c), c)
+    ratio = t / c if c > 0 else 0.0
+    return 0.5 * (t * math.sqrt(max(c2 - t * t, 0.0)) + c2 * math.asin(ratio))
+
+
+@nb.njit(cache=True)
+def cell_forces_into(
+    semi_x: np.ndarray,
+    semi_y: np.ndarray,
+    p0: np.ndarray,
+    x_rows: np.ndarray,
+    y_left: np.ndarray,
+    row_factor: np.ndarray,
+    row_spacing: float,
+    d: float,
+    t_k: np.ndarray,
+    w_k: np.ndarray,
+    out: np.ndarray,
+    r_off: int,
+    c_off: int,
+    cols: int,
+) -> None:
+    """Cell forces of contacts on a window of a patch (see lattice.cell_forces_grid), written
+    into ``out`` (n, positions, patch rows, patch cols) at row ``r_off`` and column ``c_off``.
+
+    semi_x, semi_y, p0 : (n,); x_rows : (window rows,); y_left : (1 or n, positions, window
+    rows), the y of each row's first cell; row_factor : (window rows,), a factor per row (the
+    cosine of the groove surface's inclination, or ones).
+
+    Along y the cell integrals are differences of the antiderivative at the cells' common edges;
+    edges beyond the ellipse's chord clip to +-c, where G is the same constant, so only the
+    edges within the chord are evaluated.
+    """
+    n = semi_x.shape[0]
+    positions = y_left.shape[1]
+    rows = x_rows.shape[0]
+    G = np.empty(cols + 1)
+    for i in range(n):
+        sx = semi_x[i]
+        sy = semi_y[i]
+        iy = i if y_left.shape[0] > 1 else 0
+        for r in range(rows):
+            x = x_rows[r]
+            v_lo = max(-0.5, (-sx - x) / row_spacing)
+            v_hi = min(0.5, (sx - x) / row_spacing)
+            half = max(v_hi - v_lo, 0.0) / 2.0
+            if half == 0.0:
+                continue
+            mid = (v_hi + v_lo) / 2.0
+            scale = row_factor[r]
+            for p in range(positions):
+                e0 = y_left[iy, p, r] - d / 2.0
+                row_out = out[i, p, r_off + r, c_off : c_off + cols]
+                for k in range(t_k.shape[0]):
+                    v = mid + half * t_k[k]
+                    xs = x + v * row_spacing
+                    u = xs / sx
+                    c2 = max(1.0 - u * u, 0.0)
+                    if c2 == 0.0:
+                        continue
+                    c = math.sqrt(c2)
+                    g_lo = _antiderivative(c2, c, -c)
+                    g_hi = _antiderivative(c2, c, c)
+                    shift = v * d / 2.0
+                    for e in range(cols + 1):
+                        t = ((e0 + d * e) + shift) / sy
+                        if t <= -c:
+                            G[e] = g_lo
+                        elif t >= c:
+                            G[e] = g_hi
+                        else:
+                            G[e] = _antiderivative(c2, c, t)
+                    coef = (w_k[k] * half) * sy
+                    for e in range(cols):
+                        row_out[e] += coef * (G[e + 1] - G[e])
+                for e in range(cols):
+                    row_out[e] = ((p0[i] * row_out[e]) * row_spacing) * scale
+
+
+# ---------------------------------------------------------------------------------------------
+# transfer (MODEL.md 9, A(28), A(29))
+
+
+@nb.njit(cache=True)
+def shares_into(valid: np.ndarray, eps: np.ndarray, has_eps: bool, out: np.ndarray) -> None:
+    """Shares f_k = 1/3 + c_k eps (c = (1, 0, -1)), clipped to [0, 1], zero towards receivers
+    that do not exist, renormalised to sum 1; equal among the existing receivers where clipping
+    left none.
+
+    valid : (3, rows, cols) bool; eps : (K, rows, cols) (ignored unless has_eps);
+    out : (3, K, rows, cols)
+    """
+    K = out.shape[1]
+    R = valid.shape[1]
+    C = valid.shape[2]
+    for k in range(K):
+        for j in range(R):
+            for o in range(C):
+                e = eps[k, j, o] if has_eps else 0.0
+                f0 = min(max(_THIRD + e, 0.0), 1.0) if valid[0, j, o] else 0.0
+                f1 = min(max(_THIRD, 0.0), 1.0) if valid[1, j, o] else 0.0
+                f2 = min(max(_THIRD - e, 0.0), 1.0) if valid[2, j, o] else 0.0
+                total = (f0 + f1) + f2
+                if total > 0.0:
+                    out[0, k, j, o] = f0 / total
+                    out[1, k, j, o] = f1 / total
+                    out[2, k, j, o] = f2 / total
+                else:
+                    nv = int(valid[0, j, o]) + int(valid[1, j, o]) + int(valid[2, j, o])
+                    q = 1.0 / nv if nv > 0 else 0.0
+                    out[0, k, j, o] = q if valid[0, j, o] else 0.0
+                    out[1, k, j, o] = q if valid[1, j, o] else 0.0
+                    out[2, k, j, o] = q if valid[2, j, o] else 0.0
+
+
+@nb.njit(cache=True)
+def step_2d(F: np.ndarray, sh: np.ndarray, a_layer: bool, out: np.ndarray) -> None:
+    """One layer of A(28) on one field F (rows, cols) with shares sh (3, rows, cols) into out.
+
+    A -> B: particle (j, o) passes to (j, o), (j, o - 1) and (j - 1, o - even(j));
+    B -> A: to (j, o), (j, o + 1) and (j + 1, o + odd(j)). Each receiver sums, in this order,
+    its own share, the second and the third direction's.
+    """
+    R, C = F.shape
+    for j in range(R):
+        for o in range(C):
+            out[j, o] = F[j, o] * sh[0, j, o]
+    if a_layer:
+        for j in range(R):
+            for o in range(C - 1):
+                out[j, o] += F[j, o + 1] * sh[1, j, o + 1]
+        for j in range(1, R):
+            if j % 2 == 0:  # even sender row j -> row j - 1, column o - 1
+                for o in range(1, C):
+                    out[j - 1, o - 1] += F[j, o] * sh[2, j, o]
+            else:  # odd sender row j -> row j - 1, column o
+                for o in range(C):
+                    out[j - 1, o] += F[j, o] * sh[2, j, o]
+    else:
+        for j in range(R):
+            for o in range(1, C):
+                out[j, o] += F[j, o - 1] * sh[1, j, o - 1]
+        for j in range(R - 1):
+            if j % 2 == 0:  # even sender row j -> row j + 1, column o
+                for o in range(C):
+                    out[j + 1, o] += F[j, o] * sh[2, j, o]
+            else:  # odd sender row j -> row j + 1, column o + 1
+                for o in range(C - 1):
+                    out[j + 1, o + 1] += F[j, o] * sh[2, j, o]
+
+
+@nb.njit(cache=True)
+def step_batch(F: np.ndarray, sh: np.ndarray, a_layer: bool, out: np.ndarray) -> None:
+    """:func:`step_2d` over a batch: F, out (K, rows, cols), sh (3, K, rows, cols)."""
+    for k in range(F.shape[0]):
+        step_2d(F[k], sh[:, k], a_layer, out[k])
+
+
+@nb.njit(cache=True)
+def envelopes(
+    q: np.ndarray, shares: np.ndarray, depth: int, env: np.ndarray, layer_max: np.ndarray
+) -> None:
+    """Transfer first-layer fields down ``depth`` layers and keep each particle's largest force
+    over the ball positions (MODEL.md 8, 9).
+
+    q : (n, positions, rows, cols) first-layer forces; shares : (samples, layers - 1, 3, rows,
+    cols); env : (n, samples, layers, rows, 1 or cols), zeros on entry; with one column the
+    envelope is also the maximum along each row (fields uniform along the rolling direction);
+    layer_max : (samples, layers), each layer's largest force over all contacts (updated).
+    """
+    n, positions, R, C = q.shape
+    samples = shares.shape[0]
+    reduce_cols = env.shape[4] == 1
+    F = np.empty((R, C))
+    G = np.empty((R, C))
+    for i in range(n):
+        for s in range(samples):
+            for p in range(positions):
+                F[:, :] = q[i, p]
+                for m in range(depth):
+                    e = env[i, s, m]
+                    top = layer_max[s, m]
+                    for j in range(R):
+                        for o in range(C):
+                            f = F[j, o]
+                            oc = 0 if reduce_cols else o
+                            if f > e[j, oc]:
+                                e[j, oc] = f
+                            if f > top:
+                                top = f
+                    layer_max[s, m] = top
+                    if m == depth - 1:
+                        break
+                    step_2d(F, shares[s, m], m % 2 == 0, G)
+                    F, G = G, F
+
+
+# ---------------------------------------------------------------------------------------------
+# bonds (MODEL.md 12)
+
+
+@nb.njit(cache=True)
+def _col(o: int, k: int, C: int, periodic: bool) -> int:
+    """Column o + k, wrapped when periodic; -1 when it falls outside."""
+    t = o + k
+    if periodic:
+        return t % C
+    return t if 0 <= t < C else -1
+
+
+@nb.njit(cache=True)
+def bonds_touching(S: np.ndarray, periodic: bool, out: np.ndarray) -> None:
+    """Bonds with at least one shed end, per leading index: S (K, layers, rows, cols) bool,
+    out (K,) int64. Each bond once: in-plane e1 (j, o)-(j, o + 1); to the next row, skew e2 and
+    e2 - e1, (j, o)-(j + 1, o + odd(j)) and (j + 1, o + odd(j) - 1); three to the layer below
+    (A(i,j) -> B(i,j), B(i-1,j), B(i,j-1); B(i,j) -> A(i,j), A(i+1,j), A(i,j+1))."""
+    K, L, J, C = S.shape
+    for k in range(K):
+        total = 0
+        for m in range(L):
+            a_layer = m % 2 == 0
+            for j in range(J):
+                odd = j % 2
+                for o in range(C):
+                    s = S[k, m, j, o]
+                    # in-plane e1
+                    t = _col(o, 1, C, periodic)
+                    if t >= 0 and (s or S[k, m, j, t]):
+                        total += 1
+                    # the next row
+                    if j + 1 < J:
+                        for extra in (0, -1):
+                            t = _col(o, odd + extra, C, periodic)
+                            if t >= 0 and (s or S[k, m, j + 1, t]):
+                                total += 1
+                    # the layer below
+                    if m + 1 < L:
+                        if a_layer:  # (0, 0, 0), (0, -1, -1), (-1, -1, 0)
+                            t = _col(o, 0, C, periodic)
+                            if t >= 0 and (s or S[k, m + 1, j, t]):
+                                total += 1
+                            t = _col(o, -1, C, periodic)
+                            if t >= 0 and (s or S[k, m + 1, j, t]):
+                                total += 1
+                            if j >= 1:
+                                t = _col(o, -1 if odd == 0 else 0, C, periodic)
+                                if t >= 0 and (s or S[k, m + 1, j - 1, t]):
+                                    total += 1
+                        else:  # (0, 0, 0), (0, 1, 1), (1, 0, 1)
+                            t = _col(o, 0, C, periodic)
+                            if t >= 0 and (s or S[k, m + 1, j, t]):
+                                total += 1
+                            t = _col(o, 1, C, periodic)
+                            if t >= 0 and (s or S[k, m + 1, j, t]):
+                                total += 1
+                            if j + 1 < J:
+                                t = _col(o, odd, C, periodic)
+                                if t >= 0 and (s or S[k, m + 1, j + 1, t]):
+                                    total += 1
+        out[k] = total
