@@ -140,46 +140,74 @@ def shares_into(valid: np.ndarray, eps: np.ndarray, has_eps: bool, out: np.ndarr
 
 
 @nb.njit(cache=True)
-def step_2d(F: np.ndarray, sh: np.ndarray, a_layer: bool, out: np.ndarray) -> None:
-    """One layer of A(28) on one field F (rows, cols) with shares sh (3, rows, cols) into out.
+def step_box(
+    F: np.ndarray, sh: np.ndarray, a_layer: bool, out: np.ndarray, box: np.ndarray
+) -> None:
+    """One layer of A(28): the field of the next layer from field F (rows, cols) and its shares
+    sh (3, rows, cols), into ``out``.
 
     A -> B: particle (j, o) passes to (j, o), (j, o - 1) and (j - 1, o - even(j));
     B -> A: to (j, o), (j, o + 1) and (j + 1, o + odd(j)). Each receiver sums, in this order,
     its own share, the second and the third direction's.
+
+    ``box`` = (r0, r1, c0, c1): F is zero outside rows r0:r1 and columns c0:c1 (the rest of F
+    is not read). On return ``out`` holds the next field on the grown box, which ``box`` is
+    updated to (outside it, ``out`` is not written and the next field is zero).
     """
     R, C = F.shape
-    for j in range(R):
-        for o in range(C):
-            out[j, o] = F[j, o] * sh[0, j, o]
+    r0, r1, c0, c1 = box[0], box[1], box[2], box[3]
     if a_layer:
-        for j in range(R):
-            for o in range(C - 1):
-                out[j, o] += F[j, o + 1] * sh[1, j, o + 1]
-        for j in range(1, R):
-            if j % 2 == 0:  # even sender row j -> row j - 1, column o - 1
-                for o in range(1, C):
-                    out[j - 1, o - 1] += F[j, o] * sh[2, j, o]
-            else:  # odd sender row j -> row j - 1, column o
-                for o in range(C):
-                    out[j - 1, o] += F[j, o] * sh[2, j, o]
+        n0, n1, m0, m1 = max(r0 - 1, 0), r1, max(c0 - 1, 0), c1
     else:
-        for j in range(R):
-            for o in range(1, C):
-                out[j, o] += F[j, o - 1] * sh[1, j, o - 1]
-        for j in range(R - 1):
-            if j % 2 == 0:  # even sender row j -> row j + 1, column o
-                for o in range(C):
-                    out[j + 1, o] += F[j, o] * sh[2, j, o]
-            else:  # odd sender row j -> row j + 1, column o + 1
-                for o in range(C - 1):
-                    out[j + 1, o + 1] += F[j, o] * sh[2, j, o]
+        n0, n1, m0, m1 = r0, min(r1 + 1, R), c0, min(c1 + 1, C)
+    # second direction: from (j, o + d2); third: from row j + d3, column o + (odd or even)
+    d2 = 1 if a_layer else -1
+    d3 = 1 if a_layer else -1
+    for j in range(n0, n1):
+        for o in range(m0, m1):
+            out[j, o] = 0.0
+        if r0 <= j < r1:
+            for o in range(max(m0, c0), min(m1, c1)):
+                out[j, o] += F[j, o] * sh[0, j, o]
+            for o in range(max(m0, c0 - d2), min(m1, c1 - d2)):
+                out[j, o] += F[j, o + d2] * sh[1, j, o + d2]
+        js = j + d3
+        if r0 <= js < r1:
+            if a_layer:
+                k = 1 if js % 2 == 0 else 0  # even sender: column o + 1
+            else:
+                k = 0 if js % 2 == 0 else -1  # odd sender: column o - 1
+            for o in range(max(m0, c0 - k), min(m1, c1 - k)):
+                out[j, o] += F[js, o + k] * sh[2, js, o + k]
+    box[0], box[1], box[2], box[3] = n0, n1, m0, m1
 
 
 @nb.njit(cache=True)
 def step_batch(F: np.ndarray, sh: np.ndarray, a_layer: bool, out: np.ndarray) -> None:
-    """:func:`step_2d` over a batch: F, out (K, rows, cols), sh (3, K, rows, cols)."""
+    """:func:`step_box` on whole fields over a batch: F, out (K, rows, cols), sh (3, K, rows,
+    cols). Receivers of the patch's edge rows and columns that the box does not reach are zero."""
+    box = np.empty(4, dtype=np.int64)
+    R, C = F.shape[1], F.shape[2]
     for k in range(F.shape[0]):
-        step_2d(F[k], sh[:, k], a_layer, out[k])
+        out[k] = 0.0
+        box[0], box[1], box[2], box[3] = 0, R, 0, C
+        step_box(F[k], sh[:, k], a_layer, out[k], box)
+
+
+@nb.njit(cache=True)
+def _support(F: np.ndarray, box: np.ndarray) -> bool:
+    """Bounding box (r0, r1, c0, c1) of F's non-zero entries; False if there are none."""
+    R, C = F.shape
+    r0, r1, c0, c1 = R, 0, C, 0
+    for j in range(R):
+        for o in range(C):
+            if F[j, o] != 0.0:
+                r0 = min(r0, j)
+                r1 = max(r1, j + 1)
+                c0 = min(c0, o)
+                c1 = max(c1, o + 1)
+    box[0], box[1], box[2], box[3] = r0, r1, c0, c1
+    return r1 > r0
 
 
 @nb.njit(cache=True)
@@ -193,21 +221,27 @@ def envelopes(
     cols); env : (n, samples, layers, rows, 1 or cols), zeros on entry; with one column the
     envelope is also the maximum along each row (fields uniform along the rolling direction);
     layer_max : (samples, layers), each layer's largest force over all contacts (updated).
+    Forces are non-negative, so the zeros outside a field's support never raise a maximum.
     """
     n, positions, R, C = q.shape
     samples = shares.shape[0]
     reduce_cols = env.shape[4] == 1
     F = np.empty((R, C))
     G = np.empty((R, C))
+    box = np.empty(4, dtype=np.int64)
+    start = np.empty(4, dtype=np.int64)
     for i in range(n):
-        for s in range(samples):
-            for p in range(positions):
+        for p in range(positions):
+            if not _support(q[i, p], start):
+                continue
+            for s in range(samples):
                 F[:, :] = q[i, p]
+                box[:] = start
                 for m in range(depth):
                     e = env[i, s, m]
                     top = layer_max[s, m]
-                    for j in range(R):
-                        for o in range(C):
+                    for j in range(box[0], box[1]):
+                        for o in range(box[2], box[3]):
                             f = F[j, o]
                             oc = 0 if reduce_cols else o
                             if f > e[j, oc]:
@@ -217,7 +251,7 @@ def envelopes(
                     layer_max[s, m] = top
                     if m == depth - 1:
                         break
-                    step_2d(F, shares[s, m], m % 2 == 0, G)
+                    step_box(F, shares[s, m], m % 2 == 0, G, box)
                     F, G = G, F
 
 
@@ -235,52 +269,66 @@ def _col(o: int, k: int, C: int, periodic: bool) -> int:
 
 
 @nb.njit(cache=True)
+def _count(S, k, m, j, o, C, periodic, shed_other):
+    """Whether a bond to site (m, j, o) counts: the site must exist (its column wrapped when
+    periodic); for a forward bond (shed_other < 0) that is all, for a backward one
+    (shed_other = 0) its origin, this site, must not be shed."""
+    L, J = S.shape[1], S.shape[2]
+    if m < 0 or m >= L or j < 0 or j >= J:
+        return 0
+    t = _col(o, 0, C, periodic)
+    if t < 0:
+        return 0
+    if shed_other < 0:
+        return 1
+    return 0 if S[k, m, j, t] else 1
+
+
+@nb.njit(cache=True)
 def bonds_touching(S: np.ndarray, periodic: bool, out: np.ndarray) -> None:
     """Bonds with at least one shed end, per leading index: S (K, layers, rows, cols) bool,
-    out (K,) int64. Each bond once: in-plane e1 (j, o)-(j, o + 1); to the next row, skew e2 and
-    e2 - e1, (j, o)-(j + 1, o + odd(j)) and (j + 1, o + odd(j) - 1); three to the layer below
-    (A(i,j) -> B(i,j), B(i-1,j), B(i,j-1); B(i,j) -> A(i,j), A(i+1,j), A(i,j+1))."""
+    out (K,) int64.
+
+    Each bond is counted once, from its origin in one of six forward directions: in-plane e1
+    (j, o)-(j, o + 1); to the next row, skew e2 and e2 - e1, (j + 1, o + odd(j)) and
+    (j + 1, o + odd(j) - 1); three to the layer below (A(i,j) -> B(i,j), B(i-1,j), B(i,j-1);
+    B(i,j) -> A(i,j), A(i+1,j), A(i,j+1)). Only shed particles are visited: each counts its
+    forward bonds, and the backward ones whose origin is not shed (a shed origin counts its
+    own).
+    """
     K, L, J, C = S.shape
     for k in range(K):
         total = 0
         for m in range(L):
-            a_layer = m % 2 == 0
             for j in range(J):
                 odd = j % 2
                 for o in range(C):
-                    s = S[k, m, j, o]
-                    # in-plane e1
-                    t = _col(o, 1, C, periodic)
-                    if t >= 0 and (s or S[k, m, j, t]):
-                        total += 1
-                    # the next row
-                    if j + 1 < J:
-                        for extra in (0, -1):
-                            t = _col(o, odd + extra, C, periodic)
-                            if t >= 0 and (s or S[k, m, j + 1, t]):
-                                total += 1
-                    # the layer below
-                    if m + 1 < L:
-                        if a_layer:  # (0, 0, 0), (0, -1, -1), (-1, -1, 0)
-                            t = _col(o, 0, C, periodic)
-                            if t >= 0 and (s or S[k, m + 1, j, t]):
-                                total += 1
-                            t = _col(o, -1, C, periodic)
-                            if t >= 0 and (s or S[k, m + 1, j, t]):
-                                total += 1
-                            if j >= 1:
-                                t = _col(o, -1 if odd == 0 else 0, C, periodic)
-                                if t >= 0 and (s or S[k, m + 1, j - 1, t]):
-                                    total += 1
-                        else:  # (0, 0, 0), (0, 1, 1), (1, 0, 1)
-                            t = _col(o, 0, C, periodic)
-                            if t >= 0 and (s or S[k, m + 1, j, t]):
-                                total += 1
-                            t = _col(o, 1, C, periodic)
-                            if t >= 0 and (s or S[k, m + 1, j, t]):
-                                total += 1
-                            if j + 1 < J:
-                                t = _col(o, odd, C, periodic)
-                                if t >= 0 and (s or S[k, m + 1, j + 1, t]):
-                                    total += 1
+                    if not S[k, m, j, o]:
+                        continue
+                    # forward: in-plane, next row, layer below
+                    total += _count(S, k, m, j, o + 1, C, periodic, -1)
+                    total += _count(S, k, m, j + 1, o + odd, C, periodic, -1)
+                    total += _count(S, k, m, j + 1, o + odd - 1, C, periodic, -1)
+                    if m % 2 == 0:  # A layer
+                        total += _count(S, k, m + 1, j, o, C, periodic, -1)
+                        total += _count(S, k, m + 1, j, o - 1, C, periodic, -1)
+                        total += _count(S, k, m + 1, j - 1, o - 1 + odd, C, periodic, -1)
+                    else:
+                        total += _count(S, k, m + 1, j, o, C, periodic, -1)
+                        total += _count(S, k, m + 1, j, o + 1, C, periodic, -1)
+                        total += _count(S, k, m + 1, j + 1, o + odd, C, periodic, -1)
+                    # backward, from origins that are not shed
+                    up = 1 - odd  # odd(j - 1)
+                    total += _count(S, k, m, j, o - 1, C, periodic, 0)
+                    total += _count(S, k, m, j - 1, o - up, C, periodic, 0)
+                    total += _count(S, k, m, j - 1, o - up + 1, C, periodic, 0)
+                    if m >= 1:
+                        if (m - 1) % 2 == 0:  # from the A layer above
+                            total += _count(S, k, m - 1, j, o, C, periodic, 0)
+                            total += _count(S, k, m - 1, j, o + 1, C, periodic, 0)
+                            total += _count(S, k, m - 1, j + 1, o + odd, C, periodic, 0)
+                        else:  # from the B layer above
+                            total += _count(S, k, m - 1, j, o, C, periodic, 0)
+                            total += _count(S, k, m - 1, j, o - 1, C, periodic, 0)
+                            total += _count(S, k, m - 1, j - 1, o - up, C, periodic, 0)
         out[k] = total
