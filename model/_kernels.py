@@ -113,30 +113,32 @@ def shares_into(valid: np.ndarray, eps: np.ndarray, has_eps: bool, out: np.ndarr
     that do not exist, renormalised to sum 1; equal among the existing receivers where clipping
     left none.
 
-    valid : (3, rows, cols) bool; eps : (K, rows, cols) (ignored unless has_eps);
-    out : (3, K, rows, cols)
+    valid : (layers, 3, rows, cols) bool; eps : (K, layers, rows, cols) (not read unless
+    has_eps); out : (K, layers, 3, rows, cols)
     """
-    K = out.shape[1]
-    R = valid.shape[1]
-    C = valid.shape[2]
+    K, M = out.shape[0], out.shape[1]
+    R, C = valid.shape[2], valid.shape[3]
     for k in range(K):
-        for j in range(R):
-            for o in range(C):
-                e = eps[k, j, o] if has_eps else 0.0
-                f0 = min(max(_THIRD + e, 0.0), 1.0) if valid[0, j, o] else 0.0
-                f1 = min(max(_THIRD, 0.0), 1.0) if valid[1, j, o] else 0.0
-                f2 = min(max(_THIRD - e, 0.0), 1.0) if valid[2, j, o] else 0.0
-                total = (f0 + f1) + f2
-                if total > 0.0:
-                    out[0, k, j, o] = f0 / total
-                    out[1, k, j, o] = f1 / total
-                    out[2, k, j, o] = f2 / total
-                else:
-                    nv = int(valid[0, j, o]) + int(valid[1, j, o]) + int(valid[2, j, o])
-                    q = 1.0 / nv if nv > 0 else 0.0
-                    out[0, k, j, o] = q if valid[0, j, o] else 0.0
-                    out[1, k, j, o] = q if valid[1, j, o] else 0.0
-                    out[2, k, j, o] = q if valid[2, j, o] else 0.0
+        for m in range(M):
+            v = valid[m]
+            sh = out[k, m]
+            for j in range(R):
+                for o in range(C):
+                    e = eps[k, m, j, o] if has_eps else 0.0
+                    f0 = min(max(_THIRD + e, 0.0), 1.0) if v[0, j, o] else 0.0
+                    f1 = min(max(_THIRD, 0.0), 1.0) if v[1, j, o] else 0.0
+                    f2 = min(max(_THIRD - e, 0.0), 1.0) if v[2, j, o] else 0.0
+                    total = (f0 + f1) + f2
+                    if total > 0.0:
+                        sh[0, j, o] = f0 / total
+                        sh[1, j, o] = f1 / total
+                        sh[2, j, o] = f2 / total
+                    else:
+                        nv = int(v[0, j, o]) + int(v[1, j, o]) + int(v[2, j, o])
+                        q = 1.0 / nv if nv > 0 else 0.0
+                        sh[0, j, o] = q if v[0, j, o] else 0.0
+                        sh[1, j, o] = q if v[1, j, o] else 0.0
+                        sh[2, j, o] = q if v[2, j, o] else 0.0
 
 
 @nb.njit(cache=True)

@@ -61,13 +61,14 @@ class WearCurve:
 
     def __init__(self, field: ForceField):
         values, weights = [], []
-        n_samples = len(field.samples)
-        for env in field.samples:
-            env.ensure(-np.inf)  # every contact: the curve spans all thresholds
+        env = field.envelopes
+        env.ensure(-np.inf)  # every contact: the curve spans all thresholds
+        n_samples = env.samples
+        for s in range(n_samples):
             for uniform in (env.raceway, env.side):
-                values.append(uniform.env[:, env.sample].ravel())
+                values.append(uniform.env[:, s].ravel())
                 weights.append(np.full(values[-1].size, env.weight / n_samples))
-            for local in env.local:
+            for local in env.local[:, s]:
                 values.append(local.ravel())
                 weights.append(np.full(local.size, env.local_weight / n_samples))
         v = np.concatenate(values)

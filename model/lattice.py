@@ -271,7 +271,7 @@ class Transfer:
         self.layers = layers
         shape = (patch.rows, patch.cols)
         self.mask = np.ones((layers, *shape), dtype=bool) if mask is None else mask.astype(bool)
-        self._equal: dict[int, np.ndarray] = {}
+        self._equal: np.ndarray | None = None
         # per layer m -> m + 1: which of each particle's three receivers exist
         per_layer: list[np.ndarray] = []
         for m in range(layers - 1):
@@ -291,40 +291,27 @@ class Transfer:
         """Shares (3, ..., rows, cols) of layer m's particles to their three receivers; eps is
         None (equal shares) or an array (..., rows, cols) of fluctuations."""
         if eps is None:
-            if m not in self._equal:
-                self._equal[m] = self.shares_all(None)[0, m]
-            return self._equal[m]
+            return self.equal_shares()[0, m]
         eps = np.asarray(eps, dtype=float)
-        lead = eps.shape[:-2]
-        flat = np.ascontiguousarray(eps).reshape(-1, *eps.shape[-2:])
-        out = np.empty((3, flat.shape[0], *flat.shape[1:]))
-        _kernels.shares_into(self.valid[m], flat, True, out)
-        return out.reshape(3, *lead, *flat.shape[1:])
+        flat = np.ascontiguousarray(eps).reshape(-1, 1, *eps.shape[-2:])
+        out = np.empty((flat.shape[0], 1, 3, *eps.shape[-2:]))
+        _kernels.shares_into(self.valid[m : m + 1], flat, True, out)
+        return np.moveaxis(out[:, 0], 1, 0).reshape(3, *eps.shape)
 
     def equal_shares(self) -> np.ndarray:
         """:meth:`shares_all` without fluctuation, computed once."""
-        if -1 not in self._equal:
-            self._equal[-1] = self.shares_all(None)
-        return self._equal[-1]
+        if self._equal is None:
+            self._equal = self.shares_all(None)
+        return self._equal
 
     def shares_all(self, eps: np.ndarray | None) -> np.ndarray:
         """Shares of every layer, (samples, layers - 1, 3, rows, cols), for fluctuations eps
         (samples, layers - 1, rows, cols) or None (one sample of equal shares)."""
-        R, C = self.patch.rows, self.patch.cols
-        if eps is None:
-            out = np.empty((1, self.layers - 1, 3, R, C))
-            none = np.zeros((1, R, C))
-            sh = np.empty((3, 1, R, C))
-            for m in range(self.layers - 1):
-                _kernels.shares_into(self.valid[m], none, False, sh)
-                out[0, m] = sh[:, 0]
-            return out
-        eps = np.ascontiguousarray(eps, dtype=float)
-        out = np.empty((eps.shape[0], self.layers - 1, 3, R, C))
-        for m in range(self.layers - 1):
-            sh = np.empty((3, eps.shape[0], R, C))
-            _kernels.shares_into(self.valid[m], np.ascontiguousarray(eps[:, m]), True, sh)
-            out[:, m] = sh.transpose(1, 0, 2, 3)
+        shape = (self.layers - 1, self.patch.rows, self.patch.cols)
+        has_eps = eps is not None
+        eps = np.ascontiguousarray(eps, dtype=float) if has_eps else np.zeros((1, *shape))
+        out = np.empty((eps.shape[0], shape[0], 3, *shape[1:]))
+        _kernels.shares_into(self.valid, eps, has_eps, out)
         return out
 
     def step(self, F: np.ndarray, m: int, shares: np.ndarray) -> np.ndarray:

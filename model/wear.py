@@ -30,7 +30,6 @@ from model.lattice import (
     HcpGeometry,
     _gauss_legendre,
     bonds_touching,
-    count_broken_bonds,
     patch_around,
     transfer_for,
 )
@@ -44,37 +43,40 @@ _CHUNK = 48
 
 @dataclass
 class _Envelopes:
-    """Largest force of every particle over the ball positions, for one fluctuation sample.
+    """Largest force of every particle over the ball positions, for every fluctuation sample.
 
     raceway, side : contacts uniform along the rolling direction (raceway passes, groove side
-        edges), shared by all samples (their envelopes carry a sample axis); each entry stands
-        for ``weight`` particles
-    sample : this sample's index into them
-    weight : particles per entry (arc length of an azimuth sample over d)
-    local : (layers, rows, cols) envelopes of the end-edge patches, one per end and alignment
-        of the lattice with the contact path; each particle of one counts ``local_weight``
+        edges), their envelopes with a sample axis; each entry stands for ``weight`` particles
+        (the arc length of an azimuth sample over d)
+    local : (ends x alignments, samples, layers, rows, cols) envelopes of the end-edge patches,
+        one per end and alignment of the lattice with the contact path; each particle of one
+        counts ``local_weight``
+    local_layer_max, local_q_max : (samples, layers) and (samples,) of the end edges
     """
 
     raceway: _UniformSet
     side: _UniformSet
-    sample: int
     weight: float
-    local: list[np.ndarray]
+    local: np.ndarray
     local_layer_max: np.ndarray
-    local_q_max: float
-    local_weight: float = 1.0
+    local_q_max: np.ndarray
+    local_weight: float
+
+    @property
+    def samples(self) -> int:
+        return self.local_q_max.shape[0]
 
     @property
     def layer_max(self) -> np.ndarray:
-        s = self.sample
+        """(samples, layers)"""
         return np.maximum(
-            self.local_layer_max, np.maximum(self.raceway.layer_max[s], self.side.layer_max[s])
+            self.local_layer_max, np.maximum(self.raceway.layer_max, self.side.layer_max)
         )
 
     @property
-    def q_max(self) -> float:
-        s = self.sample
-        return max(self.local_q_max, self.raceway.q_max[s], self.side.q_max[s])
+    def q_max(self) -> np.ndarray:
+        """(samples,)"""
+        return np.maximum(self.local_q_max, np.maximum(self.raceway.q_max, self.side.q_max))
 
     def ensure(self, threshold: float) -> None:
         self.raceway.ensure(threshold)
@@ -86,7 +88,7 @@ class ForceField:
     """Everything of an evaluation except the duration; see :meth:`wear`."""
 
     params: Params
-    samples: list[_Envelopes]
+    envelopes: _Envelopes
     base: dict
     total_bonds: float
     particle_mass: float
@@ -103,7 +105,7 @@ class ForceField:
         if cycles < 1.0:  # before the first ball pass nothing has loaded the raceway
             shed_layer, raceway, groove, broken, deepest = np.zeros(num.layers), 0.0, 0.0, 0.0, 0
         else:
-            shed_layer, raceway, groove, broken, deepest = _shed(self.samples, F_th, num.layers)
+            shed_layer, raceway, groove, broken, deepest = _shed(self.envelopes, F_th, num.layers)
         total = raceway + groove
         m_p_mg = self.particle_mass * 1e6
         return WearResult(
@@ -116,48 +118,43 @@ class ForceField:
             wear_depth_mm=deepest * self.layer_spacing * 1e3,
             shed_particles=total,
             shed_per_layer=shed_layer,
-            max_force_per_layer_N=np.mean([e.layer_max for e in self.samples], axis=0),
-            q_max_N=float(np.mean([e.q_max for e in self.samples])),
+            max_force_per_layer_N=np.mean(self.envelopes.layer_max, axis=0),
+            q_max_N=float(np.mean(self.envelopes.q_max)),
             bond_strength_N=self.F_b,
             threshold_N=F_th,
             cycles=cycles,
         )
 
 
-def _shed(samples: list[_Envelopes], F_th: float, layers: int) -> tuple:
+def _shed(envelopes: _Envelopes, F_th: float, layers: int) -> tuple:
     """Shed particles per layer, raceway and groove totals, broken bonds and deepest shed layer
     (in layers), each the mean over the samples."""
-    n_samples = len(samples)
-    first = samples[0]
-    first.ensure(F_th)  # the sets are shared by all samples
+    n_samples = envelopes.samples
+    envelopes.ensure(F_th)
     shed_layer = np.zeros((n_samples, layers))
     parts = {"raceway": np.zeros(n_samples), "groove": np.zeros(n_samples)}
     broken = np.zeros(n_samples)
     deepest = np.zeros(n_samples)
     layer_index = np.arange(1, layers + 1)
-    for part, uniform in (("raceway", first.raceway), ("groove", first.side)):
+    w = envelopes.weight
+    for part, uniform in (("raceway", envelopes.raceway), ("groove", envelopes.side)):
         S = uniform.env[uniform.depth > 0] > F_th  # (n transferred, samples, layers, rows)
         if not S.any():
             continue
-        per_layer = S.sum(axis=(0, 3)) * first.weight  # (samples, layers)
+        per_layer = S.sum(axis=(0, 3)) * w  # (samples, layers)
         shed_layer += per_layer
         parts[part] += per_layer.sum(axis=1)
-        by_sample = np.moveaxis(S, 1, 0)[..., None]  # (samples, n, layers, rows, 1)
-        broken += (
-            np.array([count_broken_bonds(b, periodic_cols=True) for b in by_sample]) * first.weight
-        )
+        broken += bonds_touching(S[..., None], periodic_cols=True).sum(axis=0) * w
         any_layer = S.any(axis=(0, 3))  # (samples, layers)
         deepest = np.maximum(deepest, np.max(np.where(any_layer, layer_index, 0), axis=1))
-    for k, env in enumerate(samples):
-        w = env.local_weight
-        for local in env.local:
-            L = local > F_th
-            if not L.any():
-                continue
-            shed_layer[k] += L.sum(axis=(1, 2)) * w
-            parts["groove"][k] += float(L.sum()) * w
-            broken[k] += count_broken_bonds(L) * w
-            deepest[k] = max(deepest[k], int(np.max(np.nonzero(L.any(axis=(1, 2)))[0])) + 1)
+    L = envelopes.local > F_th  # (ends x alignments, samples, layers, rows, cols)
+    if L.any():
+        w = envelopes.local_weight
+        shed_layer += L.sum(axis=(0, 3, 4)) * w
+        parts["groove"] += L.sum(axis=(0, 2, 3, 4)) * w
+        broken += bonds_touching(L).sum(axis=0) * w
+        any_layer = L.any(axis=(0, 3, 4))
+        deepest = np.maximum(deepest, np.max(np.where(any_layer, layer_index, 0), axis=1))
     return (
         shed_layer.mean(axis=0),
         float(parts["raceway"].mean()),
@@ -224,6 +221,7 @@ def _fields(
     reduce_cols,
     depth=None,
     fluctuation=None,
+    out=None,
 ):
     """Envelopes of contacts centred at x = 0 and at y = each of ``positions``, down to layer
     ``depth`` (default: all; deeper envelopes are left at zero).
@@ -234,6 +232,8 @@ def _fields(
     Returns (envelopes, layer_max, q_max): envelopes (n, samples, layers, rows) when
     ``reduce_cols`` (max over the row: fields uniform along the rolling direction) or
     (n, samples, layers, rows, cols) otherwise; layer_max (samples, layers); q_max (samples,).
+    ``out``: an array of that shape (not reduced) that receives the envelopes instead, each
+    entry the larger of its value and the envelope.
     """
     semi_x = np.ascontiguousarray(semi_x, dtype=float)
     n = semi_x.size
@@ -273,12 +273,13 @@ def _fields(
     shares = transfer.equal_shares() if fluctuation is None else fluctuation.shares(transfer)
     samples = shares.shape[0]
     q_max = np.full(samples, float(q.max()) if q.size else 0.0)
-    env = np.zeros((n, samples, layers, patch.rows, 1 if reduce_cols else patch.cols))
+    if out is None:
+        out = np.zeros((n, samples, layers, patch.rows, 1 if reduce_cols else patch.cols))
     layer_max = np.zeros((samples, layers))
     # the largest force over the ball positions, taken per instantaneous field (MODEL.md 8),
     # layer by layer down the lattice (A(28), A(29))
-    _kernels.envelopes(q, shares, layers if depth is None else depth, env, layer_max)
-    return (env[..., 0] if reduce_cols else env), layer_max, q_max
+    _kernels.envelopes(q, shares, layers if depth is None else depth, out, layer_max)
+    return (out[..., 0] if reduce_cols else out), layer_max, q_max
 
 
 class _UniformSet:
@@ -488,56 +489,52 @@ def force_field(params: Params) -> ForceField | WearResult:
     )
     side_set = _UniformSet(sx_s, sy_s, p0_s, rolling_positions, None, geom, layers, rngs, *fluct)
     # end edges: each contact of each end for all samples at once (its own fluctuation)
-    local_envs = []  # per end: list of (env (alignments, samples, layers, rows, cols), lm, qm)
     n_align = alignments.size
-    for contacts in end_contacts:
-        envs = []
+    n_samples = num.samples
+    jobs = []  # (end, semi-axes and peak pressure per alignment, positions, patch)
+    for end_index, contacts in enumerate(end_contacts):
         for sx, sy, p0, positions in contacts:
-            if p0 <= 0:
-                continue
-            one = tuple(np.full(n_align, v) for v in (sx, sy, p0))
-            fluctuation = None
-            if num.fluctuation_sigma > 0:
-                patch = _patch_for(*one[:2], positions, geom, layers)[2]
-                fluctuation = _Fluctuation(patch, rngs, *fluct, layers)
-            env, lm, qm = _fields(
-                *one, positions, None, geom, layers, reduce_cols=False, fluctuation=fluctuation
-            )
-            envs.append((env, lm, qm))
-        local_envs.append(envs)
-    samples = []
-    for sample in range(num.samples):
-        layer_max = np.zeros(layers)
-        q_max = 0.0
-        local = []
-        for envs in local_envs:
-            if not envs:
-                continue
-            # quasi-static and impact load the same edge: each particle keeps its largest
-            rows = max(e[0].shape[3] for e in envs)
-            cols = max(e[0].shape[4] for e in envs)
-            for k in range(n_align):
-                merged = np.zeros((layers, rows, cols))
-                for e, _, _ in envs:
-                    s_k = sample if e.shape[1] > 1 else 0
-                    merged = np.maximum(merged, _pad_2d(e[k, s_k], rows, cols))
-                local.append(merged)
-            for _, lm, qm in envs:
-                s_k = sample if lm.shape[0] > 1 else 0
-                layer_max = np.maximum(layer_max, lm[s_k])
-                q_max = max(q_max, float(qm[s_k]))
-        samples.append(
-            _Envelopes(
-                raceway,
-                side_set,
-                sample,
-                weight_each,
-                local,
-                layer_max,
-                q_max,
-                local_weight=1.0 / n_align,
-            )
+            if p0 > 0:
+                one = tuple(np.full(n_align, v) for v in (sx, sy, p0))
+                jobs.append(
+                    (end_index, one, positions, _patch_for(*one[:2], positions, geom, layers)[2])
+                )
+    ends = sorted({job[0] for job in jobs})
+    rows = max((job[3].rows for job in jobs), default=1)
+    cols = max((job[3].cols for job in jobs), default=1)
+    # per end and alignment, every contact's patch centred on one shape; quasi-static and
+    # impact load the same edge, so each particle keeps its largest force
+    local = np.zeros((len(ends) * n_align, n_samples, layers, rows, cols))
+    local_layer_max = np.zeros((n_samples, layers))
+    local_q_max = np.zeros(n_samples)
+    for end_index, one, positions, patch in jobs:
+        fluctuation = None
+        if num.fluctuation_sigma > 0:
+            fluctuation = _Fluctuation(patch, rngs, *fluct, layers)
+        k = ends.index(end_index) * n_align
+        r0, c0 = (rows - patch.rows) // 2, (cols - patch.cols) // 2
+        view = local[k : k + n_align, :, :, r0 : r0 + patch.rows, c0 : c0 + patch.cols]
+        _, lm, qm = _fields(
+            *one,
+            positions,
+            None,
+            geom,
+            layers,
+            reduce_cols=False,
+            fluctuation=fluctuation,
+            out=view,
         )
+        local_layer_max = np.maximum(local_layer_max, lm)
+        local_q_max = np.maximum(local_q_max, qm)
+    envelopes = _Envelopes(
+        raceway,
+        side_set,
+        weight_each,
+        local,
+        local_layer_max,
+        local_q_max,
+        local_weight=1.0 / n_align,
+    )
 
     # all bonds of the ring: the band reached by any contact plus M particles each side
     band_half = (
@@ -572,7 +569,7 @@ def force_field(params: Params) -> ForceField | WearResult:
         base.update(_profiles(psi, P, race, outer, side))
     return ForceField(
         params=params,
-        samples=samples,
+        envelopes=envelopes,
         base=base,
         total_bonds=total_bonds,
         particle_mass=geom.particle_mass(params.ring.density),
@@ -595,14 +592,6 @@ def _clearance_margin(dist, drop: float, clearance: float) -> float:
 def _bonds_per_row_length(layers: int, rows: int) -> float:
     """Bonds per particle spacing along a band of ``rows`` rows, ``layers`` deep."""
     return float(bonds_touching(np.ones((layers, rows, 1), bool), periodic_cols=True))
-
-
-def _pad_2d(env: np.ndarray, rows: int, cols: int) -> np.ndarray:
-    r0 = (rows - env.shape[1]) // 2
-    c0 = (cols - env.shape[2]) // 2
-    out = np.zeros((env.shape[0], rows, cols))
-    out[:, r0 : r0 + env.shape[1], c0 : c0 + env.shape[2]] = env
-    return out
 
 
 def _profiles(psi, P, race, outer, side) -> dict:
