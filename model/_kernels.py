@@ -214,9 +214,9 @@ def _support(F: np.ndarray, box: np.ndarray) -> bool:
 
 @nb.njit(cache=True)
 def envelopes(
-    q: np.ndarray, shares: np.ndarray, depth: int, env: np.ndarray, layer_max: np.ndarray
+    q: np.ndarray, shares: np.ndarray, depths: np.ndarray, env: np.ndarray, layer_max: np.ndarray
 ) -> None:
-    """Transfer first-layer fields down ``depth`` layers and keep each particle's largest force
+    """Transfer first-layer fields down ``depths[s]`` layers for each sample s and keep each particle's largest force
     over the ball positions (MODEL.md 8, 9).
 
     q : (n, positions, rows, cols) first-layer forces; shares : (samples, layers - 1, 3, rows,
@@ -237,6 +237,7 @@ def envelopes(
             if not _support(q[i, p], start):
                 continue
             for s in range(samples):
+                depth = depths[s]
                 F[:, :] = q[i, p]
                 box[:] = start
                 for m in range(depth):

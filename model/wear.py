@@ -138,7 +138,9 @@ def _shed(envelopes: _Envelopes, F_th: float, layers: int) -> tuple:
     layer_index = np.arange(1, layers + 1)
     w = envelopes.weight
     for part, uniform in (("raceway", envelopes.raceway), ("groove", envelopes.side)):
-        S = uniform.env[uniform.depth > 0] > F_th  # (n transferred, samples, layers, rows)
+        S = (
+            uniform.env[(uniform.depth > 0).any(axis=1)] > F_th
+        )  # (n transferred, samples, layers, rows)
         if not S.any():
             continue
         per_layer = S.sum(axis=(0, 3)) * w  # (samples, layers)
@@ -224,7 +226,8 @@ def _fields(
     out=None,
 ):
     """Envelopes of contacts centred at x = 0 and at y = each of ``positions``, down to layer
-    ``depth`` (default: all; deeper envelopes are left at zero).
+    ``depth`` (default: all; deeper envelopes are left at zero), or for each sample down to
+    ``depth[s]`` (0: not transferred).
 
     ``fluctuation``: a :class:`_Fluctuation` whose samples' shares are used (every contact is
     transferred once per sample); None: equal shares, one sample.
@@ -278,7 +281,8 @@ def _fields(
     layer_max = np.zeros((samples, layers))
     # the largest force over the ball positions, taken per instantaneous field (MODEL.md 8),
     # layer by layer down the lattice (A(28), A(29))
-    _kernels.envelopes(q, shares, layers if depth is None else depth, out, layer_max)
+    depths = np.full(samples, layers) if depth is None else np.asarray(depth, dtype=np.int64)
+    _kernels.envelopes(q, shares, depths, out, layer_max)
     return (out[..., 0] if reduce_cols else out), layer_max, q_max
 
 
@@ -333,49 +337,61 @@ class _UniformSet:
         self.env = np.zeros((n, samples, layers, self.width))
         self.layer_max = np.zeros((samples, layers))
         self.q_max = np.zeros(samples)
-        self.depth = np.zeros(n, dtype=int)  # layers computed per contact
+        self.depth = np.zeros((n, samples), dtype=np.int64)  # layers computed per contact
         self.peak = np.full((n, samples), np.inf)  # largest envelope value per contact
         if n:
             # the most loaded contact, to full depth: every layer's maximum over the set
-            self.step(self.order[:1], layers)
+            self.step(self.order[:1], np.full(samples, layers))
 
-    def step(self, idx: np.ndarray, depth: int) -> None:
-        """Transfer the contacts ``idx`` down to layer ``depth``."""
+    def step(self, idx: np.ndarray, depths: np.ndarray) -> None:
+        """Transfer the contacts ``idx`` down to layer ``depths[s]`` for each sample s (0: leave
+        that sample as it is)."""
+        depths = np.asarray(depths, dtype=np.int64)
+        if self.fluctuation is None:  # one realisation: every sample is the same
+            depths = np.full(depths.shape, depths.max())
         env, lm, qm = _fields(
             self.semi_x[idx],
             self.semi_y[idx],
             self.p0[idx],
             *self.args,
             reduce_cols=True,
-            depth=depth,
+            depth=depths if self.fluctuation is not None else depths[:1],
             fluctuation=self.fluctuation,
         )
-        if self.fluctuation is None and env.shape[1] != self.env.shape[1]:
+        if env.shape[1] != self.env.shape[1]:
             env = np.broadcast_to(env, (env.shape[0], self.env.shape[1], *env.shape[2:]))
             lm = np.broadcast_to(lm, self.layer_max.shape)
             qm = np.broadcast_to(qm, self.q_max.shape)
+        done = depths > 0
         pad = (self.width - env.shape[3]) // 2  # rows are centred on x = 0
-        self.env[idx] = 0.0
-        self.env[idx, :, :, pad : pad + env.shape[3]] = env
+        sub = self.env[idx]
+        sub[:, done] = 0.0
+        sub[:, done, :, pad : pad + env.shape[3]] = env[:, done]
+        self.env[idx] = sub
         self.layer_max = np.maximum(self.layer_max, lm)
         self.q_max = np.maximum(self.q_max, qm)
-        self.peak[idx] = env.max(axis=(2, 3))
-        self.depth[idx] = depth
+        self.peak[idx] = np.where(done, env.max(axis=(2, 3)), self.peak[idx])
+        self.depth[idx] = np.where(done, depths, self.depth[idx])
         for i in idx:
             others = self.copies.get(int(i))
             if others is not None:
                 self.env[others] = self.env[i]
                 self.peak[others] = self.peak[i]
-                self.depth[others] = depth
+                self.depth[others] = self.depth[i]
 
     def ensure(self, floor: float) -> None:
-        """Transfer, as deep as needed, every contact whose envelope can exceed ``floor``."""
+        """Transfer, as deep as needed, every contact whose envelope can exceed ``floor``.
+
+        Per sample (each has its own realisation, and dominance holds within one): layers
+        below the deepest where the sample's maximum exceeds the floor are not transferred, and
+        contacts after the first whose envelope stays at or below it are not either."""
         if self.order.size == 0:
             return
-        above = np.nonzero((self.layer_max > floor).any(axis=0))[0]
-        if above.size == 0:
+        above = self.layer_max > floor  # (samples, layers)
+        needed = np.where(above.any(axis=1), self.layers - np.argmax(above[:, ::-1], axis=1), 0)
+        active = needed > 0
+        if not active.any():
             return
-        needed = int(above[-1]) + 1
         # first guess of how far down the order envelopes exceed the floor: the peak-to-bound
         # ratio of the most loaded contact, a little optimistic; then small blocks to the end
         first = self.order[0]
@@ -385,14 +401,20 @@ class _UniformSet:
         k, chunk = 0, max(guess, 1)
         while k < self.order.size:
             head = self.order[k]
-            if np.all(self.peak[head] <= floor) or (not self.random and self.bound[head] <= floor):
+            active &= ~(self.peak[head] <= floor)
+            if not active.any() or (not self.random and self.bound[head] <= floor):
                 return
             # with several samples each contact is a stack of fields: smaller blocks
             block = self.order[k : k + (min(chunk, 16) if self.random else chunk)]
-            todo = block[self.depth[block] < needed]
+            short = (self.depth[block] < needed) & active  # (block, samples)
+            todo = block[short.any(axis=1)]
             if todo.size:
-                self.step(todo, needed)
-            if np.all(self.peak[block[-1]] <= floor):  # dominance: the rest stay below too
+                # never shallower than what is there already
+                depths = np.where(short.any(axis=0), needed, 0)
+                depths = np.where(depths > 0, np.maximum(depths, self.depth[todo].max(axis=0)), 0)
+                self.step(todo, depths)
+            active &= ~(self.peak[block[-1]] <= floor)  # dominance: the rest stay below too
+            if not active.any():
                 return
             k += block.size
             chunk = 4
