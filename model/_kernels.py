@@ -272,25 +272,37 @@ def _col(o: int, k: int, C: int, periodic: bool) -> int:
 
 
 @nb.njit(cache=True)
-def _count(S, k, m, j, o, C, periodic, shed_other):
+def _counts(V, k, s, m, j, o, C, periodic, thr, forward):
     """Whether a bond to site (m, j, o) counts: the site must exist (its column wrapped when
-    periodic); for a forward bond (shed_other < 0) that is all, for a backward one
-    (shed_other = 0) its origin, this site, must not be shed."""
-    L, J = S.shape[1], S.shape[2]
+    periodic); for a forward bond that is all, for a backward one its origin, this site, must
+    not be shed (value above thr)."""
+    L, J = V.shape[2], V.shape[3]
     if m < 0 or m >= L or j < 0 or j >= J:
         return 0
     t = _col(o, 0, C, periodic)
     if t < 0:
         return 0
-    if shed_other < 0:
+    if forward:
         return 1
-    return 0 if S[k, m, j, t] else 1
+    return 0 if V[k, s, m, j, t] > thr else 1
 
 
 @nb.njit(cache=True)
-def bonds_touching(S: np.ndarray, periodic: bool, out: np.ndarray) -> None:
-    """Bonds with at least one shed end, per leading index: S (K, layers, rows, cols) bool,
-    out (K,) int64.
+def shed_stats(
+    V: np.ndarray,
+    idx: np.ndarray,
+    thr: float,
+    depth: np.ndarray,
+    periodic: bool,
+    per_layer: np.ndarray,
+    bonds: np.ndarray,
+) -> None:
+    """Shed particles per layer and bonds with at least one shed end (MODEL.md 11, 12).
+
+    V : (n, samples, layers, rows, cols) envelopes; a particle is shed where V > thr. Only
+    V[idx[k], s, :depth[s]] is searched for shed particles (nothing deeper may be shed).
+    per_layer : (len(idx), samples, layers) and bonds : (len(idx), samples), int64, zeros on
+    entry.
 
     Each bond is counted once, from its origin in one of six forward directions: in-plane e1
     (j, o)-(j, o + 1); to the next row, skew e2 and e2 - e1, (j + 1, o + odd(j)) and
@@ -299,39 +311,45 @@ def bonds_touching(S: np.ndarray, periodic: bool, out: np.ndarray) -> None:
     forward bonds, and the backward ones whose origin is not shed (a shed origin counts its
     own).
     """
-    K, L, J, C = S.shape
-    for k in range(K):
-        total = 0
-        for m in range(L):
-            for j in range(J):
-                odd = j % 2
-                for o in range(C):
-                    if not S[k, m, j, o]:
-                        continue
-                    # forward: in-plane, next row, layer below
-                    total += _count(S, k, m, j, o + 1, C, periodic, -1)
-                    total += _count(S, k, m, j + 1, o + odd, C, periodic, -1)
-                    total += _count(S, k, m, j + 1, o + odd - 1, C, periodic, -1)
-                    if m % 2 == 0:  # A layer
-                        total += _count(S, k, m + 1, j, o, C, periodic, -1)
-                        total += _count(S, k, m + 1, j, o - 1, C, periodic, -1)
-                        total += _count(S, k, m + 1, j - 1, o - 1 + odd, C, periodic, -1)
-                    else:
-                        total += _count(S, k, m + 1, j, o, C, periodic, -1)
-                        total += _count(S, k, m + 1, j, o + 1, C, periodic, -1)
-                        total += _count(S, k, m + 1, j + 1, o + odd, C, periodic, -1)
-                    # backward, from origins that are not shed
+    samples, J, C = V.shape[1], V.shape[3], V.shape[4]
+    for kk in range(idx.shape[0]):
+        k = idx[kk]
+        for s in range(samples):
+            total = 0
+            for m in range(depth[s]):
+                count = 0
+                for j in range(J):
+                    odd = j % 2
                     up = 1 - odd  # odd(j - 1)
-                    total += _count(S, k, m, j, o - 1, C, periodic, 0)
-                    total += _count(S, k, m, j - 1, o - up, C, periodic, 0)
-                    total += _count(S, k, m, j - 1, o - up + 1, C, periodic, 0)
-                    if m >= 1:
-                        if (m - 1) % 2 == 0:  # from the A layer above
-                            total += _count(S, k, m - 1, j, o, C, periodic, 0)
-                            total += _count(S, k, m - 1, j, o + 1, C, periodic, 0)
-                            total += _count(S, k, m - 1, j + 1, o + odd, C, periodic, 0)
-                        else:  # from the B layer above
-                            total += _count(S, k, m - 1, j, o, C, periodic, 0)
-                            total += _count(S, k, m - 1, j, o - 1, C, periodic, 0)
-                            total += _count(S, k, m - 1, j - 1, o - up, C, periodic, 0)
-        out[k] = total
+                    for o in range(C):
+                        if not V[k, s, m, j, o] > thr:
+                            continue
+                        count += 1
+                        a = (V, k, s)
+                        # forward: in-plane, next row, layer below
+                        total += _counts(*a, m, j, o + 1, C, periodic, thr, True)
+                        total += _counts(*a, m, j + 1, o + odd, C, periodic, thr, True)
+                        total += _counts(*a, m, j + 1, o + odd - 1, C, periodic, thr, True)
+                        if m % 2 == 0:  # A layer
+                            total += _counts(*a, m + 1, j, o, C, periodic, thr, True)
+                            total += _counts(*a, m + 1, j, o - 1, C, periodic, thr, True)
+                            total += _counts(*a, m + 1, j - 1, o - up, C, periodic, thr, True)
+                        else:
+                            total += _counts(*a, m + 1, j, o, C, periodic, thr, True)
+                            total += _counts(*a, m + 1, j, o + 1, C, periodic, thr, True)
+                            total += _counts(*a, m + 1, j + 1, o + odd, C, periodic, thr, True)
+                        # backward, from origins that are not shed
+                        total += _counts(*a, m, j, o - 1, C, periodic, thr, False)
+                        total += _counts(*a, m, j - 1, o - up, C, periodic, thr, False)
+                        total += _counts(*a, m, j - 1, o - up + 1, C, periodic, thr, False)
+                        if m >= 1:
+                            if (m - 1) % 2 == 0:  # from the A layer above
+                                total += _counts(*a, m - 1, j, o, C, periodic, thr, False)
+                                total += _counts(*a, m - 1, j, o + 1, C, periodic, thr, False)
+                                total += _counts(*a, m - 1, j + 1, o + odd, C, periodic, thr, False)
+                            else:  # from the B layer above
+                                total += _counts(*a, m - 1, j, o, C, periodic, thr, False)
+                                total += _counts(*a, m - 1, j, o - 1, C, periodic, thr, False)
+                                total += _counts(*a, m - 1, j - 1, o - up, C, periodic, thr, False)
+                per_layer[kk, s, m] = count
+            bonds[kk, s] = total

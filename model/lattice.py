@@ -332,14 +332,9 @@ class Transfer:
 # bonds (for the broken-bond fraction, MODEL.md 12)
 
 
-def count_broken_bonds(shed: np.ndarray, periodic_cols: bool = False) -> int:
-    """Total of :func:`bonds_touching` over all leading indices."""
-    return int(bonds_touching(shed, periodic_cols=periodic_cols).sum())
-
-
 def bonds_touching(shed: np.ndarray, periodic_cols: bool = False) -> np.ndarray:
     """Number of bonds with at least one shed end, per leading index (compiled:
-    model._kernels.bonds_touching).
+    model._kernels.shed_stats).
 
     Parameters
     ----------
@@ -352,8 +347,10 @@ def bonds_touching(shed: np.ndarray, periodic_cols: bool = False) -> np.ndarray:
     each particle to the layer below (none below the last layer: the lattice ends there).
     """
     S = np.asarray(shed, dtype=bool)
-    lead = S.shape[:-3]
-    flat = np.ascontiguousarray(S).reshape(-1, *S.shape[-3:])
-    out = np.zeros(flat.shape[0], dtype=np.int64)
-    _kernels.bonds_touching(flat, periodic_cols, out)
-    return out.reshape(lead)
+    lead, layers = S.shape[:-3], S.shape[-3]
+    V = np.ascontiguousarray(S.reshape(-1, 1, *S.shape[-3:]), dtype=float)
+    per_layer = np.zeros((V.shape[0], 1, layers), dtype=np.int64)
+    bonds = np.zeros((V.shape[0], 1), dtype=np.int64)
+    everything = np.arange(V.shape[0])
+    _kernels.shed_stats(V, everything, 0.5, np.array([layers]), periodic_cols, per_layer, bonds)
+    return bonds[:, 0].reshape(lead)

@@ -136,27 +136,27 @@ def _shed(envelopes: _Envelopes, F_th: float, layers: int) -> tuple:
     broken = np.zeros(n_samples)
     deepest = np.zeros(n_samples)
     layer_index = np.arange(1, layers + 1)
-    w = envelopes.weight
-    for part, uniform in (("raceway", envelopes.raceway), ("groove", envelopes.side)):
-        S = (
-            uniform.env[(uniform.depth > 0).any(axis=1)] > F_th
-        )  # (n transferred, samples, layers, rows)
-        if not S.any():
+    sets = (
+        ("raceway", envelopes.raceway.env[..., None], envelopes.raceway.layer_max, True),
+        ("groove", envelopes.side.env[..., None], envelopes.side.layer_max, True),
+        ("groove", envelopes.local, envelopes.local_layer_max, False),
+    )
+    weights = (envelopes.weight, envelopes.weight, envelopes.local_weight)
+    computed = (envelopes.raceway.computed(), envelopes.side.computed(), None)
+    for (part, env, layer_max, periodic), w, idx in zip(sets, weights, computed, strict=True):
+        above = layer_max > F_th  # (samples, layers): nothing deeper than these sheds
+        depth = np.where(above.any(axis=1), layers - np.argmax(above[:, ::-1], axis=1), 0)
+        if not depth.any():
             continue
-        per_layer = S.sum(axis=(0, 3)) * w  # (samples, layers)
-        shed_layer += per_layer
-        parts[part] += per_layer.sum(axis=1)
-        broken += bonds_touching(S[..., None], periodic_cols=True).sum(axis=0) * w
-        any_layer = S.any(axis=(0, 3))  # (samples, layers)
-        deepest = np.maximum(deepest, np.max(np.where(any_layer, layer_index, 0), axis=1))
-    L = envelopes.local > F_th  # (ends x alignments, samples, layers, rows, cols)
-    if L.any():
-        w = envelopes.local_weight
-        shed_layer += L.sum(axis=(0, 3, 4)) * w
-        parts["groove"] += L.sum(axis=(0, 2, 3, 4)) * w
-        broken += bonds_touching(L).sum(axis=0) * w
-        any_layer = L.any(axis=(0, 3, 4))
-        deepest = np.maximum(deepest, np.max(np.where(any_layer, layer_index, 0), axis=1))
+        idx = np.arange(env.shape[0]) if idx is None else idx
+        per_layer = np.zeros((idx.size, n_samples, layers), dtype=np.int64)
+        bonds = np.zeros((idx.size, n_samples), dtype=np.int64)
+        _kernels.shed_stats(env, idx, F_th, depth, periodic, per_layer, bonds)
+        counts = per_layer.sum(axis=0)  # (samples, layers)
+        shed_layer += counts * w
+        parts[part] += counts.sum(axis=1) * w
+        broken += bonds.sum(axis=0) * w
+        deepest = np.maximum(deepest, np.max(np.where(counts > 0, layer_index, 0), axis=1))
     return (
         shed_layer.mean(axis=0),
         float(parts["raceway"].mean()),
@@ -378,6 +378,10 @@ class _UniformSet:
                 self.env[others] = self.env[i]
                 self.peak[others] = self.peak[i]
                 self.depth[others] = self.depth[i]
+
+    def computed(self) -> np.ndarray:
+        """Indices of the contacts transferred so far (the others have zero envelopes)."""
+        return np.nonzero((self.depth > 0).any(axis=1))[0]
 
     def ensure(self, floor: float) -> None:
         """Transfer, as deep as needed, every contact whose envelope can exceed ``floor``.
