@@ -4,7 +4,8 @@
 
 Prints the wall and CPU time of: the default point (d = 0.1 mm, 12 layers, no fluctuation),
 the default with fluctuation (sigma 0.05, 16 samples) and its ratio to the deterministic time,
-and d = 0.05 mm; plus the machine's core count. Times are medians; run on a quiet machine.
+and d = 0.05 mm; plus the machine's core count. Times are the median and the minimum of the
+repeats; the ratios use the minima, which the other tenants of a shared machine disturb least.
 """
 
 from __future__ import annotations
@@ -21,15 +22,16 @@ import time  # noqa: E402
 from model import Params, evaluate  # noqa: E402
 
 
-def timed(params: Params, repeats: int) -> tuple[float, float]:
-    evaluate(params)  # warm caches (contact shapes, transfer objects)
+def timed(params: Params, repeats: int) -> tuple[float, float, float]:
+    """(median wall, median CPU, minimum CPU) seconds of ``repeats`` evaluations."""
+    evaluate(params)  # warm caches (contact shapes, transfer objects, compiled kernels)
     wall, cpu = [], []
     for _ in range(repeats):
         w0, c0 = time.perf_counter(), time.process_time()
         evaluate(params)
         wall.append(time.perf_counter() - w0)
         cpu.append(time.process_time() - c0)
-    return statistics.median(wall), statistics.median(cpu)
+    return statistics.median(wall), statistics.median(cpu), min(cpu)
 
 
 def main() -> None:
@@ -47,15 +49,19 @@ def main() -> None:
     print(f"cores: {os.cpu_count()}, repeats: {args.repeats}")
     results = {}
     for name, params in cases.items():
-        repeats = args.repeats if params.numerics.samples == 1 else max(3, args.repeats // 5)
-        wall, cpu = timed(params, repeats)
-        results[name] = cpu
-        print(f"{name:55s} wall {wall * 1e3:9.1f} ms  cpu {cpu * 1e3:9.1f} ms")
+        repeats = args.repeats if params.numerics.samples == 1 else max(5, args.repeats // 3)
+        wall, cpu, best = timed(params, repeats)
+        results[name] = best
+        print(
+            f"{name:52s} wall {wall * 1e3:7.1f} ms  cpu {cpu * 1e3:7.1f} ms  "
+            f"min cpu {best * 1e3:7.1f} ms"
+        )
     det = results["default point (d 0.1 mm, 12 layers, deterministic)"]
     print(
-        f"fluctuation / deterministic (cpu): {results['fluctuation sigma 0.05, 16 samples'] / det:.1f}x"
+        f"fluctuation / deterministic (min cpu): "
+        f"{results['fluctuation sigma 0.05, 16 samples'] / det:.1f}x"
     )
-    print(f"d 0.05 mm / d 0.1 mm (cpu): {results['d 0.05 mm'] / det:.1f}x")
+    print(f"d 0.05 mm / d 0.1 mm (min cpu): {results['d 0.05 mm'] / det:.1f}x")
 
 
 if __name__ == "__main__":

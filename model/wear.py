@@ -224,6 +224,7 @@ def _fields(
     depth=None,
     fluctuation=None,
     out=None,
+    frame=None,
 ):
     """Envelopes of contacts centred at x = 0 and at y = each of ``positions``, down to layer
     ``depth`` (default: all; deeper envelopes are left at zero), or for each sample down to
@@ -236,11 +237,12 @@ def _fields(
     ``reduce_cols`` (max over the row: fields uniform along the rolling direction) or
     (n, samples, layers, rows, cols) otherwise; layer_max (samples, layers); q_max (samples,).
     ``out``: an array of that shape (not reduced) that receives the envelopes instead, each
-    entry the larger of its value and the envelope.
+    entry the larger of its value and the envelope. ``frame``: (half_x, half_y, patch) of a
+    larger set of contacts to use instead of these contacts' own (:func:`_patch_for`).
     """
     semi_x = np.ascontiguousarray(semi_x, dtype=float)
     n = semi_x.size
-    half_x, half_y, patch = _patch_for(semi_x, semi_y, positions, geom, layers)
+    half_x, half_y, patch = frame or _patch_for(semi_x, semi_y, positions, geom, layers)
     x, y = patch.a_positions(geom)
     # ball positions along y: one list for all contacts, or one row per contact
     pos = np.asarray(positions, float)
@@ -325,16 +327,17 @@ class _UniformSet:
         for g in np.nonzero(np.bincount(group, minlength=1) > 1)[0]:
             members = desc[group == g]
             self.copies[int(members[0])] = members[1:]
-        half_x = float(self.semi_x.max(initial=0.0)) + geom.row_spacing
-        self.width = patch_around(half_x, geom.d, layers, geom).rows
-        # the shared realisation of the shares' fluctuation, on the largest contact's patch
+        # one patch for all: that of the largest contact (forces never reach a patch's edge,
+        # so a larger patch changes nothing), with the shared realisation of the shares'
+        # fluctuation on it
+        self.frame = _patch_for(self.semi_x, self.semi_y, positions, geom, layers) if n else None
+        width = self.frame[2].rows if n else 0
         self.fluctuation = None
         if self.random and n:
-            master = _patch_for(self.semi_x, self.semi_y, positions, geom, layers)[2]
-            self.fluctuation = _Fluctuation(master, rngs, sigma, kind, layers)
+            self.fluctuation = _Fluctuation(self.frame[2], rngs, sigma, kind, layers)
         samples = len(rngs)
         self.args = (positions, incline_radius, geom, layers)
-        self.env = np.zeros((n, samples, layers, self.width))
+        self.env = np.zeros((n, samples, layers, width))
         self.layer_max = np.zeros((samples, layers))
         self.q_max = np.zeros(samples)
         self.depth = np.zeros((n, samples), dtype=np.int64)  # layers computed per contact
@@ -357,16 +360,15 @@ class _UniformSet:
             reduce_cols=True,
             depth=depths if self.fluctuation is not None else depths[:1],
             fluctuation=self.fluctuation,
+            frame=self.frame,
         )
         if env.shape[1] != self.env.shape[1]:
             env = np.broadcast_to(env, (env.shape[0], self.env.shape[1], *env.shape[2:]))
             lm = np.broadcast_to(lm, self.layer_max.shape)
             qm = np.broadcast_to(qm, self.q_max.shape)
         done = depths > 0
-        pad = (self.width - env.shape[3]) // 2  # rows are centred on x = 0
         sub = self.env[idx]
-        sub[:, done] = 0.0
-        sub[:, done, :, pad : pad + env.shape[3]] = env[:, done]
+        sub[:, done] = env[:, done]  # all on the set's patch
         self.env[idx] = sub
         self.layer_max = np.maximum(self.layer_max, lm)
         self.q_max = np.maximum(self.q_max, qm)
