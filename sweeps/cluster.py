@@ -31,6 +31,22 @@ def worker_environ() -> dict[str, object]:
     return environ
 
 
+#: Dask settings of a local cluster (scheduler, nannies and workers): the background work of an
+#: idle 2-worker cluster drops from about a quarter of one core to a few percent, which on a
+#: 2-core machine is CPU the workers get back (benchmarks/bench_sweep.py "idle CPU"). The
+#: statistical profiler samples every worker thread's stack every 10 ms (it feeds only the
+#: dashboard's profile page); the event-loop tick, the system and memory monitors run several
+#: times a second in every process; work stealing is not needed since the engine submits at most
+#: two batches per worker and the scheduler queues the rest.
+QUIET_CLUSTER = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.scheduler.work-stealing": False,
+}
+
+
 #: seconds to wait for a remote scheduler to answer before giving up
 CONNECT_TIMEOUT_S = 3.0
 
@@ -66,7 +82,8 @@ def open_client(scheduler: str | None, workers: int, *, quiet: bool = False) -> 
     if scheduler is None:
         if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
             raise ConfigError(f"--workers {workers}: must be an integer >= 1")
-        with dask.config.set({"distributed.nanny.pre-spawn-environ": worker_environ()}):
+        settings = {"distributed.nanny.pre-spawn-environ": worker_environ(), **QUIET_CLUSTER}
+        with dask.config.set(settings):
             cluster = LocalCluster(
                 n_workers=workers,
                 threads_per_worker=1,

@@ -169,39 +169,46 @@ def pack_results(results: Sequence[Any], errors: Sequence[str | None], layout: L
 
 
 def part_name(batch: int) -> str:
-    return f"batch-{batch:06d}.nc"
+    return f"batch-{batch:06d}{PART_SUFFIX}"
+
+
+#: part files are uncompressed numpy archives: writing one costs the client about 1 ms of CPU,
+#: a netCDF4 part with its two dozen variables 12 ms (benchmarks/bench_sweep.py)
+PART_SUFFIX = ".npz"
+
+
+def part_dims(arrays: dict, layout: Layout) -> dict[str, int]:
+    """Lengths of a batch's output dims: a dim's length is that of the first output that has it
+    (an output with another length along it is padded or cut to it by :func:`write_part`)."""
+    dims: dict[str, int] = {}
+    for spec in layout.specs:
+        for k, dim in enumerate(spec.dims):
+            dims.setdefault(dim, arrays[spec.name].shape[k + 1])
+    return dims
 
 
 def write_part(parts_dir: Path, batch: int, start: int, arrays: dict, layout: Layout) -> Path:
-    """Write one batch's arrays to ``parts_dir/batch-NNNNNN.nc`` atomically (temporary name,
-    fsync, then ``os.replace``)."""
-    import netCDF4
-
+    """Write one batch's arrays to ``parts_dir/batch-NNNNNN.npz`` atomically (temporary name,
+    fsync, then ``os.replace``): ``status``, ``message`` (unicode), one array per output with
+    the batch as first axis, and the batch's ``batch``, ``start`` and dim lengths."""
     final = parts_dir / part_name(batch)
     tmp = parts_dir / f".{part_name(batch)}.{os.getpid()}.tmp"
     n = len(arrays["status"])
-    with netCDF4.Dataset(tmp, "w", format="NETCDF4") as nc:
-        nc.setncattr("batch", batch)
-        nc.setncattr("start", start)
-        nc.createDimension("index", n)
-        for spec in layout.specs:
-            for k, dim in enumerate(spec.dims):
-                if dim not in nc.dimensions:
-                    nc.createDimension(dim, arrays[spec.name].shape[k + 1])
-        v = nc.createVariable("status", "i1", ("index",))
-        v[:] = arrays["status"]
-        v = nc.createVariable("message", str, ("index",))
-        v[:] = np.array(arrays["message"], dtype=object)
-        for spec in layout.specs:
-            arr = arrays[spec.name]
-            dims = ("index", *spec.dims)
-            if arr.shape[1:] != tuple(len(nc.dimensions[d]) for d in spec.dims):
-                # a dim of unknown length differs between outputs of this batch: pad
-                want = tuple(len(nc.dimensions[d]) for d in spec.dims)
-                arr = _pad(arr, (n, *want))
-            var = nc.createVariable(spec.name, arr.dtype, dims)
-            var[...] = arr
-    with open(tmp, "rb") as fh:
+    dims = part_dims(arrays, layout)
+    data: dict[str, np.ndarray] = {
+        "batch": np.int64(batch),
+        "start": np.int64(start),
+        "dim_names": np.array(list(dims), dtype=str),
+        "dim_sizes": np.array(list(dims.values()), dtype=np.int64),
+        "status": np.asarray(arrays["status"], dtype=np.int8),
+        "message": np.array(list(arrays["message"]), dtype=str),
+    }
+    for spec in layout.specs:
+        arr = arrays[spec.name]
+        data[spec.name] = _pad(arr, (n, *(dims[d] for d in spec.dims)))
+    with open(tmp, "wb") as fh:
+        np.savez(fh, **data)
+        fh.flush()
         os.fsync(fh.fileno())
     os.replace(tmp, final)
     return final
@@ -219,12 +226,13 @@ def _pad(arr: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
 
 
 def done_batches(parts_dir: Path) -> set[int]:
-    """Batches that have a complete part file (temporary files are removed)."""
+    """Batches that have a complete part file (temporary files are removed; the netCDF parts of
+    an older groovewear are not counted, so a resume computes those batches again)."""
     done = set()
     for path in parts_dir.glob("*"):
         if path.name.endswith(".tmp"):
             path.unlink(missing_ok=True)
-        elif path.name.startswith("batch-") and path.suffix == ".nc":
+        elif path.name.startswith("batch-") and path.suffix == PART_SUFFIX:
             try:
                 done.add(int(path.stem.removeprefix("batch-")))
             except ValueError:
@@ -309,14 +317,15 @@ def assemble(
     status = np.empty(n, dtype=np.int8)
     message = np.empty(n, dtype=object)
     for b, path in enumerate(parts):
-        with netCDF4.Dataset(path) as part:
+        with np.load(path) as part:
             lo = b * batch_size
-            k = len(part.dimensions["index"])
-            status[lo : lo + k] = part["status"][:]
-            message[lo : lo + k] = part["message"][:]
-            for dim, d in part.dimensions.items():
-                if dim != "index" and dim not in layout.dim_sizes:
-                    sizes[dim] = max(sizes.get(dim, 0), len(d))
+            k = len(part["status"])
+            status[lo : lo + k] = part["status"]
+            message[lo : lo + k] = part["message"].tolist()
+            names, lengths = part["dim_names"].tolist(), part["dim_sizes"].tolist()
+            for dim, length in zip(names, lengths, strict=True):
+                if dim not in layout.dim_sizes:
+                    sizes[dim] = max(sizes.get(dim, 0), length)
 
     sweep_dims = sweep.dims
     grid_shape = sweep.shape
@@ -381,11 +390,10 @@ def assemble(
                 for s in group
             }
             for b, path in enumerate(parts):
-                with netCDF4.Dataset(path) as part:
-                    part.set_auto_mask(False)
+                with np.load(path) as part:
                     lo = b * batch_size
                     for s in group:
-                        arr = part[s.name][...]
+                        arr = part[s.name]
                         full[s.name][
                             (slice(lo, lo + arr.shape[0]), *(slice(0, m) for m in arr.shape[1:]))
                         ] = arr

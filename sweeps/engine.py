@@ -3,7 +3,7 @@
 Flow (CONTRACT.md "groovewear sweep")::
 
     config --parse_sweep/validate_points--> points --batches--> Dask workers (evaluate, pack)
-           --> client writes <output>.parts/batch-NNNNNN.nc --> assemble --> <output> (zlib)
+           --> client writes <output>.parts/batch-NNNNNN.npz --> assemble --> <output> (zlib)
 
 Only the client writes files. A batch's part file appears atomically (temporary name, then
 ``os.replace``), so ``--resume`` can trust every part it finds and computes only the batches

@@ -37,7 +37,7 @@ SUMMARY = re.compile(
 
 def _parts(out) -> int:
     folder = out.with_name(out.name + ".parts")
-    return len(list(folder.glob("batch-*.nc"))) if folder.exists() else 0
+    return len(list(folder.glob("batch-*.npz"))) if folder.exists() else 0
 
 
 def _wait_for(predicate, timeout: float, what: str) -> None:
