@@ -141,22 +141,26 @@ def shares_into(valid: np.ndarray, eps: np.ndarray, has_eps: bool, out: np.ndarr
                         sh[2, j, o] = q if v[2, j, o] else 0.0
 
 
+#: fields transferred together through one sample's shares (one SIMD-friendly inner loop)
+LANES = 8
+
+
 @nb.njit(cache=True)
 def step_box(
     F: np.ndarray, sh: np.ndarray, a_layer: bool, out: np.ndarray, box: np.ndarray
 ) -> None:
-    """One layer of A(28): the field of the next layer from field F (rows, cols) and its shares
-    sh (3, rows, cols), into ``out``.
+    """One layer of A(28) for LANES fields at once: the fields of the next layer from fields F
+    (rows, cols, LANES) through one set of shares sh (3, rows, cols), into ``out``.
 
     A -> B: particle (j, o) passes to (j, o), (j, o - 1) and (j - 1, o - even(j));
     B -> A: to (j, o), (j, o + 1) and (j + 1, o + odd(j)). Each receiver sums, in this order,
     its own share, the second and the third direction's.
 
     ``box`` = (r0, r1, c0, c1): F is zero outside rows r0:r1 and columns c0:c1 (the rest of F
-    is not read). On return ``out`` holds the next field on the grown box, which ``box`` is
-    updated to (outside it, ``out`` is not written and the next field is zero).
+    is not read). On return ``out`` holds the next fields on the grown box, which ``box`` is
+    updated to (outside it, ``out`` is not written and the next fields are zero).
     """
-    R, C = F.shape
+    R, C = F.shape[0], F.shape[1]
     r0, r1, c0, c1 = box[0], box[1], box[2], box[3]
     if a_layer:
         n0, n1, m0, m1 = max(r0 - 1, 0), r1, max(c0 - 1, 0), c1
@@ -167,12 +171,17 @@ def step_box(
     d3 = 1 if a_layer else -1
     for j in range(n0, n1):
         for o in range(m0, m1):
-            out[j, o] = 0.0
+            for lane in range(LANES):
+                out[j, o, lane] = 0.0
         if r0 <= j < r1:
             for o in range(max(m0, c0), min(m1, c1)):
-                out[j, o] += F[j, o] * sh[0, j, o]
+                f = sh[0, j, o]
+                for lane in range(LANES):
+                    out[j, o, lane] += F[j, o, lane] * f
             for o in range(max(m0, c0 - d2), min(m1, c1 - d2)):
-                out[j, o] += F[j, o + d2] * sh[1, j, o + d2]
+                f = sh[1, j, o + d2]
+                for lane in range(LANES):
+                    out[j, o, lane] += F[j, o + d2, lane] * f
         js = j + d3
         if r0 <= js < r1:
             if a_layer:
@@ -180,82 +189,105 @@ def step_box(
             else:
                 k = 0 if js % 2 == 0 else -1  # odd sender: column o - 1
             for o in range(max(m0, c0 - k), min(m1, c1 - k)):
-                out[j, o] += F[js, o + k] * sh[2, js, o + k]
+                f = sh[2, js, o + k]
+                for lane in range(LANES):
+                    out[j, o, lane] += F[js, o + k, lane] * f
     box[0], box[1], box[2], box[3] = n0, n1, m0, m1
 
 
 @nb.njit(cache=True)
 def step_batch(F: np.ndarray, sh: np.ndarray, a_layer: bool, out: np.ndarray) -> None:
-    """:func:`step_box` on whole fields over a batch: F, out (K, rows, cols), sh (3, K, rows,
-    cols). Receivers of the patch's edge rows and columns that the box does not reach are zero."""
+    """:func:`step_box` on whole fields over a batch, each with its own shares: F, out
+    (K, rows, cols), sh (3, K, rows, cols)."""
+    K, R, C = F.shape
     box = np.empty(4, dtype=np.int64)
-    R, C = F.shape[1], F.shape[2]
-    for k in range(F.shape[0]):
-        out[k] = 0.0
+    A = np.zeros((R, C, LANES))
+    B = np.zeros((R, C, LANES))
+    for k in range(K):
+        A[:, :, 0] = F[k]
         box[0], box[1], box[2], box[3] = 0, R, 0, C
-        step_box(F[k], sh[:, k], a_layer, out[k], box)
-
-
-@nb.njit(cache=True)
-def _support(F: np.ndarray, box: np.ndarray) -> bool:
-    """Bounding box (r0, r1, c0, c1) of F's non-zero entries; False if there are none."""
-    R, C = F.shape
-    r0, r1, c0, c1 = R, 0, C, 0
-    for j in range(R):
-        for o in range(C):
-            if F[j, o] != 0.0:
-                r0 = min(r0, j)
-                r1 = max(r1, j + 1)
-                c0 = min(c0, o)
-                c1 = max(c1, o + 1)
-    box[0], box[1], box[2], box[3] = r0, r1, c0, c1
-    return r1 > r0
+        step_box(A, sh[:, k], a_layer, B, box)
+        out[k] = B[:, :, 0]
 
 
 @nb.njit(cache=True)
 def envelopes(
     q: np.ndarray, shares: np.ndarray, depths: np.ndarray, env: np.ndarray, layer_max: np.ndarray
 ) -> None:
-    """Transfer first-layer fields down ``depths[s]`` layers for each sample s and keep each particle's largest force
-    over the ball positions (MODEL.md 8, 9).
+    """Transfer first-layer fields down ``depths[s]`` layers for each sample s and keep each
+    particle's largest force over the ball positions (MODEL.md 8, 9).
 
     q : (n, positions, rows, cols) first-layer forces; shares : (samples, layers - 1, 3, rows,
-    cols); env : (n, samples, layers, rows, 1 or cols), zeros on entry; with one column the
-    envelope is also the maximum along each row (fields uniform along the rolling direction);
-    layer_max : (samples, layers), each layer's largest force over all contacts (updated).
-    Forces are non-negative, so the zeros outside a field's support never raise a maximum.
+    cols); env : (n, samples, layers, rows, 1 or cols), the envelopes so far (zeros, or values
+    to keep where larger); with one column the envelope is also the maximum along each row
+    (fields uniform along the rolling direction); layer_max : (samples, layers), each layer's
+    largest force over all contacts (updated).
+
+    The n x positions fields go LANES at a time through a sample's shares, over the bounding box
+    of their non-zero forces. Forces are non-negative, so the zeros outside a field's support and
+    in unused lanes never raise a maximum.
     """
-    n, positions, R, C = q.shape
+    n, P, R, C = q.shape
     samples = shares.shape[0]
     reduce_cols = env.shape[4] == 1
-    F = np.empty((R, C))
-    G = np.empty((R, C))
+    fields = n * P
+    F = np.zeros((R, C, LANES))
+    G = np.zeros((R, C, LANES))
+    row_max = np.empty(LANES)
     box = np.empty(4, dtype=np.int64)
-    start = np.empty(4, dtype=np.int64)
-    for i in range(n):
-        for p in range(positions):
-            if not _support(q[i, p], start):
+    for f0 in range(0, fields, LANES):
+        used = min(LANES, fields - f0)
+        r0, r1, c0, c1 = R, 0, C, 0  # the fields' joint support
+        for lane in range(used):
+            i, p = (f0 + lane) // P, (f0 + lane) % P
+            for j in range(R):
+                for o in range(C):
+                    if q[i, p, j, o] != 0.0:
+                        r0, r1 = min(r0, j), max(r1, j + 1)
+                        c0, c1 = min(c0, o), max(c1, o + 1)
+        if r1 <= r0:
+            continue
+        for s in range(samples):
+            depth = depths[s]
+            if depth == 0:
                 continue
-            for s in range(samples):
-                depth = depths[s]
-                F[:, :] = q[i, p]
-                box[:] = start
-                for m in range(depth):
-                    e = env[i, s, m]
-                    top = layer_max[s, m]
-                    for j in range(box[0], box[1]):
+            box[0], box[1], box[2], box[3] = r0, r1, c0, c1
+            F[:] = 0.0
+            for lane in range(used):
+                i, p = (f0 + lane) // P, (f0 + lane) % P
+                for j in range(r0, r1):
+                    for o in range(c0, c1):
+                        F[j, o, lane] = q[i, p, j, o]
+            for m in range(depth):
+                top = layer_max[s, m]
+                for j in range(box[0], box[1]):
+                    if reduce_cols:
+                        for lane in range(LANES):
+                            row_max[lane] = 0.0
                         for o in range(box[2], box[3]):
-                            f = F[j, o]
-                            oc = 0 if reduce_cols else o
-                            if f > e[j, oc]:
-                                e[j, oc] = f
-                            if f > top:
-                                top = f
-                    layer_max[s, m] = top
-                    if m == depth - 1:
-                        break
-                    step_box(F, shares[s, m], m % 2 == 0, G, box)
-                    F, G = G, F
+                            for lane in range(LANES):
+                                row_max[lane] = max(row_max[lane], F[j, o, lane])
+                        for lane in range(used):
+                            i = (f0 + lane) // P
+                            v = row_max[lane]
+                            if v > env[i, s, m, j, 0]:
+                                env[i, s, m, j, 0] = v
+                            if v > top:
+                                top = v
+                    else:
+                        for o in range(box[2], box[3]):
+                            for lane in range(used):
+                                i = (f0 + lane) // P
+                                v = F[j, o, lane]
+                                if v > env[i, s, m, j, o]:
+                                    env[i, s, m, j, o] = v
+                                if v > top:
+                                    top = v
+                layer_max[s, m] = top
+                if m == depth - 1:
+                    break
+                step_box(F, shares[s, m], m % 2 == 0, G, box)
+                F, G = G, F
 
 
 # ---------------------------------------------------------------------------------------------
