@@ -136,13 +136,15 @@ def _shed(envelopes: _Envelopes, F_th: float, layers: int) -> tuple:
     broken = np.zeros(n_samples)
     deepest = np.zeros(n_samples)
     layer_index = np.arange(1, layers + 1)
+    race, side = envelopes.raceway, envelopes.side
     sets = (
-        ("raceway", envelopes.raceway.env[..., None], envelopes.raceway.layer_max, True),
-        ("groove", envelopes.side.env[..., None], envelopes.side.layer_max, True),
+        ("raceway", race.rows[..., None], race.layer_max, True),
+        ("groove", side.rows[..., None], side.layer_max, True),
         ("groove", envelopes.local, envelopes.local_layer_max, False),
     )
     weights = (envelopes.weight, envelopes.weight, envelopes.local_weight)
-    computed = (envelopes.raceway.computed(), envelopes.side.computed(), None)
+    # rows of the contacts transferred (a row shared by copies counts once per contact)
+    computed = (race.slot[race.computed()], side.slot[side.computed()], None)
     for (part, env, layer_max, periodic), w, idx in zip(sets, weights, computed, strict=True):
         above = layer_max > F_th  # (samples, layers): nothing deeper than these sheds
         depth = np.where(above.any(axis=1), layers - np.argmax(above[:, ::-1], axis=1), 0)
@@ -337,7 +339,11 @@ class _UniformSet:
             self.fluctuation = _Fluctuation(self.frame[2], rngs, sigma, kind, layers)
         samples = len(rngs)
         self.args = (positions, incline_radius, geom, layers)
-        self.env = np.zeros((n, samples, layers, width))
+        # envelopes of the contacts transferred so far, one row each (a contact and its copies
+        # share one), grown as needed: most contacts of a set are never transferred
+        self.rows = np.zeros((min(n, 16), samples, layers, width))
+        self.slot = np.full(n, -1, dtype=np.int64)
+        self.used = 0
         self.layer_max = np.zeros((samples, layers))
         self.q_max = np.zeros(samples)
         self.depth = np.zeros((n, samples), dtype=np.int64)  # layers computed per contact
@@ -362,14 +368,24 @@ class _UniformSet:
             fluctuation=self.fluctuation,
             frame=self.frame,
         )
-        if env.shape[1] != self.env.shape[1]:
-            env = np.broadcast_to(env, (env.shape[0], self.env.shape[1], *env.shape[2:]))
+        if env.shape[1] != self.rows.shape[1]:
+            env = np.broadcast_to(env, (env.shape[0], self.rows.shape[1], *env.shape[2:]))
             lm = np.broadcast_to(lm, self.layer_max.shape)
             qm = np.broadcast_to(qm, self.q_max.shape)
         done = depths > 0
-        sub = self.env[idx]
+        new = idx[self.slot[idx] < 0]
+        if self.used + new.size > self.rows.shape[0]:
+            grown = np.zeros(
+                (max(2 * self.rows.shape[0], self.used + new.size), *self.rows.shape[1:])
+            )
+            grown[: self.used] = self.rows[: self.used]
+            self.rows = grown
+        self.slot[new] = self.used + np.arange(new.size)
+        self.used += new.size
+        rows = self.slot[idx]
+        sub = self.rows[rows]
         sub[:, done] = env[:, done]  # all on the set's patch
-        self.env[idx] = sub
+        self.rows[rows] = sub
         self.layer_max = np.maximum(self.layer_max, lm)
         self.q_max = np.maximum(self.q_max, qm)
         self.peak[idx] = np.where(done, env.max(axis=(2, 3)), self.peak[idx])
@@ -377,13 +393,21 @@ class _UniformSet:
         for i in idx:
             others = self.copies.get(int(i))
             if others is not None:
-                self.env[others] = self.env[i]
+                self.slot[others] = self.slot[i]
                 self.peak[others] = self.peak[i]
                 self.depth[others] = self.depth[i]
 
     def computed(self) -> np.ndarray:
         """Indices of the contacts transferred so far (the others have zero envelopes)."""
         return np.nonzero((self.depth > 0).any(axis=1))[0]
+
+    @property
+    def env(self) -> np.ndarray:
+        """(n, samples, layers, width): every contact's envelope, zeros where not transferred."""
+        out = np.zeros((self.slot.size, *self.rows.shape[1:]))
+        done = self.slot >= 0
+        out[done] = self.rows[self.slot[done]]
+        return out
 
     def ensure(self, floor: float) -> None:
         """Transfer, as deep as needed, every contact whose envelope can exceed ``floor``.
