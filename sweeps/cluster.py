@@ -31,6 +31,14 @@ def worker_environ() -> dict[str, object]:
     return environ
 
 
+#: Dask settings of the client and of a local cluster: Dask's debugging logs keep the last
+#: ``low-level-log-length`` (default 1000) messages of every connection, the scheduler's
+#: transitions and every worker's stimuli. The compute-task messages among them hold the
+#: batches' task specs, so with the default the memory of the client, of the scheduler and of
+#: the workers grew with the number of batches, up to 1000 per connection
+#: (benchmarks/bench_memory.py). 50 keeps it bounded and small.
+BOUNDED_LOGS = {"distributed.admin.low-level-log-length": 50}
+
 #: Dask settings of a local cluster (scheduler, nannies and workers): the background work of an
 #: idle 2-worker cluster drops from about a quarter of one core to a few percent, which on a
 #: 2-core machine is CPU the workers get back (benchmarks/bench_sweep.py "idle CPU"). The
@@ -44,6 +52,7 @@ QUIET_CLUSTER = {
     "distributed.admin.system-monitor.interval": "5s",
     "distributed.worker.memory.monitor-interval": "1s",
     "distributed.scheduler.work-stealing": False,
+    **BOUNDED_LOGS,
 }
 
 
@@ -92,7 +101,8 @@ def open_client(scheduler: str | None, workers: int, *, quiet: bool = False) -> 
                 silence_logs=40,  # logging.ERROR: keep worker chatter off the terminal
             )
         try:
-            client = Client(cluster)
+            with dask.config.set(BOUNDED_LOGS):
+                client = Client(cluster)
             try:
                 _announce(client, quiet)
                 yield client
@@ -105,7 +115,8 @@ def open_client(scheduler: str | None, workers: int, *, quiet: bool = False) -> 
     if not isinstance(scheduler, str) or not scheduler.strip():
         raise ConfigError(f"--scheduler {scheduler!r}: expected an address like tcp://host:8786")
     try:
-        client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+        with dask.config.set(BOUNDED_LOGS):
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
     except Exception as exc:  # refused, timed out, bad scheme, or a non-Dask server answering
         raise ConfigError(
             f"--scheduler {scheduler}: no Dask scheduler answers there ({_one_line(exc)})"

@@ -29,7 +29,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -180,6 +180,31 @@ def run_batch(
                 results.append(None)
                 errors.append(_one_line(exc))
     return pack_results(results, errors, layout)
+
+
+def batch_of(sweep: Sweep, lo: int, hi: int) -> tuple[Sweep, int, int]:
+    """What a batch's task carries instead of its points: (sweep, first, end) such that the
+    batch is points ``first..end-1`` of ``sweep``. A grid sweep is small (its axes and base
+    config) and goes whole; a sampled or listed sweep goes as its rows ``lo..hi-1``. The points
+    are then built on the worker (:func:`run_sweep_batch`), so the client does no per-point
+    work and a task's message stays a few kB (a grid's) instead of 20 kB of pickled ``Params``
+    per 64 points, which the scheduler also unpickles."""
+    if sweep.mode == "grid":
+        return sweep, lo, hi
+    return replace(sweep, shape=(hi - lo,), table=sweep.table[lo:hi]), 0, hi - lo
+
+
+def run_sweep_batch(
+    evaluate_batch: Callable[[Sequence[Any]], list[Any]],
+    sweep: Sweep,
+    first: int,
+    end: int,
+    layout: Layout,
+) -> dict:
+    """:func:`run_batch` on points ``first..end-1`` of ``sweep`` (from :func:`batch_of`), built
+    on the worker exactly as the client validated them."""
+    points = [to_params(_design(sweep, i)) for i in range(first, end)]
+    return run_batch(evaluate_batch, points, layout)
 
 
 # --------------------------------------------------------------------------------------------
@@ -490,11 +515,10 @@ def _compute(
 
     def submit(batch: int) -> Any:
         lo, hi = batch * size, min(n, (batch + 1) * size)
-        points = [to_params(_design(sweep, i)) for i in range(lo, hi)]
         future = client.submit(
-            run_batch,
+            run_sweep_batch,
             evaluate,
-            points,
+            *batch_of(sweep, lo, hi),
             layout,
             retries=RETRIES,
             pure=False,
