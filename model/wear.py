@@ -186,15 +186,17 @@ class _Fluctuation:
 
     def __init__(self, master, rngs, sigma: float, kind: str, layers: int):
         self.master = master
-        size = (layers - 1, master.rows, master.cols)
-        self.draws = np.stack(
-            [
-                rng.normal(0.0, sigma, size)
-                if kind == "normal"
-                else rng.uniform(-sigma, sigma, size)
-                for rng in rngs
-            ]
-        )
+        # each sample's draws filled in place; the same numbers as rng.normal(0, sigma) and
+        # rng.uniform(-sigma, sigma) (numpy computes those as sigma z and lo + (hi - lo) u)
+        self.draws = np.empty((len(rngs), layers - 1, master.rows, master.cols))
+        for rng, out in zip(rngs, self.draws, strict=True):
+            if kind == "normal":
+                rng.standard_normal(out=out)
+                out *= sigma
+            else:
+                rng.random(out=out)
+                out *= sigma - (-sigma)
+                out += -sigma
         self._shares: dict = {}
 
     @property

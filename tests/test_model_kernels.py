@@ -100,3 +100,18 @@ def test_wear_at_several_durations_does_not_depend_on_their_order() -> None:
     _same(then_long, force_field(FLUCTUATING).wear(long))
     _same(first_short, force_field(FLUCTUATING).wear(short))
     assert then_long.shed_particles > first_short.shed_particles
+
+
+@pytest.mark.parametrize("kind", ["normal", "uniform"])
+def test_fluctuation_draws_are_the_generators_own_numbers(kind) -> None:
+    # the draws are filled in place; they must be the numbers rng.normal(0, sigma) and
+    # rng.uniform(-sigma, sigma) give, so that seeded results do not change
+    from model.wear import _Fluctuation
+
+    patch = Patch(rows=9, cols=7, row0=-4, col0=-3)
+    fluct = _Fluctuation(patch, [np.random.default_rng([5, s]) for s in range(3)], 0.2, kind, 4)
+    for s in range(3):
+        rng = np.random.default_rng([5, s])
+        size = (3, 9, 7)
+        want = rng.normal(0.0, 0.2, size) if kind == "normal" else rng.uniform(-0.2, 0.2, size)
+        np.testing.assert_array_equal(fluct.draws[s], want)
