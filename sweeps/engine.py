@@ -253,12 +253,25 @@ def check_output(output: Path, resume: bool, overwrite: bool) -> None:
 
 
 def auto_batch_size(n_points: int, workers: int, fidelity: str) -> int:
-    """Points per batch when the config does not say: about 4 batches per worker, at most
-    :data:`MAX_AUTO_BATCH` points, at most :data:`MAX_BATCHES` batches; one point for the DEM."""
+    """Points per batch when the config does not say: :data:`MAX_AUTO_BATCH` for one worker,
+    ``sqrt(2 n_points / (workers - 1))`` for more, at most :data:`MAX_AUTO_BATCH` points and at
+    most :data:`MAX_BATCHES` batches; one point for the DEM.
+
+    Every batch costs about 9 ms of CPU in the client process (Dask's client and scheduler, the
+    part file) and about 5 ms on its worker besides the model (benchmarks/bench_sweep.py), so
+    fewer batches are better; but with several workers the sweep ends when the slowest
+    worker's last batch does and the others idle meanwhile, half a batch each on average, so
+    more batches are better. For points costing about as much as a batch (~10 ms) the sum of
+    the two losses, ``(workers - 1) / (2 batches) + batches / n_points``, is smallest at
+    ``sqrt((workers - 1) n_points / 2)`` batches: 36 points per batch for 625 points on 2
+    workers, 64 from 2000 points on.
+    """
     if fidelity == "dem":
         return max(1, math.ceil(n_points / MAX_BATCHES))
-    size = min(MAX_AUTO_BATCH, math.ceil(n_points / (4 * max(workers, 1))))
-    return max(1, size, math.ceil(n_points / MAX_BATCHES))
+    size = MAX_AUTO_BATCH
+    if workers > 1:
+        size = min(size, math.ceil(math.sqrt(2 * n_points / (workers - 1))))
+    return max(1, min(size, n_points), math.ceil(n_points / MAX_BATCHES))
 
 
 def _read_manifest(parts: Path) -> dict[str, Any]:
@@ -411,23 +424,26 @@ def run_sweep(
         if manifest.get("n_points") != n:
             raise ConfigError(f"--resume {output}: the interrupted sweep had another grid")
         size = int(manifest["batch_size"])
-        done = {b for b in done_batches(parts) if b < math.ceil(n / size)}
+        total = math.ceil(n / size)
+        done = {b for b in done_batches(parts) if b < total}
+        if done:
+            print(
+                f"resume: {len(done)} of {total} batches done, computing {total - len(done)}",
+                file=sys.stderr,
+            )
     else:
-        size = batch_size or auto_batch_size(n, workers, plan.evaluator.name)
-        done = set()
-    n_batches = math.ceil(n / size)
-    todo = [b for b in range(n_batches) if b not in done]
-    report = SweepReport(output, n, n_batches, size, reused_batches=len(done))
-    report.dims = dict(zip(sweep.dims, sweep.shape, strict=True))
-    if done:
-        print(
-            f"resume: {len(done)} of {n_batches} batches done, computing {len(todo)}",
-            file=sys.stderr,
-        )
+        size, done = batch_size, set()  # size 0: chosen once the workers are known
 
     with contextlib.ExitStack() as stack:
-        if todo and client is None:  # connect before creating anything on disk
-            client = stack.enter_context(open_client(scheduler, workers))
+        if client is None and (not size or len(done) < math.ceil(n / size)):
+            client = stack.enter_context(open_client(scheduler, workers))  # before any file
+        if not size:
+            threads = sum(client.nthreads().values())  # 0 while a scheduler awaits workers
+            size = auto_batch_size(n, threads or workers, plan.evaluator.name)
+        n_batches = math.ceil(n / size)
+        todo = [b for b in range(n_batches) if b not in done]
+        report = SweepReport(output, n, n_batches, size, reused_batches=len(done))
+        report.dims = dict(zip(sweep.dims, sweep.shape, strict=True))
         if not parts.exists():
             parts.mkdir()
             _write_json(
