@@ -125,3 +125,16 @@ def test_local_cluster_bounds_dasks_logs_and_quiets_its_processes(dask_client):
 
     log, stealing, streams = dask_client.run_on_scheduler(scheduler_side)
     assert (log, stealing) == (50, False) and set(streams) == {50}
+
+
+def test_automatic_batch_size_follows_the_clusters_worker_threads(tmp_path, dask_client):
+    from sweeps.engine import auto_batch_size
+
+    plan = _plan(tmp_path, GRID)
+    threads = sum(dask_client.nthreads().values())
+    # workers=1 is for a local cluster the engine would start; the given client has 2 threads
+    report = run_sweep(plan, tmp_path / "o.nc", client=dask_client, workers=1, progress=False)
+    assert threads == 2 and report.batch_size == auto_batch_size(12, 2, "standin") == 5
+    assert report.n_batches == 3
+    assert [auto_batch_size(625, w, "analytic") for w in (1, 2, 4)] == [64, 36, 21]
+    assert auto_batch_size(10**6, 2, "analytic") == 200  # at most MAX_BATCHES batches
