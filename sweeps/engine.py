@@ -9,7 +9,9 @@ Only the client writes files. A batch's part file appears atomically (temporary 
 ``os.replace``), so ``--resume`` can trust every part it finds and computes only the batches
 without one; the manifest in the parts folder holds the config's ``config_sha256`` and the batch
 size, and a resume with another config is refused. At most ``2 x workers`` batches are in flight,
-so the client's memory does not grow with the sweep.
+a task carries the sweep's description rather than its points (:func:`batch_of`), and Dask's
+debugging logs are bounded (``sweeps.cluster.BOUNDED_LOGS``), so the client's memory does not
+grow with the sweep.
 
 Evaluators (``[model] fidelity``): "analytic" -> ``model.evaluate_batch``; "standin" ->
 ``model.standin.evaluate_standin`` per point; "dem" -> ``model.dem.evaluate_dem`` per point with
