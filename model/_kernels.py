@@ -108,22 +108,25 @@ def cell_forces_into(
 
 
 @nb.njit(cache=True)
-def shares_into(valid: np.ndarray, eps: np.ndarray, has_eps: bool, out: np.ndarray) -> None:
+def shares_into(
+    valid: np.ndarray, eps: np.ndarray, has_eps: bool, out: np.ndarray, boxes: np.ndarray
+) -> None:
     """Shares f_k = 1/3 + c_k eps (c = (1, 0, -1)), clipped to [0, 1], zero towards receivers
     that do not exist, renormalised to sum 1; equal among the existing receivers where clipping
     left none.
 
     valid : (layers, 3, rows, cols) bool; eps : (K, layers, rows, cols) (not read unless
-    has_eps); out : (K, layers, 3, rows, cols)
+    has_eps); out : (K, layers, 3, rows, cols), written inside each layer's box only;
+    boxes : (layers, 4) int64, rows r0:r1 and columns c0:c1 of the particles whose shares are
+    wanted (those that force can reach)
     """
     K, M = out.shape[0], out.shape[1]
-    R, C = valid.shape[2], valid.shape[3]
     for k in range(K):
         for m in range(M):
             v = valid[m]
             sh = out[k, m]
-            for j in range(R):
-                for o in range(C):
+            for j in range(boxes[m, 0], boxes[m, 1]):
+                for o in range(boxes[m, 2], boxes[m, 3]):
                     e = eps[k, m, j, o] if has_eps else 0.0
                     f0 = min(max(_THIRD + e, 0.0), 1.0) if v[0, j, o] else 0.0
                     f1 = min(max(_THIRD, 0.0), 1.0) if v[1, j, o] else 0.0
@@ -139,6 +142,19 @@ def shares_into(valid: np.ndarray, eps: np.ndarray, has_eps: bool, out: np.ndarr
                         sh[0, j, o] = q if v[0, j, o] else 0.0
                         sh[1, j, o] = q if v[1, j, o] else 0.0
                         sh[2, j, o] = q if v[2, j, o] else 0.0
+
+
+@nb.njit(cache=True)
+def scatter_boxes(flat: np.ndarray, boxes: np.ndarray, out: np.ndarray) -> None:
+    """Values drawn for a sequence of boxes, into them: flat (n,) holds the entries of box 0
+    (row by row), then of box 1, ...; out (layers, rows, cols), box m being rows
+    boxes[m, 0]:boxes[m, 1] and columns boxes[m, 2]:boxes[m, 3] of layer m."""
+    k = 0
+    for m in range(boxes.shape[0]):
+        for j in range(boxes[m, 0], boxes[m, 1]):
+            for o in range(boxes[m, 2], boxes[m, 3]):
+                out[m, j, o] = flat[k]
+                k += 1
 
 
 #: fields transferred together through one sample's shares (one SIMD-friendly inner loop)

@@ -295,7 +295,7 @@ class Transfer:
         eps = np.asarray(eps, dtype=float)
         flat = np.ascontiguousarray(eps).reshape(-1, 1, *eps.shape[-2:])
         out = np.empty((flat.shape[0], 1, 3, *eps.shape[-2:]))
-        _kernels.shares_into(self.valid[m : m + 1], flat, True, out)
+        _kernels.shares_into(self.valid[m : m + 1], flat, True, out, self.whole()[:1])
         return np.moveaxis(out[:, 0], 1, 0).reshape(3, *eps.shape)
 
     def equal_shares(self) -> np.ndarray:
@@ -304,14 +304,22 @@ class Transfer:
             self._equal = self.shares_all(None)
         return self._equal
 
-    def shares_all(self, eps: np.ndarray | None) -> np.ndarray:
+    def whole(self) -> np.ndarray:
+        """(layers - 1, 4) boxes (r0, r1, c0, c1), each the whole patch."""
+        box = [0, self.patch.rows, 0, self.patch.cols]
+        return np.array([box] * max(self.layers - 1, 1), dtype=np.int64)
+
+    def shares_all(self, eps: np.ndarray | None, boxes: np.ndarray | None = None) -> np.ndarray:
         """Shares of every layer, (samples, layers - 1, 3, rows, cols), for fluctuations eps
-        (samples, layers - 1, rows, cols) or None (one sample of equal shares)."""
+        (samples, layers - 1, rows, cols) or None (one sample of equal shares). With ``boxes``
+        (layers - 1, 4), only inside layer m's box (r0, r1, c0, c1): the rest is left unset,
+        for particles that no force reaches."""
         shape = (self.layers - 1, self.patch.rows, self.patch.cols)
         has_eps = eps is not None
         eps = np.ascontiguousarray(eps, dtype=float) if has_eps else np.zeros((1, *shape))
-        out = np.empty((eps.shape[0], shape[0], 3, *shape[1:]))
-        _kernels.shares_into(self.valid, eps, has_eps, out)
+        out = (np.zeros if boxes is None else np.empty)((eps.shape[0], shape[0], 3, *shape[1:]))
+        boxes = self.whole() if boxes is None else np.ascontiguousarray(boxes, dtype=np.int64)
+        _kernels.shares_into(self.valid, eps, has_eps, out, boxes)
         return out
 
     def step(self, F: np.ndarray, m: int, shares: np.ndarray) -> np.ndarray:

@@ -18,7 +18,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from model import _kernels
+from model import _alloc, _kernels
 from model.bonds import bond_strength, fatigue_threshold
 from model.groove import edge_forces, end_edge_shape, groove_geometry, side_edge_shape
 from model.hertz import (
@@ -28,6 +28,7 @@ from model.hertz import (
 from model.kinematics import kinematics
 from model.lattice import (
     HcpGeometry,
+    Patch,
     _gauss_legendre,
     bonds_touching,
     patch_around,
@@ -37,8 +38,8 @@ from model.loads import ball_set_loads, raceway_load_at, wrap_angle
 from model.outputs import PSI_DEG, WearResult
 from model.parameters import Params
 
-# contacts processed together in one vectorised block (bounds memory)
-_CHUNK = 48
+# the model's temporary arrays reuse freed memory instead of fresh pages (model/_alloc.py)
+_alloc.keep_freed_memory()
 
 
 @dataclass
@@ -179,41 +180,69 @@ def _patch_for(semi_x, semi_y, positions, geom, layers):
     return half_x, half_y, patch_around(half_x, half_y, layers, geom)
 
 
+def _window(frame, geom) -> tuple[np.ndarray, np.ndarray]:
+    """Rows and columns of a patch where the pressure of contacts within half extents
+    (half_x, half_y) can act (MODEL.md 8); the rest of the patch is transfer margin."""
+    half_x, half_y, patch = frame
+    x = (patch.row0 + np.arange(patch.rows)) * geom.row_spacing
+    r_in = np.nonzero(np.abs(x) <= half_x + geom.row_spacing)[0]
+    c_in = np.nonzero(np.abs(np.arange(patch.cols) + patch.col0) * geom.d <= half_y + geom.d)[0]
+    return r_in, c_in
+
+
+def _reach(window: tuple[int, int, int, int], patch, layers: int) -> np.ndarray:
+    """(layers - 1, 4): rows r0:r1 and columns c0:c1 of layer m, m = 0 .. layers - 2, that force
+    from a ``window`` of layer 1 can reach. A step from an A layer reaches one row and one column
+    up and left, from a B layer one down and right (lattice.Transfer), so layer m is the window
+    grown by ceil(m/2) up and left and floor(m/2) down and right (the boxes of
+    ``_kernels.step_box``)."""
+    r0, r1, c0, c1 = window
+    m = np.arange(layers - 1)
+    up, down = (m + 1) // 2, m // 2
+    boxes = [
+        np.maximum(r0 - up, 0),
+        np.minimum(r1 + down, patch.rows),
+        np.maximum(c0 - up, 0),
+        np.minimum(c1 + down, patch.cols),
+    ]
+    return np.stack(boxes, axis=1).astype(np.int64)
+
+
 class _Fluctuation:
     """One realisation per sample of the shares' fluctuation (MODEL.md 9, A(29)) on a master
-    patch, shared by every contact transferred with it, and the shares it gives on the
-    (smaller, concentric) patches of those contacts."""
+    patch, shared by every contact transferred with it, and its shares.
 
-    def __init__(self, master, rngs, sigma: float, kind: str, layers: int):
+    eps is drawn only for the particles that force from the loaded ``window`` (r0, r1, c0, c1
+    of the master's rows and columns) can reach (:func:`_reach`): per sample, layer by layer,
+    row by row, from that sample's generator. No force reaches the other particles, and neither
+    their eps nor their shares are set.
+    """
+
+    def __init__(self, master, window, rngs, sigma: float, kind: str, layers: int):
         self.master = master
-        # each sample's draws filled in place; the same numbers as rng.normal(0, sigma) and
-        # rng.uniform(-sigma, sigma) (numpy computes those as sigma z and lo + (hi - lo) u)
-        self.draws = np.empty((len(rngs), layers - 1, master.rows, master.cols))
-        for rng, out in zip(rngs, self.draws, strict=True):
-            if kind == "normal":
-                rng.standard_normal(out=out)
-                out *= sigma
-            else:
-                rng.random(out=out)
-                out *= sigma - (-sigma)
-                out += -sigma
-        self._shares: dict = {}
+        self.boxes = _reach(window, master, layers)
+        sizes = (self.boxes[:, 1] - self.boxes[:, 0]) * (self.boxes[:, 3] - self.boxes[:, 2])
+        n = int(sizes.sum())
+        draws = np.empty((len(rngs), layers - 1, master.rows, master.cols))
+        for rng, out in zip(rngs, draws, strict=True):
+            flat = rng.normal(0.0, sigma, n) if kind == "normal" else rng.uniform(-sigma, sigma, n)
+            _kernels.scatter_boxes(flat, self.boxes, out)
+        self.draws = draws
+        self.master_shares = transfer_for(master, layers).shares_all(draws, self.boxes)
 
     @property
     def samples(self) -> int:
         return self.draws.shape[0]
 
     def shares(self, transfer) -> np.ndarray:
-        """(samples, layers - 1, 3, rows, cols) on the transfer's patch: the same lattice sites
-        of the master realisation (both patches are centred on row 0 and column 0, and both
-        first rows are even)."""
+        """(samples, layers - 1, 3, rows, cols) on the transfer's patch, a concentric part of
+        the master (both are centred on row 0 and column 0, and both first rows are even): the
+        same particles' shares. Force from a contact reaches neither its patch's edge nor the
+        particles outside the master's boxes, so the master's shares serve for both."""
         patch = transfer.patch
-        if patch not in self._shares:
-            r = patch.row0 - self.master.row0
-            c = patch.col0 - self.master.col0
-            eps = self.draws[:, :, r : r + patch.rows, c : c + patch.cols]
-            self._shares[patch] = transfer.shares_all(eps)
-        return self._shares[patch]
+        r = patch.row0 - self.master.row0
+        c = patch.col0 - self.master.col0
+        return self.master_shares[:, :, :, r : r + patch.rows, c : c + patch.cols]
 
 
 def _fields(
@@ -251,9 +280,7 @@ def _fields(
     # ball positions along y: one list for all contacts, or one row per contact
     pos = np.asarray(positions, float)
     pos = pos.reshape(-1, pos.shape[-1]) if pos.ndim == 2 else pos.reshape(1, -1)
-    # pressure acts only inside the contact window; the rest of the patch is transfer margin
-    r_in = np.nonzero(np.abs(x[:, 0]) <= half_x + geom.row_spacing)[0]
-    c_in = np.nonzero(np.abs(np.arange(patch.cols) + patch.col0) * geom.d <= half_y + geom.d)[0]
+    r_in, c_in = _window((half_x, half_y, patch), geom)
     x_rows = np.ascontiguousarray(x[r_in, 0])
     y_left = np.ascontiguousarray(y[r_in, c_in[0]][None, None, :] - pos[:, :, None])
     if incline_radius is not None:  # groove surface inclination chi
@@ -338,7 +365,9 @@ class _UniformSet:
         width = self.frame[2].rows if n else 0
         self.fluctuation = None
         if self.random and n:
-            self.fluctuation = _Fluctuation(self.frame[2], rngs, sigma, kind, layers)
+            r_in, c_in = _window(self.frame, geom)
+            window = (r_in[0], r_in[-1] + 1, c_in[0], c_in[-1] + 1)
+            self.fluctuation = _Fluctuation(self.frame[2], window, rngs, sigma, kind, layers)
         samples = len(rngs)
         self.args = (positions, incline_radius, geom, layers)
         # envelopes of the contacts transferred so far, one row each (a contact and its copies
@@ -545,26 +574,38 @@ def force_field(params: Params) -> ForceField | WearResult:
     # end edges: each contact of each end for all samples at once (its own fluctuation)
     n_align = alignments.size
     n_samples = num.samples
-    jobs = []  # (end, semi-axes and peak pressure per alignment, positions, patch)
+    jobs = []  # (end, semi-axes and peak pressure per alignment, positions, frame)
     for end_index, contacts in enumerate(end_contacts):
         for sx, sy, p0, positions in contacts:
             if p0 > 0:
                 one = tuple(np.full(n_align, v) for v in (sx, sy, p0))
-                jobs.append(
-                    (end_index, one, positions, _patch_for(*one[:2], positions, geom, layers)[2])
-                )
+                frame = _patch_for(*one[:2], positions, geom, layers)
+                jobs.append((end_index, one, positions, frame))
     ends = sorted({job[0] for job in jobs})
-    rows = max((job[3].rows for job in jobs), default=1)
-    cols = max((job[3].cols for job in jobs), default=1)
+    rows = max((job[3][2].rows for job in jobs), default=1)
+    cols = max((job[3][2].cols for job in jobs), default=1)
+    # the quasi-static contact and the impact of one end load the same particles: one
+    # realisation of the lattice's fluctuation per end, on a patch holding both
+    fluctuations = {}
+    if num.fluctuation_sigma > 0:
+        for end_index in ends:
+            frames = [job[3] for job in jobs if job[0] == end_index]
+            master = _union_patch([frame[2] for frame in frames])
+            boxes = []
+            for frame in frames:
+                r_in, c_in = _window(frame, geom)
+                dr, dc = frame[2].row0 - master.row0, frame[2].col0 - master.col0
+                boxes.append((r_in[0] + dr, r_in[-1] + 1 + dr, c_in[0] + dc, c_in[-1] + 1 + dc))
+            box = np.array(boxes)
+            window = (box[:, 0].min(), box[:, 1].max(), box[:, 2].min(), box[:, 3].max())
+            fluctuations[end_index] = _Fluctuation(master, window, rngs, *fluct, layers)
     # per end and alignment, every contact's patch centred on one shape; quasi-static and
     # impact load the same edge, so each particle keeps its largest force
     local = np.zeros((len(ends) * n_align, n_samples, layers, rows, cols))
     local_layer_max = np.zeros((n_samples, layers))
     local_q_max = np.zeros(n_samples)
-    for end_index, one, positions, patch in jobs:
-        fluctuation = None
-        if num.fluctuation_sigma > 0:
-            fluctuation = _Fluctuation(patch, rngs, *fluct, layers)
+    for end_index, one, positions, frame in jobs:
+        patch = frame[2]
         k = ends.index(end_index) * n_align
         r0, c0 = (rows - patch.rows) // 2, (cols - patch.cols) // 2
         view = local[k : k + n_align, :, :, r0 : r0 + patch.rows, c0 : c0 + patch.cols]
@@ -575,8 +616,9 @@ def force_field(params: Params) -> ForceField | WearResult:
             geom,
             layers,
             reduce_cols=False,
-            fluctuation=fluctuation,
+            fluctuation=fluctuations.get(end_index),
             out=view,
+            frame=frame,
         )
         local_layer_max = np.maximum(local_layer_max, lm)
         local_q_max = np.maximum(local_q_max, qm)
@@ -630,6 +672,16 @@ def force_field(params: Params) -> ForceField | WearResult:
         layer_spacing=geom.layer_spacing,
         pass_frequency=kin.pass_frequency,
         F_b=bond_strength(num, params.ring),
+    )
+
+
+def _union_patch(patches) -> Patch:
+    """The smallest patch holding patches that are all centred on row 0 and column 0."""
+    return Patch(
+        rows=max(p.rows for p in patches),
+        cols=max(p.cols for p in patches),
+        row0=min(p.row0 for p in patches),
+        col0=min(p.col0 for p in patches),
     )
 
 

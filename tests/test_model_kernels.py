@@ -103,15 +103,46 @@ def test_wear_at_several_durations_does_not_depend_on_their_order() -> None:
 
 
 @pytest.mark.parametrize("kind", ["normal", "uniform"])
-def test_fluctuation_draws_are_the_generators_own_numbers(kind) -> None:
-    # the draws are filled in place; they must be the numbers rng.normal(0, sigma) and
-    # rng.uniform(-sigma, sigma) give, so that seeded results do not change
+def test_fluctuation_draws_only_where_force_can_reach(kind) -> None:
+    # eps is drawn, per sample, layer by layer and row by row, for the particles that force
+    # from the loaded window can reach: one more row and column up and left after an A layer,
+    # down and right after a B layer
     from model.wear import _Fluctuation
 
-    patch = Patch(rows=9, cols=7, row0=-4, col0=-3)
-    fluct = _Fluctuation(patch, [np.random.default_rng([5, s]) for s in range(3)], 0.2, kind, 4)
+    patch = Patch(rows=15, cols=13, row0=-8, col0=-6)
+    window = (6, 9, 5, 8)  # rows 6:9, columns 5:8 carry first-layer force
+    rngs = [np.random.default_rng([5, s]) for s in range(3)]
+    fluct = _Fluctuation(patch, window, rngs, 0.2, kind, 6)
+    boxes = [(6, 9, 5, 8), (5, 9, 4, 8), (5, 10, 4, 9), (4, 10, 3, 9), (4, 11, 3, 10)]
+    np.testing.assert_array_equal(fluct.boxes, boxes)
+    n = sum((r1 - r0) * (c1 - c0) for r0, r1, c0, c1 in boxes)
     for s in range(3):
         rng = np.random.default_rng([5, s])
-        size = (3, 9, 7)
-        want = rng.normal(0.0, 0.2, size) if kind == "normal" else rng.uniform(-0.2, 0.2, size)
-        np.testing.assert_array_equal(fluct.draws[s], want)
+        want = rng.normal(0.0, 0.2, n) if kind == "normal" else rng.uniform(-0.2, 0.2, n)
+        got = np.concatenate(
+            [fluct.draws[s, m, r0:r1, c0:c1].ravel() for m, (r0, r1, c0, c1) in enumerate(boxes)]
+        )
+        np.testing.assert_array_equal(got, want)
+    # the reach is where the transfer takes force: a unit force anywhere in the window of
+    # layer 1 stays inside the boxes on every layer
+    transfer = Transfer(patch, 6)
+    F = np.zeros((patch.rows, patch.cols))
+    F[6:9, 5:8] = 1.0
+    for m, (r0, r1, c0, c1) in enumerate(boxes):
+        inside = np.zeros_like(F, dtype=bool)
+        inside[r0:r1, c0:c1] = True
+        assert F[~inside].sum() == 0.0 and F[inside].sum() == pytest.approx(9.0, rel=1e-12)
+        F = transfer.step(F, m, transfer.shares(m, None))
+
+
+def test_allocator_keeps_freed_memory_unless_the_user_set_it(monkeypatch) -> None:
+    import ctypes
+    import sys
+
+    from model import _alloc
+
+    monkeypatch.setenv("MALLOC_MMAP_THRESHOLD_", "131072")
+    assert _alloc.keep_freed_memory() is False  # the user's setting is left alone
+    monkeypatch.delenv("MALLOC_MMAP_THRESHOLD_")
+    glibc = sys.platform.startswith("linux") and hasattr(ctypes.CDLL(None), "mallopt")
+    assert _alloc.keep_freed_memory() is glibc
