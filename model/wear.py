@@ -733,17 +733,19 @@ def evaluate(params: Params) -> WearResult:
 
 def evaluate_batch(points: Sequence[Params]) -> list[WearResult]:
     """:func:`evaluate` over many points; points that differ only in duration share one force
-    field (the cycle threshold is applied per duration, MODEL.md 11)."""
-    fields: dict[Params, ForceField | WearResult] = {}
-    out = []
-    for params in points:
+    field (the cycle threshold is applied per duration, MODEL.md 11). One force field is alive
+    at a time: each is dropped once its points are evaluated."""
+    groups: dict[Params, list[int]] = {}
+    for i, params in enumerate(points):
         key = replace(params, operating=replace(params.operating, duration=0.0))
-        if key not in fields:
-            fields[key] = force_field(params)
-        field = fields[key]
-        out.append(
-            field if isinstance(field, WearResult) else field.wear(params.operating.duration)
-        )
+        groups.setdefault(key, []).append(i)
+    out: list[WearResult | None] = [None] * len(points)
+    for members in groups.values():
+        field = force_field(points[members[0]])
+        for i in members:
+            out[i] = (
+                field if isinstance(field, WearResult) else field.wear(points[i].operating.duration)
+            )
     return out
 
 
