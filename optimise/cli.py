@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from optimise._run import run_optimisation
+from sweeps.config import add_set_option
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -31,14 +32,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument(
         "--output", help="results netCDF path (default [output] path or results/<study>.nc)"
     )
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="PATH=VALUE",
-        help="override one config value, e.g. groove.depth_mm=0.6",
-    )
+    add_set_option(p, "groove.depth_mm=0.6")
     p.set_defaults(func=run)
     return p
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from model.calibration import CalibrationResult, WearTest, calibrate
-from sweeps.config import ConfigError, load_config, params_from_raw, to_toml
+from sweeps.config import ConfigError, add_set_option, load_config, params_from_raw, to_toml
 
 REQUIRED_COLUMNS = ("test_piece", "radial_load_N", "speed_rpm", "duration_h", "wear_mg")
 #: paper A's tests are run on 45 steel rings
@@ -84,7 +84,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--config",
         help="design and numerics of the tests (default: paper A's bearing with 45 steel rings)",
     )
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE")
+    add_set_option(p)
     p.add_argument("--out", help="write the fitted values as a TOML [model] fragment")
     p.set_defaults(func=run)
 

@@ -198,6 +198,19 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key, value
 
 
+def add_set_option(parser: Any, example: str = "groove.span_deg=30") -> None:
+    """The ``--set PATH=VALUE`` option of every command that reads a config (an argparse
+    parser); the values land in ``args.overrides`` for :func:`load_config`."""
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help=f"override one config value, e.g. {example}",
+    )
+
+
 def set_path(raw: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
     """A deep copy of ``raw`` with the dotted ``path`` set to ``value``."""
     out = copy.deepcopy(raw)

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from model.outputs import output_specs
-from sweeps.config import ConfigError, load_config, params_from_raw
+from sweeps.config import ConfigError, add_set_option, load_config, params_from_raw
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -22,14 +22,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "every output with its unit.",
     )
     p.add_argument("config", help="TOML config (an empty file is the papers' test point)")
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="PATH=VALUE",
-        help="override one config value, e.g. groove.span_deg=30",
-    )
+    add_set_option(p)
     p.add_argument("--json", action="store_true", help="print the outputs as JSON")
     p.add_argument(
         "--plot",

@@ -12,7 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from sweeps.config import ConfigError, get_path, load_config
+from sweeps.config import ConfigError, add_set_option, get_path, load_config
 
 DEFAULT_WORKERS = 2
 
@@ -41,14 +41,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         help="finish an interrupted sweep, computing only missing batches",
     )
     group.add_argument("--overwrite", action="store_true", help="replace an existing output")
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="PATH=VALUE",
-        help="override one config value, e.g. groove.span_deg=30",
-    )
+    add_set_option(p)
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
     return p

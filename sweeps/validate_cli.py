@@ -13,7 +13,7 @@ from model.calibration import WearTest, test_params
 from model.outputs import PSI_DEG
 from model.parameters import Params
 from sweeps.calibrate_cli import PAPER_A_DESIGN, default_data, read_tests
-from sweeps.config import load_config, params_from_raw
+from sweeps.config import add_set_option, load_config, params_from_raw
 
 # the tests and the trends share operating points: evaluate each design once (Params hash)
 evaluate = functools.lru_cache(maxsize=64)(_evaluate)
@@ -36,7 +36,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--data", help="test CSV (default: paper A's tests)")
     p.add_argument("--config", help="design and numerics (default: paper A's bearing, 45 steel)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="PATH=VALUE")
+    add_set_option(p)
     p.set_defaults(func=run)
 
 
