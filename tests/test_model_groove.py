@@ -9,9 +9,8 @@ import pytest
 
 from model import evaluate, evaluate_batch
 from model.groove import edge_forces, end_edge_shape, groove_geometry, side_edge_shape
-from model.hertz import combined_stiffness, inner_race_shape, outer_race_shape
 from model.kinematics import kinematics
-from model.loads import load_distribution, raceway_load_at
+from model.loads import ball_set_loads, raceway_load_at
 from model.parameters import Params
 
 FAST = {"layers": 3, "cage_steps": 8}
@@ -141,20 +140,8 @@ def test_end_edge_loads_are_the_raceway_loads_at_the_groove_ends(center_deg: flo
     b, g = p.bearing, p.groove
     geo = groove_geometry(p)
     kin = kinematics(p, drop=geo.drop)
-    outer = outer_race_shape(b.ball_diameter, b.outer_curvature, kin.gamma, p.ball, p.ring)
-    inner = inner_race_shape(b.ball_diameter, b.inner_curvature, kin.gamma, p.ball, p.ring)
-    K_n = combined_stiffness(inner.stiffness, outer.stiffness)
-    dist = load_distribution(
-        p.operating.radial_load,
-        b.balls,
-        K_n,
-        b.contact_angle,
-        b.clearance,
-        g.center,
-        g.span,
-        geo.drop,
-        p.numerics.cage_steps,
-    )
+    loads = ball_set_loads(p, geo.drop)  # MODEL.md 3
+    dist, K_n = loads.distribution, loads.K_n
     for psi_end, value in (
         (g.center - g.span / 2, result.end_edge_load_entry_N),
         (g.center + g.span / 2, result.end_edge_load_exit_N),
