@@ -7,7 +7,35 @@ command line) does not import the whole chain and scipy.
 from __future__ import annotations
 
 import importlib
+import os
+import sys
 from typing import Any
+
+import platformdirs
+
+
+def _numba_cache_dir() -> str:
+    """Where numba keeps the compiled kernels: ``GROOVEWEAR_NUMBA_CACHE``, else numba's own
+    ``NUMBA_CACHE_DIR``, else the per-user cache directory (``~/.cache/groovewear/numba`` on
+    Linux).
+
+    Never the installed package: numba's default writes ``__pycache__`` beside the sources,
+    pip leaves that folder behind when it uninstalls, and the leftover ``site-packages/model/``
+    becomes a namespace package that shadows a later editable install.
+    """
+    return (
+        os.environ.get("GROOVEWEAR_NUMBA_CACHE")
+        or os.environ.get("NUMBA_CACHE_DIR")
+        or os.path.join(platformdirs.user_cache_dir("groovewear"), "numba")
+    )
+
+
+# Set before any kernel module is imported: numba reads the variable when it compiles, and picks
+# a function's cache locator when the decorator runs (config.CACHE_DIR, set too in case numba was
+# imported first).
+os.environ["NUMBA_CACHE_DIR"] = _numba_cache_dir()
+if "numba" in sys.modules:
+    sys.modules["numba"].config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
 
 _EXPORTS = {
     "MATERIALS": "model.parameters",

@@ -47,7 +47,10 @@ def test_round_trip_of_every_default_key():
     )
     got, want = to_dem_params(explicit), DemParams()
     for name, value in dataclasses.asdict(want).items():
-        assert getattr(got, name) == pytest.approx(value, rel=1e-12), name
+        if value is None:
+            assert getattr(got, name) is None, name
+        else:
+            assert getattr(got, name) == pytest.approx(value, rel=1e-12), name
 
 
 @pytest.mark.parametrize(
