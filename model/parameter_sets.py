@@ -16,6 +16,32 @@ the tests show. The uncertainties are those of the least-squares fit on log wear
 
 from __future__ import annotations
 
+#: Damage laws of docs/model.md section 11, by their ``[model] damage_law`` name.
+DAMAGE_LAWS: tuple[str, ...] = ("rate-impact", "weibull", "threshold")
+
+#: ``rate-impact`` (docs/model.md 11.1): Miner accumulation with a Basquin exponent on exposed
+#: particles plus impact energy, fitted by ``groovewear calibrate --law rate-impact`` to paper A's
+#: six dry wear tests (paper A, Tables 1 and 3: 45 steel rings, 3 h each) with the default
+#: numerics, the steel-45 ring and the Si3N4 balls of paper B; F_b held at 36.8858 N.
+#: What it does not claim: six tests at one duration cannot tell linear-in-time accumulation
+#: from accelerating wear (weibull fits them too); the exponent is poorly determined.
+PAPER_A_RATE_IMPACT: dict[str, float | str] = {
+    "rate_coefficient": 5.0e-8,
+    "rate_exponent": 2.97,
+    "impact_coefficient": 1.56,
+    "source": "groovewear calibrate --law rate-impact on paper A Tables 1 and 3",
+}
+
+#: ``weibull`` (docs/model.md 11.2): renewal of Weibull particle lives, fitted by ``groovewear
+#: calibrate --law weibull`` to the same six tests.
+PAPER_A_WEIBULL: dict[str, float | str] = {
+    "weibull_n0": 1.0e7,
+    "weibull_beta": 2.5,
+    "weibull_exponent": 1.4,
+    "impact_coefficient": 1.0,
+    "source": "groovewear calibrate --law weibull on paper A Tables 1 and 3",
+}
+
 PAPER_A_FATIGUE: dict[str, float | str] = {
     "bond_strength_N": 36.8858,
     "fatigue_n0": 2.3842e4,

@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Literal
 
-from model.parameter_sets import PAPER_A_FATIGUE
+from model.parameter_sets import PAPER_A_FATIGUE, PAPER_A_RATE_IMPACT, PAPER_A_WEIBULL
 
 if TYPE_CHECKING:
     from model.dem.parameters import DemParams
@@ -141,6 +141,7 @@ class Operating:
 
 
 BondStrengthMode = Literal["strength_N", "paper_eq12"]
+DamageLaw = Literal["rate-impact", "weibull", "threshold"]
 FluctuationKind = Literal["normal", "uniform"]
 
 
@@ -175,6 +176,22 @@ class Numerics:
         tests, :data:`model.parameter_sets.PAPER_A_FATIGUE`).
     fatigue_exponent : float
         k_b: fatigue exponent; infinity gives paper A's static criterion [-] (default: fitted).
+    damage_law : str
+        "rate-impact" (default), "weibull" or "threshold" (docs/model.md 11); the fatigue
+        parameters above belong to "threshold".
+    rate_coefficient : float
+        a: expected layers removed per pass at F1 = F_b, law "rate-impact" [1/pass].
+    rate_exponent : float
+        m: Basquin exponent of the surface force, law "rate-impact" [-].
+    impact_coefficient : float or None
+        b: particles removed per joule of impact energy, laws "rate-impact" and "weibull"
+        [1/J]; None: the chosen law's calibrated value.
+    weibull_n0 : float
+        N_0: characteristic life at F1 = F_b, law "weibull" [passes].
+    weibull_beta : float
+        beta: Weibull shape of a particle's life, law "weibull" [-].
+    weibull_exponent : float
+        m_w: force exponent of the life, law "weibull" [-].
     profiles : bool
         Return the load profile around the raceway.
     """
@@ -191,7 +208,23 @@ class Numerics:
     bond_strength: float = float(PAPER_A_FATIGUE["bond_strength_N"])
     fatigue_n0: float = float(PAPER_A_FATIGUE["fatigue_n0"])
     fatigue_exponent: float = float(PAPER_A_FATIGUE["fatigue_exponent"])
+    damage_law: DamageLaw = "rate-impact"
+    rate_coefficient: float = float(PAPER_A_RATE_IMPACT["rate_coefficient"])
+    rate_exponent: float = float(PAPER_A_RATE_IMPACT["rate_exponent"])
+    impact_coefficient: float | None = None
+    weibull_n0: float = float(PAPER_A_WEIBULL["weibull_n0"])
+    weibull_beta: float = float(PAPER_A_WEIBULL["weibull_beta"])
+    weibull_exponent: float = float(PAPER_A_WEIBULL["weibull_exponent"])
     profiles: bool = False
+
+    @property
+    def impact_coefficient_used(self) -> float:
+        """b of the chosen law: the given value, else the law's calibrated one [1/J]."""
+        if self.impact_coefficient is not None:
+            return self.impact_coefficient
+        if self.damage_law == "weibull":
+            return float(PAPER_A_WEIBULL["impact_coefficient"])
+        return float(PAPER_A_RATE_IMPACT["impact_coefficient"])
 
 
 @dataclass(frozen=True)

@@ -117,12 +117,28 @@ class ModelTable(_Table):
     bond_strength_N: float = Field(Numerics.bond_strength, gt=0)
     fatigue_n0: float = Field(Numerics.fatigue_n0, gt=0)
     fatigue_exponent: float = Field(Numerics.fatigue_exponent, gt=0)
+    # the damage laws of docs/model.md 11 and their parameters; impact_coefficient left out
+    # takes the chosen law's calibrated value (filled in below, so that it travels resolved)
+    damage_law: Literal["rate-impact", "weibull", "threshold"] = "rate-impact"
+    rate_coefficient: float = Field(Numerics.rate_coefficient, gt=0)
+    rate_exponent: float = Field(Numerics.rate_exponent, gt=0, le=50)
+    impact_coefficient: float | None = Field(None, ge=0)
+    weibull_n0: float = Field(Numerics.weibull_n0, gt=0)
+    weibull_beta: float = Field(Numerics.weibull_beta, gt=0, le=20)
+    weibull_exponent: float = Field(Numerics.weibull_exponent, gt=0, le=50)
     profiles: bool = False
     # "standin": the closed-form stand-in of model.standin, for testing sweeps and studies
     fidelity: Literal["analytic", "dem", "standin"] = "analytic"
     # [model.dem]: paper B's DEM (sweeps.dem_config.DemTable), validated in validate_design so
     # that configs of the analytic model never import the DEM
     dem: dict[str, Any] | None = None
+
+    @model_validator(mode="after")
+    def _law_defaults(self) -> ModelTable:
+        if self.impact_coefficient is None:
+            law = Numerics(damage_law=self.damage_law)
+            object.__setattr__(self, "impact_coefficient", law.impact_coefficient_used)
+        return self
 
 
 class DesignConfig(_Table):
@@ -385,6 +401,13 @@ def to_params(design: DesignConfig) -> Params:
             bond_strength=m.bond_strength_N,
             fatigue_n0=m.fatigue_n0,
             fatigue_exponent=m.fatigue_exponent,
+            damage_law=m.damage_law,
+            rate_coefficient=m.rate_coefficient,
+            rate_exponent=m.rate_exponent,
+            impact_coefficient=m.impact_coefficient,
+            weibull_n0=m.weibull_n0,
+            weibull_beta=m.weibull_beta,
+            weibull_exponent=m.weibull_exponent,
             profiles=m.profiles,
         ),
         dem=_dem_params(m.dem),
