@@ -2,8 +2,17 @@
 
 Each subcommand lives in the module that owns it and registers itself through
 ``add_parser(subparsers)``, which sets ``func`` to a callable taking the parsed arguments and
-returning the exit status. Known bad input (:class:`sweeps.config.ConfigError`) exits 2 with one
-line on stderr and no traceback; anything else raised at run time exits 1.
+returning the exit status. Every command goes through :func:`main`, which maps what it raises:
+
+- bad input (:class:`sweeps.config.ConfigError`): one line on stderr, exit 2;
+- a failure at run time the user can act on (:class:`sweeps.errors.RunError`, an
+  :class:`OSError` such as a full disk, a read-only file system, a path that is a folder, no
+  permission; :class:`MemoryError`): one line naming the path and the OS error, exit 1;
+- Ctrl-C: "interrupted", exit 130.
+
+The traceback is printed only with the global option ``--debug`` (before or after the
+command: ``groovewear --debug sweep ...`` or ``groovewear sweep ... --debug``). Anything else
+(a bug) raises with its traceback, exit 1.
 """
 
 from __future__ import annotations
@@ -13,6 +22,7 @@ import importlib
 import sys
 
 from sweeps.config import ConfigError
+from sweeps.errors import RunError, describe_os_error
 
 # subcommand -> module defining add_parser(subparsers)
 COMMANDS: dict[str, str] = {
@@ -37,6 +47,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     parser = _Parser(
         prog="groovewear", description="Discrete groove wear of cageless ball bearings"
     )
+    parser.add_argument("--debug", action="store_true", help=DEBUG_HELP)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     if command in COMMANDS:
         modules = [COMMANDS[command]]
@@ -50,27 +61,54 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
                 raise
             continue
         module.add_parser(sub)
+    for subparser in sub.choices.values():  # --debug also after the command
+        subparser.add_argument(
+            "--debug", action="store_true", default=argparse.SUPPRESS, help=DEBUG_HELP
+        )
     return parser
 
 
+DEBUG_HELP = "on an error, also print the traceback"
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one ``groovewear`` command; returns the exit status (0 ok, 1 failed at run time,
+    2 bad input, 130 interrupted)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     command = next((a for a in argv if not a.startswith("-")), None)
     parser = build_parser(command)
     args = parser.parse_args(argv)
+    debug = bool(getattr(args, "debug", False))
+    prefix = f"groovewear {args.command}"
     try:
         return int(args.func(args) or 0)
     except ConfigError as exc:
-        print(f"groovewear {args.command}: {exc}", file=sys.stderr)
-        return 2
+        return _fail(prefix, str(exc), 2, debug)
     except BrokenPipeError:  # output piped into head & co.
         import os
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except RunError as exc:
+        return _fail(prefix, str(exc), 1, debug)
+    except OSError as exc:
+        return _fail(prefix, describe_os_error(exc), 1, debug)
+    except MemoryError:
+        return _fail(prefix, "out of memory", 1, debug)
     except KeyboardInterrupt:
-        print(f"groovewear {args.command}: interrupted", file=sys.stderr)
+        print(f"{prefix}: interrupted", file=sys.stderr)
         return 130
+
+
+def _fail(prefix: str, message: str, status: int, debug: bool) -> int:
+    """Print the error as one line (after its traceback with --debug); return ``status``."""
+    if debug:
+        import traceback
+
+        traceback.print_exc()
+    lines = message.strip().splitlines() or [""]
+    print(f"{prefix}: {lines[0]}", file=sys.stderr)
+    return status
 
 
 if __name__ == "__main__":

@@ -34,7 +34,9 @@ class ConfigError(ValueError):
 
 
 # strict: no strings for numbers or booleans (integers still count as floats)
-_STRICT = ConfigDict(extra="forbid", strict=True, frozen=True)
+#: every float finite unless its field says otherwise (fatigue_exponent = inf is paper A's static
+#: criterion), and within a physical range (the bounds of each Field; _describe states them)
+_STRICT = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
 
 
 class _Table(BaseModel):
@@ -42,14 +44,14 @@ class _Table(BaseModel):
 
 
 class BearingTable(_Table):
-    pitch_diameter_mm: float = Field(42.5, gt=0)
-    ball_diameter_mm: float = Field(6.35, gt=0)
+    pitch_diameter_mm: float = Field(42.5, gt=0, le=10000)
+    ball_diameter_mm: float = Field(6.35, gt=0, le=500)
     balls: int = Field(14, ge=3, le=200)
-    outer_curvature_mm: float = Field(3.38, gt=0)
-    inner_curvature_mm: float = Field(3.38, gt=0)
+    outer_curvature_mm: float = Field(3.38, gt=0, le=1000)
+    inner_curvature_mm: float = Field(3.38, gt=0, le=1000)
     contact_angle_deg: float = Field(15.0, ge=0, lt=60)
-    clearance_um: float = Field(0.0, ge=0)
-    outer_ring_mass_g: float = Field(97.66, gt=0)
+    clearance_um: float = Field(0.0, ge=0, le=1000)
+    outer_ring_mass_g: float = Field(97.66, gt=0, le=1e7)
 
     @model_validator(mode="after")
     def _geometry(self) -> BearingTable:
@@ -73,9 +75,9 @@ class BearingTable(_Table):
 
 
 class MaterialTable(_Table):
-    E_GPa: float = Field(gt=0)
+    E_GPa: float = Field(gt=0, le=2000)
     nu: float = Field(gt=-1, lt=0.5)
-    density_kg_m3: float = Field(gt=0)
+    density_kg_m3: float = Field(gt=0, le=25000)
     restitution: float = Field(0.5, gt=0, le=1)
 
 
@@ -90,16 +92,16 @@ class MaterialsTable(_Table):
 class GrooveTable(_Table):
     span_deg: float = Field(24.0, gt=0, lt=180)
     center_deg: float = Field(0.0, ge=-180, le=180)
-    width_mm: float = Field(3.0, gt=0)
-    edge_radius_mm: float = Field(0.2, gt=0)
-    depth_mm: float = Field(0.5, gt=0)
+    width_mm: float = Field(3.0, gt=0, le=500)
+    edge_radius_mm: float = Field(0.2, gt=0, le=100)
+    depth_mm: float = Field(0.5, gt=0, le=100)
     slip: float = Field(0.0, ge=0, lt=1)
 
 
 class OperatingTable(_Table):
     speed_rpm: float = Field(6000.0, gt=0, le=100000)
-    radial_load_N: float = Field(2000.0, gt=0)
-    duration_h: float = Field(3.0, ge=0)
+    radial_load_N: float = Field(2000.0, gt=0, le=1e6)
+    duration_h: float = Field(3.0, ge=0, le=1e6)
 
 
 class ModelTable(_Table):
@@ -114,9 +116,9 @@ class ModelTable(_Table):
     samples: int = Field(1, ge=1, le=1024)
     seed: int = Field(0, ge=0)
     bond_strength_mode: Literal["strength_N", "paper_eq12"] = "strength_N"
-    bond_strength_N: float = Field(Numerics.bond_strength, gt=0)
-    fatigue_n0: float = Field(Numerics.fatigue_n0, gt=0)
-    fatigue_exponent: float = Field(Numerics.fatigue_exponent, gt=0)
+    bond_strength_N: float = Field(Numerics.bond_strength, gt=0, le=1e6)
+    fatigue_n0: float = Field(Numerics.fatigue_n0, gt=0, le=1e30)
+    fatigue_exponent: float = Field(Numerics.fatigue_exponent, gt=0, allow_inf_nan=True)
     # the damage laws of docs/model.md 11 and their parameters; impact_coefficient left out
     # takes the chosen law's calibrated value (filled in below, so that it travels resolved)
     damage_law: Literal["rate-impact", "weibull", "threshold"] = "rate-impact"
@@ -171,10 +173,17 @@ class OutputTable(_Table):
     path: str | None = None
 
 
+#: [execution] max_points: the most points a sweep may have unless the config raises it
+#: (docs/reliability.md "Size guard": about 25 overnight sweeps, 1.2 h of the analytic model on
+#: two workers, well inside the client's memory)
+DEFAULT_MAX_POINTS = 1_000_000
+
+
 class ExecutionTable(_Table):
     workers: int = Field(2, ge=1, le=512)
     scheduler: str | None = None
     batch_size: int = Field(0, ge=0)  # 0: chosen by the engine
+    max_points: int = Field(DEFAULT_MAX_POINTS, ge=1)  # the size guard of sweeps.grid
 
 
 DESIGN_TABLES = ("bearing", "materials", "groove", "operating", "model")
@@ -188,10 +197,14 @@ ALL_TABLES = (*DESIGN_TABLES, "sweep", "output", "execution", "optimise")
 def read_toml(path: str | Path) -> dict[str, Any]:
     """Read a TOML file; missing or unparsable files raise ConfigError."""
     p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"{p}: is a folder, expected a TOML config file")
     if not p.is_file():
         raise ConfigError(f"{p}: no such config file")
     try:
         return tomllib.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read the config ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{p}: not valid TOML: {exc}") from None
     except UnicodeDecodeError:
@@ -311,7 +324,91 @@ def _describe(exc: ValidationError, model: type[BaseModel], prefix: tuple) -> st
         return _describe_material(exc, loc[:2])
     if kind == "missing":
         return f"{key}: required key missing"
+    if kind in _RANGE_ERRORS:
+        fld = _field_info(model, loc[len(prefix) :])
+        if fld is not None:
+            return _describe_range(key, err.get("input"), fld)
     return f"{key}: {err['msg'][:1].lower()}{err['msg'][1:]} (got {err.get('input')!r})"
+
+
+#: pydantic error types of a number outside its field's bounds or not finite
+_RANGE_ERRORS = frozenset(
+    {"finite_number", "greater_than", "greater_than_equal", "less_than", "less_than_equal"}
+)
+
+
+def _number_text(value: Any) -> str:
+    """``1e+06`` -> ``"1e6"``, ``inf`` -> ``"inf"``, ``-5`` -> ``"-5"``."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return repr(value)
+    if isinstance(value, int):
+        return str(value) if abs(value) < 10**6 else _number_text(float(value))
+    text = f"{value:g}"
+    if "e" in text:
+        mantissa, _, exponent = text.partition("e")
+        text = f"{mantissa}e{int(exponent)}"
+    return text
+
+
+def _describe_range(key: str, value: Any, fld: Any) -> str:
+    """``operating.radial_load_N = inf: must be a finite number between 0 and 1e6 (0
+    excluded)``: the key, the value and the field's allowed range."""
+    import annotated_types as at
+
+    lo = hi = None
+    lo_open = hi_open = False
+    allow_inf = False
+    for meta in fld.metadata:
+        if isinstance(meta, at.Gt):
+            lo, lo_open = meta.gt, True
+        elif isinstance(meta, at.Ge):
+            lo = meta.ge
+        elif isinstance(meta, at.Lt):
+            hi, hi_open = meta.lt, True
+        elif isinstance(meta, at.Le):
+            hi = meta.le
+        elif getattr(meta, "allow_inf_nan", False):
+            allow_inf = True
+    what = "an integer" if fld.annotation is int else "a finite number"
+    if allow_inf:
+        what = "a number"
+    if lo is not None and hi is not None:
+        excluded = [_number_text(b) for b, o in ((lo, lo_open), (hi, hi_open)) if o]
+        rule = f"between {_number_text(lo)} and {_number_text(hi)}"
+        if len(excluded) == 2:
+            rule += " (both excluded)"
+        elif excluded:
+            rule += f" ({excluded[0]} excluded)"
+    elif lo is not None:
+        rule = f"{'>' if lo_open else '>='} {_number_text(lo)}"
+    elif hi is not None:
+        rule = f"{'<' if hi_open else '<='} {_number_text(hi)}"
+    else:
+        rule = ""
+    if allow_inf:
+        rule += " (or inf)"
+    return f"{key} = {_number_text(value)}: must be {what} {rule}".rstrip()
+
+
+def _field_info(model: type[BaseModel], loc: tuple[str, ...]) -> Any:
+    """The pydantic FieldInfo at ``loc`` below ``model`` (None when the path leaves it)."""
+    current: Any = model
+    fld = None
+    for part in loc:
+        fields = getattr(current, "model_fields", None)
+        if not fields or part not in fields:
+            return None
+        fld = fields[part]
+        current = None
+        ann = fld.annotation
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            current = ann
+        else:
+            for arg in getattr(ann, "__args__", ()):
+                if isinstance(arg, type) and issubclass(arg, BaseModel):
+                    current = arg
+                    break
+    return fld
 
 
 def _describe_material(exc: ValidationError, loc: tuple[str, ...]) -> str:
@@ -329,6 +426,8 @@ def _describe_material(exc: ValidationError, loc: tuple[str, ...]) -> str:
                 return f"{name}: required key missing (a material table needs E_GPa, nu, density_kg_m3)"
             if err["type"] == "extra_forbidden":
                 return f"{name}: unknown key; allowed: {', '.join(MaterialTable.model_fields)}"
+            if err["type"] in _RANGE_ERRORS and sub and sub[0] in MaterialTable.model_fields:
+                return _describe_range(name, err.get("input"), MaterialTable.model_fields[sub[0]])
             return f"{name}: {err['msg'][:1].lower()}{err['msg'][1:]} (got {err.get('input')!r})"
     bad = exc.errors(include_url=False)[0].get("input")
     return f"{key}: expected one of {names} or a table {{E_GPa, nu, density_kg_m3}} (got {bad!r})"
@@ -435,21 +534,44 @@ def resolved_config(raw: dict[str, Any]) -> dict[str, Any]:
 
 
 def strip_secrets(raw: dict[str, Any]) -> dict[str, Any]:
-    """Remove credentials from storage URLs (``postgresql://user:pw@host`` -> ``user:***@``)."""
-    from urllib.parse import urlsplit, urlunsplit
+    """Mask the credentials of every URL in the strings of a config mapping (nested tables and
+    lists included), as ``***``: the password of ``user:password@`` and the value of every query
+    parameter that carries a secret (``password``, ``passfile``, ``sslpassword``, tokens,
+    keys), in any scheme (``postgresql://``, ``postgresql+psycopg2://``, ``mysql://``,
+    ``sqlite:///``). A URL inside a longer text (an error message) is masked too. Never raises:
+    a malformed URL (a port ``abc``, an unclosed IPv6 bracket) is masked all the same.
+
+    The password ends at the last ``@`` of the URL, so one that contains ``@``, ``/`` or ``?``
+    unencoded is masked whole however a driver would split it.
+    """
+    import re
+
+    url_pattern = re.compile(r"[A-Za-z][A-Za-z0-9+.\-]*://[^\s'\"<>]*")
+    secret_key = re.compile(r"pass|pwd|secret|token|key|credential|auth", re.IGNORECASE)
+
+    def mask_query(query: str) -> str:
+        items = re.split(r"([&;])", query)
+        for i in range(0, len(items), 2):
+            key, sep, value = items[i].partition("=")
+            if sep and value and secret_key.search(key):
+                items[i] = f"{key}=***"
+        return "".join(items)
+
+    def mask_url(match: re.Match[str]) -> str:
+        scheme, _, rest = match.group(0).partition("://")
+        userinfo = re.match(r"([^:/]*):(.*)@", rest, re.DOTALL)  # greedy: the last "@"
+        if userinfo is not None and userinfo.group(2):
+            rest = f"{userinfo.group(1)}:***@{rest[userinfo.end() :]}"
+        path, sep, query = rest.partition("?")
+        return f"{scheme}://{path}{sep}{mask_query(query) if sep else ''}"
 
     def clean(value: Any) -> Any:
         if isinstance(value, dict):
             return {k: clean(v) for k, v in value.items()}
         if isinstance(value, list):
             return [clean(v) for v in value]
-        if isinstance(value, str) and "://" in value and "@" in value:
-            parts = urlsplit(value)
-            if parts.password is not None:
-                netloc = f"{parts.username}:***@{parts.hostname}"
-                if parts.port:
-                    netloc += f":{parts.port}"
-                return urlunsplit(parts._replace(netloc=netloc))
+        if isinstance(value, str) and "://" in value:
+            return url_pattern.sub(mask_url, value)
         return value
 
     return clean(raw)

@@ -2,15 +2,22 @@
 
 Workers turn a batch of result objects into arrays (:func:`pack_results`); the client writes
 each batch to a part file (:func:`write_part`, atomically) and at the end assembles the parts into
-one compressed CF netCDF file (:func:`assemble`) with the layout of CONTRACT.md "Results
-dataset": one dimension per sweep axis (or ``sample`` / ``point``), then the outputs' own
-dimensions (``layer``, ``side``, ``psi_deg``, ...). The file is written with the netCDF4 library
-and reads with plain ``xarray.open_dataset``.
+one compressed CF netCDF file (:func:`assemble`): one dimension per sweep axis (or ``sample`` /
+``point``), then the outputs' own dimensions (``layer``, ``side``, ``psi_deg``, ...). The file is
+written with the netCDF4 library and reads with plain ``xarray.open_dataset``.
+
+Every part written is recorded (name, size in bytes, sha256) in the manifest's part records,
+``<output>.parts/manifest-parts.jsonl``, one JSON line appended per part after the part is in
+place; :func:`verify_parts` checks the parts of an interrupted sweep against them before a resume
+uses them.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
+import hashlib
+import io
+import json
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -187,10 +194,30 @@ def part_dims(arrays: dict, layout: Layout) -> dict[str, int]:
     return dims
 
 
-def write_part(parts_dir: Path, batch: int, start: int, arrays: dict, layout: Layout) -> Path:
+@dataclass(frozen=True)
+class PartRecord:
+    """What the manifest records of one part file: its name, size [bytes] and sha256."""
+
+    name: str
+    size: int
+    sha256: str
+
+
+#: the manifest's part records in the parts folder: one JSON object per line
+PART_RECORDS = "manifest-parts.jsonl"
+
+
+def write_part(parts_dir: Path, batch: int, start: int, arrays: dict, layout: Layout) -> PartRecord:
     """Write one batch's arrays to ``parts_dir/batch-NNNNNN.npz`` atomically (temporary name,
     fsync, then ``os.replace``): ``status``, ``message`` (unicode), one array per output with
-    the batch as first axis, and the batch's ``batch``, ``start`` and dim lengths."""
+    the batch as first axis, and the batch's ``batch``, ``start`` and dim lengths. Returns the
+    part's record, which the caller appends with :func:`append_record`.
+
+    Raises
+    ------
+    OSError
+        The write failed (disk full, ...); it names the part, and no temporary file is left.
+    """
     final = parts_dir / part_name(batch)
     tmp = parts_dir / f".{part_name(batch)}.{os.getpid()}.tmp"
     n = len(arrays["status"])
@@ -206,12 +233,110 @@ def write_part(parts_dir: Path, batch: int, start: int, arrays: dict, layout: La
     for spec in layout.specs:
         arr = arrays[spec.name]
         data[spec.name] = _pad(arr, (n, *(dims[d] for d in spec.dims)))
-    with open(tmp, "wb") as fh:
-        np.savez(fh, **data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, final)
-    return final
+    buffer = io.BytesIO()
+    np.savez(buffer, **data)
+    payload = buffer.getbuffer()
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(payload)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, final)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        if exc.filename is None:  # a write or fsync on the open file: name the part
+            exc.filename = str(final)
+        raise
+    return PartRecord(final.name, len(payload), hashlib.sha256(payload).hexdigest())
+
+
+def append_record(parts_dir: Path, record: PartRecord) -> None:
+    """Append a part's record to the manifest's part records (a line of JSON). Not synced: a
+    record lost with the machine leaves a part without one, which :func:`verify_parts` then
+    reads whole instead."""
+    line = json.dumps({"part": record.name, "size": record.size, "sha256": record.sha256})
+    with open(parts_dir / PART_RECORDS, "a", encoding="utf-8") as fh:
+        fh.write(line + "\n")
+
+
+def read_records(parts_dir: Path) -> dict[str, PartRecord]:
+    """The last record of each part (lines that do not parse, such as a line cut by a kill
+    during its write, are skipped: their part counts as unrecorded)."""
+    records: dict[str, PartRecord] = {}
+    try:
+        text = (parts_dir / PART_RECORDS).read_text(encoding="utf-8", errors="replace")
+    except FileNotFoundError:
+        return records
+    for line in text.splitlines():
+        try:
+            item = json.loads(line)
+            record = PartRecord(str(item["part"]), int(item["size"]), str(item["sha256"]))
+        except (ValueError, KeyError, TypeError):
+            continue
+        records[record.name] = record
+    return records
+
+
+def _sha256_of(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _readable(path: Path) -> str | None:
+    """None when the part reads back whole (every member's zip CRC and the status array);
+    otherwise why not."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as archive:
+            bad = archive.testzip()
+            if bad is not None:
+                return f"member {bad} is corrupt"
+        with np.load(path) as part:
+            part["status"], part["batch"]
+    except Exception as exc:  # zipfile, numpy and the OS each raise their own types
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        return f"unreadable ({type(exc).__name__}{': ' + first if first else ''})"
+    return None
+
+
+def part_problem(path: Path, record: PartRecord | None) -> str | None:
+    """Why a part file cannot be used (None when it can): empty, truncated, another size or
+    checksum than its record says, or (without a record) unreadable."""
+    size = path.stat().st_size
+    if size == 0:
+        return "is empty"
+    if record is None:
+        problem = _readable(path)
+        return None if problem is None else f"has no record in {PART_RECORDS} and is {problem}"
+    if size < record.size:
+        return f"is truncated ({size} of {record.size} bytes)"
+    if size != record.size:
+        return f"has {size} bytes, {record.size} recorded"
+    if _sha256_of(path) != record.sha256:
+        return "does not match its recorded sha256"
+    return None
+
+
+def verify_parts(parts_dir: Path, n_batches: int) -> tuple[set[int], list[str]]:
+    """The batches of ``parts_dir`` whose part files can be used, and a warning for each part
+    that cannot (which is removed, so that its batch is computed again)."""
+    records = read_records(parts_dir)
+    done, warnings = set(), []
+    for batch in sorted(done_batches(parts_dir)):
+        if batch >= n_batches:
+            continue
+        path = parts_dir / part_name(batch)
+        problem = part_problem(path, records.get(path.name))
+        if problem is None:
+            done.add(batch)
+            continue
+        path.unlink(missing_ok=True)
+        warnings.append(f"warning: part {path} {problem}; computing batch {batch} again")
+    return done, warnings
 
 
 def _pad(arr: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
@@ -245,7 +370,8 @@ def done_batches(parts_dir: Path) -> set[int]:
 
 
 def global_attributes(raw: dict[str, Any], title: str) -> dict[str, str]:
-    """CONTRACT.md's provenance attributes of a sweep's dataset."""
+    """The provenance attributes of a sweep's dataset: conventions, title, source, version,
+    creation time, the resolved config and its sha256."""
     from sweeps.config import config_sha256, resolved_config, to_toml
 
     return {

@@ -1,14 +1,20 @@
 """The sweep engine: points to Dask workers in batches, results to part files, one dataset.
 
-Flow (CONTRACT.md "groovewear sweep")::
+Flow::
 
     config --parse_sweep/validate_points--> points --batches--> Dask workers (evaluate, pack)
            --> client writes <output>.parts/batch-NNNNNN.npz --> assemble --> <output> (zlib)
 
-Only the client writes files. A batch's part file appears atomically (temporary name, then
-``os.replace``), so ``--resume`` can trust every part it finds and computes only the batches
-without one; the manifest in the parts folder holds the config's ``config_sha256`` and the batch
-size, and a resume with another config is refused. At most ``2 x workers`` batches are in flight,
+Only the client writes files, and only while it holds the output's lock (``<output>.lock``,
+:mod:`sweeps.locks`): a second run writing the same output is refused before it touches
+anything, ``--overwrite`` included. A batch's part file appears atomically (temporary name, then
+``os.replace``) and is recorded with its size and sha256 in the manifest's part records; the
+manifest (``manifest.json``) holds the config's ``config_sha256`` and the batch size, and a
+resume with another config is refused. ``--resume`` checks every part against its record
+(:func:`sweeps.dataset.verify_parts`), recomputes with a warning any part that is empty,
+truncated or altered, and computes the batches without a part. A write that fails (disk full,
+read-only file system) stops the sweep with one line naming the path and the OS error; the parts
+written so far stay, so ``--resume`` finishes it once the cause is fixed. At most ``2 x workers`` batches are in flight,
 a task carries the sweep's description rather than its points (:func:`batch_of`), and Dask's
 debugging logs are bounded (``sweeps.cluster.BOUNDED_LOGS``), so the client's memory does not
 grow with the sweep.
@@ -39,18 +45,23 @@ import numpy as np
 
 from sweeps.config import ConfigError, config_sha256, to_params
 from sweeps.dataset import (
+    PART_RECORDS,
     STATUS_ERROR,
     STATUS_INFEASIBLE,
     STATUS_OK,
     Layout,
+    append_record,
     assemble,
     done_batches,
     global_attributes,
     make_layout,
     pack_results,
+    verify_parts,
     write_part,
 )
+from sweeps.errors import RunError, describe_os_error
 from sweeps.grid import Sweep, parse_sweep, validate_points
+from sweeps.locks import output_lock
 
 STANDIN_DELAY_ENV = "GROOVEWEAR_STANDIN_DELAY"
 MANIFEST = "manifest.json"
@@ -217,41 +228,61 @@ def parts_dir_of(output: Path) -> Path:
     return output.with_name(output.name + ".parts")
 
 
-def check_output(output: Path, resume: bool, overwrite: bool) -> None:
-    """Refuse, before any computation, what the run could not finish or should not do.
+def check_output_path(output: Path, resume: bool, overwrite: bool, label: str = "--output") -> None:
+    """Refuse an output the run could not write: the folder missing or not writable, the
+    output a folder. ``label`` says where the path came from in messages ("--output", or
+    "<config>: output.path =").
 
     Raises
     ------
     ConfigError
-        Folder missing or unwritable; output exists without --resume/--overwrite; parts of an
-        interrupted run exist without --resume/--overwrite.
+        As above, or both --resume and --overwrite.
     """
     if resume and overwrite:
         raise ConfigError("--resume and --overwrite: choose one")
     folder = output.parent
     if not folder.is_dir():
-        raise ConfigError(f"--output {output}: folder {folder} does not exist")
+        raise ConfigError(f"{label} {output}: folder {folder} does not exist")
     try:  # try it: os.access says yes to root everywhere, even on read-only file systems
         fd, probe = tempfile.mkstemp(prefix=".groovewear-probe-", dir=folder)
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
         raise ConfigError(
-            f"--output {output}: folder {folder} is not writable ({exc.strerror})"
+            f"{label} {output}: folder {folder} is not writable ({exc.strerror})"
         ) from None
     if output.is_dir():
-        raise ConfigError(f"--output {output}: is a folder, expected a file name")
+        raise ConfigError(f"{label} {output}: is a folder, expected a file name")
+
+
+def check_output_state(
+    output: Path, resume: bool, overwrite: bool, label: str = "--output"
+) -> None:
+    """With the output's lock held: refuse an existing output or the parts of an interrupted
+    sweep (no process holds the lock, so nothing is running) without --resume/--overwrite.
+
+    Raises
+    ------
+    ConfigError
+    """
     if output.exists() and not (resume or overwrite):
         raise ConfigError(
-            f"--output {output}: file exists; pass --overwrite to replace it "
+            f"{label} {output}: file exists; pass --overwrite to replace it "
             "(or --resume to finish an interrupted sweep)"
         )
     parts = parts_dir_of(output)
     if parts.exists() and not (resume or overwrite):
         raise ConfigError(
-            f"--output {output}: {parts.name} holds an interrupted sweep; pass --resume to "
+            f"{label} {output}: {parts.name} holds an interrupted sweep; pass --resume to "
             "finish it or --overwrite to start again"
         )
+
+
+def check_output(output: Path, resume: bool, overwrite: bool, label: str = "--output") -> None:
+    """:func:`check_output_path` and :func:`check_output_state` (without the lock: what a
+    caller that only plans can check)."""
+    check_output_path(output, resume, overwrite, label)
+    check_output_state(output, resume, overwrite, label)
 
 
 def auto_batch_size(n_points: int, workers: int, fidelity: str) -> int:
@@ -374,8 +405,10 @@ def run_sweep(
     client: Any = None,
     title: str | None = None,
     progress: bool | None = None,
+    output_label: str = "--output",
 ) -> SweepReport:
-    """Run a planned sweep and write its dataset to ``output``.
+    """Run a planned sweep and write its dataset to ``output``, holding its lock
+    (:func:`sweeps.locks.output_lock`) from before the first check to the end.
 
     Parameters
     ----------
@@ -398,11 +431,53 @@ def run_sweep(
         The dataset's ``title`` attribute.
     progress
         Show a progress bar (None: only when stderr is a terminal).
+    output_label
+        Where ``output`` came from, for messages: "--output" or "<config>: output.path =".
+
+    Raises
+    ------
+    ConfigError
+        The output is locked by another run, or cannot or should not be written (exit 2).
+    RunError
+        A part or the dataset could not be written (exit 1); the parts written stay.
     """
+    output = Path(output)
+    check_output_path(output, resume, overwrite, output_label)
+    with contextlib.ExitStack() as stack:
+        try:
+            stack.enter_context(output_lock(output, "sweep"))
+        except OSError as exc:
+            raise RunError(f"cannot lock the output: {describe_os_error(exc)}") from exc
+        check_output_state(output, resume, overwrite, output_label)
+        return _run_locked(
+            plan,
+            output,
+            workers=workers,
+            scheduler=scheduler,
+            resume=resume,
+            overwrite=overwrite,
+            batch_size=batch_size,
+            client=client,
+            title=title,
+            progress=progress,
+        )
+
+
+def _run_locked(
+    plan: Plan,
+    output: Path,
+    *,
+    workers: int,
+    scheduler: str | None,
+    resume: bool,
+    overwrite: bool,
+    batch_size: int,
+    client: Any,
+    title: str | None,
+    progress: bool | None,
+) -> SweepReport:
     from sweeps.cluster import open_client
 
-    output = Path(output)
-    check_output(output, resume, overwrite)
     sweep = plan.sweep
     n = sweep.n_points
     parts = parts_dir_of(output)
@@ -427,7 +502,9 @@ def run_sweep(
             raise ConfigError(f"--resume {output}: the interrupted sweep had another grid")
         size = int(manifest["batch_size"])
         total = math.ceil(n / size)
-        done = {b for b in done_batches(parts) if b < total}
+        done, warnings = verify_parts(parts, total)
+        for warning in warnings:
+            print(f"groovewear sweep: {warning}", file=sys.stderr)
         if done:
             print(
                 f"resume: {len(done)} of {total} batches done, computing {total - len(done)}",
@@ -448,6 +525,7 @@ def run_sweep(
         report.dims = dict(zip(sweep.dims, sweep.shape, strict=True))
         if not parts.exists():
             parts.mkdir()
+            (parts / PART_RECORDS).touch()
             _write_json(
                 parts / MANIFEST,
                 {
@@ -468,6 +546,12 @@ def run_sweep(
                     file=sys.stderr,
                 )
                 raise
+            except OSError as exc:  # a part could not be written: keep the others
+                raise RunError(
+                    f"{describe_os_error(exc)}; {len(done_batches(parts))} of {n_batches} "
+                    f"batches are kept in {parts}: fix the cause (free space, permissions) and "
+                    "rerun with --resume"
+                ) from exc
     report.computed_batches = len(todo)
 
     attrs = global_attributes(plan.raw, title or "groovewear sweep")
@@ -477,6 +561,18 @@ def run_sweep(
     try:
         status = assemble(parts, tmp, sweep, plan.layout, n_batches, size, attrs)
         os.replace(tmp, output)
+    except OSError as exc:
+        raise RunError(
+            f"{describe_os_error(exc)}; all {n_batches} batches are kept in {parts}: fix the "
+            "cause (free space, permissions) and rerun with --resume"
+        ) from exc
+    except RuntimeError as exc:  # the netCDF library's own errors (a full disk among them)
+        if isinstance(exc, RunError):
+            raise
+        raise RunError(
+            f"{tmp}: writing the dataset failed ({_one_line(exc)}); all {n_batches} batches "
+            f"are kept in {parts}: fix the cause and rerun with --resume"
+        ) from exc
     finally:
         tmp.unlink(missing_ok=True)
     shutil.rmtree(parts)
@@ -567,7 +663,7 @@ def _compute(
             except Exception as exc:  # lost more often than retries allow, or unpicklable
                 message = f"batch lost: {_one_line(exc)}"
                 arrays = pack_results([None] * (hi - lo), [message] * (hi - lo), layout)
-            write_part(parts, batch, lo, arrays, layout)
+            append_record(parts, write_part(parts, batch, lo, arrays, layout))
             future.release()
             bar.update(hi - lo)
             nxt = next(pending, None)

@@ -24,6 +24,10 @@ dimension ``sample``; ``points`` lists the points themselves::
 
 along a dimension ``point``. Every point is validated (sweeps.config.validate_design) before any
 computation.
+
+Size guard: a sweep of more points than ``[execution] max_points`` (default
+:data:`sweeps.config.DEFAULT_MAX_POINTS`) is refused from the axes' lengths or ``samples`` alone,
+before any value, sample or point is made (:func:`check_size`).
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ from typing import Any
 import numpy as np
 
 from sweeps.config import (
+    DEFAULT_MAX_POINTS,
     DESIGN_TABLES,
     ConfigError,
     get_path,
@@ -242,13 +247,17 @@ def parse_sweep(raw: dict[str, Any], source: str = "<config>") -> Sweep:
                 )
             specs.extend(_collect(value, key, source))
 
+    max_points = max_points_of(raw, source)
     if mode == "points":
         if specs:
             raise ConfigError(
                 f'{source}: sweep.{specs[0][0]}: axes are not used with mode = "points"; '
                 "give the values in [[sweep.points]]"
             )
-        return _points_sweep(table.get("points"), base, source)
+        points = table.get("points")
+        if isinstance(points, list):
+            check_size(len(points), [], max_points, source)
+        return _points_sweep(points, base, source)
 
     names: dict[str, str] = {}
     for path, _ in specs:
@@ -263,6 +272,8 @@ def parse_sweep(raw: dict[str, Any], source: str = "<config>") -> Sweep:
         names[name] = path
 
     if mode == "grid":
+        lengths = [_axis_length(spec) for _, spec in specs]
+        check_size(math.prod(lengths), lengths, max_points, source)
         axes = tuple(
             Axis(path, path.rsplit(".", 1)[-1], _grid_values(spec, path, source))
             for path, spec in specs
@@ -274,7 +285,67 @@ def parse_sweep(raw: dict[str, Any], source: str = "<config>") -> Sweep:
             shape=tuple(len(a.values) for a in axes),
             base=base,
         )
-    return _sampled_sweep(mode, table, specs, base, source)
+    return _sampled_sweep(mode, table, specs, base, source, max_points)
+
+
+def max_points_of(raw: dict[str, Any], source: str = "<config>") -> int:
+    """``[execution] max_points`` of a raw config (default :data:`DEFAULT_MAX_POINTS`)."""
+    value = get_path(raw, "execution.max_points", DEFAULT_MAX_POINTS)
+    if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+        raise ConfigError(
+            f"{source}: execution.max_points: expected an integer >= 1, got {value!r}"
+        )
+    return value
+
+
+def check_size(n_points: int, lengths: list[int], max_points: int, source: str) -> None:
+    """Refuse a sweep of more than ``max_points`` points, naming the count and the key.
+
+    Raises
+    ------
+    ConfigError
+        ``n_points > max_points``.
+    """
+    if n_points <= max_points:
+        return
+    shape = f" ({' x '.join(str(n) for n in lengths)})" if len(lengths) > 1 else ""
+    raise ConfigError(
+        f"{source}: sweep: {n_points:,} points{shape} exceed execution.max_points = "
+        f"{max_points:,}; raise it in [execution] (or --set execution.max_points={n_points}) "
+        "to run it"
+    )
+
+
+def _axis_length(spec: Any) -> int:
+    """The number of values of a grid axis, computed from its spec without making them (1 for
+    a malformed spec, which :func:`_grid_values` then reports)."""
+    if isinstance(spec, list):
+        return max(1, len(spec))
+    if not isinstance(spec, dict):
+        return 1
+    if set(spec) == RANGE_NUM:
+        num = _integral(spec["num"])
+        return num if num is not None and num >= 1 else 1
+    if set(spec) == RANGE_STEP and all(_number(v) and math.isfinite(v) for v in spec.values()):
+        start, stop, step = spec["start"], spec["stop"], spec["step"]
+        if step == 0:
+            return 1
+        q = (stop - start) / step
+        if not math.isfinite(q) or q < -STOP_RTOL:
+            return 1 if math.isfinite(q) else 2**63
+        return math.floor(q + STOP_RTOL * max(1.0, abs(q))) + 1
+    return 1
+
+
+def _integral(value: Any) -> int | None:
+    """An integer count: ``1000`` or ``1e9`` (a float without fraction); None otherwise."""
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, int):
+        return value
+    if isinstance(value, float) and math.isfinite(value) and value == int(value):
+        return int(value)
+    return None
 
 
 def _collect(node: dict[str, Any], prefix: str, source: str) -> list[tuple[str, Any]]:
@@ -343,9 +414,9 @@ def _range_values(spec: dict[str, Any], where: str) -> tuple[Any, ...]:
     start, stop = spec["start"], spec["stop"]
     integral = isinstance(start, int) and isinstance(stop, int)
     if "num" in spec:
-        num = spec["num"]
-        if not isinstance(num, int) or num < 1:
-            raise ConfigError(f"{where}.num: expected an integer >= 1, got {num!r}")
+        num = _integral(spec["num"])
+        if num is None or num < 1:
+            raise ConfigError(f"{where}.num: expected an integer >= 1, got {spec['num']!r}")
         if num > 1 and start == stop:
             raise ConfigError(f"{where}: start equals stop ({start!r}) with num = {num}")
         values = np.linspace(start, stop, num)
@@ -373,16 +444,22 @@ def _range_values(spec: dict[str, Any], where: str) -> tuple[Any, ...]:
 
 
 def _sampled_sweep(
-    mode: str, table: dict[str, Any], specs: list[tuple[str, Any]], base: dict, source: str
+    mode: str,
+    table: dict[str, Any],
+    specs: list[tuple[str, Any]],
+    base: dict,
+    source: str,
+    max_points: int = DEFAULT_MAX_POINTS,
 ) -> Sweep:
     from scipy.stats import qmc
 
-    samples = table.get("samples")
-    if not isinstance(samples, int) or isinstance(samples, bool) or samples < 1:
+    samples = _integral(table.get("samples"))
+    if samples is None or samples < 1:
         raise ConfigError(
             f'{source}: sweep.samples: mode = "{mode}" needs samples = N (an integer >= 1), '
-            f"got {samples!r}"
+            f"got {table.get('samples')!r}"
         )
+    check_size(samples, [], max_points, source)
     seed = table.get("seed", 0)
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise ConfigError(f"{source}: sweep.seed: expected an integer >= 0, got {seed!r}")

@@ -49,12 +49,18 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def resolve_output(args: argparse.Namespace, raw: dict) -> Path:
     """--output > [output] path > results/<config stem>.nc."""
+    return output_and_label(args, raw)[0]
+
+
+def output_and_label(args: argparse.Namespace, raw: dict) -> tuple[Path, str]:
+    """The output path and where it came from, for messages: ``--output``,
+    ``<config>: output.path =`` or ``output`` (the default results/<config stem>.nc)."""
     if args.output:
-        return Path(args.output)
+        return Path(args.output), "--output"
     configured = get_path(raw, "output.path")
     if configured:
-        return Path(configured)
-    return Path("results") / f"{Path(args.config).stem}.nc"
+        return Path(configured), f"{args.config}: output.path ="
+    return Path("results") / f"{Path(args.config).stem}.nc", "output"
 
 
 def run(args: argparse.Namespace) -> int:
@@ -76,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     )
     if batch_size < 0:
         raise ConfigError(f"--batch-size {batch_size}: must be >= 0 (0: chosen)")
-    output = resolve_output(args, raw)
+    output, label = output_and_label(args, raw)
     if not args.output and not get_path(raw, "output.path") and not output.parent.exists():
         output.parent.mkdir(parents=True)  # the default results/ folder; a given one must exist
 
@@ -91,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
         batch_size=batch_size,
         title=f"groovewear sweep of {Path(args.config).name}",
         progress=False if args.quiet else None,
+        output_label=label,
     )
     print(report.summary())
     if report.failed:

@@ -150,7 +150,7 @@ BAD_INPUTS = {
     "negative load": (
         "[operating]\nradial_load_N = -100\n",
         [],
-        r"operating\.radial_load_N: .*greater than 0",
+        r"operating\.radial_load_N = -100: must be a finite number between 0 and 1e6 \(0 excluded\)",
     ),
     "width >= ball diameter": (
         "[groove]\nwidth_mm = 6.35\n",
@@ -184,7 +184,7 @@ BAD_INPUTS = {
     "contact angle out of range": (
         "[bearing]\ncontact_angle_deg = 75\n",
         [],
-        r"bearing\.contact_angle_deg: .*less than 60",
+        r"bearing\.contact_angle_deg = 75: must be a finite number between 0 and 60 \(60 excluded\)",
     ),
     "curvature below ball radius": (
         "[bearing]\nouter_curvature_mm = 3.0\n",
@@ -195,7 +195,7 @@ BAD_INPUTS = {
     "negative duration": (
         "[operating]\nduration_h = -1\n",
         [],
-        r"operating\.duration_h: .*greater than or equal to 0",
+        r"operating\.duration_h = -1: must be a finite number between 0 and 1e6",
     ),
     "invalid TOML": ("[groove\nwidth_mm = 3\n", [], r"not valid TOML"),
     "plot not png": (

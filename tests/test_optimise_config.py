@@ -107,7 +107,8 @@ BAD = [
     (
         "condition load negative",
         ("radial_load_N = 3000", "radial_load_N = -5"),
-        r"optimise\.conditions\[1\]: operating\.radial_load_N: input should be greater than 0",
+        r"optimise\.conditions\[1\]: operating\.radial_load_N = -5: must be a finite number "
+        r"between 0 and 1e6 \(0 excluded\)",
     ),
     (
         "condition missing speed",

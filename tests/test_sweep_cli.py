@@ -59,7 +59,8 @@ BAD_CONFIGS = {
     ),
     "value out of range at one point": (
         '[model]\nfidelity = "standin"\n[sweep.operating]\nradial_load_N = [2000, -5]\n',
-        "operating.radial_load_N: input should be greater than 0 (got -5) (sweep point 1: radial_load_N=-5)",
+        "operating.radial_load_N = -5: must be a finite number between 0 and 1e6 (0 excluded) "
+        "(sweep point 1: radial_load_N=-5)",
     ),
     "fidelity as an axis": (
         '[sweep.model]\nfidelity = ["standin", "analytic"]\n',
@@ -84,7 +85,7 @@ BAD_CONFIGS = {
     ),
     "bad execution table": (
         '[model]\nfidelity = "standin"\n[execution]\nworkers = 0\n[sweep.operating]\nspeed_rpm = [1000]\n',
-        "execution.workers: input should be greater than or equal to 1",
+        "execution.workers = 0: must be an integer between 1 and 512",
     ),
 }
 

@@ -173,7 +173,9 @@ def test_bad_sweep_tables_raise_naming_the_key(table, match):
 def test_first_bad_point_is_reported_with_key_and_value():
     s = sweep_of({"groove": {"span_deg": [20, 179, 200, 250]}})
     with pytest.raises(
-        ConfigError, match=r"t\.toml: groove\.span_deg: .*200.*sweep point 2: span_deg=200"
+        ConfigError,
+        match=r"t\.toml: groove\.span_deg = 200: must be a finite number between 0 and 180 "
+        r"\(both excluded\) \(sweep point 2: span_deg=200\)",
     ):
         validate_points(s, "t.toml")
     s = sweep_of({"groove": {"spam_deg": [20]}})
