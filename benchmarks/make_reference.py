@@ -18,6 +18,10 @@ import numpy as np
 from model import Params, evaluate
 from model.parameters import MATERIALS
 
+# the reference points are those of the "threshold" law (docs/model.md 11.3), whose outputs
+# predate the other damage laws
+THRESHOLD = Params(ring=MATERIALS["steel-45"]).with_(numerics={"damage_law": "threshold"})
+
 POINTS: list[dict] = [
     {},
     {"operating": {"speed": 3000.0}},
@@ -60,7 +64,7 @@ def main() -> None:
     ).stdout.strip()
     records = []
     for changes in POINTS:
-        params = Params(ring=MATERIALS["steel-45"]).with_(**changes)
+        params = THRESHOLD.with_(**changes)
         out = evaluate(params).to_dict()
         records.append(
             {"changes": encode(changes), "outputs": {k: encode(v) for k, v in out.items()}}

@@ -103,6 +103,84 @@ def cell_forces_into(
                     row_out[e] = ((p0[i] * row_out[e]) * row_spacing) * scale
 
 
+@nb.njit(cache=True)
+def _offset_cell_force(
+    sx: float,
+    sy: float,
+    x: float,
+    mid: float,
+    half: float,
+    offset: float,
+    row_spacing: float,
+    d: float,
+    t_k: np.ndarray,
+    w_k: np.ndarray,
+) -> float:
+    """The integral of sqrt(1 - x^2/sx^2 - y^2/sy^2) over the cell of :func:`cell_forces_into`
+    in the row at x, centred at y = offset from the contact centre (times p0 and the row
+    factor: the caller's)."""
+    total = 0.0
+    for k in range(t_k.shape[0]):
+        v = mid + half * t_k[k]
+        u = (x + v * row_spacing) / sx
+        c2 = max(1.0 - u * u, 0.0)
+        if c2 == 0.0:
+            continue
+        c = math.sqrt(c2)
+        e0 = offset - d / 2.0 + v * d / 2.0
+        g_hi = _antiderivative(c2, c, (e0 + d) / sy)
+        g_lo = _antiderivative(c2, c, e0 / sy)
+        total += (w_k[k] * half) * sy * (g_hi - g_lo)
+    return total * row_spacing
+
+
+@nb.njit(cache=True)
+def row_peaks_into(
+    semi_x: np.ndarray,
+    semi_y: np.ndarray,
+    p0: np.ndarray,
+    x_rows: np.ndarray,
+    row_factor: np.ndarray,
+    step: float,
+    row_spacing: float,
+    d: float,
+    t_k: np.ndarray,
+    w_k: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Largest cell force in each row under contacts uniform along the rolling direction, over
+    the cell offsets 0, +-step, +-2 step, ... from the contact centre, into ``out`` (n, rows).
+
+    The cell force is the Gauss-Legendre sum over the nodes v across the row of exact
+    integrals along y over [offset - d/2 + v d/2, offset + d/2 + v d/2] of a chord that is
+    symmetric about y = 0: each term is symmetric about offset -v d/2 and falls away from it,
+    so outside the nodes' hull every term falls, and only the grid offsets from the one at or
+    below the hull to the one at or above it can hold the largest."""
+    n = semi_x.shape[0]
+    rows = x_rows.shape[0]
+    for i in range(n):
+        sx = semi_x[i]
+        sy = semi_y[i]
+        for r in range(rows):
+            x = x_rows[r]
+            v_lo = max(-0.5, (-sx - x) / row_spacing)
+            v_hi = min(0.5, (sx - x) / row_spacing)
+            half = max(v_hi - v_lo, 0.0) / 2.0
+            if half == 0.0:
+                out[i, r] = 0.0
+                continue
+            mid = (v_hi + v_lo) / 2.0
+            # each node's term peaks at offset -v d/2: the sum peaks within their hull, and
+            # falls outside it, so the grid offsets that bracket the hull hold the largest
+            k_lo = math.floor(-v_hi * d / 2.0 / step + 1e-9)
+            k_hi = math.ceil(-v_lo * d / 2.0 / step - 1e-9)
+            best = 0.0
+            for k in range(k_lo, k_hi + 1):
+                f = _offset_cell_force(sx, sy, x, mid, half, k * step, row_spacing, d, t_k, w_k)
+                best = max(best, f)
+            out[i, r] = (p0[i] * best) * row_factor[r]
+
+
 # ---------------------------------------------------------------------------------------------
 # transfer (MODEL.md 9, A(28), A(29))
 

@@ -70,11 +70,27 @@ class WearResult:
     wear_mass_groove_mg: float = output_field(
         "mg", "wear mass shed at groove edges, ends and impacts"
     )
+    wear_mass_entry_mg: float = output_field(
+        "mg", "wear mass of the groove entry end edge (quasi-static and impact)"
+    )
+    wear_mass_exit_mg: float = output_field(
+        "mg", "wear mass of the groove exit end edge (quasi-static and impact)"
+    )
+    wear_mass_impact_mg: float = output_field(
+        "mg", "wear mass removed by the entry and exit impacts (part of the end edges' wear)"
+    )
     wear_rate: float = output_field("1", "wear mass over outer ring mass (paper A's wear rate)")
     broken_bond_fraction: float = output_field("1", "bonds touching a shed particle over all bonds")
-    wear_depth_mm: float = output_field("mm", "depth of the deepest shed particle layer")
-    shed_particles: float = output_field("1", "number of shed particles")
-    shed_per_layer: Any = output_field("1", "shed particles per lattice layer", ("layer",))
+    wear_depth_mm: float = output_field(
+        "mm", "deepest quasi-static removal: layers removed from one column times h"
+    )
+    wear_depth_mean_um: float = output_field(
+        "um", "mean quasi-static removal depth over the worn track (columns losing >= 0.01 layer)"
+    )
+    shed_particles: float = output_field("1", "number of shed (removed) particles")
+    shed_per_layer: Any = output_field(
+        "1", "particles removed from each lattice layer (quasi-static removal)", ("layer",)
+    )
     max_force_per_layer_N: Any = output_field(
         "N", "largest particle force per lattice layer", ("layer",)
     )
@@ -84,7 +100,11 @@ class WearResult:
     q_max_N: float = output_field("N", "largest first-layer particle force")
     # bonds and cycles (sections 10, 11)
     bond_strength_N: float = output_field("N", "initial bond strength F_b")
-    threshold_N: float = output_field("N", "bond strength after the duration's passes F_th(N)")
+    threshold_N: float = output_field(
+        "N",
+        "surface force that removes one layer in the duration (threshold law: bond strength "
+        "after the duration's passes F_th(N))",
+    )
     cycles: float = output_field("1", "ball passes over one raceway point in the duration")
     # groove (sections 5, 6)
     groove_drop_um: float = output_field("um", "radial drop of a ball into the groove recess")

@@ -18,8 +18,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from model import _alloc, _kernels
-from model.bonds import bond_strength, fatigue_threshold
+from model import _alloc, _kernels, damage
+from model.bonds import bond_strength
 from model.groove import edge_forces, end_edge_shape, groove_geometry, side_edge_shape
 from model.hertz import (
     effective_modulus,
@@ -53,6 +53,7 @@ class _Envelopes:
         one per end and alignment of the lattice with the contact path; each particle of one
         counts ``local_weight``
     local_layer_max, local_q_max : (samples, layers) and (samples,) of the end edges
+    local_ends : the end ("entry" or "exit") of each block of alignments of ``local``
     """
 
     raceway: _UniformSet
@@ -62,6 +63,7 @@ class _Envelopes:
     local_layer_max: np.ndarray
     local_q_max: np.ndarray
     local_weight: float
+    local_ends: tuple[str, ...] = ("entry", "exit")
 
     @property
     def samples(self) -> int:
@@ -86,7 +88,11 @@ class _Envelopes:
 
 @dataclass
 class ForceField:
-    """Everything of an evaluation except the duration; see :meth:`wear`."""
+    """Everything of an evaluation except the duration; see :meth:`wear`.
+
+    ``surface``: the layer-1 peak force of every surface column with the end edges' impact
+    energies (docs/model.md 11.1), for the laws that act on the surface (None for
+    ``threshold``, which acts on the transferred ``envelopes``)."""
 
     params: Params
     envelopes: _Envelopes
@@ -96,77 +102,39 @@ class ForceField:
     layer_spacing: float
     pass_frequency: float
     F_b: float
+    surface: damage.SurfaceColumns | None = None
 
     def wear(self, duration: float) -> WearResult:
-        """Outputs after ``duration`` [s] of running (MODEL.md 11, 12); with fluctuation, the
-        mean over the samples."""
+        """Outputs after ``duration`` [s] of running (docs/model.md 11, 12) by the configured
+        damage law; with fluctuation, the mean over the samples."""
         num = self.params.numerics
         cycles = self.pass_frequency * duration
-        F_th = float(fatigue_threshold(self.F_b, cycles, num.fatigue_n0, num.fatigue_exponent))
-        if cycles < 1.0:  # before the first ball pass nothing has loaded the raceway
-            shed_layer, raceway, groove, broken, deepest = np.zeros(num.layers), 0.0, 0.0, 0.0, 0
-        else:
-            shed_layer, raceway, groove, broken, deepest = _shed(self.envelopes, F_th, num.layers)
-        total = raceway + groove
+        removed = damage.removal(self, cycles, num)
+        parts = dict(zip(damage.PARTS, removed.parts, strict=True))
+        impact_entry, impact_exit = (float(v) for v in removed.impact)
+        total = removed.total
         m_p_mg = self.particle_mass * 1e6
+        h_mm = self.layer_spacing * 1e3
         return WearResult(
             **self.base,
             wear_mass_mg=total * m_p_mg,
-            wear_mass_raceway_mg=raceway * m_p_mg,
-            wear_mass_groove_mg=groove * m_p_mg,
+            wear_mass_raceway_mg=parts["raceway"] * m_p_mg,
+            wear_mass_groove_mg=(total - parts["raceway"]) * m_p_mg,
+            wear_mass_entry_mg=(parts["entry"] + impact_entry) * m_p_mg,
+            wear_mass_exit_mg=(parts["exit"] + impact_exit) * m_p_mg,
+            wear_mass_impact_mg=(impact_entry + impact_exit) * m_p_mg,
             wear_rate=total * self.particle_mass / self.params.bearing.outer_ring_mass,
-            broken_bond_fraction=broken / self.total_bonds,
-            wear_depth_mm=deepest * self.layer_spacing * 1e3,
+            broken_bond_fraction=removed.broken_bonds / self.total_bonds,
+            wear_depth_mm=removed.deepest * h_mm,
+            wear_depth_mean_um=removed.mean_depth * h_mm * 1e3,
             shed_particles=total,
-            shed_per_layer=shed_layer,
+            shed_per_layer=removed.per_layer,
             max_force_per_layer_N=np.mean(self.envelopes.layer_max, axis=0),
             q_max_N=float(np.mean(self.envelopes.q_max)),
             bond_strength_N=self.F_b,
-            threshold_N=F_th,
+            threshold_N=removed.reference_force,
             cycles=cycles,
         )
-
-
-def _shed(envelopes: _Envelopes, F_th: float, layers: int) -> tuple:
-    """Shed particles per layer, raceway and groove totals, broken bonds and deepest shed layer
-    (in layers), each the mean over the samples."""
-    n_samples = envelopes.samples
-    envelopes.ensure(F_th)
-    shed_layer = np.zeros((n_samples, layers))
-    parts = {"raceway": np.zeros(n_samples), "groove": np.zeros(n_samples)}
-    broken = np.zeros(n_samples)
-    deepest = np.zeros(n_samples)
-    layer_index = np.arange(1, layers + 1)
-    race, side = envelopes.raceway, envelopes.side
-    sets = (
-        ("raceway", race.rows[..., None], race.layer_max, True),
-        ("groove", side.rows[..., None], side.layer_max, True),
-        ("groove", envelopes.local, envelopes.local_layer_max, False),
-    )
-    weights = (envelopes.weight, envelopes.weight, envelopes.local_weight)
-    # rows of the contacts transferred (a row shared by copies counts once per contact)
-    computed = (race.slot[race.computed()], side.slot[side.computed()], None)
-    for (part, env, layer_max, periodic), w, idx in zip(sets, weights, computed, strict=True):
-        above = layer_max > F_th  # (samples, layers): nothing deeper than these sheds
-        depth = np.where(above.any(axis=1), layers - np.argmax(above[:, ::-1], axis=1), 0)
-        if not depth.any():
-            continue
-        idx = np.arange(env.shape[0]) if idx is None else idx
-        per_layer = np.zeros((idx.size, n_samples, layers), dtype=np.int64)
-        bonds = np.zeros((idx.size, n_samples), dtype=np.int64)
-        _kernels.shed_stats(env, idx, F_th, depth, periodic, per_layer, bonds)
-        counts = per_layer.sum(axis=0)  # (samples, layers)
-        shed_layer += counts * w
-        parts[part] += counts.sum(axis=1) * w
-        broken += bonds.sum(axis=0) * w
-        deepest = np.maximum(deepest, np.max(np.where(counts > 0, layer_index, 0), axis=1))
-    return (
-        shed_layer.mean(axis=0),
-        float(parts["raceway"].mean()),
-        float(parts["groove"].mean()),
-        float(broken.mean()),
-        float(deepest.mean()),
-    )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -245,6 +213,121 @@ class _Fluctuation:
         return self.master_shares[:, :, :, r : r + patch.rows, c : c + patch.cols]
 
 
+def _cell_forces(
+    semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_in, c_in, compact=False
+) -> np.ndarray:
+    """First-layer cell forces (docs/model.md 8, A(24)-A(27)) of contacts centred at x = 0 and
+    at y = each of ``positions``, over rows ``r_in`` and columns ``c_in`` of ``patch`` (both
+    contiguous ranges). Returns (n, positions, patch rows, patch cols), zero outside the
+    window, or with ``compact`` (n, positions, len(r_in), len(c_in))."""
+    semi_x = np.ascontiguousarray(semi_x, dtype=float)
+    n = semi_x.size
+    x, y = patch.a_positions(geom)
+    # ball positions along y: one list for all contacts, or one row per contact
+    pos = np.asarray(positions, float)
+    pos = pos.reshape(-1, pos.shape[-1]) if pos.ndim == 2 else pos.reshape(1, -1)
+    x_rows = np.ascontiguousarray(x[r_in, 0])
+    y_left = np.ascontiguousarray(y[r_in, c_in[0]][None, None, :] - pos[:, :, None])
+    if incline_radius is not None:  # groove surface inclination chi
+        factor = np.cos(np.arcsin(np.clip(x_rows / incline_radius, -1.0, 1.0)))
+    else:
+        factor = np.ones(r_in.size)
+    t_k, w_k = _gauss_legendre(8)
+    shape = (r_in.size, c_in.size) if compact else (patch.rows, patch.cols)
+    q = np.zeros((n, pos.shape[-1], *shape))
+    _kernels.cell_forces_into(
+        semi_x,
+        np.ascontiguousarray(semi_y, dtype=float),
+        np.ascontiguousarray(p0, dtype=float),
+        x_rows,
+        y_left,
+        factor,
+        geom.row_spacing,
+        geom.d,
+        t_k,
+        w_k,
+        q,
+        0 if compact else int(r_in[0]),
+        0 if compact else int(c_in[0]),
+        int(c_in.size),
+    )  # A(24)-A(27), A(30)
+    return q
+
+
+def _surface_rows(semi_x, semi_y, p0, positions, incline_radius, geom, frame) -> np.ndarray:
+    """(n, rows of the window): the layer-1 peak force of each row of particles under contacts
+    uniform along the rolling direction, over the ball ``positions`` (docs/model.md 8).
+
+    A particle of a row sits at y = o d (o d + d/2 on odd rows) and the ball at each of the
+    positions (a multiple of the step, the row's half-spacing among them), so the offsets of the
+    row's cells from the contact centre are all the multiples of the step. A cell's force is
+    the integral of a log-concave pressure over a convex cell: log-concave, hence unimodal, in
+    the offset; the kernel walks from offset 0 towards its mode and stops where it falls."""
+    r_in, _ = _window(frame, geom)
+    x, _ = frame[2].a_positions(geom)
+    x_rows = np.ascontiguousarray(x[r_in, 0])
+    if incline_radius is not None:  # groove surface inclination chi
+        factor = np.cos(np.arcsin(np.clip(x_rows / incline_radius, -1.0, 1.0)))
+    else:
+        factor = np.ones(r_in.size)
+    step = float(positions[1] - positions[0]) if len(positions) > 1 else geom.d
+    t_k, w_k = _gauss_legendre(8)
+    semi_x = np.ascontiguousarray(semi_x, dtype=float)
+    out = np.empty((semi_x.size, r_in.size))
+    _kernels.row_peaks_into(
+        semi_x,
+        np.ascontiguousarray(semi_y, dtype=float),
+        np.ascontiguousarray(p0, dtype=float),
+        x_rows,
+        factor,
+        step,
+        geom.row_spacing,
+        geom.d,
+        t_k,
+        w_k,
+        out,
+    )
+    return out
+
+
+def _surface_columns(
+    raceway, side, side_positions, end_fields, weight_each, local_weight, impact_energy, geom
+) -> damage.SurfaceColumns:
+    """Every surface column of the loaded patches with its layer-1 peak force and weight
+    (docs/model.md 11.1): raceway azimuth samples by rows, groove side edges likewise, and the
+    end edges' particles along their quasi-static path, per alignment."""
+    forces, weights, parts = [], [], []
+    for part, uniform in (("raceway", raceway), ("side", side)):
+        if uniform.semi_x.size:
+            # one of each set of equal contacts (mirror images), weighted by their number
+            reps = uniform.order
+            rows = _surface_rows(
+                uniform.semi_x[reps],
+                uniform.semi_y[reps],
+                uniform.p0[reps],
+                side_positions,
+                uniform.args[1],
+                geom,
+                uniform.frame,
+            )
+            copies = np.array([1 + len(uniform.copies.get(int(i), ())) for i in reps])
+            forces.append(rows.ravel())
+            weights.append(np.repeat(copies * weight_each, rows.shape[1]).astype(float))
+            parts.append(np.full(rows.size, damage.PARTS.index(part)))
+    for part, field in end_fields:
+        forces.append(field.ravel())
+        weights.append(np.full(field.size, local_weight))
+        parts.append(np.full(field.size, damage.PARTS.index(part)))
+    force = np.concatenate(forces) if forces else np.zeros(0)
+    keep = force > 0
+    return damage.SurfaceColumns(
+        force=force[keep],
+        weight=np.concatenate(weights)[keep] if forces else np.zeros(0),
+        part=np.concatenate(parts)[keep] if forces else np.zeros(0, dtype=np.int64),
+        impact_energy=np.asarray(impact_energy, dtype=float),
+    )
+
+
 def _fields(
     semi_x,
     semi_y,
@@ -273,44 +356,16 @@ def _fields(
     entry the larger of its value and the envelope. ``frame``: (half_x, half_y, patch) of a
     larger set of contacts to use instead of these contacts' own (:func:`_patch_for`).
     """
-    semi_x = np.ascontiguousarray(semi_x, dtype=float)
-    n = semi_x.size
-    half_x, half_y, patch = frame or _patch_for(semi_x, semi_y, positions, geom, layers)
-    x, y = patch.a_positions(geom)
-    # ball positions along y: one list for all contacts, or one row per contact
-    pos = np.asarray(positions, float)
-    pos = pos.reshape(-1, pos.shape[-1]) if pos.ndim == 2 else pos.reshape(1, -1)
-    r_in, c_in = _window((half_x, half_y, patch), geom)
-    x_rows = np.ascontiguousarray(x[r_in, 0])
-    y_left = np.ascontiguousarray(y[r_in, c_in[0]][None, None, :] - pos[:, :, None])
-    if incline_radius is not None:  # groove surface inclination chi
-        factor = np.cos(np.arcsin(np.clip(x_rows / incline_radius, -1.0, 1.0)))
-    else:
-        factor = np.ones(r_in.size)
-    t_k, w_k = _gauss_legendre(8)
-    q = np.zeros((n, pos.shape[-1], patch.rows, patch.cols))
-    _kernels.cell_forces_into(
-        semi_x,
-        np.ascontiguousarray(semi_y, dtype=float),
-        np.ascontiguousarray(p0, dtype=float),
-        x_rows,
-        y_left,
-        factor,
-        geom.row_spacing,
-        geom.d,
-        t_k,
-        w_k,
-        q,
-        int(r_in[0]),
-        int(c_in[0]),
-        int(c_in.size),
-    )  # (n, positions, rows, cols), MODEL.md 8
+    frame = frame or _patch_for(semi_x, semi_y, positions, geom, layers)
+    patch = frame[2]
+    r_in, c_in = _window(frame, geom)
+    q = _cell_forces(semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_in, c_in)
     transfer = transfer_for(patch, layers)
     shares = transfer.equal_shares() if fluctuation is None else fluctuation.shares(transfer)
     samples = shares.shape[0]
     q_max = np.full(samples, float(q.max()) if q.size else 0.0)
     if out is None:
-        out = np.zeros((n, samples, layers, patch.rows, 1 if reduce_cols else patch.cols))
+        out = np.zeros((q.shape[0], samples, layers, patch.rows, 1 if reduce_cols else patch.cols))
     layer_max = np.zeros((samples, layers))
     # the largest force over the ball positions, taken per instantaneous field (MODEL.md 8),
     # layer by layer down the lattice (A(28), A(29))
@@ -576,11 +631,11 @@ def force_field(params: Params) -> ForceField | WearResult:
     n_samples = num.samples
     jobs = []  # (end, semi-axes and peak pressure per alignment, positions, frame)
     for end_index, contacts in enumerate(end_contacts):
-        for sx, sy, p0, positions in contacts:
+        for quasi_static, (sx, sy, p0, positions) in zip((True, False), contacts, strict=True):
             if p0 > 0:
                 one = tuple(np.full(n_align, v) for v in (sx, sy, p0))
                 frame = _patch_for(*one[:2], positions, geom, layers)
-                jobs.append((end_index, one, positions, frame))
+                jobs.append((end_index, one, positions, frame, quasi_static))
     ends = sorted({job[0] for job in jobs})
     rows = max((job[3][2].rows for job in jobs), default=1)
     cols = max((job[3][2].cols for job in jobs), default=1)
@@ -604,7 +659,9 @@ def force_field(params: Params) -> ForceField | WearResult:
     local = np.zeros((len(ends) * n_align, n_samples, layers, rows, cols))
     local_layer_max = np.zeros((n_samples, layers))
     local_q_max = np.zeros(n_samples)
-    for end_index, one, positions, frame in jobs:
+    surface_law = num.damage_law != "threshold"
+    end_fields = []  # (end, layer-1 field of its quasi-static contact) for the surface laws
+    for end_index, one, positions, frame, quasi_static in jobs:
         patch = frame[2]
         k = ends.index(end_index) * n_align
         r0, c0 = (rows - patch.rows) // 2, (cols - patch.cols) // 2
@@ -622,6 +679,10 @@ def force_field(params: Params) -> ForceField | WearResult:
         )
         local_layer_max = np.maximum(local_layer_max, lm)
         local_q_max = np.maximum(local_q_max, qm)
+        if surface_law and quasi_static:
+            # an end's quasi-static contact comes first into its zeroed block: layer 1 of the
+            # block is its field alone, the same for every sample
+            end_fields.append((end_index, local[k : k + n_align, 0, 0].copy()))
     envelopes = _Envelopes(
         raceway,
         side_set,
@@ -630,7 +691,17 @@ def force_field(params: Params) -> ForceField | WearResult:
         local_layer_max,
         local_q_max,
         local_weight=1.0 / n_align,
+        local_ends=tuple(("entry", "exit")[e] for e in ends),
     )
+    surface = None
+    if surface_law:
+        # the surface laws act on layer 1 of the quasi-static contacts; the impacts remove
+        # material by their energy (docs/model.md 11.1)
+        energies = [0.5 * kin.ball_mass * v**2 for v in (v_in, v_out)]
+        named = [(("entry", "exit")[e], field) for e, field in end_fields]
+        surface = _surface_columns(
+            raceway, side_set, rolling_positions, named, weight_each, 1.0 / n_align, energies, geom
+        )
 
     # all bonds of the ring: the band reached by any contact plus M particles each side
     band_half = (
@@ -672,6 +743,7 @@ def force_field(params: Params) -> ForceField | WearResult:
         layer_spacing=geom.layer_spacing,
         pass_frequency=kin.pass_frequency,
         F_b=bond_strength(num, params.ring),
+        surface=surface,
     )
 
 

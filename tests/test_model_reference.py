@@ -16,6 +16,8 @@ import pytest
 from model import Params, evaluate
 from model.parameters import MATERIALS
 
+# the reference predates the damage laws: it is the "threshold" law's (docs/model.md 11.3)
+THRESHOLD = Params(ring=MATERIALS["steel-45"]).with_(numerics={"damage_law": "threshold"})
 REFERENCE = json.loads((Path(__file__).parent / "data" / "reference_outputs.json").read_text())
 
 
@@ -29,7 +31,7 @@ def _decode(value):
 
 @pytest.mark.parametrize("record", REFERENCE["points"], ids=lambda r: json.dumps(r["changes"]))
 def test_outputs_equal_the_saved_reference(record: dict) -> None:
-    params = Params(ring=MATERIALS["steel-45"]).with_(**_decode(record["changes"]))
+    params = THRESHOLD.with_(**_decode(record["changes"]))
     out = evaluate(params).to_dict()
     assert set(record["outputs"]) <= set(out)  # outputs added since are not in the file
     for name, expected in record["outputs"].items():

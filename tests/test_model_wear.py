@@ -1,5 +1,8 @@
 """The model chain from loads to wear: reproducibility, resolution, the cycle threshold and its
-static limit, the groove impacts, and evaluate_batch (MODEL.md sections 6, 10, 11, 12)."""
+static limit, the groove impacts, and evaluate_batch (docs/model.md sections 6, 10, 11, 12).
+
+These run the "threshold" damage law (docs/model.md 11.3), which acts on the transferred
+lattice forces; the surface laws have their own tests (tests/test_model_damage.py)."""
 
 from __future__ import annotations
 
@@ -19,7 +22,7 @@ from model.outputs import WearResult, output_specs
 from model.parameters import GRAVITY, Params
 
 FAST = {"layers": 6, "cage_steps": 6}
-DEFAULT = Params()
+DEFAULT = Params().with_(numerics={"damage_law": "threshold"})
 
 
 def _fast(**tables) -> Params:
