@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import os
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -21,16 +23,10 @@ from optimise._results import (
     write_plots,
 )
 from optimise._space import OptimiseConfig, parse_optimise
-from optimise._study import (
-    WorkerSpec,
-    counted_trials,
-    display_storage,
-    is_url,
-    open_study,
-    storage_url,
-    work,
-)
+from optimise._study import WorkerSpec, counted_trials, open_study, storage_url, work
+from optimise._url import check_storage, display_storage, is_url
 from sweeps.config import ConfigError, get_path, load_config
+from sweeps.locks import OutputLocked, output_lock
 
 
 def output_path(raw: dict[str, Any], study: str, cli_output: str | None) -> Path:
@@ -94,10 +90,45 @@ def run_optimisation(
         cfg = replace(cfg, study=study)
     out = output_path(raw, cfg.study, output)
     url = storage_url(cfg, storage, out)
+    label = "--storage" if storage else f"{source}: optimise.storage"
+    check_storage(url, label)
     if not is_url(url):
         url = str(Path(url).resolve())  # Dask workers may run elsewhere in the tree
+    if out.is_dir():
+        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(out))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with _results_lock(out):
+        return _optimise(raw, source, cfg, url, label, out, timeout, workers, scheduler, echo)
+
+
+@contextlib.contextmanager
+def _results_lock(out: Path) -> Iterator[None]:
+    """The results file's lock for the whole run (sweeps.locks): one writer per output. The
+    study's storage is not locked: several processes may run one study, each its own output."""
+    try:
+        with output_lock(out, "optimise"):
+            yield
+    except OutputLocked as exc:
+        raise OutputLocked(
+            f"{exc}; to run one study from several processes, give each its own --output and "
+            "the same --storage"
+        ) from None
+
+
+def _optimise(
+    raw: dict[str, Any],
+    source: str,
+    cfg: OptimiseConfig,
+    url: str,
+    label: str,
+    out: Path,
+    timeout: float | None,
+    workers: int | None,
+    scheduler: str | None,
+    echo: Callable[[str], None],
+) -> Report:
     shown = display_storage(url)
-    s, failed = open_study(raw, source, cfg, url, cfg.study)
+    s, failed = open_study(raw, source, cfg, url, cfg.study, label=label)
     if failed:
         echo(
             f"failed {len(failed)} trial(s) left running by a dead worker and enqueued them "

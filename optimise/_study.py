@@ -33,9 +33,11 @@ from optuna.exceptions import ExperimentalWarning
 from optuna.storages import RetryHeartbeatStaleTrialCallback
 from optuna.trial import FrozenTrial, TrialState
 
+from optimise._journal import SafeJournalBackend
 from optimise._objective import EvaluationError, evaluate_design, evaluator_for
 from optimise._space import OptimiseConfig, parse_optimise, suggest
-from sweeps.config import ConfigError, strip_secrets
+from optimise._url import display_storage, is_url, mask_text
+from sweeps.config import ConfigError
 
 warnings.filterwarnings("ignore", category=ExperimentalWarning)
 
@@ -63,18 +65,28 @@ def storage_url(cfg: OptimiseConfig, cli_storage: str | None, output: Path) -> s
     return str(output.with_suffix(".journal"))
 
 
-def is_url(storage: str) -> bool:
-    return "://" in storage
+def open_storage(storage: str, label: str = "--storage") -> optuna.storages.BaseStorage:
+    """An Optuna storage for a database URL or a journal file path (``label``: where the URL
+    came from, for messages).
 
+    A journal is checked first (optimise._journal): a torn last record is cut off with a
+    warning, a damaged one in the middle is refused; its writes are locked with flock.
 
-def open_storage(storage: str) -> optuna.storages.BaseStorage:
-    """An Optuna storage for a database URL or a journal file path."""
+    Raises
+    ------
+    ConfigError
+        A damaged journal, or a database that cannot be opened (the message masked).
+    OSError
+        The journal cannot be read or created (read-only file system, a folder, ...).
+    """
     if not is_url(storage):
         path = Path(storage)
         path.parent.mkdir(parents=True, exist_ok=True)
-        from optuna.storages.journal import JournalFileBackend
-
-        return optuna.storages.JournalStorage(JournalFileBackend(str(path)))
+        return optuna.storages.JournalStorage(SafeJournalBackend(str(path)))
+    lock = _sqlite_lock_path(storage)
+    if lock is not None:  # a read-only folder fails here as an OSError naming it
+        lock.parent.mkdir(parents=True, exist_ok=True)
+        open(lock, "a").close()
     url = _with_driver(storage)
     try:
         # optuna creates its tables on first use; two workers doing that at once collide, so
@@ -90,8 +102,8 @@ def open_storage(storage: str) -> optuna.storages.BaseStorage:
             )
     except Exception as exc:  # driver errors can quote the URL: never show the password
         text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        text = hide_password(text, storage)
-        raise ConfigError(f"--storage {display_storage(storage)}: cannot open ({text})") from None
+        text = mask_text(text, storage)
+        raise ConfigError(f"{label} {display_storage(storage)}: cannot open ({text})") from None
 
 
 _SCHEMA_LOCK_KEY = 0x67726F6F7665  # "groove"
@@ -129,19 +141,20 @@ def _with_driver(url: str) -> str:
     return url
 
 
-def display_storage(storage: str) -> str:
-    """The storage as it may be printed or saved: any password replaced by ***."""
-    return strip_secrets({"s": storage})["s"]
-
-
 def hide_password(text: str, storage: str) -> str:
-    from urllib.parse import unquote, urlsplit
+    """``text`` with every credential of ``storage`` masked (optimise._url.mask_text)."""
+    return mask_text(text, storage)
 
-    if is_url(storage):
-        password = urlsplit(storage).password
-        if password:
-            text = text.replace(password, "***").replace(unquote(password), "***")
-    return text
+
+def _sqlite_lock_path(storage: str) -> Path | None:
+    """``<database file>.study-lock`` of a ``sqlite:///`` URL (its query cut off: no secret in a
+    file name); None for other storages and an in-memory database."""
+    if not storage.startswith("sqlite:///"):
+        return None
+    database = storage.removeprefix("sqlite:///").split("?", 1)[0]
+    if not database or database == ":memory:":
+        return None
+    return Path(database + ".study-lock")
 
 
 # ------------------------------------------------------------------------------------------
@@ -169,8 +182,8 @@ class StudyLock:
         self.exact = True
         if not is_url(storage):
             self._path: Path | None = Path(storage + ".study-lock")
-        elif storage.startswith("sqlite:///"):
-            self._path = Path(storage.removeprefix("sqlite:///") + ".study-lock")
+        elif _sqlite_lock_path(storage) is not None:
+            self._path = _sqlite_lock_path(storage)
         else:
             self._path = None
             self.exact = storage.startswith(("postgresql", "postgres"))
@@ -326,6 +339,12 @@ class WorkerSpec:
     n_trials: int
     deadline: float | None  # time.time() after which no new trial starts
 
+    def __repr__(self) -> str:  # Dask logs a failed task's arguments: no credentials there
+        return (
+            f"WorkerSpec(source={self.source!r}, storage={display_storage(self.storage)!r}, "
+            f"study={self.study!r}, n_trials={self.n_trials}, deadline={self.deadline})"
+        )
+
 
 def _objective_values(ev: Any, cfg: OptimiseConfig, study: optuna.Study) -> list[float]:
     """The values told to Optuna. Feasible designs: the objectives. Infeasible geometry (no
@@ -473,7 +492,13 @@ def config_fingerprint(raw: dict[str, Any], cfg: OptimiseConfig) -> str:
 
 
 def open_study(
-    raw: dict[str, Any], source: str, cfg: OptimiseConfig, storage: str, study: str
+    raw: dict[str, Any],
+    source: str,
+    cfg: OptimiseConfig,
+    storage: str,
+    study: str,
+    *,
+    label: str = "--storage",
 ) -> tuple[optuna.Study, list[int]]:
     """Create or load the study; refuse a study made by a different search; recover trials of
     dead workers.
@@ -484,6 +509,7 @@ def open_study(
     cfg : the validated [optimise] table
     storage : database URL or journal file path
     study : study name
+    label : where the storage came from, for messages (``--storage`` or ``optimise.storage``)
 
     Returns
     -------
@@ -498,7 +524,7 @@ def open_study(
     import logging
 
     optuna.logging.set_verbosity(logging.WARNING)
-    backend = open_storage(storage)
+    backend = open_storage(storage, label)
     lock = StudyLock(storage, study, backend)
     fingerprint = config_fingerprint(raw, cfg)
     with lock():

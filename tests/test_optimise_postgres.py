@@ -141,17 +141,18 @@ def test_study_on_postgresql_never_shows_the_password(postgres, tmp_path, capsys
     cfg.write_text(CONFIG)
     out = tmp_path / "res" / "pg.nc"
     base = ["optimise", str(cfg), "--storage", postgres["url"], "--output", str(out)]
-    # two processes on one database: the advisory lock keeps the total exact
+    # two processes on one database (each its own results file: one writer per output): the
+    # advisory lock keeps the total exact
     procs = [
         subprocess.Popen(
-            groovewear_cmd(*base, "--n-trials", "12"),
+            groovewear_cmd(*base[:-1], str(out.with_name(f"pg{i}.nc")), "--n-trials", "12"),
             cwd=REPO,
             env=cli_env(GROOVEWEAR_OPTIMISE_TRIAL_DELAY_S="0.1"),
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
         )
-        for _ in range(2)
+        for i in range(2)
     ]
     texts = []
     for p in procs:

@@ -53,17 +53,35 @@ def _param_sets(trials):
 
 def test_two_processes_on_one_journal_run_exactly_n_trials(write_config, tmp_path):
     path = _config(write_config)
-    out = tmp_path / "two.nc"
-    cmd = groovewear_cmd("optimise", str(path), "--n-trials", "24", "--output", str(out))
+    journal = tmp_path / "two.journal"
     env = cli_env(**{DELAY_ENV: "0.15"})  # trials long enough for the processes to overlap
+    # one study, two processes, each its own results file (one writer per output)
     procs = [
-        subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-        for _ in range(2)
+        subprocess.Popen(
+            groovewear_cmd(
+                "optimise",
+                str(path),
+                "--n-trials",
+                "24",
+                "--storage",
+                str(journal),
+                "--output",
+                str(tmp_path / f"two-{i}.nc"),
+            ),
+            cwd=REPO,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+        )
+        for i in range(2)
     ]
     for p in procs:
         _, err = p.communicate(timeout=120)
         assert p.returncode == 0, err.decode()
-    trials = _trials(out.with_suffix(".journal"))
+    for i in range(2):  # both report the whole study
+        with xr.open_dataset(tmp_path / f"two-{i}.nc") as ds:
+            assert ds.sizes["trial"] == 24
+    trials = _trials(journal)
     assert len(trials) == 24
     assert sorted(t.number for t in trials) == list(range(24))
     assert all(t.state == TrialState.COMPLETE for t in trials)
