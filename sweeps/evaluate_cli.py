@@ -1,4 +1,8 @@
-"""``groovewear evaluate CONFIG``: one design at one operating point (MODEL.md section 12)."""
+"""``groovewear evaluate CONFIG``: one design at one operating point (docs/model.md section 12).
+
+A point the model cannot compute (it raises) is reported as one line, exit 1 (the traceback with
+``groovewear --debug``); a sweep stores such a point with status error instead.
+"""
 
 from __future__ import annotations
 
@@ -12,6 +16,7 @@ import numpy as np
 
 from model.outputs import output_specs
 from sweeps.config import ConfigError, add_set_option, load_config, params_from_raw
+from sweeps.errors import RunError
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -42,7 +47,16 @@ def run(args: argparse.Namespace) -> int:
     raw = load_config(args.config, overrides)
     params = params_from_raw(raw, args.config)
     fidelity = raw.get("model", {}).get("fidelity", "analytic")
-    result = evaluate_fidelity(params, fidelity)
+    try:
+        result = evaluate_fidelity(params, fidelity)
+    except (ConfigError, MemoryError, KeyboardInterrupt):
+        raise
+    except Exception as exc:  # the model's own refusal of a valid but impossible point
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        reason = f"{type(exc).__name__}: {first}" if first else type(exc).__name__
+        raise RunError(
+            f"{args.config}: the {fidelity} model failed at this point ({reason})"
+        ) from exc
     values = result.to_dict()
     specs = output_specs(profiles=params.numerics.profiles, result_type=type(result))
     if args.json:

@@ -65,6 +65,14 @@ def check_results(ds: xr.Dataset, source: str) -> xr.Dataset:
     DatasetError
         Naming ``source`` and what is missing.
     """
+    if "study_name" in ds.attrs and "trial" in ds.dims and "status" not in ds.variables:
+        stem = Path(source).with_suffix("")
+        raise DatasetError(
+            f"{source}: the trials file of the optimisation study "
+            f"{ds.attrs['study_name']!r} (one row per trial, written by groovewear optimise), "
+            "not a sweep's results; read it with xarray.open_dataset or as the table "
+            f"{stem}.csv, or run groovewear sweep to get a file for query and plot"
+        )
     missing = []
     if ds.attrs.get("source") != "groovewear" and "groovewear_version" not in ds.attrs:
         missing.append("no global attribute source = 'groovewear' or groovewear_version")
@@ -157,9 +165,13 @@ def open_many(paths: Sequence[str | Path]) -> xr.Dataset:
 
 def _combine(datasets: list[xr.Dataset], paths: list[Path]) -> xr.Dataset:
     hashes = [str(d.attrs.get("config_sha256", "")) for d in datasets]
+    differences = config_differences(datasets, paths) if len(set(hashes)) > 1 else []
     shapes = {point_dims(d) for d in datasets}
     if len(shapes) == 1 and next(iter(shapes)) in (("sample",), ("point",)):
-        return _concat_points(datasets, paths, hashes)
+        combined = _concat_points(datasets, paths, hashes)
+        if differences:
+            combined.attrs["source_config_differences"] = differences
+        return combined
     if len({frozenset(shape) for shape in shapes}) > 1:
         described = "; ".join(
             f"{p.name}: {', '.join(point_dims(d)) or '(none)'}"
@@ -195,8 +207,77 @@ def _combine(datasets: list[xr.Dataset], paths: list[Path]) -> xr.Dataset:
             )
     combined.attrs["source_files"] = [str(p) for p in paths]
     combined.attrs["source_config_sha256"] = hashes
+    if differences:
+        combined.attrs["source_config_differences"] = differences
     combined.attrs["source"] = "groovewear"
     return combined
+
+
+#: config tables that do not change what a point computes, or that describe the axes
+_NOT_COMPARED = ("sweep", "output", "execution", "optimise")
+
+
+def _flat(node: Any, prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in node.items():
+        path = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(_flat(value, path + "."))
+        else:
+            out[path] = value
+    return out
+
+
+def _swept_paths(config: dict[str, Any]) -> set[str]:
+    """Config paths that are axes (or sampled, or listed points) of a config's [sweep]."""
+    sweep = config.get("sweep", {})
+    paths: set[str] = set()
+    for point in sweep.get("points", []) or []:
+        for key, value in point.items():
+            if isinstance(value, dict) and "." not in key:
+                paths.update(f"{key}.{k}" for k in value)
+            else:
+                paths.add(key)
+    range_keys = {"start", "stop", "num", "step"}
+
+    def walk(node: dict[str, Any], prefix: str) -> None:
+        for key, value in node.items():
+            if isinstance(value, dict) and not set(value) & range_keys:
+                walk(value, f"{prefix}{key}.")
+            else:
+                paths.add(f"{prefix}{key}")
+
+    walk({k: v for k, v in sweep.items() if isinstance(v, dict)}, "")
+    return paths
+
+
+def config_differences(datasets: Sequence[xr.Dataset], paths: Sequence[Path]) -> list[str]:
+    """The config keys other than the sweep axes whose values differ between the files, as
+    ``"operating.duration_h (a.nc: 3, b.nc: 1)"`` (from each file's ``config`` attribute, the
+    resolved config; a key swept in any file is not compared)."""
+    import tomllib
+
+    flats: list[dict[str, Any]] = []
+    swept: set[str] = set()
+    for d in datasets:
+        try:
+            config = tomllib.loads(str(d.attrs.get("config", "")))
+        except tomllib.TOMLDecodeError:
+            config = {}
+        swept |= _swept_paths(config)
+        flats.append(_flat({k: v for k, v in config.items() if k not in _NOT_COMPARED}))
+    keys = sorted(set().union(*flats) - swept)
+    out = []
+    for key in keys:
+        values = [f.get(key, "(unset)") for f in flats]
+        if all(v == values[0] for v in values[1:]):
+            continue
+        shown = ", ".join(
+            f"{Path(p).name}: {_format_value(v) if not isinstance(v, str) else v}"
+            for p, v in zip(paths, values, strict=True)
+        )
+        out.append(f"{key} ({shown})")
+    return out
 
 
 def _concat_points(datasets: list[xr.Dataset], paths: list[Path], hashes: list[str]) -> xr.Dataset:
@@ -227,9 +308,17 @@ def combine_notes(ds: xr.Dataset) -> list[str]:
     hashes = ds.attrs.get("source_config_sha256")
     if hashes is None or len(set(hashes)) <= 1:
         return []
+    differences = ds.attrs.get("source_config_differences")
+    if isinstance(differences, str):
+        differences = [differences]
+    where = (
+        "; they differ in " + "; ".join(differences)
+        if differences
+        else " (attribute source_config_sha256)"
+    )
     return [
-        f"note: the {len(hashes)} files were computed with {len(set(hashes))} different configs "
-        "(attribute source_config_sha256)"
+        f"note: the {len(hashes)} files were computed with {len(set(hashes))} different "
+        f"configs{where}"
     ]
 
 

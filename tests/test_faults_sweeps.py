@@ -1,0 +1,806 @@
+"""Fault injection on the sweep side (issue 13): every case runs ``groovewear`` in a subprocess
+and checks the exit status, the one-line message (no traceback) and the data left behind.
+
+Faults the machine cannot produce on demand (a full disk, a read-only file system, a model that
+refuses a point) are injected by ``faults.py``, a small wrapper written into the module's folder that patches
+one function in the subprocess and then runs ``sweeps.cli.main`` with the given arguments (see docs/reliability.md for the same cases by hand). Sweeps use the stand-in model and
+one worker; the ones that must still be running while another command runs slow the stand-in
+down with ``GROOVEWEAR_STANDIN_DELAY``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+from conftest import cli_env, groovewear_cmd
+
+from sweeps.dataset import PART_RECORDS, assert_datasets_equal
+
+pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+
+# 5 speeds x 8 spans x 2 widths = 80 points in 20 batches of 4
+SWEEP = """
+[model]
+fidelity = "standin"
+[sweep.operating]
+speed_rpm = {start = 2000, stop = 6000, step = 1000}
+[sweep.groove]
+span_deg = {start = 12, stop = 40, step = 4}
+width_mm = [1.5, 2.5]
+[execution]
+batch_size = 4
+"""
+N_BATCHES = 20
+SUMMARY = re.compile(
+    r"wrote .*: (\d+) points: (\d+) ok, (\d+) infeasible, (\d+) failed; "
+    r"computed (\d+) batches \((\d+) reused\)"
+)
+
+SHIM = '''
+"""python faults.py FAULT ARG -- GROOVEWEAR ARGS: run groovewear with one fault injected."""
+import errno
+import os
+import sys
+
+# Dask's worker processes import this file again (as __mp_main__): inject only here
+if __name__ == "__main__":
+    fault, arg, argv = sys.argv[1], sys.argv[2], sys.argv[4:]
+
+    def oserror(code, *paths):
+        return OSError(code, os.strerror(code), *paths)
+
+    if fault == "enospc-after":  # the disk fills up: every fsync after the first ARG fails
+        real_fsync, calls = os.fsync, [0]
+
+        def fsync(fd):
+            calls[0] += 1
+            if calls[0] > int(arg):
+                raise oserror(errno.ENOSPC)
+            real_fsync(fd)
+
+        os.fsync = fsync
+    elif fault == "erofs-after":  # the file system turns read-only after ARG part files
+        import builtins
+
+        real_open, calls = builtins.open, [0]
+
+        def open_(file, mode="r", *a, **k):
+            if str(file).endswith(".tmp") and ".parts" in str(file) and "w" in mode:
+                calls[0] += 1
+                if calls[0] > int(arg):
+                    raise oserror(errno.EROFS, str(file))
+            return real_open(file, mode, *a, **k)
+
+        builtins.open = open_
+    elif fault == "enospc-assemble":  # the disk fills up while the final file is written
+        import sweeps.engine
+
+        def assemble(parts, target, *a, **k):
+            raise oserror(errno.ENOSPC, str(target))
+
+        sweeps.engine.assemble = assemble
+    elif fault == "erofs-savefig":  # a plot into a read-only file system
+        import matplotlib.figure
+
+        def savefig(self, fname, *a, **k):
+            raise oserror(errno.EROFS, str(fname))
+
+        matplotlib.figure.Figure.savefig = savefig
+    elif fault == "model-refuses":  # a valid point the model cannot compute
+        import model.standin
+
+        def refuse(params):
+            raise ValueError("no ring displacement carries the radial load (all balls in the groove?)")
+
+        model.standin.evaluate_standin = refuse
+    else:
+        raise SystemExit(f"unknown fault {fault}")
+
+    from sweeps.cli import main
+
+    sys.exit(main(argv))
+'''
+
+
+# --------------------------------------------------------------------------------------------
+# helpers and fixtures
+
+
+def run(*args: str, cwd: Path, env: dict | None = None, timeout: float = 120):
+    return subprocess.run(
+        groovewear_cmd(*args),
+        capture_output=True,
+        text=True,
+        env=env or cli_env(),
+        cwd=cwd,
+        timeout=timeout,
+    )
+
+
+def error_line(proc: subprocess.CompletedProcess, status: int) -> str:
+    """The one error line of a failed command (besides Dask's dashboard note), after checking
+    the exit status and that no traceback was printed."""
+    assert proc.returncode == status, (proc.returncode, proc.stdout, proc.stderr)
+    assert "Traceback" not in proc.stderr, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if not ln.startswith("dask dashboard:")]
+    assert len(lines) == 1, proc.stderr
+    return lines[0]
+
+
+def assert_fails(proc, status: int, pattern: str) -> None:
+    """Exit ``status`` with exactly one line on stderr matching ``pattern`` (whole line)."""
+    line = error_line(proc, status)
+    assert re.fullmatch(pattern, line), f"{line!r} does not match {pattern!r}"
+
+
+def summary(proc) -> tuple[int, ...]:
+    assert proc.returncode == 0, proc.stderr
+    counts = SUMMARY.search(proc.stdout)
+    assert counts, proc.stdout
+    return tuple(map(int, counts.groups()))
+
+
+def parts_of(out: Path) -> Path:
+    return out.with_name(out.name + ".parts")
+
+
+def n_parts(out: Path) -> int:
+    folder = parts_of(out)
+    return len(list(folder.glob("batch-*.npz"))) if folder.exists() else 0
+
+
+def wait_for(predicate, what: str, timeout: float = 90) -> None:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def work(tmp_path_factory) -> Path:
+    """The module's folder: the sweep config (one file, so that every dataset has the same
+    title), the fault shim, and the clean run's dataset ``clean.nc``."""
+    folder = tmp_path_factory.mktemp("faults")
+    (folder / "sweep.toml").write_text(SWEEP)
+    (folder / "faults.py").write_text(SHIM)
+    proc = run("sweep", "sweep.toml", "-o", "clean.nc", "--workers", "1", "-q", cwd=folder)
+    assert summary(proc)[:4] == (80, 80, 0, 0)
+    return folder
+
+
+def shim(work: Path, fault: str, arg: str, *args: str, cwd: Path):
+    return subprocess.run(
+        [sys.executable, str(work / "faults.py"), fault, arg, "--", *args],
+        capture_output=True,
+        text=True,
+        env=cli_env(),
+        cwd=cwd,
+        timeout=120,
+    )
+
+
+def sweep_args(work: Path, out: Path, *extra: str) -> list[str]:
+    return ["sweep", str(work / "sweep.toml"), "-o", str(out), "--workers", "1", "-q", *extra]
+
+
+def assert_equals_clean(work: Path, out: Path) -> None:
+    assert_datasets_equal(out, work / "clean.nc")  # every variable and attribute but `created`
+    assert not parts_of(out).exists() and not out.with_name(out.name + ".lock").exists()
+
+
+# --------------------------------------------------------------------------------------------
+# one writer per output: attacks on a sweep that is running
+
+
+@pytest.fixture(scope="module")
+def live(work):
+    """A slow sweep (0.15 s per point, ~12 s) writing ``live.nc``, running while the tests
+    below attack its output; the last of them checks what it wrote."""
+    out = work / "live.nc"
+    proc = subprocess.Popen(
+        groovewear_cmd(*sweep_args(work, out)),
+        env=cli_env(GROOVEWEAR_STANDIN_DELAY="0.15"),
+        cwd=work,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        wait_for(lambda: n_parts(out) >= 1 or proc.poll() is not None, "the first part")
+        assert proc.poll() is None, proc.communicate()
+        yield proc, out
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
+LOCKED = r"groovewear sweep: {out}: another groovewear process \(pid {pid}\) is writing it; " + (
+    r"wait for it to finish or stop it, then run groovewear sweep again \(lock file live\.nc\.lock\)"
+)
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        ["--set", "operating.duration_h=1"],  # the corruption of issue 13: another config
+        ["--overwrite"],  # must not delete the live run's parts
+        [],  # must not be called "interrupted"
+        ["--resume"],
+    ],
+    ids=["other config", "overwrite", "no flag", "resume"],
+)
+def test_second_writer_is_refused_while_a_sweep_runs(live, work, extra):
+    proc, out = live
+    before = sorted(p.name for p in parts_of(out).glob("batch-*.npz"))
+    attack = run(*sweep_args(work, out, *extra), cwd=work)
+    pattern = LOCKED.format(out=re.escape(str(out)), pid=proc.pid)
+    assert_fails(attack, 2, pattern)
+    assert "interrupted" not in attack.stderr
+    after = {p.name for p in parts_of(out).glob("batch-*.npz")}
+    assert set(before) <= after  # nothing of the live run deleted
+    assert proc.poll() is None, "the live run should outlast the attacks"
+
+
+def test_live_sweep_finishes_unharmed(live, work):
+    proc, out = live
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 0, stderr
+    assert SUMMARY.search(stdout).groups()[:4] == ("80", "80", "0", "0")
+    assert_equals_clean(work, out)  # duration 3 h everywhere: no point of the 1 h attacker
+    with xr.open_dataset(out) as ds:
+        assert "duration_h = 3.0" in ds.attrs["config"]
+
+
+def test_kill_9_leaves_no_stale_lock_and_resume_equals_a_clean_run(work, tmp_path):
+    out = tmp_path / "killed.nc"
+    proc = subprocess.Popen(
+        groovewear_cmd(*sweep_args(work, out)),
+        env=cli_env(GROOVEWEAR_STANDIN_DELAY="0.05"),
+        cwd=work,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        wait_for(lambda: n_parts(out) >= 3 or proc.poll() is not None, "three parts")
+        assert proc.poll() is None
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    done = n_parts(out)
+    lock = out.with_name("killed.nc.lock")
+    assert lock.read_text().strip() == str(proc.pid)  # left behind by kill -9 ...
+    resumed = run(*sweep_args(work, out, "--resume"), cwd=work)  # ... and taken over at once
+    assert summary(resumed) == (80, 80, 0, 0, N_BATCHES - done, done)
+    assert f"resume: {done} of {N_BATCHES} batches done" in resumed.stderr
+    assert "warning" not in resumed.stderr
+    assert_equals_clean(work, out)
+
+
+# --------------------------------------------------------------------------------------------
+# a full disk, a read-only file system, then --resume
+
+
+DISK_FULL = (
+    r"groovewear sweep: {parts}/batch-\d{{6}}\.npz: No space left on device \(ENOSPC\); "
+    r"5 of 20 batches are kept in {parts}: fix the cause \(free space, permissions\) and rerun "
+    r"with --resume"
+)
+
+
+@pytest.fixture(scope="module")
+def interrupted(work) -> Path:
+    """The parts folder of a sweep stopped by a full disk after 5 of its 20 batches."""
+    out = work / "full.nc"
+    proc = shim(work, "enospc-after", "5", *sweep_args(work, out), cwd=work)
+    assert_fails(proc, 1, DISK_FULL.format(parts=re.escape(str(parts_of(out)))))
+    assert n_parts(out) == 5 and not out.exists()
+    assert not list(parts_of(out).glob("*.tmp"))  # the failed part's temporary file is gone
+    assert not out.with_name("full.nc.lock").exists()
+    return parts_of(out)
+
+
+def test_disk_full_during_a_sweep_resumes_after_space_is_freed(work, interrupted, tmp_path):
+    out = tmp_path / "full.nc"
+    shutil.copytree(interrupted, parts_of(out))
+    resumed = run(*sweep_args(work, out, "--resume"), cwd=work)  # the disk has room again
+    assert summary(resumed) == (80, 80, 0, 0, 15, 5)
+    assert "resume: 5 of 20 batches done, computing 15" in resumed.stderr
+    assert_equals_clean(work, out)
+
+
+def test_disk_full_while_assembling_keeps_every_part(work, tmp_path):
+    out = tmp_path / "asm.nc"
+    proc = shim(work, "enospc-assemble", "0", *sweep_args(work, out), cwd=work)
+    tmp = re.escape(str(tmp_path / ".asm.nc.")) + r"\d+\.tmp"
+    parts = re.escape(str(parts_of(out)))
+    assert_fails(
+        proc,
+        1,
+        rf"groovewear sweep: {tmp}: No space left on device \(ENOSPC\); all 20 batches are kept "
+        rf"in {parts}: fix the cause \(free space, permissions\) and rerun with --resume",
+    )
+    assert n_parts(out) == 20 and not out.exists()
+    resumed = run(*sweep_args(work, out, "--resume"), cwd=work)
+    assert summary(resumed) == (80, 80, 0, 0, 0, 20)
+    assert_equals_clean(work, out)
+
+
+def test_read_only_file_system_during_a_sweep(work, tmp_path):
+    out = tmp_path / "ro.nc"
+    proc = shim(work, "erofs-after", "3", *sweep_args(work, out), cwd=work)
+    parts = re.escape(str(parts_of(out)))
+    assert_fails(
+        proc,
+        1,
+        rf"groovewear sweep: {parts}/\.batch-\d{{6}}\.npz\.\d+\.tmp: Read-only file system \(EROFS\); 3 of 20 batches are kept in {parts}: fix the cause "
+        r"\(free space, permissions\) and rerun with --resume",
+    )
+    assert n_parts(out) == 3
+    resumed = run(*sweep_args(work, out, "--resume"), cwd=work)
+    assert summary(resumed) == (80, 80, 0, 0, 17, 3)
+    assert_equals_clean(work, out)
+
+
+def test_debug_prints_the_traceback_then_the_same_line(work, tmp_path):
+    out = tmp_path / "dbg.nc"
+    proc = shim(work, "enospc-after", "2", "--debug", *sweep_args(work, out), cwd=work)
+    assert proc.returncode == 1
+    assert proc.stderr.count("Traceback (most recent call last):") >= 1
+    assert "OSError: [Errno 28] No space left on device" in proc.stderr
+    last = proc.stderr.strip().splitlines()[-1]
+    assert re.fullmatch(
+        r"groovewear sweep: .*/batch-\d{6}\.npz: No space left on device \(ENOSPC\); 2 of 20 "
+        r"batches are kept in .*: fix the cause \(free space, permissions\) and rerun with "
+        r"--resume",
+        last,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# damaged part files on --resume
+
+
+def _records(parts: Path) -> dict[str, dict]:
+    lines = (parts / PART_RECORDS).read_text().splitlines()
+    return {json.loads(line)["part"]: json.loads(line) for line in lines}
+
+
+def _truncate(part: Path, parts: Path) -> str:
+    size = part.stat().st_size
+    part.write_bytes(part.read_bytes()[: size // 2])
+    return rf"is truncated \({size // 2} of {size} bytes\)"
+
+
+def _empty(part: Path, parts: Path) -> str:
+    part.write_bytes(b"")
+    return "is empty"
+
+
+def _flip_a_byte(part: Path, parts: Path) -> str:
+    data = bytearray(part.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    part.write_bytes(bytes(data))
+    return "does not match its recorded sha256"
+
+
+def _grow(part: Path, parts: Path) -> str:
+    size = part.stat().st_size
+    with open(part, "ab") as fh:
+        fh.write(b"\0" * 10)
+    return rf"has {size + 10} bytes, {size} recorded"
+
+
+def _garbage_without_record(part: Path, parts: Path) -> str:
+    records = parts / PART_RECORDS
+    kept = [ln for ln in records.read_text().splitlines() if part.name not in ln]
+    records.write_text("".join(f"{ln}\n" for ln in kept))
+    part.write_bytes(b"not a zip file at all")
+    return (
+        rf"has no record in {PART_RECORDS} and is unreadable \(BadZipFile: "
+        r"File is not a zip file\)"
+    )
+
+
+@pytest.mark.parametrize(
+    "damage",
+    [_truncate, _empty, _flip_a_byte, _grow, _garbage_without_record],
+    ids=["truncated", "empty", "one byte changed", "longer", "garbage without record"],
+)
+def test_damaged_part_is_recomputed_with_a_warning(work, interrupted, tmp_path, damage):
+    out = tmp_path / "damaged.nc"
+    parts = parts_of(out)
+    shutil.copytree(interrupted, parts)
+    victim = sorted(parts.glob("batch-*.npz"))[2]
+    batch = int(victim.stem.removeprefix("batch-"))
+    problem = damage(victim, parts)
+    resumed = run(*sweep_args(work, out, "--resume"), cwd=work)
+    assert summary(resumed) == (80, 80, 0, 0, 16, 4)
+    warnings = [ln for ln in resumed.stderr.splitlines() if "warning" in ln]
+    assert len(warnings) == 1 and "Traceback" not in resumed.stderr
+    assert re.fullmatch(
+        rf"groovewear sweep: warning: part {re.escape(str(victim))} {problem}; "
+        rf"computing batch {batch} again",
+        warnings[0],
+    )
+    assert "resume: 4 of 20 batches done, computing 16" in resumed.stderr
+    assert_equals_clean(work, out)
+
+
+def test_part_with_a_torn_record_is_kept_when_it_reads_whole(work, interrupted, tmp_path):
+    """A kill between a part's rename and its record leaves the part unrecorded (here: the
+    last record cut mid-line): the part is read back whole and kept, nothing is recomputed."""
+    out = tmp_path / "torn.nc"
+    parts = parts_of(out)
+    shutil.copytree(interrupted, parts)
+    records = parts / PART_RECORDS
+    text = records.read_text()
+    records.write_text(text[: len(text) - 30])  # the last line cut
+    assert len(_records_tolerant(parts)) == 4
+    resumed = run(*sweep_args(work, out, "--resume"), cwd=work)
+    assert summary(resumed) == (80, 80, 0, 0, 15, 5)
+    assert "warning" not in resumed.stderr
+    assert_equals_clean(work, out)
+
+
+def _records_tolerant(parts: Path) -> list[str]:
+    out = []
+    for line in (parts / PART_RECORDS).read_text().splitlines():
+        try:
+            out.append(json.loads(line)["part"])
+        except ValueError:
+            continue
+    return out
+
+
+def test_every_part_is_recorded_with_its_size_and_sha256(interrupted):
+    import hashlib
+
+    records = _records(interrupted)
+    parts = sorted(interrupted.glob("batch-*.npz"))
+    assert sorted(records) == [p.name for p in parts] and len(parts) == 5
+    for part in parts:
+        data = part.read_bytes()
+        assert records[part.name]["size"] == len(data)
+        assert records[part.name]["sha256"] == hashlib.sha256(data).hexdigest()
+
+
+# --------------------------------------------------------------------------------------------
+# size guard
+
+
+def test_size_guard_refuses_a_billion_point_grid(tmp_path):
+    cfg = tmp_path / "huge.toml"
+    cfg.write_text(
+        '[model]\nfidelity = "standin"\n[sweep.operating]\n'
+        "speed_rpm = {start = 1000, stop = 6000, num = 1000}\n"
+        "radial_load_N = {start = 1000, stop = 3000, num = 1000}\n"
+        "[sweep.groove]\nspan_deg = {start = 10, stop = 40, num = 1000}\n"
+    )
+    proc = run("sweep", str(cfg), "-o", str(tmp_path / "huge.nc"), cwd=tmp_path)
+    assert_fails(
+        proc,
+        2,
+        rf"groovewear sweep: {re.escape(str(cfg))}: sweep: 1,000,000,000 points "
+        r"\(1000 x 1000 x 1000\) exceed execution\.max_points = 1,000,000; raise it in "
+        r"\[execution\] \(or --set execution\.max_points=1000000000\) to run it",
+    )
+    assert list(tmp_path.iterdir()) == [cfg]
+
+
+def test_size_guard_refuses_a_billion_sobol_samples(tmp_path):
+    cfg = tmp_path / "sobol.toml"
+    cfg.write_text(
+        '[model]\nfidelity = "standin"\n[sweep]\nmode = "sobol"\nsamples = 1e9\n'
+        "[sweep.operating]\nspeed_rpm = {start = 1000, stop = 6000}\n"
+    )
+    proc = run("sweep", str(cfg), "-o", str(tmp_path / "s.nc"), cwd=tmp_path)
+    assert_fails(
+        proc,
+        2,
+        rf"groovewear sweep: {re.escape(str(cfg))}: sweep: 1,000,000,000 points exceed "
+        r"execution\.max_points = 1,000,000; raise it in \[execution\] "
+        r"\(or --set execution\.max_points=1000000000\) to run it",
+    )
+    assert list(tmp_path.iterdir()) == [cfg]
+
+
+def test_max_points_is_the_key_that_raises_the_guard(tmp_path):
+    cfg = tmp_path / "small.toml"
+    cfg.write_text(
+        '[model]\nfidelity = "standin"\n[execution]\nmax_points = 4\n'
+        "[sweep.operating]\nspeed_rpm = [3000, 4000, 5000]\nradial_load_N = [1000, 2000]\n"
+    )
+    out = tmp_path / "small.nc"
+    refused = run("sweep", str(cfg), "-o", str(out), "--workers", "1", cwd=tmp_path)
+    assert_fails(
+        refused,
+        2,
+        rf"groovewear sweep: {re.escape(str(cfg))}: sweep: 6 points \(3 x 2\) exceed "
+        r"execution\.max_points = 4; raise it in \[execution\] "
+        r"\(or --set execution\.max_points=6\) to run it",
+    )
+    raised = run(
+        "sweep", str(cfg), "-o", str(out), "--workers", "1", "-q",
+        "--set", "execution.max_points=6", cwd=tmp_path,
+    )  # fmt: skip
+    assert summary(raised)[:2] == (6, 6)
+    with xr.open_dataset(out) as ds:
+        assert ds.sizes["speed_rpm"] == 3 and ds.sizes["radial_load_N"] == 2
+
+
+# --------------------------------------------------------------------------------------------
+# non-finite and absurd inputs
+
+
+@pytest.mark.parametrize(
+    ("command", "config", "sets", "message"),
+    [
+        (
+            "evaluate",
+            "[operating]\nradial_load_N = inf\n",
+            [],
+            r"operating\.radial_load_N = inf: must be a finite number between 0 and 1e6 "
+            r"\(0 excluded\)",
+        ),
+        (
+            "evaluate",
+            "",
+            ["operating.radial_load_N=1e300"],
+            r"operating\.radial_load_N = 1e300: must be a finite number between 0 and 1e6 "
+            r"\(0 excluded\)",
+        ),
+        (
+            "evaluate",
+            "",
+            ["operating.speed_rpm=nan"],
+            r"operating\.speed_rpm = nan: must be a finite number between 0 and 100000 "
+            r"\(0 excluded\)",
+        ),
+        (
+            "evaluate",
+            "[operating]\nduration_h = inf\n",
+            [],
+            r"operating\.duration_h = inf: must be a finite number between 0 and 1e6",
+        ),
+        (
+            "evaluate",
+            "[materials.ring]\nE_GPa = inf\nnu = 0.3\ndensity_kg_m3 = 7800\n",
+            [],
+            r"materials\.ring\.E_GPa = inf: must be a finite number between 0 and 2000 "
+            r"\(0 excluded\)",
+        ),
+        (
+            "evaluate",
+            "",
+            ["model.fatigue_exponent=nan"],
+            r"model\.fatigue_exponent = nan: must be a number > 0 \(or inf\)",
+        ),
+        (
+            "sweep",
+            '[model]\nfidelity = "standin"\n[sweep.operating]\nspeed_rpm = [3000, inf]\n',
+            [],
+            r"operating\.speed_rpm = inf: must be a finite number between 0 and 100000 "
+            r"\(0 excluded\) \(sweep point 1: speed_rpm=inf\)",
+        ),
+        (
+            "sweep",
+            '[model]\nfidelity = "standin"\n[sweep.operating]\n'
+            "radial_load_N = {start = 1000, stop = nan, num = 3}\n",
+            [],
+            r"sweep\.operating\.radial_load_N\.stop: expected a finite number, got nan",
+        ),
+        (
+            "sweep",
+            '[model]\nfidelity = "standin"\n[sweep.groove]\nspan_deg = [20, 30]\n',
+            ["groove.depth_mm=1e300"],
+            r"groove\.depth_mm = 1e300: must be a finite number between 0 and 100 "
+            r"\(0 excluded\)",
+        ),
+        (
+            "sweep",
+            '[model]\nfidelity = "standin"\n',
+            ["sweep.operating.speed_rpm=[3000, nan]"],
+            r"operating\.speed_rpm = nan: must be a finite number between 0 and 100000 "
+            r"\(0 excluded\) \(sweep point 1: speed_rpm=nan\)",
+        ),
+    ],
+    ids=[
+        "load inf",
+        "load 1e300 by --set",
+        "speed nan",
+        "duration inf",
+        "material E inf",
+        "fatigue exponent nan",
+        "sweep axis inf",
+        "sweep range nan",
+        "--set of a base value in a sweep",
+        "--set of a sweep axis",
+    ],
+)
+def test_non_finite_or_absurd_input_exits_2_naming_key_value_and_range(
+    tmp_path, command, config, sets, message
+):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(config)
+    args = [command, str(cfg), *(a for s in sets for a in ("--set", s))]
+    if command == "sweep":
+        args += ["-o", str(tmp_path / "bad.nc")]
+    proc = run(*args, cwd=tmp_path)
+    assert_fails(proc, 2, rf"groovewear {command}: {re.escape(str(cfg))}: {message}")
+    assert list(tmp_path.iterdir()) == [cfg]
+
+
+def test_fatigue_exponent_inf_is_still_paper_a_static_criterion(tmp_path):
+    cfg = tmp_path / "static.toml"
+    cfg.write_text('[model]\nfidelity = "standin"\nfatigue_exponent = inf\n')
+    proc = run("evaluate", str(cfg), "--json", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    values = json.loads(proc.stdout)
+    assert values["status"] == "ok" and values["wear_mass_mg"]["value"] > 0
+
+
+def test_a_point_the_model_refuses_is_one_line_exit_1(work, tmp_path):
+    cfg = tmp_path / "point.toml"
+    cfg.write_text('[model]\nfidelity = "standin"\n')
+    proc = shim(work, "model-refuses", "0", "evaluate", str(cfg), cwd=tmp_path)
+    assert_fails(
+        proc,
+        1,
+        rf"groovewear evaluate: {re.escape(str(cfg))}: the standin model failed at this point "
+        r"\(ValueError: no ring displacement carries the radial load \(all balls in the "
+        r"groove\?\)\)",
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# paths
+
+
+def test_config_that_is_a_folder(tmp_path):
+    (tmp_path / "cfg.toml").mkdir()
+    proc = run("sweep", "cfg.toml", cwd=tmp_path)
+    assert_fails(proc, 2, r"groovewear sweep: cfg\.toml: is a folder, expected a TOML config file")
+
+
+def test_output_that_is_a_folder(work, tmp_path):
+    (tmp_path / "out.nc").mkdir()
+    proc = run(*sweep_args(work, tmp_path / "out.nc"), cwd=tmp_path)
+    assert_fails(
+        proc,
+        2,
+        rf"groovewear sweep: --output {re.escape(str(tmp_path / 'out.nc'))}: is a folder, "
+        "expected a file name",
+    )
+    assert list((tmp_path / "out.nc").iterdir()) == []
+
+
+def test_output_path_errors_name_the_config_key(tmp_path):
+    cfg = tmp_path / "cfg.toml"
+    cfg.write_text(
+        '[model]\nfidelity = "standin"\n[output]\npath = "nowhere/out.nc"\n'
+        "[sweep.operating]\nspeed_rpm = [3000]\n"
+    )
+    proc = run("sweep", "cfg.toml", cwd=tmp_path)
+    assert_fails(
+        proc,
+        2,
+        r"groovewear sweep: cfg\.toml: output\.path = nowhere/out\.nc: folder nowhere does not "
+        "exist",
+    )
+
+
+def test_plot_into_a_read_only_file_system(work):
+    proc = shim(
+        work, "erofs-savefig", "0",
+        "plot", "clean.nc", "--x", "speed_rpm", "--y", "wear_mass_mg",
+        "--sel", "span_deg=24", "--sel", "width_mm=2.5", "--out", "ro.png",
+        cwd=work,
+    )  # fmt: skip
+    assert_fails(proc, 1, r"groovewear plot: ro\.png: Read-only file system \(EROFS\)")
+    assert not (work / "ro.png").exists()
+
+
+def test_plot_onto_a_folder(work, tmp_path):
+    (tmp_path / "plot.png").mkdir()
+    proc = run(
+        "plot", str(work / "clean.nc"), "--x", "speed_rpm", "--y", "wear_mass_mg",
+        "--sel", "span_deg=24", "--sel", "width_mm=2.5", "--out", "plot.png",
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert_fails(proc, 1, r"groovewear plot: plot\.png: Is a directory \(EISDIR\)")
+
+
+# --------------------------------------------------------------------------------------------
+# queries
+
+
+def test_query_names_the_config_keys_that_differ(work, tmp_path):
+    cfg = tmp_path / "low.toml"
+    cfg.write_text('[model]\nfidelity = "standin"\n[sweep.operating]\nspeed_rpm = [3000, 4000]\n')
+    low, high = tmp_path / "low.nc", tmp_path / "high.nc"
+    assert summary(run("sweep", str(cfg), "-o", str(low), "--workers", "1", cwd=tmp_path))[0] == 2
+    other = run(
+        "sweep", str(cfg), "-o", str(high), "--workers", "1",
+        "--set", "sweep.operating.speed_rpm=[5000, 6000]",
+        "--set", "operating.duration_h=1", "--set", "groove.depth_mm=0.6",
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert summary(other)[0] == 2
+    proc = run(
+        "query", "low.nc", "high.nc", "--var", "wear_mass_mg", "--format", "csv", cwd=tmp_path
+    )
+    assert proc.returncode == 0
+    assert proc.stderr == (
+        "note: the 2 files were computed with 2 different configs; they differ in "
+        "groove.depth_mm (low.nc: 0.5, high.nc: 0.6); "
+        "operating.duration_h (low.nc: 3, high.nc: 1)\n"
+    )
+    rows = proc.stdout.splitlines()
+    assert rows[0] == "speed_rpm,wear_mass_mg" and len(rows) == 5
+    with xr.open_dataset(high) as ds:  # the rows are the files' values
+        assert float(rows[3].split(",")[1]) == float(ds["wear_mass_mg"].sel(speed_rpm=5000))
+
+
+@pytest.fixture(scope="module")
+def study(work) -> Path:
+    cfg = work / "study.toml"
+    cfg.write_text(
+        '[model]\nfidelity = "standin"\n[optimise]\nobjective = "wear_mass_mg"\nn_trials = 3\n'
+        "seed = 0\n[optimise.space.groove]\nspan_deg = {low = 10, high = 40}\n"
+        "[[optimise.conditions]]\nspeed_rpm = 3000\nradial_load_N = 2000\n"
+    )
+    proc = run("optimise", "study.toml", "--output", "study.nc", cwd=work)
+    assert proc.returncode == 0, proc.stderr
+    with xr.open_dataset(work / "study.nc") as ds:
+        assert ds.attrs["study_name"] == "study" and ds.sizes["trial"] == 3
+    return work / "study.nc"
+
+
+TRIALS = (
+    r"groovewear {cmd}: study\.nc: the trials file of the optimisation study 'study' \(one row "
+    r"per trial, written by groovewear optimise\), not a sweep's results; read it with "
+    r"xarray\.open_dataset or as the table study\.csv, or run groovewear sweep to get a file for "
+    r"query and plot"
+)
+
+
+def test_query_of_the_optimiser_trials_file(study, work):
+    proc = run("query", "study.nc", cwd=work)
+    assert_fails(proc, 2, TRIALS.format(cmd="query"))
+
+
+def test_plot_of_the_optimiser_trials_file(study, work):
+    proc = run(
+        "plot", "study.nc", "--x", "trial", "--y", "wear_mass_mg", "--out", "t.png", cwd=work
+    )
+    assert_fails(proc, 2, TRIALS.format(cmd="plot"))
+    assert not (work / "t.png").exists()
+    assert (work / "study.csv").is_file()  # the table the message points to is there
+
+
+def test_clean_run_is_complete(work):
+    """The reference every resumed file is compared with: 80 ok points, all finite."""
+    with xr.open_dataset(work / "clean.nc") as ds:
+        assert (ds["status"].values == 0).all()
+        assert np.isfinite(ds["wear_mass_mg"].values).all()
+        assert ds["wear_mass_mg"].shape == (5, 8, 2)
+        assert ds["speed_rpm"].values.tolist() == [2000, 3000, 4000, 5000, 6000]
