@@ -233,9 +233,11 @@ class SafeJournalBackend(JournalFileBackend):
                     while view:
                         view = view[os.write(fd, view) :]
                     os.fsync(fd)
-                except BaseException:
+                except BaseException as exc:
                     with contextlib.suppress(OSError):
-                        os.ftruncate(fd, size)
+                        os.ftruncate(fd, size)  # never leave a partial record (a full disk)
+                    if isinstance(exc, OSError) and exc.filename is None:
+                        raise OSError(exc.errno, exc.strerror, self._file_path) from exc
                     raise
             finally:
                 os.close(fd)

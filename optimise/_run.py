@@ -94,11 +94,22 @@ def run_optimisation(
     check_storage(url, label)
     if not is_url(url):
         url = str(Path(url).resolve())  # Dask workers may run elsewhere in the tree
-    if out.is_dir():
-        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(out))
+    _check_file_path(out)  # the results are written after the trials: fail before them
+    if not is_url(url):
+        _check_file_path(Path(url))
     out.parent.mkdir(parents=True, exist_ok=True)
     with _results_lock(out):
         return _optimise(raw, source, cfg, url, label, out, timeout, workers, scheduler, echo)
+
+
+def _check_file_path(path: Path) -> None:
+    """A file path that is a folder, or under a file, as the OSError that writing it would give
+    (mkdir would say "File exists" for the second)."""
+    if path.is_dir():
+        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
+    for parent in path.parents:
+        if parent.exists() and not parent.is_dir():
+            raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR), str(parent))
 
 
 @contextlib.contextmanager
