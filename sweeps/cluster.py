@@ -84,6 +84,8 @@ def open_client(scheduler: str | None, workers: int, *, quiet: bool = False) -> 
     ConfigError
         ``workers`` < 1, or no Dask scheduler answers at ``scheduler`` within
         :data:`CONNECT_TIMEOUT_S`.
+    RunError
+        The local cluster could not start (its worker processes failed to start).
     """
     import dask
     from dask.distributed import Client, LocalCluster
@@ -92,14 +94,23 @@ def open_client(scheduler: str | None, workers: int, *, quiet: bool = False) -> 
         if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
             raise ConfigError(f"--workers {workers}: must be an integer >= 1")
         settings = {"distributed.nanny.pre-spawn-environ": worker_environ(), **QUIET_CLUSTER}
-        with dask.config.set(settings):
-            cluster = LocalCluster(
-                n_workers=workers,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=":0",
-                silence_logs=40,  # logging.ERROR: keep worker chatter off the terminal
-            )
+        try:
+            with dask.config.set(settings):
+                cluster = LocalCluster(
+                    n_workers=workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=":0",
+                    silence_logs=40,  # logging.ERROR: keep worker chatter off the terminal
+                )
+        except (OSError, RuntimeError, TimeoutError) as exc:  # no ports, processes or memory
+            from sweeps.errors import RunError
+
+            cause = exc.__cause__ or exc.__context__
+            detail = _one_line(exc) + (f": {_one_line(cause)}" if cause is not None else "")
+            raise RunError(
+                f"could not start a local Dask cluster of {workers} worker processes ({detail})"
+            ) from exc
         try:
             with dask.config.set(BOUNDED_LOGS):
                 client = Client(cluster)

@@ -255,8 +255,14 @@ def append_record(parts_dir: Path, record: PartRecord) -> None:
     record lost with the machine leaves a part without one, which :func:`verify_parts` then
     reads whole instead."""
     line = json.dumps({"part": record.name, "size": record.size, "sha256": record.sha256})
-    with open(parts_dir / PART_RECORDS, "a", encoding="utf-8") as fh:
-        fh.write(line + "\n")
+    path = parts_dir / PART_RECORDS
+    try:
+        with open(path, "a", encoding="utf-8") as fh:
+            fh.write(line + "\n")
+    except OSError as exc:
+        if exc.filename is None:
+            exc.filename = str(path)
+        raise
 
 
 def read_records(parts_dir: Path) -> dict[str, PartRecord]:

@@ -261,16 +261,22 @@ def check_output_state(
     """With the output's lock held: refuse an existing output or the parts of an interrupted
     sweep (no process holds the lock, so nothing is running) without --resume/--overwrite.
 
+    A parts folder without a manifest and without parts (a run stopped between creating it and
+    writing its manifest) holds nothing and is removed.
+
     Raises
     ------
     ConfigError
     """
+    parts = parts_dir_of(output)
+    if parts.is_dir() and not (parts / MANIFEST).exists():
+        if not any(p.name.startswith("batch-") for p in parts.iterdir()):
+            shutil.rmtree(parts)
     if output.exists() and not (resume or overwrite):
         raise ConfigError(
             f"{label} {output}: file exists; pass --overwrite to replace it "
             "(or --resume to finish an interrupted sweep)"
         )
-    parts = parts_dir_of(output)
     if parts.exists() and not (resume or overwrite):
         raise ConfigError(
             f"{label} {output}: {parts.name} holds an interrupted sweep; pass --resume to "

@@ -104,6 +104,14 @@ def open_results(path: str | Path, chunks: Mapping[str, int] | None = None) -> x
         The file does not exist, is not netCDF, or is not a groovewear dataset.
     """
     path = Path(path)
+    if path.is_dir():
+        what = (
+            "the parts of a sweep that is running or was stopped; query its output once the "
+            "sweep (or its --resume) has finished"
+            if path.name.endswith(".parts")
+            else "expected a results file"
+        )
+        raise DatasetError(f"{path}: is a folder, {what}")
     if not path.is_file():
         raise DatasetError(f"{path}: no such file")
     try:

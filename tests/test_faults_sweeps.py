@@ -327,6 +327,30 @@ def test_disk_full_during_a_sweep_resumes_after_space_is_freed(work, interrupted
     assert_equals_clean(work, out)
 
 
+def test_overwrite_stopped_by_a_full_disk_keeps_the_earlier_output(work, tmp_path):
+    out = tmp_path / "kept.nc"
+    shutil.copyfile(work / "clean.nc", out)
+    earlier = out.read_bytes()
+    proc = shim(work, "enospc-after", "5", *sweep_args(work, out, "--overwrite"), cwd=work)
+    assert_fails(proc, 1, DISK_FULL.format(parts=re.escape(str(parts_of(out)))))
+    assert out.read_bytes() == earlier  # replaced only by a complete new file
+    resumed = run(*sweep_args(work, out, "--resume"), cwd=work)
+    assert summary(resumed) == (80, 80, 0, 0, 15, 5)
+    assert_equals_clean(work, out)
+
+
+def test_a_run_stopped_before_its_manifest_leaves_nothing_to_resume(work, tmp_path):
+    """A parts folder without manifest and parts (killed right after creating it) is not
+    called an interrupted sweep: the next plain run starts afresh."""
+    out = tmp_path / "early.nc"
+    parts_of(out).mkdir()
+    (parts_of(out) / PART_RECORDS).touch()
+    proc = run(*sweep_args(work, out), cwd=work)
+    assert summary(proc) == (80, 80, 0, 0, 20, 0)
+    assert "interrupted" not in proc.stderr
+    assert_equals_clean(work, out)
+
+
 def test_disk_full_while_assembling_keeps_every_part(work, tmp_path):
     out = tmp_path / "asm.nc"
     proc = shim(work, "enospc-assemble", "0", *sweep_args(work, out), cwd=work)
@@ -758,6 +782,17 @@ def test_query_names_the_config_keys_that_differ(work, tmp_path):
     assert rows[0] == "speed_rpm,wear_mass_mg" and len(rows) == 5
     with xr.open_dataset(high) as ds:  # the rows are the files' values
         assert float(rows[3].split(",")[1]) == float(ds["wear_mass_mg"].sel(speed_rpm=5000))
+
+
+def test_query_of_a_sweeps_parts_folder(work, interrupted):
+    proc = run("query", str(interrupted), cwd=work)
+    assert_fails(
+        proc,
+        2,
+        rf"groovewear query: {re.escape(str(interrupted))}: is a folder, the parts of a sweep "
+        r"that is running or was stopped; query its output once the sweep \(or its --resume\) "
+        r"has finished",
+    )
 
 
 @pytest.fixture(scope="module")

@@ -138,6 +138,7 @@ def test_interrupted_parts_need_resume_or_overwrite(tmp_path, capsys, no_compute
     cfg = tmp_path / "good.toml"
     cfg.write_text(GOOD)
     (tmp_path / "out.nc.parts").mkdir()
+    (tmp_path / "out.nc.parts" / "manifest.json").write_text("{}")
     code, out, err = run_sweep_cli(capsys, cfg, "--output", tmp_path / "out.nc")
     assert code == 2 and "out.nc.parts holds an interrupted sweep; pass --resume" in err
 
