@@ -4,7 +4,10 @@ Every worker (the command itself, a Dask task, or another ``groovewear optimise`
 same storage) runs :func:`work`: under the study's lock it counts the finished and running trials
 and asks for a new trial only while that count is below ``n_trials``, so several workers together
 run exactly ``n_trials`` trials. The lock is a file lock beside a journal or SQLite file, and a
-PostgreSQL advisory lock for a PostgreSQL URL.
+PostgreSQL advisory lock for a PostgreSQL URL. It serialises the workers, it does not keep any
+out: a study is meant to be shared. (What one process writes alone, its results file, is locked
+for the whole run in optimise._run; a journal's writes are locked record by record and torn
+records repaired in optimise._journal.)
 
 A trial left RUNNING by a worker that died (same host, process gone; or, for a database, a
 heartbeat older than the grace period) is marked FAIL when a study is opened, and its parameters
@@ -384,7 +387,7 @@ def run_trial(
         record = {**twin.user_attrs["evaluation"], "reused_from": twin.number}
         trial.set_user_attr("evaluation", record)
         for key, value in twin.constraints.items():
-            trial.set_constraint(key, value)
+            _set_constraint(trial, key, value)
         return list(twin.values)
     ev = evaluate_design(spec.raw, values, cfg, fidelity, evaluate)
     # one attribute, one journal write
@@ -400,8 +403,19 @@ def run_trial(
         },
     )
     for key, value in ev.constraints.items():
-        trial.set_constraint(key, value)
+        _set_constraint(trial, key, value)
     return _objective_values(ev, cfg, study)
+
+
+def _set_constraint(trial: optuna.Trial, key: str, value: float) -> None:
+    """``trial.set_constraint``, except that a retried trial, which starts with its failed
+    attempt's system attributes (constraints included), gets its own values: Optuna would keep
+    the copied ones and warn."""
+    name = f"constraints:{key}"
+    if name in trial.storage.get_trial_system_attrs(trial._trial_id):
+        trial.storage.set_trial_system_attr(trial._trial_id, name, float(value))
+    else:
+        trial.set_constraint(key, value)
 
 
 def _same_design(study: optuna.Study, trial: optuna.Trial) -> FrozenTrial | None:

@@ -19,8 +19,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("config", help="TOML config with an [optimise] table")
     p.add_argument(
         "--storage",
-        help="database URL (postgresql://user:pw@host/db); default a journal file "
-        "<output stem>.journal",
+        help="database URL (postgresql://user:pw@host/db; credentials are never printed or "
+        "saved) or journal file; default the journal <output stem>.journal",
     )
     p.add_argument("--study", help="study name (default: [optimise] study or the config's stem)")
     p.add_argument("--n-trials", type=int, help="the study's total trials, all workers together")
@@ -30,7 +30,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "--workers", type=int, help="local Dask worker processes (default 1: in-process)"
     )
     p.add_argument(
-        "--output", help="results netCDF path (default [output] path or results/<study>.nc)"
+        "--output",
+        help="results netCDF path (default [output] path or results/<study>.nc); one run "
+        "writes it at a time: to run one study from several processes, give each its own "
+        "--output and the same --storage",
     )
     add_set_option(p, "groove.depth_mm=0.6")
     p.set_defaults(func=run)

@@ -336,6 +336,7 @@ def test_full_disk_during_a_study_resumes_after_space_is_freed(tmp_path):
         timeout=120,
     )
     assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr and "Warning" not in proc.stderr  # the rerun
     full_err = (tmp_path / "full.err").read_text()
     assert (tmp_path / "full.rc").read_text().strip() == "1"
     assert full_err.strip().splitlines() == [
