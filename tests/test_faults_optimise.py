@@ -52,6 +52,8 @@ weight = 1.0
 """
 
 SECRET = "S3cretPw"
+#: in every form: as written, percent-encoded (S3cret%50w), decoded
+SECRET_STEM = "S3cret"
 #: a torn record: the first bytes of a trial's record, as a kill during the write leaves them
 FRAGMENT = b'{"op_code":5,"worker_id":"dead-worker","trial_id":5,"state":1,"val'
 
@@ -165,11 +167,11 @@ def _no_secret_anywhere(folder: Path, *texts: str) -> None:
     """The secret is in none of the texts, and in no file name or file under ``folder`` but
     the test's own config."""
     for text in texts:
-        assert SECRET not in text
+        assert SECRET_STEM not in text
     for path in folder.rglob("*"):
-        assert SECRET not in path.name
+        assert SECRET_STEM not in path.name
         if path.is_file() and path.name != "fault.toml":
-            assert SECRET.encode() not in path.read_bytes(), path
+            assert SECRET_STEM.encode() not in path.read_bytes(), path
 
 
 # ------------------------------------------------------------------------------------------
@@ -419,8 +421,27 @@ def test_second_writer_of_one_results_file_exits_2_naming_the_holder(tmp_path):
             f"postgresql://gw:{SECRET}@db.example:abc/gw?passfile=/home/gw/{SECRET}.pgpass",
             "port 'abc' is not a number between 1 and 65535",
         ),
+        (
+            "--storage",
+            f"foo://gw:{SECRET}@db.example/gw",
+            "unknown database 'foo'; allowed: sqlite, postgresql, mysql (each with an optional "
+            "+driver), or a journal file path",
+        ),
+        (
+            "--storage",
+            f"sqlite://study.db?password={SECRET}",
+            "a SQLite URL is sqlite:///relative/path.db or sqlite:////absolute/path.db",
+        ),
     ],
-    ids=["port-abc", "port-99999", "ipv6-unclosed", "ipv6-unbracketed", "config-port-abc"],
+    ids=[
+        "port-abc",
+        "port-99999",
+        "ipv6-unclosed",
+        "ipv6-unbracketed",
+        "config-port-abc",
+        "unknown-scheme",
+        "sqlite-two-slashes",
+    ],
 )
 def test_malformed_storage_url_exits_2_naming_its_option(tmp_path, where, url, problem):
     if where == "--storage":
