@@ -325,9 +325,10 @@ def _describe(exc: ValidationError, model: type[BaseModel], prefix: tuple) -> st
     if kind == "missing":
         return f"{key}: required key missing"
     if kind in _RANGE_ERRORS:
-        fld = _field_info(model, loc[len(prefix) :])
+        owner, fld = _field_info(model, loc[len(prefix) :])
         if fld is not None:
-            return _describe_range(key, err.get("input"), fld)
+            finite = owner.model_config.get("allow_inf_nan", True) is False
+            return _describe_range(key, err.get("input"), fld, finite)
     return f"{key}: {err['msg'][:1].lower()}{err['msg'][1:]} (got {err.get('input')!r})"
 
 
@@ -350,9 +351,10 @@ def _number_text(value: Any) -> str:
     return text
 
 
-def _describe_range(key: str, value: Any, fld: Any) -> str:
+def _describe_range(key: str, value: Any, fld: Any, finite: bool = True) -> str:
     """``operating.radial_load_N = inf: must be a finite number between 0 and 1e6 (0
-    excluded)``: the key, the value and the field's allowed range."""
+    excluded)``: the key, the value and the field's allowed range (``finite``: the table
+    refuses inf and nan unless the field allows them)."""
     import annotated_types as at
 
     lo = hi = None
@@ -370,7 +372,7 @@ def _describe_range(key: str, value: Any, fld: Any) -> str:
         elif getattr(meta, "allow_inf_nan", False):
             allow_inf = True
     what = "an integer" if fld.annotation is int else "a finite number"
-    if allow_inf:
+    if allow_inf or (not finite and fld.annotation is not int):
         what = "a number"
     if lo is not None and hi is not None:
         excluded = [_number_text(b) for b, o in ((lo, lo_open), (hi, hi_open)) if o]
@@ -390,15 +392,16 @@ def _describe_range(key: str, value: Any, fld: Any) -> str:
     return f"{key} = {_number_text(value)}: must be {what} {rule}".rstrip()
 
 
-def _field_info(model: type[BaseModel], loc: tuple[str, ...]) -> Any:
-    """The pydantic FieldInfo at ``loc`` below ``model`` (None when the path leaves it)."""
+def _field_info(model: type[BaseModel], loc: tuple[str, ...]) -> tuple[Any, Any]:
+    """(the table, its pydantic FieldInfo) at ``loc`` below ``model`` ((None, None) when the
+    path leaves it)."""
     current: Any = model
-    fld = None
+    owner, fld = None, None
     for part in loc:
         fields = getattr(current, "model_fields", None)
         if not fields or part not in fields:
-            return None
-        fld = fields[part]
+            return None, None
+        owner, fld = current, fields[part]
         current = None
         ann = fld.annotation
         if isinstance(ann, type) and issubclass(ann, BaseModel):
@@ -408,7 +411,7 @@ def _field_info(model: type[BaseModel], loc: tuple[str, ...]) -> Any:
                 if isinstance(arg, type) and issubclass(arg, BaseModel):
                     current = arg
                     break
-    return fld
+    return owner, fld
 
 
 def _describe_material(exc: ValidationError, loc: tuple[str, ...]) -> str:
