@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import minimize
@@ -138,6 +138,7 @@ class CalibrationResult:
     cycles: np.ndarray
     rms_log_error: float
     starts: list[tuple[float, float, float]]
+    correlation: np.ndarray = field(default_factory=lambda: np.eye(2))
 
     @property
     def relative_errors(self) -> np.ndarray:
@@ -245,10 +246,14 @@ def calibrate(
         J[:, k] = (residual(theta + step) - residual(theta - step)) / (2 * h)
     dof = max(r0.size - 2, 1)
     sigma2 = float(np.sum(r0**2)) / dof
+    correlation = np.eye(2)
     try:
         cov = sigma2 * np.linalg.inv(J.T @ J)
         n0_log_std = math.sqrt(max(cov[0, 0], 0.0))
         exponent_std = math.sqrt(max(cov[1, 1], 0.0)) / inv_k**2  # d(1/x) = dx / x^2
+        if n0_log_std > 0 and cov[1, 1] > 0:
+            # k_b = 1 / (1/k_b) falls as 1/k_b rises: the correlation changes sign
+            correlation[0, 1] = correlation[1, 0] = -cov[0, 1] / math.sqrt(cov[0, 0] * cov[1, 1])
     except np.linalg.LinAlgError:
         n0_log_std = exponent_std = math.inf
     n0 = math.exp(log_n0)
@@ -267,4 +272,371 @@ def calibrate(
         cycles=cycles,
         rms_log_error=rms,
         starts=[(math.exp(x[0]), 1.0 / math.exp(x[1]), f) for f, x in optima],
+        correlation=correlation,
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# every damage law: least squares on log wear, standard errors, leave-one-out (docs/model.md 13)
+
+#: The ``[model]`` keys each law's calibration fits (F_b is held for every law).
+LAW_PARAMETERS: dict[str, tuple[str, ...]] = {
+    "rate-impact": ("rate_coefficient", "rate_exponent", "impact_coefficient"),
+    "weibull": ("weibull_n0", "weibull_beta", "weibull_exponent", "impact_coefficient"),
+    "threshold": ("fatigue_n0", "fatigue_exponent"),
+}
+
+
+@dataclass(frozen=True)
+class SurfaceTest:
+    """What the surface laws need of one test: its surface columns and passes.
+
+    Attributes
+    ----------
+    force, weight : layer-1 peak force [N] and ring particles of every surface column
+    impact_energy : entry plus exit impact energy per pass [J]
+    cycles : passes in the test's duration [-]
+    particle_mass : m_p [kg]
+    F_b : bond strength [N]
+    """
+
+    force: np.ndarray
+    weight: np.ndarray
+    impact_energy: float
+    cycles: float
+    particle_mass: float
+    F_b: float
+
+
+def surface_tests(base: Params, tests: Sequence[WearTest]) -> list[SurfaceTest]:
+    """The surface columns of every test (tests that differ only in duration share a force
+    field), for :func:`predict`."""
+    by_point: dict[tuple[float, float], ForceField] = {}
+    out = []
+    surface_base = base.with_(numerics={"damage_law": "rate-impact"})  # any surface law
+    for test in tests:
+        key = (test.radial_load, test.speed)
+        if key not in by_point:
+            field = force_field(test_params(surface_base, test))
+            if not isinstance(field, ForceField):
+                raise ValueError(f"test {test.name}: design is infeasible: {field.message}")
+            by_point[key] = field
+        field = by_point[key]
+        cols = field.surface
+        out.append(
+            SurfaceTest(
+                force=cols.force,
+                weight=cols.weight,
+                impact_energy=float(cols.impact_energy.sum()),
+                cycles=field.pass_frequency * test.duration,
+                particle_mass=field.particle_mass,
+                F_b=field.F_b,
+            )
+        )
+    return out
+
+
+def predict(law: str, values: Sequence[float], test: SurfaceTest) -> float:
+    """Wear mass [kg] of one test by a surface law with its parameters in the order of
+    :data:`LAW_PARAMETERS` (the arithmetic of model.damage, summed over the columns)."""
+    from model.damage import renewal_expected
+
+    N = test.cycles
+    if N < 1.0:
+        return 0.0
+    if law == "rate-impact":
+        a, m, b = values
+        quasi_static = a * N * float(np.dot(test.weight, (test.force / test.F_b) ** m))
+    elif law == "weibull":
+        n0, beta, mw, b = values
+        u = (N / n0) * (test.force / test.F_b) ** (mw / beta)
+        quasi_static = float(np.dot(test.weight, renewal_expected(float(beta), u)))
+    else:
+        raise ValueError(f"law {law!r}: not a surface law")
+    return test.particle_mass * (quasi_static + b * N * test.impact_energy)
+
+
+@dataclass(frozen=True)
+class LawFit:
+    """A damage law's parameters fitted to wear tests, with the fit's quality.
+
+    Attributes
+    ----------
+    law : the damage law
+    names : the fitted ``[model]`` keys
+    values : fitted values, in the order of ``names``
+    std : their standard errors (delta method through the fit's coordinates) [same units]
+    correlation : correlation matrix of the fitted parameters [-]
+    predicted, measured : wear mass per test [kg]
+    loo_predicted : each test's wear predicted by the fit to the other tests [kg]
+    rms_log_error : root mean square of ln(predicted / measured) [-]
+    starts : (values, misfit) of the optimum from each starting point, best first
+    bond_strength : F_b, held [N]
+    held : keys of ``names`` held at their configured value (zero standard error)
+    """
+
+    law: str
+    names: tuple[str, ...]
+    values: np.ndarray
+    std: np.ndarray
+    correlation: np.ndarray
+    predicted: np.ndarray
+    measured: np.ndarray
+    cycles: np.ndarray
+    loo_predicted: np.ndarray
+    rms_log_error: float
+    starts: list[tuple[np.ndarray, float]]
+    bond_strength: float
+    held: tuple[str, ...] = ()
+
+    @property
+    def relative_errors(self) -> np.ndarray:
+        return self.predicted / self.measured - 1.0
+
+    @property
+    def loo_errors(self) -> np.ndarray:
+        return self.loo_predicted / self.measured - 1.0
+
+    def model_table(self) -> dict[str, float | str]:
+        """The fit as ``[model]`` keys: the law, F_b and the fitted values (5 digits)."""
+        table: dict[str, float | str] = {
+            "damage_law": self.law,
+            "bond_strength_N": round(self.bond_strength, 6),
+        }
+        for name, value in zip(self.names, self.values, strict=True):
+            table[name] = float(f"{value:.5g}")
+        return table
+
+
+# fit coordinates: log for the scale-like parameters, plain for the exponents
+_LOG = {
+    "rate-impact": (True, False, True),
+    "weibull": (True, False, False, True),
+    "threshold": (True, False),
+}
+_BOUNDS = {  # in fit coordinates
+    "rate-impact": ([-80.0, 0.05, -40.0], [10.0, 30.0, 20.0]),
+    # beta >= 1: a wear-out life (rising hazard), as fatigue is; beta = 1 is rate-impact's
+    # Poisson limit
+    "weibull": ([-10.0, 1.0, 0.05, -40.0], [80.0, 10.0, 30.0, 20.0]),
+}
+
+
+def _to_values(law: str, theta: np.ndarray) -> np.ndarray:
+    return np.array(
+        [math.exp(t) if log else float(t) for t, log in zip(theta, _LOG[law], strict=True)]
+    )
+
+
+def _residuals(law: str, theta, data: Sequence[SurfaceTest], measured: np.ndarray) -> np.ndarray:
+    values = _to_values(law, np.asarray(theta))
+    pred = np.array([predict(law, values, t) for t in data])
+    return np.log(np.maximum(pred, 1e-300)) - np.log(measured)
+
+
+def _starts(law: str, data: Sequence[SurfaceTest], measured: np.ndarray) -> list[np.ndarray]:
+    """Starting points: for each of a spread of exponents, the scale parameters that fit the
+    tests best in the linear sense (non-negative least squares on relative wear)."""
+    from scipy.optimize import nnls
+
+    starts = []
+    if law == "rate-impact":
+        for m in (1.0, 2.0, 3.0, 5.0, 8.0):
+            X = np.array(
+                [
+                    [
+                        t.particle_mass * t.cycles * np.dot(t.weight, (t.force / t.F_b) ** m),
+                        t.particle_mass * t.cycles * t.impact_energy,
+                    ]
+                    for t in data
+                ]
+            )
+            coef, _ = nnls(X / measured[:, None], np.ones(len(data)))
+            a, b = (max(c, 1e-12 * max(coef.max(), 1e-30)) for c in coef)
+            if a <= 0:
+                a = float(np.mean(measured / X[:, 0]))
+            starts.append(np.array([math.log(a), m, math.log(max(b, 1e-15))]))
+    return starts
+
+
+def _fit_surface(
+    law: str,
+    data: Sequence[SurfaceTest],
+    measured: np.ndarray,
+    extra_starts=(),
+    held_beta: float | None = None,
+) -> tuple[np.ndarray, list[tuple[np.ndarray, float]]]:
+    """The least-squares optimum (fit coordinates) and the optimum of every start; for
+    weibull with ``held_beta``, the shape is held at that value."""
+    from scipy.optimize import least_squares
+
+    lo, hi = (np.asarray(b, float) for b in _BOUNDS[law])
+    free = np.ones(lo.size, bool)
+    if held_beta is not None:
+        free[1] = False
+
+    def solve(x0):
+        x0 = np.asarray(x0, float).copy()
+        if held_beta is not None:
+            x0[1] = held_beta
+        x0 = np.clip(x0, lo + 1e-9, hi - 1e-9)
+
+        def residual(sub):
+            theta = x0.copy()
+            theta[free] = sub
+            return _residuals(law, theta, data, measured)
+
+        res = least_squares(
+            residual,
+            x0[free],
+            bounds=(lo[free], hi[free]),
+            x_scale="jac",
+            xtol=1e-12,
+            ftol=1e-12,
+            gtol=1e-12,
+            max_nfev=2000,
+        )
+        theta = x0.copy()
+        theta[free] = res.x
+        return theta, float(np.sum(res.fun**2))
+
+    if law == "rate-impact":
+        starts = [*extra_starts, *_starts(law, data, measured)]
+    else:  # weibull: N_0 near the passes of the most worn test, a spread of m_w and beta
+        t0 = data[int(np.argmax(measured))]
+        betas = (held_beta,) if held_beta is not None else (1.0, 1.5, 2.5, 4.0)
+        starts = [*extra_starts] + [
+            np.array([math.log(t0.cycles), beta, mw, 0.0])
+            for beta in betas
+            for mw in (1.0, 2.0, 4.0)
+        ]
+    optima = [solve(x0) for x0 in starts]
+    optima.sort(key=lambda item: item[1])
+    return optima[0][0], optima
+
+
+def _covariance(law, theta, data, measured, held=()) -> np.ndarray:
+    """s^2 (J^T J)^-1 in fit coordinates, J by central differences; the ``held`` coordinates
+    have zero variance."""
+    r0 = _residuals(law, theta, data, measured)
+    J = np.zeros((r0.size, theta.size))
+    for k in range(theta.size):
+        if k in held:
+            continue
+        h = 1e-4 * max(1.0, abs(theta[k]))
+        step = np.zeros(theta.size)
+        step[k] = h
+        J[:, k] = (
+            _residuals(law, theta + step, data, measured)
+            - _residuals(law, theta - step, data, measured)
+        ) / (2 * h)
+    dof = max(r0.size - (theta.size - len(held)), 1)
+    sigma2 = float(np.sum(r0**2)) / dof
+    try:
+        return sigma2 * np.linalg.pinv(J.T @ J)
+    except np.linalg.LinAlgError:
+        return np.full((theta.size, theta.size), np.inf)
+
+
+def _spread(law: str, values: np.ndarray, cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Standard errors of the values and the correlation matrix from the fit coordinates'
+    covariance (d value = value d ln value for the log coordinates)."""
+    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    scale = np.array([v if log else 1.0 for v, log in zip(values, _LOG[law], strict=True)])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(sd, sd)
+    corr = np.where(np.isfinite(corr), corr, 0.0)
+    np.fill_diagonal(corr, 1.0)
+    return sd * np.abs(scale), corr
+
+
+def fit_law(
+    law: str, base: Params, tests: Sequence[WearTest], leave_one_out: bool = True
+) -> LawFit:
+    """Fit ``law``'s parameters (F_b held) to the tests' wear masses by least squares on log
+    wear, from several starting points, with standard errors, correlations and, with
+    ``leave_one_out``, each test predicted from the fit to the others (docs/model.md 13)."""
+    from model.bonds import bond_strength
+
+    measured = np.array([t.wear_mass for t in tests])
+    if np.any(measured <= 0) or not np.all(np.isfinite(measured)):
+        raise ValueError("measured wear masses must be positive and finite for a fit on log wear")
+    names = LAW_PARAMETERS[law]
+    F_b = bond_strength(base.numerics, base.ring)
+    if law == "threshold":
+        return _fit_threshold(base, tests, measured, leave_one_out)
+    data = surface_tests(base, tests)
+    # a Weibull shape is told apart from the force exponent only by wear at several durations
+    # (docs/model.md 11.2): with one duration it is held at the configured value
+    held_beta = None
+    if law == "weibull" and len({t.duration for t in tests}) == 1:
+        held_beta = base.numerics.weibull_beta
+    held = ("weibull_beta",) if held_beta is not None else ()
+    theta, optima = _fit_surface(law, data, measured, held_beta=held_beta)
+    values = _to_values(law, theta)
+    b = names.index("impact_coefficient")
+    impact_share = [
+        values[b] * t.cycles * t.impact_energy * t.particle_mass / predict(law, values, t)
+        for t in data
+    ]
+    if max(impact_share) < 1e-6:  # the fit drives b to its bound: no impact removal
+        values[b] = 0.0
+        theta[b] = _BOUNDS[law][0][b]
+        held = (*held, "impact_coefficient")
+    held_index = tuple(names.index(h) for h in held)
+    std, corr = _spread(law, values, _covariance(law, theta, data, measured, held_index))
+    predicted = np.array([predict(law, values, t) for t in data])
+    loo = np.full(len(tests), np.nan)
+    if leave_one_out:
+        for j in range(len(tests)):
+            rest = [i for i in range(len(tests)) if i != j]
+            theta_j, _ = _fit_surface(
+                law, [data[i] for i in rest], measured[rest], [theta], held_beta
+            )
+            loo[j] = predict(law, _to_values(law, theta_j), data[j])
+    rms = float(np.sqrt(np.mean(np.log(np.maximum(predicted, 1e-300) / measured) ** 2)))
+    return LawFit(
+        law=law,
+        names=names,
+        values=values,
+        std=std,
+        correlation=corr,
+        predicted=predicted,
+        measured=measured,
+        cycles=np.array([t.cycles for t in data]),
+        loo_predicted=loo,
+        rms_log_error=rms,
+        starts=[(_to_values(law, x), f) for x, f in optima],
+        bond_strength=F_b,
+        held=held,
+    )
+
+
+def _fit_threshold(base, tests, measured, leave_one_out) -> LawFit:
+    """The threshold law through :func:`calibrate` (a smoothed count, Nelder-Mead)."""
+    curves, cycles = wear_curves(base, tests)
+    full = calibrate(base, tests, curves, cycles)
+    values = np.array([full.fatigue_n0, full.fatigue_exponent])
+    loo = np.full(len(tests), np.nan)
+    if leave_one_out:
+        for j in range(len(tests)):
+            rest = [i for i in range(len(tests)) if i != j]
+            sub = calibrate(base, [tests[i] for i in rest], [curves[i] for i in rest], cycles[rest])
+            T = fatigue_threshold(
+                sub.bond_strength, cycles[j], sub.fatigue_n0, sub.fatigue_exponent
+            )
+            loo[j] = float(curves[j].exact(T))
+    return LawFit(
+        law="threshold",
+        names=LAW_PARAMETERS["threshold"],
+        values=values,
+        std=np.array([full.fatigue_n0 * full.n0_log_std, full.exponent_std]),
+        correlation=full.correlation,
+        predicted=full.predicted,
+        measured=measured,
+        cycles=cycles,
+        loo_predicted=loo,
+        rms_log_error=full.rms_log_error,
+        starts=[(np.array([n0, kb]), f) for n0, kb, f in full.starts],
+        bond_strength=full.bond_strength,
     )

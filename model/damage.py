@@ -211,7 +211,7 @@ class RenewalTable:
         return np.where(np.isnan(out), 1.0, out)  # past U_MAX: k <= 64 lives have all ended
 
 
-@functools.lru_cache(maxsize=64)
+@functools.lru_cache(maxsize=512)
 def renewal_table(beta: float, layers: int = 64) -> RenewalTable:
     """Tabulate the renewal function of a Weibull(beta) life (docs/model.md 11.2).
 
@@ -243,6 +243,24 @@ def renewal_table(beta: float, layers: int = 64) -> RenewalTable:
     return RenewalTable(beta, u, expected, at_least, mean, variance)
 
 
+#: Shapes of the tables that :func:`renewal_expected` interpolates between.
+BETA_STEP = 0.05
+
+
+def renewal_expected(beta: float, u: np.ndarray) -> np.ndarray:
+    """The renewal function H(u) for any shape beta, linear between the tables of the shapes
+    on a grid of step :data:`BETA_STEP` (exact on the grid): smooth enough in beta for a
+    least-squares fit, and a handful of tables for the shapes a fit visits."""
+    k = beta / BETA_STEP
+    lo = math.floor(k + 1e-9)
+    t = k - lo
+    below = renewal_table(round(lo * BETA_STEP, 10)).expected(u)
+    if t < 1e-9:
+        return below
+    above = renewal_table(round((lo + 1) * BETA_STEP, 10)).expected(u)
+    return (1.0 - t) * below + t * above
+
+
 def weibull(field: Any, cycles: float, numerics: Numerics) -> Removal:
     """Probabilistic failure of exposed particles, renewed layer after layer (docs/model.md
     11.2): expected layers removed from column c, H(u_c) with u_c = (N / N_0) (F1_c/F_b)^(m_w /
@@ -256,7 +274,7 @@ def weibull(field: Any, cycles: float, numerics: Numerics) -> Removal:
     reference = F_b * (cycles / n0) ** (-beta / mw) if cycles > 0 else math.inf
     if cycles < 1.0:
         return Removal.nothing(layers, reference)
-    table = renewal_table(beta, max(layers, 1))
+    table = renewal_table(beta)
     pw = cols.powered(mw / beta, F_b)
     u = (cycles / n0) * pw.g
     n = table.expected(u)

@@ -1,8 +1,11 @@
 """Published and fitted parameter sets, each with its source (PyBaMM-style).
 
-``PAPER_A_FATIGUE``: the cycle-threshold parameters of MODEL.md section 11, fitted by
+``PAPER_A_RATE_IMPACT``, ``PAPER_A_WEIBULL``: the surface damage laws (docs/model.md 11.1,
+11.2), described where they are defined below.
+
+``PAPER_A_FATIGUE``: the cycle-threshold parameters of docs/model.md 11.3, fitted by
 ``groovewear calibrate`` (model.calibration) to paper A's six dry wear tests
-(/shared/data/paper_a_tests.csv: Table 1 and Table 3 of paper A, 45 steel rings, 3 h each) with the
+(model/data/paper_a_tests.csv: Table 1 and Table 3 of paper A, 45 steel rings, 3 h each) with the
 default numerics (d = 0.1 mm, 12 layers, 36 cage steps, ball positions every d/4, no
 fluctuation), the steel-45 ring and the
 Si3N4 balls of paper B. F_b is held at paper A's 36.8858 N; only F_b N_0^(1/k_b) and k_b are
@@ -21,24 +24,37 @@ DAMAGE_LAWS: tuple[str, ...] = ("rate-impact", "weibull", "threshold")
 
 #: ``rate-impact`` (docs/model.md 11.1): Miner accumulation with a Basquin exponent on exposed
 #: particles plus impact energy, fitted by ``groovewear calibrate --law rate-impact`` to paper A's
-#: six dry wear tests (paper A, Tables 1 and 3: 45 steel rings, 3 h each) with the default
-#: numerics, the steel-45 ring and the Si3N4 balls of paper B; F_b held at 36.8858 N.
-#: What it does not claim: six tests at one duration cannot tell linear-in-time accumulation
-#: from accelerating wear (weibull fits them too); the exponent is poorly determined.
+#: six dry wear tests (paper A, Tables 1 and 3: 45 steel rings, 3 h each; model/data/
+#: paper_a_tests.csv) with the default numerics (d = 0.1 mm, 12 layers, 36 cage steps, ball
+#: positions every d/4), the steel-45 ring and paper B's Si3N4 balls; F_b held at 36.8858 N.
+#: Every test within 14 %, each left-out test predicted within 20 % by the other five.
+#: What it does not claim: six tests at one duration cannot tell wear linear in time from
+#: accelerating wear (``weibull`` fits them as well); m is poorly determined (+- 1.7) and strongly
+#: correlated with a (0.96); the fit says nothing outside 2000-3000 N and 3000-6000 rpm.
 PAPER_A_RATE_IMPACT: dict[str, float | str] = {
-    "rate_coefficient": 5.0e-8,
-    "rate_exponent": 2.97,
-    "impact_coefficient": 1.56,
+    "rate_coefficient": 5.0517e-08,
+    "rate_exponent": 2.9678,
+    "impact_coefficient": 1.5646,
+    "rate_coefficient_std": 4.09e-08,
+    "rate_exponent_std": 1.72,
+    "impact_coefficient_std": 0.284,
+    "rms_log_error": 0.078,
     "source": "groovewear calibrate --law rate-impact on paper A Tables 1 and 3",
 }
 
 #: ``weibull`` (docs/model.md 11.2): renewal of Weibull particle lives, fitted by ``groovewear
-#: calibrate --law weibull`` to the same six tests.
+#: calibrate --law weibull`` to the same six tests with the same numerics. The shape beta is
+#: held at 2.5: tests at one duration cannot tell it from the force exponent. The fit drives
+#: the impact coefficient to zero: the accelerating renewal carries the speed effect alone.
+#: Every test within 12 %, leave-one-out within 17 %.
 PAPER_A_WEIBULL: dict[str, float | str] = {
-    "weibull_n0": 1.0e7,
+    "weibull_n0": 9.5464e06,
     "weibull_beta": 2.5,
-    "weibull_exponent": 1.4,
-    "impact_coefficient": 1.0,
+    "weibull_exponent": 0.83009,
+    "impact_coefficient": 0.0,
+    "weibull_n0_std": 2.3e06,
+    "weibull_exponent_std": 0.756,
+    "rms_log_error": 0.089,
     "source": "groovewear calibrate --law weibull on paper A Tables 1 and 3",
 }
 
@@ -49,5 +65,5 @@ PAPER_A_FATIGUE: dict[str, float | str] = {
     "fatigue_n0_log_std": 0.755,
     "fatigue_exponent_std": 1.3,
     "rms_log_error": 1.041,
-    "source": "groovewear calibrate on paper A Table 3 (shared/data/paper_a_tests.csv)",
+    "source": "groovewear calibrate --law threshold on paper A Tables 1 and 3",
 }
