@@ -1,4 +1,5 @@
-"""``groovewear validate``: the model against paper A's tests and the papers' trends (MODEL.md 13)."""
+"""``groovewear validate``: the model against paper A's tests and the papers' trends
+(docs/model.md 13), for the chosen damage law (docs/model.md 11)."""
 
 from __future__ import annotations
 
@@ -9,11 +10,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from model import evaluate as _evaluate
-from model.calibration import WearTest, test_params
+from model.calibration import WearTest, fit_law, test_params
 from model.outputs import PSI_DEG
 from model.parameters import Params
-from sweeps.calibrate_cli import PAPER_A_DESIGN, default_data, read_tests
-from sweeps.config import add_set_option, load_config, params_from_raw
+from sweeps.calibrate_cli import (
+    add_law_option,
+    check_enough_tests,
+    default_data,
+    design_for,
+    read_tests,
+)
+from sweeps.config import add_set_option
 
 # the tests and the trends share operating points: evaluate each design once (Params hash)
 evaluate = functools.lru_cache(maxsize=64)(_evaluate)
@@ -32,8 +39,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "validate",
         help="model vs paper A's measured wear, and the papers' trends",
         description="Print measured vs predicted wear mass and wear rate for paper A's tests "
-        "with the error, and whether the trends the papers report hold.",
+        "with the error and the leave-one-out error (each test predicted by the law fitted to "
+        "the others), and whether the trends the papers report hold.",
     )
+    add_law_option(p)
     p.add_argument("--data", help="test CSV (default: paper A's tests)")
     p.add_argument("--config", help="design and numerics (default: paper A's bearing, 45 steel)")
     add_set_option(p)
@@ -41,14 +50,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    tests = read_tests(args.data or default_data())
-    raw = load_config(args.config, args.overrides)
-    if not args.config:
-        raw = {**PAPER_A_DESIGN, **raw}
-    base = params_from_raw(raw, args.config or "<paper A tests>")
+    data = args.data or default_data()
+    tests = read_tests(data)
+    base = design_for(args)
+    check_enough_tests(tests, base.numerics.damage_law, data)
+    print(f"damage law: {base.numerics.damage_law} (docs/model.md 11)")
     print(test_table(base, tests))
     print()
-    print("trends reported by the papers (MODEL.md 13):")
+    print("trends reported by the papers (docs/model.md 13):")
     for trend in trends(base):
         print(
             f"  [{'holds' if trend.holds else 'FAILS'}] {trend.claim} ({trend.source}): "
@@ -58,34 +67,41 @@ def run(args: argparse.Namespace) -> int:
 
 
 def test_table(base: Params, tests: list[WearTest]) -> str:
+    """Per test: measured and model wear mass with the error, the leave-one-out prediction
+    with its error, and the wear rates."""
+    loo = fit_law(base.numerics.damage_law, base, tests).loo_predicted * 1e6
     lines = [
         f"{'test':>5} {'load_N':>7} {'speed_rpm':>9} {'meas_mg':>8} {'model_mg':>9} "
-        f"{'error':>7} {'meas_rate':>10} {'model_rate':>10}"
+        f"{'error':>7} {'loo_mg':>8} {'loo_error':>9} {'meas_rate':>10} {'model_rate':>10}"
     ]
-    errors = []
-    for t in tests:
+    errors, loo_errors = [], []
+    for t, loo_mg in zip(tests, loo, strict=True):
         r = evaluate(test_params(base, t))
         err = r.wear_mass_mg / (t.wear_mass * 1e6) - 1.0
+        loo_err = loo_mg / (t.wear_mass * 1e6) - 1.0
         errors.append(err)
+        loo_errors.append(loo_err)
         meas_rate = t.wear_mass / t.ring_mass if np.isfinite(t.ring_mass) else np.nan
         # paper A's wear rate is wear mass over the ring's own mass before the test
         ring = t.ring_mass if np.isfinite(t.ring_mass) else base.bearing.outer_ring_mass
         model_rate = r.wear_mass_mg * 1e-6 / ring
         lines.append(
             f"{t.name:>5} {t.radial_load:7.0f} {t.speed:9.0f} {t.wear_mass * 1e6:8.3f} "
-            f"{r.wear_mass_mg:9.3f} {err * 100:6.1f}% {meas_rate:10.4e} {model_rate:10.4e}"
+            f"{r.wear_mass_mg:9.3f} {err * 100:6.1f}% {loo_mg:8.3f} {loo_err * 100:8.1f}% "
+            f"{meas_rate:10.4e} {model_rate:10.4e}"
         )
-    errors = np.asarray(errors)
+    errors, loo_errors = np.abs(errors), np.abs(loo_errors)
     lines.append(
-        f"mean |error| {np.mean(np.abs(errors)) * 100:.1f} %, worst "
-        f"{np.max(np.abs(errors)) * 100:.1f} %, within 30 %: "
-        f"{int(np.sum(np.abs(errors) <= 0.3))} of {errors.size}"
+        f"mean |error| {np.mean(errors) * 100:.1f} %, worst {np.max(errors) * 100:.1f} %, "
+        f"within 15 %: {int(np.sum(errors <= 0.15))} of {errors.size}; leave-one-out worst "
+        f"{np.max(loo_errors) * 100:.1f} %, within 25 %: {int(np.sum(loo_errors <= 0.25))} "
+        f"of {errors.size}"
     )
     return "\n".join(lines)
 
 
 def trends(base: Params) -> list[Trend]:
-    """The trends of MODEL.md 13, each evaluated on the model."""
+    """The trends of docs/model.md 13, each evaluated on the model."""
 
     def at(load: float, speed: float, **changes) -> object:
         p = base.with_(operating={"radial_load": load, "speed": speed}, **changes)
@@ -169,9 +185,10 @@ def trends(base: Params) -> list[Trend]:
         Trend(
             "groove exit harder than entry",
             "paper B",
-            prof.impact_force_exit_N > prof.impact_force_entry_N,
-            f"impact peak force exit {prof.impact_force_exit_N:.3g} N, entry "
-            f"{prof.impact_force_entry_N:.3g} N",
+            prof.wear_mass_exit_mg > prof.wear_mass_entry_mg,
+            f"wear of the exit end edge {prof.wear_mass_exit_mg:.3g} mg, entry "
+            f"{prof.wear_mass_entry_mg:.3g} mg (impact peak force exit "
+            f"{prof.impact_force_exit_N:.3g} N, entry {prof.impact_force_entry_N:.3g} N)",
         )
     )
     side = prof.edge_force_N
@@ -182,6 +199,18 @@ def trends(base: Params) -> list[Trend]:
             bool(side[0] > side[1]),
             f"side-edge forces {side[0]:.3g} N (loaded) vs {side[1]:.3g} N at contact "
             f"angle {np.degrees(base.bearing.contact_angle):.3g} deg",
+        )
+    )
+    # not a paper's claim but the model's own: no cliff in load (docs/model.md 11)
+    sweep = [at(F, 4000.0).wear_mass_mg for F in np.arange(1000.0, 3501.0, 250.0)]
+    steps = np.asarray(sweep[1:]) / np.maximum(np.asarray(sweep[:-1]), 1e-300)
+    out.append(
+        Trend(
+            "wear smooth in load (no step above x1.5)",
+            "docs/model.md 11",
+            bool(np.all(steps <= 1.5) and np.all(steps >= 1.0)),
+            f"4000 rpm, 1000..3500 N in 250 N steps: {sweep[0]:.3g} .. {sweep[-1]:.3g} mg, "
+            f"largest step x{float(np.max(steps)):.3g}",
         )
     )
     return out
