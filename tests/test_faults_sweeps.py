@@ -70,16 +70,18 @@ if __name__ == "__main__":
             real_fsync(fd)
 
         os.fsync = fsync
-    elif fault == "erofs-after":  # the file system turns read-only after ARG part files
+    elif fault == "oserror-after":  # ARG = CODE:K: creating part files fails after K parts
         import builtins
+
+        code, after = arg.split(":")
 
         real_open, calls = builtins.open, [0]
 
         def open_(file, mode="r", *a, **k):
             if str(file).endswith(".tmp") and ".parts" in str(file) and "w" in mode:
                 calls[0] += 1
-                if calls[0] > int(arg):
-                    raise oserror(errno.EROFS, str(file))
+                if calls[0] > int(after):
+                    raise oserror(getattr(errno, code), str(file))
             return real_open(file, mode, *a, **k)
 
         builtins.open = open_
@@ -207,12 +209,12 @@ def assert_equals_clean(work: Path, out: Path) -> None:
 
 @pytest.fixture(scope="module")
 def live(work):
-    """A slow sweep (0.15 s per point, ~12 s) writing ``live.nc``, running while the tests
+    """A slow sweep (0.25 s per point, ~20 s) writing ``live.nc``, running while the tests
     below attack its output; the last of them checks what it wrote."""
     out = work / "live.nc"
     proc = subprocess.Popen(
         groovewear_cmd(*sweep_args(work, out)),
-        env=cli_env(GROOVEWEAR_STANDIN_DELAY="0.15"),
+        env=cli_env(GROOVEWEAR_STANDIN_DELAY="0.25"),
         cwd=work,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -368,15 +370,24 @@ def test_disk_full_while_assembling_keeps_every_part(work, tmp_path):
     assert_equals_clean(work, out)
 
 
-def test_read_only_file_system_during_a_sweep(work, tmp_path):
+@pytest.mark.parametrize(
+    ("code", "reason"),
+    [
+        ("EROFS", "Read-only file system"),
+        ("EACCES", "Permission denied"),  # PermissionError
+        ("EDQUOT", "Disk quota exceeded"),
+    ],
+)
+def test_write_refused_during_a_sweep_then_resume(work, tmp_path, code, reason):
     out = tmp_path / "ro.nc"
-    proc = shim(work, "erofs-after", "3", *sweep_args(work, out), cwd=work)
+    proc = shim(work, "oserror-after", f"{code}:3", *sweep_args(work, out), cwd=work)
     parts = re.escape(str(parts_of(out)))
     assert_fails(
         proc,
         1,
-        rf"groovewear sweep: {parts}/\.batch-\d{{6}}\.npz\.\d+\.tmp: Read-only file system \(EROFS\); 3 of 20 batches are kept in {parts}: fix the cause "
-        r"\(free space, permissions\) and rerun with --resume",
+        rf"groovewear sweep: {parts}/\.batch-\d{{6}}\.npz\.\d+\.tmp: {reason} \({code}\); "
+        rf"3 of 20 batches are kept in {parts}: fix the cause \(free space, permissions\) and "
+        r"rerun with --resume",
     )
     assert n_parts(out) == 3
     resumed = run(*sweep_args(work, out, "--resume"), cwd=work)
