@@ -2,9 +2,12 @@
 
     python benchmarks/bench_point.py [--repeats N]
 
-Prints the wall and CPU time of: the default point (d = 0.1 mm, 12 layers, no fluctuation),
-the default with fluctuation (sigma 0.05, 16 samples) and its ratio to the deterministic time,
-and d = 0.05 mm; plus the machine's core count. Times are the median and the minimum of the
+Prints the wall and CPU time of: the default point (d = 0.1 mm, 12 layers, no fluctuation,
+the default damage law rate-impact), the same point under the threshold law (the law of every
+figure before the damage laws) and its ratio, the default with fluctuation (sigma 0.05, 16
+samples) and its ratio to the deterministic time, and d = 0.05 mm; then the time of each damage
+law applied to a stored force field (``ForceField.wear`` for a new duration: the law alone, the
+force field kept); plus the machine's core count. Times are the median and the minimum of the
 repeats; the ratios use the minima, which the other tenants of a shared machine disturb least.
 """
 
@@ -19,7 +22,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import statistics  # noqa: E402
 import time  # noqa: E402
 
-from model import Params, evaluate  # noqa: E402
+from model import Params, evaluate, force_field  # noqa: E402
+from model.damage import LAWS  # noqa: E402
 
 
 def timed(params: Params, repeats: int) -> tuple[float, float, float]:
@@ -41,6 +45,7 @@ def main() -> None:
     base = Params()
     cases = {
         "default point (d 0.1 mm, 12 layers, deterministic)": base,
+        "default point, threshold law": base.with_(numerics={"damage_law": "threshold"}),
         "fluctuation sigma 0.05, 16 samples": base.with_(
             numerics={"fluctuation_sigma": 0.05, "samples": 16}
         ),
@@ -62,6 +67,25 @@ def main() -> None:
         f"{results['fluctuation sigma 0.05, 16 samples'] / det:.1f}x"
     )
     print(f"d 0.05 mm / d 0.1 mm (min cpu): {results['d 0.05 mm'] / det:.1f}x")
+    print(
+        f"rate-impact / threshold law (min cpu): "
+        f"{det / results['default point, threshold law']:.2f}x"
+    )
+    for law in LAWS:
+        print(f"{law + ' law on a stored force field':52s} min {law_time(base, law) * 1e6:7.1f} us")
+
+
+def law_time(base: Params, law: str, durations: int = 200) -> float:
+    """Minimum CPU time of one damage law applied to a stored force field for a new duration
+    (ForceField.wear: the law and the result's assembly; the force field is not recomputed)."""
+    field = force_field(base.with_(numerics={"damage_law": law}))
+    field.wear(3600.0)  # warm: powered columns, renewal table
+    best = float("inf")
+    for k in range(durations):
+        c0 = time.perf_counter()
+        field.wear(3600.0 * (1.0 + k / durations))
+        best = min(best, time.perf_counter() - c0)
+    return best
 
 
 if __name__ == "__main__":

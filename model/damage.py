@@ -194,6 +194,15 @@ class RenewalTable:
     mean: float
     variance: float
 
+    @property
+    def onset(self) -> np.ndarray:
+        """(layers,): for each k, the largest grid time at which F^{*k} is still below 1e-15."""
+        if not hasattr(self, "_onset"):
+            reached = self.at_least_grid > 1e-15
+            first = np.where(reached.any(axis=1), np.argmax(reached, axis=1), self.u.size - 1)
+            object.__setattr__(self, "_onset", self.u[np.maximum(first - 1, 0)])
+        return self._onset
+
     def expected(self, u: np.ndarray) -> np.ndarray:
         u = np.asarray(u, float)
         out = np.interp(u, self.u, self.expected_grid)
@@ -276,10 +285,24 @@ def weibull(field: Any, cycles: float, numerics: Numerics) -> Removal:
         return Removal.nothing(layers, reference)
     table = renewal_table(beta)
     pw = cols.powered(mw / beta, F_b)
-    u = (cycles / n0) * pw.g
-    n = table.expected(u)
+    u = (cycles / n0) * pw.g  # ascending
+    # the first life's end, 1 - exp(-u^beta), once for all columns: it is layer 1's share and,
+    # below the table's first step, the whole renewal function
+    first_life = -np.expm1(-(u**beta))
+    n = first_life.copy()
+    lo, hi = np.searchsorted(u, [table.u[1], table.u[-1]], side="right")
+    n[lo:hi] = np.interp(u[lo:hi], table.u, table.expected_grid)
+    n[hi:] = table.expected(u[hi:])  # past the table: the asymptote
     parts = np.bincount(pw.part, weights=pw.w * n, minlength=4)
-    per_layer = np.array([float(np.dot(pw.w, table.at_least(k, u))) for k in range(1, layers + 1)])
+    per_layer = np.zeros(layers)
+    per_layer[0] = float(np.dot(pw.w, first_life))
+    for k in range(2, layers + 1):
+        # columns sorted by u: only those past the first grid point where k lives can have
+        # ended contribute to layer k (the rest hold under 1e-15 each)
+        first = int(np.searchsorted(u, table.onset[k - 1]))
+        if first == u.size:
+            break  # no column reaches this layer, nor any deeper one
+        per_layer[k - 1] = float(np.dot(pw.w[first:], table.at_least(k, u[first:])))
     worn = n >= WORN_LAYERS
     worn_w = float(pw.w[worn].sum())
     mean_depth = float(np.dot(pw.w[worn], n[worn]) / worn_w) if worn_w > 0 else 0.0
