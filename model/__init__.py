@@ -1,4 +1,4 @@
-"""groovewear's wear model (MODEL.md): pure, vectorised numpy/scipy functions in SI units.
+"""groovewear's wear model (docs/model.md): pure, vectorised numpy/scipy functions in SI units.
 
 The public names are loaded on first use, so that ``import model.parameters`` (configs, the
 command line) does not import the whole chain and scipy.

@@ -18,7 +18,7 @@ _THIRD = 1.0 / 3.0
 
 
 # ---------------------------------------------------------------------------------------------
-# first-layer forces (MODEL.md 8)
+# first-layer forces (docs/model.md 8)
 
 
 @nb.njit(cache=True)
@@ -182,7 +182,7 @@ def row_peaks_into(
 
 
 # ---------------------------------------------------------------------------------------------
-# transfer (MODEL.md 9, A(28), A(29))
+# transfer (docs/model.md 9, A(28), A(29))
 
 
 @nb.njit(cache=True)
@@ -309,7 +309,7 @@ def envelopes(
     q: np.ndarray, shares: np.ndarray, depths: np.ndarray, env: np.ndarray, layer_max: np.ndarray
 ) -> None:
     """Transfer first-layer fields down ``depths[s]`` layers for each sample s and keep each
-    particle's largest force over the ball positions (MODEL.md 8, 9).
+    particle's largest force over the ball positions (docs/model.md 8, 9).
 
     q : (n, positions, rows, cols) first-layer forces; shares : (samples, layers - 1, 3, rows,
     cols); env : (n, samples, layers, rows, 1 or cols), the envelopes so far (zeros, or values
@@ -385,7 +385,7 @@ def envelopes(
 
 
 # ---------------------------------------------------------------------------------------------
-# bonds (MODEL.md 12)
+# bonds (docs/model.md 12)
 
 
 @nb.njit(cache=True)
@@ -423,7 +423,7 @@ def shed_stats(
     per_layer: np.ndarray,
     bonds: np.ndarray,
 ) -> None:
-    """Shed particles per layer and bonds with at least one shed end (MODEL.md 11, 12).
+    """Shed particles per layer and bonds with at least one shed end (docs/model.md 11, 12).
 
     V : (n, samples, layers, rows, cols) envelopes; a particle is shed where V > thr. Only
     V[idx[k], s, :depth[s]] is searched for shed particles (nothing deeper may be shed).

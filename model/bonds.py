@@ -1,10 +1,10 @@
-"""Bond strength and the cycle threshold (MODEL.md sections 10 and 11).
+"""Bond strength and the cycle threshold (docs/model.md sections 10 and 11).
 
 Paper A's bond force Fn_h = kn_h delta_p^(3/2) with kn_h = 3 V E / (4 l0^2 (1 - 2 nu)) (A(10),
 A(12)) is dimensionally inconsistent (N/m times m^(3/2)); its reported 36.8858 N at d = 0.1 mm
 is reproduced by no unit choice we tried. The model therefore takes the strength as a parameter
 (mode "strength_N") scaled with (d / d_ref)^2, and offers the paper's expression evaluated in SI
-as mode "paper_eq12" (MODEL.md 10, deviation 5 of section 14).
+as mode "paper_eq12" (docs/model.md 10, deviation 5 of section 14).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ def paper_eq12_strength(d: float, ring: Material) -> float:
 
 
 def bond_strength(numerics: Numerics, ring: Material) -> float:
-    """Initial bond strength F_b [N] for the configured mode (MODEL.md 10)."""
+    """Initial bond strength F_b [N] for the configured mode (docs/model.md 10)."""
     d = numerics.particle_diameter
     if numerics.bond_strength_mode == "paper_eq12":
         return paper_eq12_strength(d, ring)
@@ -39,7 +39,7 @@ def bond_strength(numerics: Numerics, ring: Material) -> float:
 def fatigue_threshold(
     F_b: float, cycles: np.ndarray | float, n0: float, exponent: float
 ) -> np.ndarray:
-    """F_th(N) = F_b max(1, N / N_0)^(-1 / k_b) [N] (MODEL.md 11).
+    """F_th(N) = F_b max(1, N / N_0)^(-1 / k_b) [N] (docs/model.md 11).
 
     ``exponent`` = inf gives paper A's static criterion F_th = F_b.
     """

@@ -1,4 +1,4 @@
-"""Groove statics: drop, edge angle, edge forces and the edge-fillet contacts (MODEL.md 5, 6).
+"""Groove statics: drop, edge angle, edge forces and the edge-fillet contacts (docs/model.md 5, 6).
 
 The recess of axial width w is cut into the bottom of the outer raceway groove (curvature
 radius ro); a ball of radius R = Dw/2 inside it rests on the two edges.
@@ -34,7 +34,7 @@ class GrooveGeometry:
 
 
 def groove_geometry(params: Params) -> GrooveGeometry:
-    """Drop and edge angle of MODEL.md section 5."""
+    """Drop and edge angle of docs/model.md section 5."""
     R = params.bearing.ball_diameter / 2.0
     ro = params.bearing.outer_curvature
     w = params.groove.width
@@ -62,7 +62,7 @@ def groove_geometry(params: Params) -> GrooveGeometry:
 
 
 def edge_forces(P: np.ndarray | float, phi: float, alpha: float) -> tuple[np.ndarray, np.ndarray]:
-    """Forces on the two recess edges from statics (MODEL.md 5, deviation 3 of section 14).
+    """Forces on the two recess edges from statics (docs/model.md 5, deviation 3 of section 14).
 
     N_1 = P sin(phi + alpha) / sin(2 phi), N_2 = P sin(phi - alpha) / sin(2 phi); when
     phi <= alpha the far edge unloads and the ball rides on the near edge alone (N_1 = P).
@@ -86,7 +86,7 @@ def edge_forces(P: np.ndarray | float, phi: float, alpha: float) -> tuple[np.nda
 
 def side_edge_shape(params: Params) -> ContactShape:
     """Ball on a side edge fillet: convex r_e across, concave dm/2 + R along the rolling
-    direction (MODEL.md 5)."""
+    direction (docs/model.md 5)."""
     b = params.bearing
     R = b.ball_diameter / 2.0
     return contact_shape(
@@ -101,7 +101,7 @@ def side_edge_shape(params: Params) -> ContactShape:
 
 def end_edge_shape(params: Params) -> ContactShape:
     """Ball on an end edge fillet: convex r_e along the rolling direction, concave ro across
-    (MODEL.md 6)."""
+    (docs/model.md 6)."""
     b = params.bearing
     R = b.ball_diameter / 2.0
     return contact_shape(

@@ -1,4 +1,4 @@
-"""Exact Hertz point contact and Hertz impact (MODEL.md sections 4 and 6).
+"""Exact Hertz point contact and Hertz impact (docs/model.md sections 4 and 6).
 
 .. [1] Johnson, K. L. (1985). Contact Mechanics, ch. 4 and 11. Cambridge University Press.
    doi:10.1017/CBO9781139171731
@@ -24,7 +24,7 @@ _K_MAX = 1.0e4
 
 
 def effective_modulus(m1: Material, m2: Material) -> float:
-    """E* from 1/E* = (1 - nu_I^2)/E_I + (1 - nu_II^2)/E_II [Pa] (MODEL.md 4)."""
+    """E* from 1/E* = (1 - nu_I^2)/E_I + (1 - nu_II^2)/E_II [Pa] (docs/model.md 4)."""
     return 1.0 / ((1.0 - m1.nu**2) / m1.E + (1.0 - m2.nu**2) / m2.E)
 
 
@@ -103,7 +103,7 @@ def contact_shape(
     """Solve the Hertz ellipticity from the principal curvatures (convex positive) [1/m].
 
     Index 1 is the rolling direction, index 2 across it, for both bodies; the semi-major axis a
-    lies across (MODEL.md 4).
+    lies across (docs/model.md 4).
     """
     sum_rho = rho_I1 + rho_I2 + rho_II1 + rho_II2
     if sum_rho <= 0:
@@ -136,25 +136,25 @@ def contact_shape(
 def outer_race_shape(
     Dw: float, ro: float, gamma: float, ball: Material, ring: Material
 ) -> ContactShape:
-    """Ball on the outer raceway groove bottom (MODEL.md 4)."""
+    """Ball on the outer raceway groove bottom (docs/model.md 4)."""
     return contact_shape(2 / Dw, 2 / Dw, -(2 / Dw) * gamma / (1 + gamma), -1 / ro, ball, ring)
 
 
 def inner_race_shape(
     Dw: float, ri: float, gamma: float, ball: Material, ring: Material
 ) -> ContactShape:
-    """Ball on the inner raceway groove bottom (MODEL.md 4)."""
+    """Ball on the inner raceway groove bottom (docs/model.md 4)."""
     return contact_shape(2 / Dw, 2 / Dw, (2 / Dw) * gamma / (1 - gamma), -1 / ri, ball, ring)
 
 
 def combined_stiffness(K_i: float, K_o: float) -> float:
-    """K_n = [(1/K_i)^(2/3) + (1/K_o)^(2/3)]^(-3/2): the two contacts in series (MODEL.md 3)."""
+    """K_n = [(1/K_i)^(2/3) + (1/K_o)^(2/3)]^(-3/2): the two contacts in series (docs/model.md 3)."""
     return ((1.0 / K_i) ** (2.0 / 3.0) + (1.0 / K_o) ** (2.0 / 3.0)) ** -1.5
 
 
 @dataclass(frozen=True)
 class Impact:
-    """Peak of a Hertz impact of a sphere on a body (MODEL.md 6).
+    """Peak of a Hertz impact of a sphere on a body (docs/model.md 6).
 
     Attributes
     ----------

@@ -1,4 +1,4 @@
-"""Bearing kinematics with the outer ring fixed (MODEL.md section 2).
+"""Bearing kinematics with the outer ring fixed (docs/model.md section 2).
 
 .. [1] Harris, T. A., Kotzalas, M. N. (2007). Essential Concepts of Bearing Technology, 5th ed.,
    ch. 8 (rolling-element speeds). CRC Press. doi:10.1201/9781420006599
@@ -54,7 +54,7 @@ def ball_mass(ball_diameter: float, density: float) -> float:
 
 
 def kinematics(params: Params, drop: float = 0.0) -> Kinematics:
-    """Kinematics of MODEL.md section 2 for the given parameters.
+    """Kinematics of docs/model.md section 2 for the given parameters.
 
     Parameters
     ----------

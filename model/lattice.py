@@ -1,5 +1,5 @@
 """The raceway's hcp particle lattice: geometry, first-layer forces, force transfer and bond
-counts (MODEL.md sections 7, 8, 9; paper A eqs. A(24)-A(30)).
+counts (docs/model.md sections 7, 8, 9; paper A eqs. A(24)-A(30)).
 
 Lattice coordinates. Layer 1 (the surface) is an "A" layer, ABAB into the ring. In-plane
 rows run along the rolling direction y; row j sits at axial position x = j h_r with
@@ -32,7 +32,7 @@ FLUCTUATION_COEFFICIENTS = np.array([1.0, 0.0, -1.0])
 
 @dataclass(frozen=True)
 class HcpGeometry:
-    """Geometry of the hcp lattice of equal spheres of diameter d (MODEL.md 7).
+    """Geometry of the hcp lattice of equal spheres of diameter d (docs/model.md 7).
 
     Attributes
     ----------
@@ -67,7 +67,7 @@ class HcpGeometry:
 
 
 # ---------------------------------------------------------------------------------------------
-# first-layer forces (MODEL.md 8)
+# first-layer forces (docs/model.md 8)
 
 
 def _antiderivative(c2: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -95,7 +95,7 @@ def cell_forces(
     d: float,
     nodes: int = 8,
 ) -> np.ndarray:
-    """Integral of the Hertz pressure over each particle's surface cell, q_k (MODEL.md 8, A(26)).
+    """Integral of the Hertz pressure over each particle's surface cell, q_k (docs/model.md 8, A(26)).
 
     The cell is the parallelogram spanned by e1 = (0, d) and e2 = (h_r, d/2) centred on the
     particle (same area as the hexagonal Voronoi cell, and it tiles the plane, so the cell forces
@@ -195,7 +195,7 @@ def cell_forces_grid(
 
 
 # ---------------------------------------------------------------------------------------------
-# transfer down the lattice (MODEL.md 9, A(28), A(29))
+# transfer down the lattice (docs/model.md 9, A(28), A(29))
 
 
 @dataclass(frozen=True)
@@ -253,7 +253,7 @@ def transfer_for(patch: Patch, layers: int) -> Transfer:
 
 
 class Transfer:
-    """Layer-by-layer force transfer on a patch (MODEL.md 9).
+    """Layer-by-layer force transfer on a patch (docs/model.md 9).
 
     Each particle of layer m passes its force to the three particles beneath it with shares
     f_k = 1/3 + c_k eps (A(29)), clipped to [0, 1] and renormalised over the receiving particles
@@ -337,7 +337,7 @@ class Transfer:
 
 
 # ---------------------------------------------------------------------------------------------
-# bonds (for the broken-bond fraction, MODEL.md 12)
+# bonds (for the broken-bond fraction, docs/model.md 12)
 
 
 def bonds_touching(shed: np.ndarray, periodic_cols: bool = False) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Radial load distribution over the discrete ball set with the groove (MODEL.md section 3).
+"""Radial load distribution over the discrete ball set with the groove (docs/model.md section 3).
 
 Ball j at azimuth psi_j = psi_0 + 2 pi j / Z is compressed by
 delta_j = delta_r cos(psi_j) - Pd/2 - Delta_j (Delta_j = Delta inside the groove) and carries
@@ -25,7 +25,7 @@ def wrap_angle(psi: np.ndarray | float) -> np.ndarray:
 
 
 def in_groove(psi: np.ndarray, center: float, span: float) -> np.ndarray:
-    """True where the azimuth psi lies inside the groove span (MODEL.md 3)."""
+    """True where the azimuth psi lies inside the groove span (docs/model.md 3)."""
     return np.abs(wrap_angle(psi - center)) < span / 2.0
 
 
@@ -50,7 +50,7 @@ class LoadDistribution:
 def _ball_loads(
     delta_r: np.ndarray, cos_psi: np.ndarray, offset: np.ndarray, K_n: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    delta = delta_r[:, None] * cos_psi - offset  # MODEL.md 3: delta_j
+    delta = delta_r[:, None] * cos_psi - offset  # docs/model.md 3: delta_j
     pos = np.maximum(delta, 0.0)
     Q = K_n * pos**1.5
     dQ = 1.5 * K_n * np.sqrt(pos) * cos_psi  # dQ/d(delta_r)
@@ -123,7 +123,7 @@ def load_distribution(
 def raceway_load_at(psi: float, dist: LoadDistribution, K_n: float, clearance: float) -> float:
     """Largest load over the cage configurations of a ball at azimuth psi on the raceway
     (outside the groove): K_n max(delta_r cos psi - Pd/2, 0)^(3/2) [N]. Used for the loads over
-    the groove's end edges (MODEL.md 6)."""
+    the groove's end edges (docs/model.md 6)."""
     delta = dist.delta_r * math.cos(psi) - clearance / 2.0
     return float(K_n * np.max(np.maximum(delta, 0.0)) ** 1.5)
 
@@ -137,7 +137,7 @@ def stribeck_qmax(
 
 @dataclass(frozen=True)
 class BallSetLoads:
-    """The load distribution of a design with its contact stiffnesses (MODEL.md 3, 4).
+    """The load distribution of a design with its contact stiffnesses (docs/model.md 3, 4).
 
     Attributes
     ----------
@@ -153,14 +153,14 @@ class BallSetLoads:
 
 
 def ball_set_loads(params: Params, drop: float) -> BallSetLoads:
-    """Solve MODEL.md 3 for a design whose groove drops a ball by ``drop`` [m]."""
+    """Solve docs/model.md 3 for a design whose groove drops a ball by ``drop`` [m]."""
     from model.hertz import combined_stiffness, inner_race_shape, outer_race_shape
 
     b, g = params.bearing, params.groove
     gamma = b.ball_diameter * math.cos(b.contact_angle) / b.pitch_diameter
     outer = outer_race_shape(b.ball_diameter, b.outer_curvature, gamma, params.ball, params.ring)
     inner = inner_race_shape(b.ball_diameter, b.inner_curvature, gamma, params.ball, params.ring)
-    K_n = combined_stiffness(inner.stiffness, outer.stiffness)  # MODEL.md 3
+    K_n = combined_stiffness(inner.stiffness, outer.stiffness)  # docs/model.md 3
     dist = load_distribution(
         params.operating.radial_load,
         b.balls,

@@ -1,4 +1,4 @@
-"""The model's outputs (MODEL.md section 12): one dataclass whose fields carry units and names.
+"""The model's outputs (docs/model.md section 12): one dataclass whose fields carry units and names.
 
 The dataset writer of ``sweeps`` reads units, long names and dimensions from the field metadata
 (:func:`output_specs`), so there is one list of outputs in the project: this one.

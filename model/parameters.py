@@ -1,7 +1,7 @@
 """Model inputs: bearing, materials, groove, operating point and numerics, in SI units.
 
 Every structure is an immutable dataclass; ``model.evaluate`` takes a :class:`Params`.
-The defaults are the papers' bearing and test point (MODEL.md section 1):
+The defaults are the papers' bearing and test point (docs/model.md section 1):
 
 .. [A] "Characterization of Bond Fracture in Discrete Groove Wear of Cageless Ball Bearings"
    (paper A): groove defaults, 45 steel test rings, particle size, bond strength.
@@ -48,7 +48,7 @@ class Material:
     restitution: float = 0.56
 
 
-#: Material presets with their sources (MODEL.md section 1).
+#: Material presets with their sources (docs/model.md section 1).
 MATERIALS: dict[str, Material] = {
     # paper B, Table 2: GCr15 bearing steel rings
     "bearing-steel": Material("bearing-steel", E=207e9, nu=0.30, density=7810.0, restitution=0.56),
@@ -95,7 +95,7 @@ class Bearing:
 
 @dataclass(frozen=True)
 class Groove:
-    """Discrete groove geometry (paper A defaults, MODEL.md section 1).
+    """Discrete groove geometry (paper A defaults, docs/model.md section 1).
 
     Attributes
     ----------
@@ -237,7 +237,7 @@ class Params:
     groove: Groove = field(default_factory=Groove)
     operating: Operating = field(default_factory=Operating)
     numerics: Numerics = field(default_factory=Numerics)
-    dem: DemParams | None = None  # paper B's DEM (MODEL.md 15); None: its defaults
+    dem: DemParams | None = None  # paper B's DEM (docs/dem.md); None: its defaults
 
     def with_(self, **tables: dict) -> Params:
         """Copy with fields of the named sub-structures replaced, e.g.

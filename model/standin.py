@@ -2,7 +2,7 @@
 
 It returns a :class:`model.outputs.WearResult` of the same shape as the real model's, from closed
 forms, so that the sweep engine and the optimiser can be tested fast and exactly. It is not
-physics: only ``groove_drop_um`` and ``edge_angle_deg`` are the real groove statics (MODEL.md 5).
+physics: only ``groove_drop_um`` and ``edge_angle_deg`` are the real groove statics (docs/model.md 5).
 
 Wear (mg)::
 

@@ -1,4 +1,4 @@
-"""The model chain, from inputs to wear (MODEL.md sections 2 to 12).
+"""The model chain, from inputs to wear (docs/model.md sections 2 to 12).
 
 :func:`force_field` runs everything that does not depend on the duration: kinematics, groove
 statics, the ball-set loads, the Hertz contacts of the raceway, the groove's side edges, its end
@@ -150,7 +150,7 @@ def _patch_for(semi_x, semi_y, positions, geom, layers):
 
 def _window(frame, geom) -> tuple[np.ndarray, np.ndarray]:
     """Rows and columns of a patch where the pressure of contacts within half extents
-    (half_x, half_y) can act (MODEL.md 8); the rest of the patch is transfer margin."""
+    (half_x, half_y) can act (docs/model.md 8); the rest of the patch is transfer margin."""
     half_x, half_y, patch = frame
     x = (patch.row0 + np.arange(patch.rows)) * geom.row_spacing
     r_in = np.nonzero(np.abs(x) <= half_x + geom.row_spacing)[0]
@@ -177,7 +177,7 @@ def _reach(window: tuple[int, int, int, int], patch, layers: int) -> np.ndarray:
 
 
 class _Fluctuation:
-    """One realisation per sample of the shares' fluctuation (MODEL.md 9, A(29)) on a master
+    """One realisation per sample of the shares' fluctuation (docs/model.md 9, A(29)) on a master
     patch, shared by every contact transferred with it, and its shares.
 
     eps is drawn only for the particles that force from the loaded ``window`` (r0, r1, c0, c1
@@ -367,7 +367,7 @@ def _fields(
     if out is None:
         out = np.zeros((q.shape[0], samples, layers, patch.rows, 1 if reduce_cols else patch.cols))
     layer_max = np.zeros((samples, layers))
-    # the largest force over the ball positions, taken per instantaneous field (MODEL.md 8),
+    # the largest force over the ball positions, taken per instantaneous field (docs/model.md 8),
     # layer by layer down the lattice (A(28), A(29))
     depths = np.full(samples, layers) if depth is None else np.asarray(depth, dtype=np.int64)
     _kernels.envelopes(q, shares, depths, out, layer_max)
@@ -382,7 +382,7 @@ class _UniformSet:
     Exact pruning. The pressure of such a contact grows with its load at every point, and so do
     its cell forces; the transfer is linear with non-negative shares, and every contact of the
     set is transferred through the same shares (with fluctuation: one realisation of the lattice
-    per sample, shared by the set's contacts, MODEL.md 9). So a contact's envelope is pointwise
+    per sample, shared by the set's contacts, docs/model.md 9). So a contact's envelope is pointwise
     at least that of any contact with a smaller load. Contacts are transferred in descending
     load; once one contact's envelope stays at or below a threshold, no contact after it sheds
     anything; the first contact alone gives every layer's maximum, and below the deepest layer
@@ -546,13 +546,13 @@ def force_field(params: Params) -> ForceField | WearResult:
     num = params.numerics
     b = params.bearing
     layers = num.layers
-    geo = groove_geometry(params)  # MODEL.md 5
+    geo = groove_geometry(params)  # docs/model.md 5
     if not geo.feasible:
         return WearResult.failed("infeasible", geo.reason, layers, num.profiles)
-    kin = kinematics(params, drop=geo.drop)  # MODEL.md 2
+    kin = kinematics(params, drop=geo.drop)  # docs/model.md 2
     R = b.ball_diameter / 2.0
     g = params.groove
-    loads = ball_set_loads(params, geo.drop)  # MODEL.md 3, 4
+    loads = ball_set_loads(params, geo.drop)  # docs/model.md 3, 4
     outer, K_n, dist = loads.outer, loads.K_n, loads.distribution
     psi = dist.psi.ravel()
     Q = dist.Q.ravel()
@@ -571,11 +571,11 @@ def force_field(params: Params) -> ForceField | WearResult:
     step = geom.d / num.position_substeps
     rolling_positions = np.arange(num.position_substeps) * step
 
-    # raceway contacts outside the groove (MODEL.md 4)
+    # raceway contacts outside the groove (docs/model.md 4)
     race = (~inside) & (P > 0)
     a_r, b_r = outer.semi_axes(P[race])
     p0_r = outer.peak_pressure(P[race])
-    # groove side edges (MODEL.md 5): two contacts per ball position in the groove
+    # groove side edges (docs/model.md 5): two contacts per ball position in the groove
     groove_pos = inside & (P > 0)
     N1, N2 = edge_forces(P[groove_pos], geo.edge_angle, b.contact_angle)
     side = side_edge_shape(params)
@@ -586,7 +586,7 @@ def force_field(params: Params) -> ForceField | WearResult:
     # the side-edge ellipse's major axis lies along the rolling direction
     sx_s, sy_s = (b_s, a_s) if side.major_along_rolling else (a_s, b_s)
 
-    # end edges and impacts (MODEL.md 6)
+    # end edges and impacts (docs/model.md 6)
     psi_entry = g.center - g.span / 2.0
     psi_exit = g.center + g.span / 2.0
     end = end_edge_shape(params)
@@ -759,7 +759,7 @@ def _union_patch(patches) -> Patch:
 
 def _clearance_margin(dist, drop: float, clearance: float) -> float:
     """Drop minus the largest approach delta_r cos(psi) - Pd/2 of a ball inside the groove
-    (MODEL.md 3): positive while the groove does its job [m]; inf when no ball enters it."""
+    (docs/model.md 3): positive while the groove does its job [m]; inf when no ball enters it."""
     if not dist.inside.any():
         return math.inf
     approach = dist.delta_r[:, None] * np.cos(dist.psi) - clearance / 2.0
@@ -795,7 +795,7 @@ def _profiles(psi, P, race, outer, side) -> dict:
 
 
 def evaluate(params: Params) -> WearResult:
-    """Wear of one groove design at one operating point (MODEL.md 12). Infeasible designs
+    """Wear of one groove design at one operating point (docs/model.md 12). Infeasible designs
     return status "infeasible" with the reason; this function does not raise for them."""
     field = force_field(params)
     if isinstance(field, WearResult):
@@ -805,7 +805,7 @@ def evaluate(params: Params) -> WearResult:
 
 def evaluate_batch(points: Sequence[Params]) -> list[WearResult]:
     """:func:`evaluate` over many points; points that differ only in duration share one force
-    field (the cycle threshold is applied per duration, MODEL.md 11). One force field is alive
+    field (the cycle threshold is applied per duration, docs/model.md 11). One force field is alive
     at a time: each is dropped once its points are evaluated."""
     groups: dict[Params, list[int]] = {}
     for i, params in enumerate(points):

@@ -1,4 +1,4 @@
-"""Paper B's groove-edge DEM (MODEL.md 15): a bonded-particle simulation of one ball pass.
+"""Paper B's groove-edge DEM (docs/dem.md): a bonded-particle simulation of one ball pass.
 
 ``evaluate_dem(params) -> DemResult`` is the evaluator of ``[model] fidelity = "dem"``.
 """

@@ -1,4 +1,4 @@
-"""Parallel bonds (Potyondy & Cundall 2004) between the groove particles (MODEL.md 15).
+"""Parallel bonds (Potyondy & Cundall 2004) between the groove particles (docs/dem.md).
 
 A bond between particles i and j is a cylinder of radius R_b = lambda min(r_i, r_j) acting in
 parallel with their contact, with area A = pi R_b^2, moment of inertia I = pi R_b^4 / 4 and polar

@@ -1,6 +1,6 @@
 """Contact laws of paper B's DEM: Hertz normal force with Tsuji damping, Mindlin tangential
 force capped by Coulomb friction, optional DMT adhesion, constant rolling friction
-(paper B, B(16) to B(24); MODEL.md 15).
+(paper B, B(16) to B(24); docs/dem.md).
 
 Normal force (compression positive, on the pair along the normal)::
 

@@ -1,4 +1,4 @@
-"""Explicit time integration of the bonded particles and the ball (MODEL.md 15).
+"""Explicit time integration of the bonded particles and the ball (docs/dem.md).
 
 Velocity Verlet (kick-drift-kick) for the particles' translations and rotations; the ball is
 a rigid sphere whose rolling-direction position and spin are prescribed (its trajectory) and
@@ -241,7 +241,7 @@ def _pair_contacts(
     force,
     moment,
 ):
-    """Hertz-Mindlin contacts of the listed pairs (MODEL.md 15); returns the largest normal
+    """Hertz-Mindlin contacts of the listed pairs (docs/dem.md); returns the largest normal
     force [N]."""
     fmax = 0.0
     for p in range(pairs.shape[0]):

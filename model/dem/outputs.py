@@ -1,4 +1,4 @@
-"""Outputs of the groove-edge DEM (MODEL.md 15), declared like :class:`model.outputs.WearResult`
+"""Outputs of the groove-edge DEM (docs/dem.md), declared like :class:`model.outputs.WearResult`
 so the sweep engine stores them (units, long names, dims from the field metadata).
 
 Dimensions: ``region`` (entry, middle, exit), ``side`` (loaded, other) and ``pass_bin``
@@ -61,10 +61,10 @@ class DemResult:
     )
     peak_particle_speed_m_s: float = output_field("m s-1", "largest particle speed")
     inner_ring_load_entry_N: float = output_field(
-        "N", "quasi-static ball load at the groove entry end (MODEL.md 3)"
+        "N", "quasi-static ball load at the groove entry end (docs/model.md 3)"
     )
     inner_ring_load_exit_N: float = output_field(
-        "N", "quasi-static ball load at the groove exit end (MODEL.md 3)"
+        "N", "quasi-static ball load at the groove exit end (docs/model.md 3)"
     )
     ball_drop_um: float = output_field("um", "largest radial drop of the ball during the pass")
     time_step_s: float = output_field("s", "integration time step")

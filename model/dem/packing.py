@@ -1,4 +1,4 @@
-"""Particle packing of the groove-end and edge region (MODEL.md 15).
+"""Particle packing of the groove-end and edge region (docs/dem.md).
 
 Local frame of the groove: x along the rolling direction (the raceway unrolled; x = 0 is the
 groove's entry end edge and x = L_g its exit end edge), y axial, z radial toward the bearing axis

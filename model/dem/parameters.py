@@ -1,4 +1,4 @@
-"""Parameters of paper B's groove-edge DEM (MODEL.md 15), SI units.
+"""Parameters of paper B's groove-edge DEM (docs/dem.md), SI units.
 
 Paper B [B] gives the particle size (d = 0.02 mm), the materials (Table 2: moduli, Poisson's
 ratios, densities, restitution 0.56 for the ring and 0.45 for the ball, static friction 0.08,
@@ -9,7 +9,7 @@ documented in docs/dem.md:
 - bond modulus E_c = the ring's Young's modulus, so the parallel bond's normal stiffness per area
   is k_n = E_c / L with L the distance of the two particle centres (Potyondy & Cundall 2004, [PC]);
 - k_n / k_s = 2.5 ([PC]'s usual ratio);
-- tensile and shear strength = MODEL.md 10's bond strength 36.8858 N at d_ref = 0.1 mm over the
+- tensile and shear strength = docs/model.md 10's bond strength 36.8858 N at d_ref = 0.1 mm over the
   bond area pi (d_ref / 2)^2, i.e. 4.70 GPa, the same equivalent bond stress as the analytic model.
 
 .. [B] Zhou, Zhang, Zhao, Wang (2023). Machines 11(5), 506. doi:10.3390/machines11050506
@@ -22,16 +22,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-#: MODEL.md 10: bond strength at the reference particle diameter [N], [m]
+#: docs/model.md 10: bond strength at the reference particle diameter [N], [m]
 _STRENGTH_REF_N = 36.8858
 _D_REF = 0.1e-3
-#: equivalent bond stress of MODEL.md 10 over a bond of radius d_ref / 2 [Pa]
+#: equivalent bond stress of docs/model.md 10 over a bond of radius d_ref / 2 [Pa]
 DEFAULT_BOND_STRENGTH = _STRENGTH_REF_N / (math.pi * (_D_REF / 2.0) ** 2)
 
 
 @dataclass(frozen=True)
 class DemParams:
-    """Inputs of the groove-edge DEM (MODEL.md 15).
+    """Inputs of the groove-edge DEM (docs/dem.md).
 
     The simulated region is one box in the local frame of the groove (x along the rolling
     direction, y axial, z radial toward the bearing axis; x = 0 is the groove's entry end edge):

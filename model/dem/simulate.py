@@ -1,5 +1,5 @@
 """One DEM groove pass: build the region, load the ball, roll it through, count broken bonds
-(MODEL.md 15). :func:`evaluate_dem` is the fidelity-"dem" evaluator of the sweep engine."""
+(docs/dem.md). :func:`evaluate_dem` is the fidelity-"dem" evaluator of the sweep engine."""
 
 from __future__ import annotations
 
@@ -165,7 +165,7 @@ def planned_steps(setup: Setup) -> tuple[int, int]:
 
 
 def evaluate_dem(params: Params) -> DemResult:
-    """Simulate one ball pass through the groove with paper B's bonded DEM (MODEL.md 15).
+    """Simulate one ball pass through the groove with paper B's bonded DEM (docs/dem.md).
 
     Parameters
     ----------

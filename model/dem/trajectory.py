@@ -1,18 +1,18 @@
-"""The ball's path through the groove and its load (MODEL.md 2, 3, 5, 6 for the DEM of 15).
+"""The ball's path through the groove and its load (docs/model.md 2, 3, 5, 6 for the DEM of 15).
 
 In the local frame of :mod:`model.dem.packing` the ball's centre moves along x at the speed of
 its contact over the outer raceway, v = omega_c (dm/2 + R) outside the recess and
-(1 - s_g) v inside it (MODEL.md 2), and spins about the axis normal to its contact direction so
+(1 - s_g) v inside it (docs/model.md 2), and spins about the axis normal to its contact direction so
 that it rolls without slip on the raceway. Its axial and radial motion is free: it is pushed
 along the contact-angle direction u = (0, sin alpha, -cos alpha) by the inner ring and outward
-(-z) by its centrifugal force and weight, F_c + G cos(psi) (MODEL.md 2), and held by the
+(-z) by its centrifugal force and weight, F_c + G cos(psi) (docs/model.md 2), and held by the
 particles. The drop into the recess and the climb out of it therefore follow from the contact
-with the particles (MODEL.md 5, 6) rather than being prescribed.
+with the particles (docs/model.md 5, 6) rather than being prescribed.
 
 The inner ring is a Hertz spring along u: Q = K_i max(s_i(x) - s, 0)^(3/2) with s = c . u the
-ball's position along u and K_i the inner contact's constant (MODEL.md 4). Its position s_i is
+ball's position along u and K_i the inner contact's constant (docs/model.md 4). Its position s_i is
 calibrated so that the ball, settled on the packed raceway before the entry edge, carries the
-quasi-static load Q(psi_entry) of the ball-set equilibrium (MODEL.md 3, ``model.loads``), and it
+quasi-static load Q(psi_entry) of the ball-set equilibrium (docs/model.md 3, ``model.loads``), and it
 follows the ring's approach delta_tot(psi) = (Q(psi)/K_n)^(2/3) along the path:
 
     s_i(x) = s_0 + (Q(psi_0)/K_i)^(2/3) + delta_tot(psi(x)) - delta_tot(psi_0)
@@ -44,7 +44,7 @@ class Trajectory:
     Attributes
     ----------
     geometry : groove statics (drop, edge angle, feasibility)
-    kin : kinematics (MODEL.md 2)
+    kin : kinematics (docs/model.md 2)
     groove_length : L_g, simulated recess length [m]
     x_start, x_end : ball centre's x at the start and end of the pass [m]
     speed_outside, speed_inside : ball speed along x outside and inside the recess [m/s]
@@ -91,7 +91,7 @@ class Trajectory:
 
 def _ball_loads(params: Params, drop: float, psi: np.ndarray) -> tuple[np.ndarray, str]:
     """Quasi-static load of a ball on the raceway at azimuths psi [N]: the largest over the
-    cage angles of the ball-set equilibrium (MODEL.md 3, model.loads)."""
+    cage angles of the ball-set equilibrium (docs/model.md 3, model.loads)."""
     from model.loads import ball_set_loads, raceway_load_at
 
     loads = ball_set_loads(params, drop)
@@ -110,8 +110,8 @@ def trajectory(params: Params, groove_length: float, outside_length: float) -> T
     outside_length : raceway packed before and after the recess [m]
     """
     b, g = params.bearing, params.groove
-    geo = groove_geometry(params)  # MODEL.md 5
-    kin = kinematics(params, drop=geo.drop if geo.feasible else 0.0)  # MODEL.md 2
+    geo = groove_geometry(params)  # docs/model.md 5
+    kin = kinematics(params, drop=geo.drop if geo.feasible else 0.0)  # docs/model.md 2
     R, ro, alpha = b.ball_diameter / 2.0, b.outer_curvature, b.contact_angle
     r_race = b.pitch_diameter / 2.0 + R  # outer groove bottom radius
     v_out = kin.omega_c * r_race
@@ -122,7 +122,7 @@ def trajectory(params: Params, groove_length: float, outside_length: float) -> T
         b.ball_diameter, b.inner_curvature, kin.gamma, params.ball, params.ring
     )
     outer = outer_race_shape(b.ball_diameter, ro, kin.gamma, params.ball, params.ring)
-    K_n = combined_stiffness(inner.stiffness, outer.stiffness)  # MODEL.md 3
+    K_n = combined_stiffness(inner.stiffness, outer.stiffness)  # docs/model.md 3
     psi_entry = g.center - g.span / 2.0
     psi_exit = g.center + g.span / 2.0
     drop = geo.drop if geo.feasible else 0.0
@@ -141,7 +141,7 @@ def trajectory(params: Params, groove_length: float, outside_length: float) -> T
     )
     Q, source = _ball_loads(params, drop, np.concatenate([psi, [psi_entry, psi_exit]]))
     Q_path, Q_entry, Q_exit = Q[:-2], float(Q[-2]), float(Q[-1])
-    delta_tot = (Q_path / K_n) ** (2.0 / 3.0)  # MODEL.md 3: Q = K_n delta^(3/2)
+    delta_tot = (Q_path / K_n) ** (2.0 / 3.0)  # docs/model.md 3: Q = K_n delta^(3/2)
     body = np.array([0.0, 0.0, -(kin.centrifugal_force + kin.weight * math.cos(psi_entry))])
     centre = np.array([x_start, (ro - R) * math.sin(alpha), ro - (ro - R) * math.cos(alpha)])
     return Trajectory(
