@@ -317,7 +317,10 @@ def _read_manifest(parts: Path) -> dict[str, Any]:
     try:
         return json.loads((parts / MANIFEST).read_text())
     except (OSError, ValueError) as exc:
-        raise ConfigError(f"{parts}: no readable {MANIFEST} ({_one_line(exc)})") from None
+        raise ConfigError(
+            f"{parts}: no readable {MANIFEST} ({_one_line(exc)}); its parts cannot be checked: "
+            "rerun with --overwrite to start again"
+        ) from None
 
 
 def _write_json(path: Path, data: dict[str, Any]) -> None:

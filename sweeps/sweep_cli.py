@@ -4,6 +4,11 @@ Precedence: ``--output`` > ``[output] path`` > ``results/<config stem>.nc`` (the
 ``results/`` folder is created when missing; a folder you name must exist); ``--workers`` >
 ``[execution] workers`` > 2; ``--scheduler`` > ``[execution] scheduler`` > a local cluster;
 ``--batch-size`` > ``[execution] batch_size`` > chosen by the engine.
+
+One run writes an output at a time: the run holds ``<output>.lock`` from its first check of the
+output to its end, and a second run of the same output (``--overwrite`` and ``--resume``
+included) exits 2 naming the holder's pid. A sweep of more than ``[execution] max_points``
+points is refused before anything is made (docs/reliability.md).
 """
 
 from __future__ import annotations
@@ -23,7 +28,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "sweep",
         help="run a config's [sweep] grid and write one netCDF file",
         description="Run the grid (or samples, or points) of CONFIG's [sweep] table on Dask and "
-        "write the results to one CF netCDF file.",
+        "write the results to one CF netCDF file. One run at a time writes an output (it holds "
+        "OUTPUT.lock); more points than [execution] max_points (default 1,000,000) are refused.",
     )
     p.add_argument("config", help="TOML config with a [sweep] table")
     p.add_argument(
@@ -38,9 +44,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     group.add_argument(
         "--resume",
         action="store_true",
-        help="finish an interrupted sweep, computing only missing batches",
+        help="finish an interrupted sweep, computing only missing batches (every part file "
+        "is checked against its recorded size and sha256; a damaged one is computed again)",
     )
-    group.add_argument("--overwrite", action="store_true", help="replace an existing output")
+    group.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an existing output (kept until the new file is complete)",
+    )
     add_set_option(p)
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     p.set_defaults(func=run)

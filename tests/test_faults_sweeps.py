@@ -480,6 +480,25 @@ def test_damaged_part_is_recomputed_with_a_warning(work, interrupted, tmp_path, 
     assert_equals_clean(work, out)
 
 
+def test_damaged_manifest_is_refused_and_overwrite_starts_again(work, interrupted, tmp_path):
+    out = tmp_path / "manifest.nc"
+    parts = parts_of(out)
+    shutil.copytree(interrupted, parts)
+    (parts / "manifest.json").write_text('{"config_sha256": "ab')
+    proc = run(*sweep_args(work, out, "--resume"), cwd=work)
+    assert_fails(
+        proc,
+        2,
+        rf"groovewear sweep: {re.escape(str(parts))}: no readable manifest\.json "
+        r"\(JSONDecodeError: Unterminated string starting at: line 1 column 19 \(char 18\)\); "
+        r"its parts cannot be checked: rerun with --overwrite to start again",
+    )
+    assert n_parts(out) == 5  # nothing removed
+    again = run(*sweep_args(work, out, "--overwrite"), cwd=work)
+    assert summary(again) == (80, 80, 0, 0, 20, 0)
+    assert_equals_clean(work, out)
+
+
 def test_part_with_a_torn_record_is_kept_when_it_reads_whole(work, interrupted, tmp_path):
     """A kill between a part's rename and its record leaves the part unrecorded (here: the
     last record cut mid-line): the part is read back whole and kept, nothing is recomputed."""
