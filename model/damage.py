@@ -34,8 +34,9 @@ from model import _kernels
 from model.bonds import fatigue_threshold
 from model.parameters import Numerics
 
-#: Parts of the surface: raceway contacts, groove side edges, the entry and the exit end edge.
-PARTS: tuple[str, ...] = ("raceway", "side", "entry", "exit")
+#: Parts of the surface: raceway contacts, the groove's loaded and other side edge, the entry and
+#: the exit end edge.
+PARTS: tuple[str, ...] = ("raceway", "side-loaded", "side-other", "entry", "exit")
 
 #: Bonds broken per particle removed progressively: a removal n layers deep over an area of A
 #: surface particles touches 6 A n bonds (each removed particle has 12 bonds, 9 at the surface,
@@ -87,7 +88,7 @@ class _Powered:
         # suffix sums: sum over columns i..n-1 (g ascending), with a zero past the end
         self.sw = np.append(np.cumsum(self.w[::-1])[::-1], 0.0)
         self.swg = np.append(np.cumsum(wg[::-1])[::-1], 0.0)
-        self.part_sums = np.bincount(columns.part, weights=g * columns.weight, minlength=4)
+        self.part_sums = np.bincount(columns.part, weights=g * columns.weight, minlength=len(PARTS))
         self.g_max = float(self.g[-1]) if self.g.size else 0.0
 
     def above(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
@@ -102,7 +103,7 @@ class Removal:
 
     Attributes
     ----------
-    parts : (4,) particles removed by the quasi-static contacts of each part of :data:`PARTS`
+    parts : particles removed by the quasi-static contacts of each part of :data:`PARTS`
     impact : (2,) particles removed by the impacts at the entry and the exit end edge
     per_layer : (layers,) particles removed from each lattice layer (quasi-static removal)
     deepest : largest number of layers removed from one column [-]
@@ -127,7 +128,9 @@ class Removal:
     @classmethod
     def nothing(cls, layers: int, reference_force: float) -> Removal:
         """No removal: before the first pass (docs/model.md 11, common to all laws)."""
-        return cls(np.zeros(4), np.zeros(2), np.zeros(layers), 0.0, 0.0, 0.0, reference_force)
+        return cls(
+            np.zeros(len(PARTS)), np.zeros(2), np.zeros(layers), 0.0, 0.0, 0.0, reference_force
+        )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -293,7 +296,7 @@ def weibull(field: Any, cycles: float, numerics: Numerics) -> Removal:
     lo, hi = np.searchsorted(u, [table.u[1], table.u[-1]], side="right")
     n[lo:hi] = np.interp(u[lo:hi], table.u, table.expected_grid)
     n[hi:] = table.expected(u[hi:])  # past the table: the asymptote
-    parts = np.bincount(pw.part, weights=pw.w * n, minlength=4)
+    parts = np.bincount(pw.part, weights=pw.w * n, minlength=len(PARTS))
     per_layer = np.zeros(layers)
     per_layer[0] = float(np.dot(pw.w, first_life))
     for k in range(2, layers + 1):
@@ -338,15 +341,17 @@ def threshold(field: Any, cycles: float, numerics: Numerics) -> Removal:
     n_samples = envelopes.samples
     envelopes.ensure(F_th)
     shed_layer = np.zeros((n_samples, layers))
-    parts = np.zeros((n_samples, 4))
+    parts = np.zeros((n_samples, len(PARTS)))
     broken = np.zeros(n_samples)
     deepest = np.zeros(n_samples)
     layer_index = np.arange(1, layers + 1)
     race, side = envelopes.raceway, envelopes.side
     n_align = envelopes.local.shape[0] // max(len(envelopes.local_ends), 1)
+    w = envelopes.weight
     sets = [
-        (PARTS.index("raceway"), race.rows[..., None], race.layer_max, True, envelopes.weight),
-        (PARTS.index("side"), side.rows[..., None], side.layer_max, True, envelopes.weight),
+        (PARTS.index("raceway"), race.rows[..., None], race.layer_max, True, w),
+        (PARTS.index("side-loaded"), side.rows[..., None], side.layer_max, True, w),
+        (PARTS.index("side-other"), side.rows[..., None], side.layer_max, True, w),
     ]
     for j, end in enumerate(envelopes.local_ends):
         local = envelopes.local[j * n_align : (j + 1) * n_align]
@@ -354,7 +359,13 @@ def threshold(field: Any, cycles: float, numerics: Numerics) -> Removal:
             (PARTS.index(end), local, envelopes.local_layer_max, False, envelopes.local_weight)
         )
     # rows of the contacts transferred (a row shared by copies counts once per contact)
-    computed = [race.slot[race.computed()], side.slot[side.computed()]] + [None] * (len(sets) - 2)
+    side_done = side.computed()
+    loaded = side_done < side.loaded  # the first contacts of the side set are the loaded edge's
+    computed = [
+        race.slot[race.computed()],
+        side.slot[side_done[loaded]],
+        side.slot[side_done[~loaded]],
+    ] + [None] * (len(sets) - 3)
     for (part, env, layer_max, periodic, w), idx in zip(sets, computed, strict=True):
         above = layer_max > F_th  # (samples, layers): nothing deeper than these sheds
         depth = np.where(above.any(axis=1), layers - np.argmax(above[:, ::-1], axis=1), 0)

@@ -79,6 +79,9 @@ class WearResult:
     wear_mass_impact_mg: float = output_field(
         "mg", "wear mass removed by the entry and exit impacts (part of the end edges' wear)"
     )
+    wear_mass_side_mg: Any = output_field(
+        "mg", "wear mass of the groove side edges, loaded and other", ("side",)
+    )
     wear_rate: float = output_field("1", "wear mass over outer ring mass (paper A's wear rate)")
     broken_bond_fraction: float = output_field("1", "bonds touching a shed particle over all bonds")
     wear_depth_mm: float = output_field(

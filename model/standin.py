@@ -80,6 +80,7 @@ def evaluate_standin(params: Params) -> WearResult:
         wear_mass_entry_mg=0.05 * wear,
         wear_mass_exit_mg=0.1 * wear,
         wear_mass_impact_mg=0.05 * wear,
+        wear_mass_side_mg=np.array([0.06, 0.04]) * wear,
         wear_rate=wear * 1e-6 / params.bearing.outer_ring_mass,
         broken_bond_fraction=wear * 1e-5,
         wear_depth_mm=0.1 * min(layers, math.ceil(wear)),

@@ -123,6 +123,7 @@ class ForceField:
             wear_mass_entry_mg=(parts["entry"] + impact_entry) * m_p_mg,
             wear_mass_exit_mg=(parts["exit"] + impact_exit) * m_p_mg,
             wear_mass_impact_mg=(impact_entry + impact_exit) * m_p_mg,
+            wear_mass_side_mg=np.array([parts["side-loaded"], parts["side-other"]]) * m_p_mg,
             wear_rate=total * self.particle_mass / self.params.bearing.outer_ring_mass,
             broken_bond_fraction=removed.broken_bonds / self.total_bonds,
             wear_depth_mm=removed.deepest * h_mm,
@@ -297,7 +298,7 @@ def _surface_columns(
     (docs/model.md 11.1): raceway azimuth samples by rows, groove side edges likewise, and the
     end edges' particles along their quasi-static path, per alignment."""
     forces, weights, parts = [], [], []
-    for part, uniform in (("raceway", raceway), ("side", side)):
+    for uniform, first_other in ((raceway, None), (side, side.loaded)):
         if uniform.semi_x.size:
             # one of each set of equal contacts (mirror images), weighted by their number
             reps = uniform.order
@@ -310,10 +311,18 @@ def _surface_columns(
                 geom,
                 uniform.frame,
             )
-            copies = np.array([1 + len(uniform.copies.get(int(i), ())) for i in reps])
-            forces.append(rows.ravel())
-            weights.append(np.repeat(copies * weight_each, rows.shape[1]).astype(float))
-            parts.append(np.full(rows.size, damage.PARTS.index(part)))
+            members = [np.r_[i, uniform.copies.get(int(i), [])] for i in reps]
+            if first_other is None:
+                split = {"raceway": np.array([m.size for m in members])}
+            else:  # a side-edge contact and its copies may lie on either edge
+                n_loaded = np.array([np.count_nonzero(m < first_other) for m in members])
+                total = np.array([m.size for m in members])
+                split = {"side-loaded": n_loaded, "side-other": total - n_loaded}
+            for part, counts in split.items():
+                use = counts > 0
+                forces.append(rows[use].ravel())
+                weights.append(np.repeat(counts[use] * weight_each, rows.shape[1]).astype(float))
+                parts.append(np.full(rows[use].size, damage.PARTS.index(part)))
     for part, field in end_fields:
         forces.append(field.ravel())
         weights.append(np.full(field.size, local_weight))
@@ -396,6 +405,8 @@ class _UniformSet:
     ):
         self.semi_x = np.asarray(semi_x, float)
         self.semi_y = np.asarray(semi_y, float)
+        # contacts [0, loaded) belong to the groove's loaded side edge (side-edge sets)
+        self.loaded = self.semi_x.size
         self.p0 = np.asarray(p0, float)
         self.layers = layers
         self.bound = self.p0 * geom.cell_area
@@ -626,6 +637,7 @@ def force_field(params: Params) -> ForceField | WearResult:
         a_r, b_r, p0_r, rolling_positions, b.outer_curvature, geom, layers, rngs, *fluct
     )
     side_set = _UniformSet(sx_s, sy_s, p0_s, rolling_positions, None, geom, layers, rngs, *fluct)
+    side_set.loaded = int(np.count_nonzero(keep[: N1.size]))  # contacts of the loaded edge first
     # end edges: each contact of each end for all samples at once (its own fluctuation)
     n_align = alignments.size
     n_samples = num.samples

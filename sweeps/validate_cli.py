@@ -191,14 +191,15 @@ def trends(base: Params) -> list[Trend]:
             f"{prof.impact_force_exit_N:.3g} N, entry {prof.impact_force_entry_N:.3g} N)",
         )
     )
-    side = prof.edge_force_N
+    side, force = prof.wear_mass_side_mg, prof.edge_force_N
     out.append(
         Trend(
             "loaded side wears more than the other",
             "paper B",
             bool(side[0] > side[1]),
-            f"side-edge forces {side[0]:.3g} N (loaded) vs {side[1]:.3g} N at contact "
-            f"angle {np.degrees(base.bearing.contact_angle):.3g} deg",
+            f"side-edge wear {side[0]:.3g} mg (loaded) vs {side[1]:.3g} mg, forces "
+            f"{force[0]:.3g} N vs {force[1]:.3g} N at contact angle "
+            f"{np.degrees(base.bearing.contact_angle):.3g} deg",
         )
     )
     # not a paper's claim but the model's own: no cliff in load (docs/model.md 11)
