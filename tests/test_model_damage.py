@@ -1,0 +1,472 @@
+"""The damage laws of docs/model.md 11 (model/damage.py) and the surface columns they act on
+(model/wear.py, model/_kernels.py): closed forms, brute-force sums over real force fields,
+invariants of every law, and the default law's acceptance of issue 12 (smooth in load)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from model import Params, damage, evaluate, force_field
+from model.calibration import WearTest, predict, surface_tests
+from model.damage import rate_impact, renewal_expected, renewal_table, weibull
+from model.groove import groove_geometry
+from model.kinematics import kinematics
+from model.outputs import PSI_DEG, SIDES, output_specs
+from model.parameters import GRAVITY, MATERIALS
+from model.wear import _fields, _surface_rows, _window
+
+LAWS = ("rate-impact", "weibull", "threshold")
+SURFACE_LAWS = ("rate-impact", "weibull")
+#: paper A's design (45 steel rings); light numerics where a test is about the law, not the lattice
+STEEL = Params(ring=MATERIALS["steel-45"])
+LIGHT = {"layers": 6, "cage_steps": 12}
+HOUR = 3600.0
+#: the wear outputs (scalars, mg or counts) that a duration scales
+WEAR_SCALARS = (
+    "wear_mass_mg",
+    "wear_mass_raceway_mg",
+    "wear_mass_groove_mg",
+    "wear_mass_entry_mg",
+    "wear_mass_exit_mg",
+    "wear_mass_impact_mg",
+    "wear_rate",
+    "broken_bond_fraction",
+    "shed_particles",
+    "wear_depth_mm",
+)
+
+
+def light(law: str, numerics: dict | None = None, **operating) -> Params:
+    return STEEL.with_(
+        numerics={**LIGHT, "damage_law": law, **(numerics or {})}, operating=operating
+    )
+
+
+@pytest.fixture(scope="module")
+def fields():
+    """One force field per law at paper A's design, 2000 N, 6000 rpm (light numerics)."""
+    return {law: force_field(light(law)) for law in LAWS}
+
+
+# ---------------------------------------------------------------------------------------------
+# closed forms of the renewal function (docs/model.md 11.2)
+
+
+def poisson_tail(k: int, u: float) -> float:
+    """P(at least k events of a unit-rate Poisson process by u) = 1 - sum_{i<k} e^-u u^i / i!"""
+    return 1.0 - sum(math.exp(-u) * u**i / math.factorial(i) for i in range(k))
+
+
+U_ON_GRID = [0.008, 0.02, 0.1, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 40.0, 63.9, 64.0, 64.5, 100.0]
+
+
+@pytest.mark.parametrize("u", U_ON_GRID)
+def test_renewal_function_of_an_exponential_life_is_the_poisson_mean(u: float) -> None:
+    table = renewal_table(1.0)
+    assert table.mean == pytest.approx(1.0, rel=1e-12)
+    assert table.variance == pytest.approx(1.0, rel=1e-12)
+    assert float(table.expected(u)) == pytest.approx(u, rel=1e-4)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="RenewalTable.expected below the first grid step (u < 64/8192) returns the first "
+    "life alone, 1 - exp(-u^beta); for beta = 1 the second renewal is O(u^2/2): "
+    "expected(0.005) = 0.0049875, not 0.005 (relative error u/2, up to 0.4 %)",
+)
+@pytest.mark.parametrize("u", [0.001, 0.005])
+def test_renewal_function_of_an_exponential_life_below_the_first_grid_step(u: float) -> None:
+    assert float(renewal_table(1.0).expected(u)) == pytest.approx(u, rel=1e-4)
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 5, 12])
+def test_at_least_k_lives_of_an_exponential_life_is_the_poisson_tail(k: int) -> None:
+    table = renewal_table(1.0)
+    us = [0.0, 0.001, 0.05, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 40.0, 63.0, 70.0]
+    got = table.at_least(k, np.array(us))
+    expected = [poisson_tail(k, u) for u in us]
+    np.testing.assert_allclose(got, expected, rtol=1e-4, atol=2e-5)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="RenewalTable.at_least past the table (u > 64) returns 1 ('k <= 64 lives have all "
+    "ended'), but lives shorter than the scale are not certain: for beta = 1, "
+    "at_least(64, 64.5) = 1.0 where the Poisson tail is 0.54",
+)
+def test_at_least_past_the_table_is_the_poisson_tail() -> None:
+    got = float(renewal_table(1.0).at_least(64, 64.5))
+    assert got == pytest.approx(poisson_tail(64, 64.5), abs=1e-3)
+
+
+@pytest.mark.parametrize("u", [10.0, 20.0, 40.0, 63.0, 64.0, 64.5, 100.0])
+def test_renewal_function_tends_to_its_asymptote(u: float) -> None:
+    beta = 2.5
+    table = renewal_table(beta)
+    mu = math.gamma(1 + 1 / beta)
+    var = math.gamma(1 + 2 / beta) - mu**2
+    assert table.mean == pytest.approx(mu, rel=1e-12)
+    assert table.variance == pytest.approx(var, rel=1e-12)
+    # H(u) -> u / mu + (sigma^2 / mu^2 - 1) / 2, within the table and past it (no jump at 64)
+    assert float(table.expected(u)) == pytest.approx(u / mu + 0.5 * (var / mu**2 - 1), abs=1e-4)
+
+
+def test_first_life_and_renewal_interpolation_in_beta() -> None:
+    u = np.array([0.001, 0.3, 1.0, 2.0, 7.0])
+    for beta in (1.5, 2.5):
+        np.testing.assert_allclose(
+            renewal_table(beta).at_least(1, u), -np.expm1(-(u**beta)), rtol=1e-14
+        )
+        # exact on the grid of shapes
+        np.testing.assert_array_equal(renewal_expected(beta, u), renewal_table(beta).expected(u))
+    # linear between the grid's shapes: 2.52 is 40 % of the way from 2.5 to 2.55
+    between = 0.6 * renewal_table(2.5).expected(u) + 0.4 * renewal_table(2.55).expected(u)
+    np.testing.assert_allclose(renewal_expected(2.52, u), between, rtol=1e-12)
+
+
+# ---------------------------------------------------------------------------------------------
+# the laws' arithmetic against brute-force sums over a real force field's columns
+
+
+def _brute_depths(n: np.ndarray, w: np.ndarray) -> tuple[float, float]:
+    """(deepest, mean over the columns losing >= 0.01 layer) of layers removed n."""
+    worn = n >= 0.01
+    mean = float(np.dot(w[worn], n[worn]) / w[worn].sum()) if worn.any() else 0.0
+    return float(n.max()), mean
+
+
+@pytest.mark.parametrize("scale", [1.0, 3.0, 10.0, 40.0])
+def test_rate_impact_equals_the_brute_force_sum_over_columns(fields, scale: float) -> None:
+    field = fields["rate-impact"]
+    num = field.params.numerics
+    cols = field.surface
+    N = field.pass_frequency * 3 * HOUR * scale
+    a, m, b = num.rate_coefficient, num.rate_exponent, num.impact_coefficient_used
+    n = a * N * (cols.force / field.F_b) ** m  # layers removed from each column
+    removed = rate_impact(field, N, num)
+    # layer k of a column is removed as far as n_c - (k - 1) lies in [0, 1]
+    brute = [float(np.dot(cols.weight, np.clip(n - (k - 1), 0, 1))) for k in range(1, 7)]
+    np.testing.assert_allclose(removed.per_layer, brute, rtol=1e-10, atol=1e-12)
+    parts = np.bincount(cols.part, weights=cols.weight * n, minlength=len(damage.PARTS))
+    np.testing.assert_allclose(removed.parts, parts, rtol=1e-10)
+    np.testing.assert_allclose(removed.impact, b * N * cols.impact_energy, rtol=1e-14)
+    deepest, mean = _brute_depths(n, cols.weight)
+    assert removed.deepest == pytest.approx(deepest, rel=1e-12)
+    assert removed.mean_depth == pytest.approx(mean, rel=1e-10)
+    total = float(np.dot(cols.weight, n)) + b * N * float(cols.impact_energy.sum())
+    assert removed.total == pytest.approx(total, rel=1e-10)
+    assert removed.reference_force == pytest.approx(field.F_b * (a * N) ** (-1 / m), rel=1e-12)
+    # the deeper layers are reached at the larger durations only
+    assert (removed.per_layer[1] > 0) == (deepest > 1)
+
+
+@pytest.mark.parametrize(
+    ("n0", "beta", "mw"), [(9.5464e6, 2.5, 0.83009), (2.0e6, 2.0, 1.5), (5.0e5, 1.0, 3.0)]
+)
+def test_weibull_equals_the_brute_force_sum_over_columns(fields, n0, beta, mw) -> None:
+    field = fields["weibull"]
+    num = light("weibull", {"weibull_n0": n0, "weibull_beta": beta, "weibull_exponent": mw})
+    num = num.numerics
+    cols = field.surface
+    N = field.pass_frequency * 3 * HOUR
+    table = renewal_table(beta)
+    u = (N / n0) * (cols.force / field.F_b) ** (mw / beta)
+    n = table.expected(u)
+    removed = weibull(field, N, num)
+    brute = [float(np.dot(cols.weight, table.at_least(k, u))) for k in range(1, 7)]
+    np.testing.assert_allclose(removed.per_layer, brute, rtol=1e-10, atol=1e-10)
+    parts = np.bincount(cols.part, weights=cols.weight * n, minlength=len(damage.PARTS))
+    np.testing.assert_allclose(removed.parts, parts, rtol=1e-10)
+    deepest, mean = _brute_depths(n, cols.weight)
+    assert removed.deepest == pytest.approx(deepest, rel=1e-12)
+    assert removed.mean_depth == pytest.approx(mean, rel=1e-10)
+    assert removed.reference_force == pytest.approx(field.F_b * (N / n0) ** (-beta / mw), rel=1e-12)
+
+
+# ---------------------------------------------------------------------------------------------
+# the row-peak kernel (model/_kernels.py::row_peaks_into)
+
+
+@pytest.mark.parametrize("substeps", [4, 8, 16])
+@pytest.mark.parametrize("load", [1000.0, 2000.0, 3500.0])
+def test_row_peaks_equal_the_layer_one_envelope(load: float, substeps: int) -> None:
+    field = force_field(
+        light("rate-impact", {"position_substeps": substeps}, radial_load=load, speed=4000.0)
+    )
+    for uniform in (field.envelopes.raceway, field.envelopes.side):
+        positions, incline, geom, layers = uniform.args
+        assert uniform.semi_x.size > 0
+        assert positions.size == substeps
+        args = (uniform.semi_x, uniform.semi_y, uniform.p0, positions, incline, geom)
+        rows = _surface_rows(*args, uniform.frame)
+        env, _, _ = _fields(
+            *args, layers, reduce_cols=True, depth=[1], frame=uniform.frame
+        )  # (contacts, samples, layers, patch rows)
+        r_in, _ = _window(uniform.frame, geom)
+        layer_one = env[:, 0, 0, :]
+        scale = float(layer_one.max())
+        assert scale > 0
+        np.testing.assert_allclose(rows, layer_one[:, r_in], rtol=1e-12, atol=1e-12 * scale)
+        # nothing outside the window's rows
+        outside = np.setdiff1d(np.arange(layer_one.shape[1]), r_in)
+        assert np.all(layer_one[:, outside] == 0.0)
+
+
+# ---------------------------------------------------------------------------------------------
+# every law
+
+
+@pytest.mark.parametrize("law", LAWS, ids=LAWS)
+def test_every_law_fills_every_output(law: str) -> None:
+    r = evaluate(light(law, {"profiles": True}))
+    assert r.status == "ok", r.message
+    sizes = {"layer": LIGHT["layers"], "side": len(SIDES), "psi_deg": PSI_DEG.size}
+    specs = output_specs(profiles=True)
+    assert {"wear_mass_entry_mg", "wear_mass_exit_mg", "wear_depth_mean_um"} <= {
+        s.name for s in specs
+    }
+    for spec in specs:
+        value = getattr(r, spec.name)
+        if spec.dtype == "bool":
+            assert isinstance(value, bool | np.bool_), spec.name
+            continue
+        value = np.asarray(value, dtype=float)
+        assert value.shape == tuple(sizes[d] for d in spec.dims), spec.name
+        assert np.all(np.isfinite(value)), spec.name
+    assert r.wear_mass_mg > 0 and r.wear_depth_mm > 0 and r.wear_depth_mean_um > 0
+
+
+def _point(law: str, load: float, speed: float) -> object:
+    field = force_field(light(law, radial_load=load, speed=speed))
+    assert not hasattr(field, "status"), field.message
+    return field
+
+
+MONOTONE_SETTINGS = settings(
+    max_examples=8,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+pairs = st.tuples  # a lower and a higher value of one input, drawn independently and sorted
+
+
+@pytest.mark.parametrize("law", LAWS, ids=LAWS)
+@MONOTONE_SETTINGS
+@given(
+    loads=pairs(st.floats(1000.0, 3500.0), st.floats(1000.0, 3500.0)),
+    speeds=pairs(st.floats(2000.0, 7000.0), st.floats(2000.0, 7000.0)),
+    hours=pairs(st.floats(0.5, 10.0), st.floats(0.5, 10.0)),
+)
+def test_wear_is_never_negative_and_never_falls_with_duration_load_or_speed(
+    law, loads, speeds, hours
+) -> None:
+    (F, F_hi), (n, n_hi), (h, h_hi) = (sorted(p) for p in (loads, speeds, hours))
+    field = _point(law, F, n)
+    base, longer = field.wear(h * HOUR), field.wear(h_hi * HOUR)
+    for name in WEAR_SCALARS:
+        assert getattr(base, name) >= 0.0, name
+        assert getattr(longer, name) >= getattr(base, name) * (1 - 1e-12), name
+    assert np.all(base.shed_per_layer >= 0.0)
+    assert longer.wear_depth_mean_um >= 0.0
+    heavier = _point(law, F_hi, n).wear(h * HOUR)
+    faster = _point(law, F, n_hi).wear(h * HOUR)
+    assert heavier.wear_mass_mg >= base.wear_mass_mg * (1 - 1e-12)
+    assert faster.wear_mass_mg >= base.wear_mass_mg * (1 - 1e-12)
+
+
+@pytest.mark.parametrize("k", [2.0, 3.7, 10.0])
+def test_rate_impact_is_exactly_linear_in_duration(fields, k: float) -> None:
+    field = fields["rate-impact"]
+    m = field.params.numerics.rate_exponent
+    t = 3 * HOUR
+    once, longer = field.wear(t), field.wear(k * t)
+    assert once.wear_mass_mg > 0 and once.wear_mass_impact_mg > 0
+    for name in (*WEAR_SCALARS, "cycles"):
+        assert getattr(longer, name) == pytest.approx(k * getattr(once, name), rel=1e-12), name
+    # the force that removes one layer in the duration: F_b (a N)^(-1/m)
+    assert longer.threshold_N == pytest.approx(once.threshold_N * k ** (-1 / m), rel=1e-12)
+    # while no column is deeper than the lattice, the layers hold every quasi-static removal
+    h_mm = field.layer_spacing * 1e3
+    for r in (once, longer):
+        quasi_static = r.shed_particles - r.wear_mass_impact_mg / (field.particle_mass * 1e6)
+        if r.wear_depth_mm / h_mm <= LIGHT["layers"]:
+            assert r.shed_per_layer.sum() == pytest.approx(quasi_static, rel=1e-12)
+        else:
+            assert r.shed_per_layer.sum() < quasi_static
+
+
+# ---------------------------------------------------------------------------------------------
+# consistency of the outputs
+
+
+@pytest.mark.parametrize(
+    ("law", "numerics", "load", "speed", "hours"),
+    [
+        ("rate-impact", {}, 2000.0, 3000.0, 3.0),
+        ("rate-impact", {"rate_exponent": 4.0, "impact_coefficient": 0.3}, 3000.0, 6000.0, 1.5),
+        ("weibull", {}, 2000.0, 3000.0, 3.0),
+        ("weibull", {"weibull_beta": 2.0, "impact_coefficient": 0.5}, 3000.0, 6000.0, 7.0),
+    ],
+)
+def test_calibration_predict_equals_the_model(law, numerics, load, speed, hours) -> None:
+    p = light(law, numerics, radial_load=load, speed=speed, duration=hours * HOUR)
+    num = p.numerics
+    if law == "rate-impact":
+        values = (num.rate_coefficient, num.rate_exponent, num.impact_coefficient_used)
+    else:
+        values = (num.weibull_n0, num.weibull_beta, num.weibull_exponent)
+        values = (*values, num.impact_coefficient_used)
+    [test] = surface_tests(p, [WearTest("t", load, speed, hours * HOUR, 1e-6)])
+    model = evaluate(p).wear_mass_mg * 1e-6
+    assert model > 0
+    assert predict(law, values, test) == pytest.approx(model, rel=1e-9)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="off the 0.05 grid of shapes calibration.predict interpolates the renewal function "
+    "linearly between the tables of 2.5 and 2.55 (renewal_expected) while the model uses the "
+    "exact table of 2.52: at beta = 2.52, N_0 = 2e6, 2000 N, 6000 rpm, 3 h they differ by 6.4e-6 "
+    "relative, so a fitted beta off the grid does not reproduce the fit's prediction",
+)
+def test_calibration_predict_equals_the_model_off_the_grid_of_shapes() -> None:
+    p = light("weibull", {"weibull_beta": 2.52, "weibull_n0": 2e6}, duration=3 * HOUR)
+    num = p.numerics
+    values = (num.weibull_n0, num.weibull_beta, num.weibull_exponent, 0.0)
+    [test] = surface_tests(p, [WearTest("t", 2000.0, 6000.0, 3 * HOUR, 1e-6)])
+    assert predict("weibull", values, test) == pytest.approx(
+        evaluate(p).wear_mass_mg * 1e-6, rel=1e-9
+    )
+
+
+@pytest.mark.parametrize("law", LAWS, ids=LAWS)
+@pytest.mark.parametrize("speed", [3000.0, 6000.0])
+def test_wear_parts_add_up(law: str, speed: float) -> None:
+    r = evaluate(light(law, speed=speed))
+    assert r.wear_mass_mg > 0
+    parts = r.wear_mass_raceway_mg + r.wear_mass_groove_mg
+    assert r.wear_mass_mg == pytest.approx(parts, rel=1e-12)
+    assert r.wear_mass_raceway_mg > 0 and r.wear_mass_groove_mg > 0
+    assert r.wear_mass_entry_mg > 0 and r.wear_mass_exit_mg > 0
+    assert r.wear_mass_entry_mg + r.wear_mass_exit_mg <= r.wear_mass_groove_mg * (1 + 1e-12)
+    assert 0 <= r.wear_mass_impact_mg <= r.wear_mass_entry_mg + r.wear_mass_exit_mg
+    # the mean depth is at most the deepest
+    assert 0 < r.wear_depth_mean_um * 1e-3 <= r.wear_depth_mm * (1 + 1e-12)
+    assert r.wear_mass_mg == pytest.approx(r.shed_particles * _particle_mass_mg(), rel=1e-12)
+
+
+def _particle_mass_mg() -> float:
+    d = STEEL.numerics.particle_diameter
+    return STEEL.ring.density * d**3 / math.sqrt(2) * 1e6  # rho V_c, V_c = d^3 / sqrt(2)
+
+
+def _impact_energies(p: Params) -> tuple[float, float]:
+    """(E_in, E_out) = 1/2 m_b v^2 at the impact speeds of docs/model.md 6 [J]."""
+    geo = groove_geometry(p)
+    kin = kinematics(p)
+    R = p.bearing.ball_diameter / 2
+    v_out = kin.v_c * math.sqrt(1 - ((R - geo.drop) / R) ** 2)
+    a_c = kin.omega_c**2 * p.bearing.pitch_diameter / 2 + GRAVITY * math.cos(p.groove.center)
+    v_in = math.sqrt(2 * a_c * geo.drop)
+    m_b = p.ball.density * math.pi / 6 * p.bearing.ball_diameter**3
+    return 0.5 * m_b * v_in**2, 0.5 * m_b * v_out**2
+
+
+@pytest.mark.parametrize(
+    ("law", "b"), [("rate-impact", None), ("rate-impact", 0.4), ("weibull", 0.5), ("weibull", None)]
+)
+@pytest.mark.parametrize("speed", [3000.0, 6000.0])
+def test_impact_wear_is_b_N_E_times_the_particle_mass(law: str, b, speed: float) -> None:
+    p = light(law, {"impact_coefficient": b}, speed=speed, duration=2 * HOUR)
+    r = evaluate(p)
+    b_used = p.numerics.impact_coefficient_used
+    assert b_used == (b if b is not None else {"rate-impact": 1.5646, "weibull": 0.0}[law])
+    N = kinematics(p).pass_frequency * 2 * HOUR
+    assert r.cycles == pytest.approx(N, rel=1e-12)
+    E_in, E_out = _impact_energies(p)
+    expected = b_used * N * (E_in + E_out) * _particle_mass_mg()
+    assert r.wear_mass_impact_mg == pytest.approx(expected, rel=1e-9, abs=0.0)
+    # each end edge carries its own impact: exit minus entry is the impact difference
+    quasi_static = r.wear_mass_entry_mg - b_used * N * E_in * _particle_mass_mg()
+    assert r.wear_mass_exit_mg - b_used * N * E_out * _particle_mass_mg() == pytest.approx(
+        quasi_static, rel=1e-9
+    )  # paper A's groove is symmetric about its centre: equal quasi-static end edges
+
+
+def test_threshold_law_has_no_impact_removal() -> None:
+    r = evaluate(light("threshold"))
+    assert r.wear_mass_impact_mg == 0.0
+    assert r.wear_mass_mg > 0
+
+
+@pytest.mark.parametrize("law", SURFACE_LAWS, ids=SURFACE_LAWS)
+def test_shed_per_layer_holds_the_quasi_static_removal(fields, law: str) -> None:
+    field = fields[law]
+    r = field.wear(3 * HOUR)
+    h_mm = field.layer_spacing * 1e3
+    assert 0 < r.wear_depth_mm / h_mm <= LIGHT["layers"]
+    quasi_static = r.shed_particles - r.wear_mass_impact_mg / (field.particle_mass * 1e6)
+    # rate-impact: exact; weibull: the layer tables against the renewal table (1e-5)
+    rel = 1e-12 if law == "rate-impact" else 1e-4
+    assert r.shed_per_layer.sum() == pytest.approx(quasi_static, rel=rel)
+    assert np.all(np.diff(r.shed_per_layer) <= 1e-12)  # deeper layers lose less
+    assert r.wear_depth_mean_um * 1e-3 <= r.wear_depth_mm
+
+
+@pytest.mark.parametrize("law", LAWS, ids=LAWS)
+@pytest.mark.parametrize("passes", [0.0, 0.5, 0.999])
+def test_nothing_is_removed_before_the_first_pass(fields, law: str, passes: float) -> None:
+    field = fields[law]
+    r = field.wear(passes / field.pass_frequency)
+    assert r.cycles == pytest.approx(passes, abs=1e-12)
+    for name in (*WEAR_SCALARS, "wear_depth_mean_um"):
+        assert getattr(r, name) == 0.0, name
+    np.testing.assert_array_equal(r.shed_per_layer, np.zeros(LIGHT["layers"]))
+    # one pass later something is
+    assert field.wear(1.5 / field.pass_frequency).wear_mass_mg >= 0.0
+    assert field.wear(3 * HOUR).wear_mass_mg > 0.0
+
+
+def test_the_reference_outputs_are_the_threshold_laws() -> None:
+    """tests/test_model_reference.py (the saved outputs at 1e-9) runs every point on the
+    threshold law, and the other laws' outputs differ from them."""
+    here = Path(__file__).parent
+    spec = importlib.util.spec_from_file_location("reference", here / "test_model_reference.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    reference = json.loads((here / "data" / "reference_outputs.json").read_text())
+    assert len(reference["points"]) >= 10
+    for record in reference["points"]:
+        params = module.THRESHOLD.with_(**module._decode(record["changes"]))
+        assert params.numerics.damage_law == "threshold", record["changes"]
+    saved = reference["points"][0]["outputs"]["wear_mass_mg"]
+    assert evaluate(module.THRESHOLD).wear_mass_mg == pytest.approx(saved, rel=1e-9)
+    assert evaluate(STEEL).wear_mass_mg != pytest.approx(saved, rel=1e-2)
+
+
+# ---------------------------------------------------------------------------------------------
+# the default law's acceptance (issue 12)
+
+
+def test_default_law_wear_is_smooth_in_load() -> None:
+    """Default law and numerics, paper A's design, 4000 rpm, 3 h, 1000 N to 3500 N in 250 N
+    steps: wear never falls and no step raises it by more than 1.5x."""
+    assert STEEL.numerics.damage_law == "rate-impact"
+    base = STEEL.with_(operating={"speed": 4000.0, "duration": 3 * HOUR})
+    loads = np.arange(1000.0, 3501.0, 250.0)
+    assert loads.size == 11
+    wear = np.array(
+        [evaluate(base.with_(operating={"radial_load": F})).wear_mass_mg for F in loads]
+    )
+    steps = wear[1:] / wear[:-1]
+    assert np.all(steps >= 1.0), steps
+    assert np.all(steps <= 1.5), steps
