@@ -18,7 +18,9 @@ so a last line without its newline is a torn record of a dead writer: :func:`che
 cut bytes in ``<journal>.torn-<offset>`` and warning with their count. Any prefix of a journal is
 a consistent study (Optuna replays the records in order), so the study resumes with every record
 written before the cut. A damaged record with complete records after it (a file edited or
-damaged otherwise) cannot be cut off without losing them: it is refused (exit 2) with the fix.
+damaged otherwise) cannot be cut off without losing them: it is refused (exit 2) with the fix;
+so is a tail that a kill cannot leave (more than one bad line, or one that does not start like a
+journal record: a file that is not a journal).
 """
 
 from __future__ import annotations
@@ -44,6 +46,8 @@ WRITE_LOCK_SUFFIX = ".write-lock"
 OPTUNA_LOCK_SUFFIX = ".lock"
 #: suffix (plus the byte offset of the cut) of the copy of a torn last record
 TORN_SUFFIX = ".torn-"
+#: how every record of an Optuna journal starts (JournalStorage writes op_code first)
+RECORD_START = b'{"op_code":'
 
 
 def warn(text: str) -> None:
@@ -193,6 +197,17 @@ def check_journal(journal: str) -> JournalState | None:
                 f"--storage {journal}.fixed"
             )
         if state.torn_bytes:
+            torn = data[state.good_bytes :]
+            # a kill tears one record, the last (an older groovewear may have glued one more
+            # record to it on the same line); anything else is not a torn journal: refuse it
+            # rather than cut a file that is not a journal at all
+            if torn.count(b"\n") > 1 or not torn.startswith(RECORD_START):
+                raise ConfigError(
+                    f"journal {journal}: is not an Optuna journal from line "
+                    f"{state.damaged_line} on ({state.torn_bytes} bytes that are not journal "
+                    "records, more than a write cut by a kill leaves); give the study's journal "
+                    "(--storage) or restore this one from a backup"
+                )
             _cut(journal, state, data)
         stale = journal + OPTUNA_LOCK_SUFFIX
         if os.path.lexists(stale):

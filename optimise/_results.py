@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import math
 import os
@@ -351,10 +352,18 @@ def write_plots(
             fig.set_size_inches(8, 5)
             fig.tight_layout()
             tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.png")
-            fig.savefig(tmp, dpi=100)
-            os.replace(tmp, path)
+            try:
+                fig.savefig(tmp, dpi=100)
+                os.replace(tmp, path)
+            except BaseException:
+                with contextlib.suppress(OSError):
+                    tmp.unlink(missing_ok=True)
+                raise
             plt.close(fig)
             paths[key] = path
+        except OSError:  # a full disk, a read-only folder: a failure, not a skipped plot
+            plt.close("all")
+            raise
         except Exception as exc:  # e.g. too few complete trials for importances
             notes.append(
                 f"{key} plot skipped: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"

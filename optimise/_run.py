@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
+import shutil
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -26,6 +27,7 @@ from optimise._space import OptimiseConfig, parse_optimise
 from optimise._study import WorkerSpec, counted_trials, open_study, storage_url, work
 from optimise._url import check_storage, display_storage, is_url
 from sweeps.config import ConfigError, get_path, load_config
+from sweeps.errors import RunError, describe_os_error
 from sweeps.locks import OutputLocked, output_lock
 
 
@@ -238,21 +240,62 @@ def _finish(
     echo(format_best(cfg, best, evaluations))
     out.parent.mkdir(parents=True, exist_ok=True)
     ds = build_dataset(s, raw, cfg, best, evaluations, display_storage(url))
-    # written aside and renamed: another process finishing the same study may write too
-    tmp = out.with_name(f".{out.name}.{os.getpid()}.tmp")
-    ds.to_netcdf(tmp)
-    os.replace(tmp, out)
+    # written aside and renamed: a reader never sees half a file, a failure (a full disk)
+    # leaves the previous one
     csv_path = out.with_suffix(".csv")
-    tmp = csv_path.with_name(f".{csv_path.name}.{os.getpid()}.tmp")
-    write_csv(ds, tmp)
-    os.replace(tmp, csv_path)
+    shown = display_storage(url)
+    try:
+        _write_aside(out, ds.to_netcdf)
+        _write_aside(csv_path, lambda tmp: write_csv(ds, tmp))
+        plots, notes = write_plots(s, cfg, out.with_suffix(""))
+    except OSError as exc:
+        raise RunError(f"{describe_os_error(exc)}; {_kept(shown, out)}") from exc
+    except RuntimeError as exc:  # the netCDF library's own errors (a full disk among them)
+        raise RunError(
+            f"{out}: writing the results failed ({_one_line(exc)}{_free_space(out)}); "
+            f"{_kept(shown, out)}"
+        ) from exc
     paths = {"netcdf": out, "csv": csv_path}
-    plots, notes = write_plots(s, cfg, out.with_suffix(""))
     paths.update(plots)
     for note in notes:
         echo(note)
     echo("wrote " + ", ".join(str(p) for p in paths.values()))
     return Report(best=best, evaluations=evaluations, paths=paths)
+
+
+def _kept(shown: str, out: Path) -> str:
+    return (
+        f"the study is intact in {shown} and any earlier {out.name} is kept: fix the cause "
+        "(free space, permissions) and rerun the same command to write the results (it runs "
+        "no trial twice)"
+    )
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def _free_space(path: Path) -> str:
+    """``"; 0 KiB free on its file system"`` (the netCDF library does not say "disk full")."""
+    try:
+        free = shutil.disk_usage(path.parent).free
+    except OSError:
+        return ""
+    return f"; {free // 1024} KiB free on its file system"
+
+
+def _write_aside(path: Path, write: Callable[[Path], Any]) -> None:
+    """``write(tmp)`` to a temporary file beside ``path``, then rename it to ``path``; the
+    temporary file removed if anything fails."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
+        raise
 
 
 def _stderr(text: str) -> None:

@@ -244,6 +244,20 @@ def test_damaged_record_in_the_middle_is_refused_with_the_fix(study):
     assert sum(t.state == TrialState.COMPLETE for t in _trials(fixed)) == 8
 
 
+def test_file_that_is_not_a_journal_is_refused_untouched(study):
+    cfg, out, _ = study
+    data = out.read_bytes()  # the results netCDF given as the journal by mistake
+    other = out.with_name("other.nc")
+    line = _error_line(_run(str(cfg), "--output", str(other), "--storage", str(out)), 2)
+    assert line == (
+        f"groovewear optimise: journal {out}: is not an Optuna journal from line 1 on "
+        f"({len(data)} bytes that are not journal records, more than a write cut by a kill "
+        "leaves); give the study's journal (--storage) or restore this one from a backup"
+    )
+    assert out.read_bytes() == data
+    assert not list(out.parent.glob("*.torn-*")) and not other.exists()
+
+
 def test_optuna_lock_file_left_by_a_killed_process_is_taken_over(study):
     cfg, out, journal = study
     stale = Path(f"{journal}.lock")
@@ -352,6 +366,53 @@ def test_full_disk_during_a_study_resumes_after_space_is_freed(tmp_path):
     assert _snapshot(after)[: len(before)] == before
     assert sum(t.state == TrialState.COMPLETE for t in after) == 8
     assert copy.read_bytes().startswith(full)
+
+
+def test_full_disk_while_writing_the_results_keeps_the_earlier_ones(tmp_path):
+    cfg = _config(tmp_path)
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    journal = tmp_path / "fault.journal"
+    cmd = " ".join(
+        groovewear_cmd("optimise", str(cfg), "--output", f"{disk}/fault.nc")
+        + ["--storage", str(journal)]
+    )
+    # a 256 KiB file system: the first run's results fit, then a filler leaves 8 KiB
+    script = (
+        f'mount -t tmpfs -o size=256k tmpfs "{disk}" && {cmd} > /dev/null && '
+        f'cp "{disk}/fault.nc" "{tmp_path}/first.nc" && '
+        f'avail=$(df -k --output=avail "{disk}" | tail -1) && '
+        f'head -c $(( (avail - 8) * 1024 )) /dev/zero > "{disk}/filler" && '
+        f'{{ {cmd} --n-trials 8 > /dev/null 2> "{tmp_path}/full.err"; '
+        f'echo $? > "{tmp_path}/full.rc"; }} ; '
+        f'cp "{disk}/fault.nc" "{tmp_path}/kept.nc" && ls -a "{disk}" > "{tmp_path}/files" && '
+        f'rm "{disk}/filler" && {cmd} --n-trials 8 && cp "{disk}/fault.nc" "{tmp_path}/last.nc"'
+    )
+    proc = subprocess.run(
+        ["unshare", "--map-root-user", "--mount", "sh", "-c", script],
+        capture_output=True,
+        text=True,
+        env=cli_env(),
+        cwd=REPO,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "full.rc").read_text().strip() == "1"
+    (line,) = (tmp_path / "full.err").read_text().strip().splitlines()
+    assert re.fullmatch(
+        rf"groovewear optimise: {disk}/fault\.nc: writing the results failed \(NetCDF: HDF "
+        rf"error; \d+ KiB free on its file system\); the study is intact in {journal} and any "
+        r"earlier fault\.nc is kept: fix the cause \(free space, permissions\) and rerun the "
+        r"same command to write the results \(it runs no trial twice\)",
+        line,
+    )
+    assert (tmp_path / "kept.nc").read_bytes() == (tmp_path / "first.nc").read_bytes()
+    left = (tmp_path / "files").read_text().split()
+    assert not [name for name in left if name.endswith(".tmp")]  # no partial file left
+    assert "already has 8 of 8 trials: reporting it, running none" in proc.stdout
+    with xr.open_dataset(tmp_path / "last.nc") as ds:
+        assert ds.sizes["trial"] == 8
+    assert [t.state for t in _trials(journal)] == [TrialState.COMPLETE] * 8
 
 
 # ------------------------------------------------------------------------------------------
