@@ -1,25 +1,39 @@
-"""Calibration of the cycle threshold (MODEL.md 11, 13; issue 3) and its commands."""
+"""Calibration of the damage laws (docs/model.md 11, 13; issues 3 and 12) and its commands:
+the threshold law's fit, every law's round trip from model-generated wear, the shipped parameter
+sets against their fits to paper A, and ``groovewear calibrate`` / ``groovewear validate``."""
 
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from model import Params
+from model import Params, evaluate
 from model.bonds import fatigue_threshold
-from model.calibration import WearCurve, WearTest, calibrate, wear_curves
-from model.parameter_sets import PAPER_A_FATIGUE
+from model.calibration import LAW_PARAMETERS, WearCurve, WearTest, calibrate, fit_law, wear_curves
+from model.calibration import test_params as params_at
+from model.parameter_sets import PAPER_A_FATIGUE, PAPER_A_RATE_IMPACT, PAPER_A_WEIBULL
 from model.parameters import MATERIALS
 from model.wear import force_field
 from sweeps.calibrate_cli import default_data, read_tests
 from sweeps.cli import main
+from sweeps.config import load_config, params_from_raw
 
-# lighter numerics than the defaults: the round trip tests the fit, not the lattice
-BASE = Params(ring=MATERIALS["steel-45"]).with_(numerics={"layers": 8})
+LAWS = ("rate-impact", "weibull", "threshold")
+STEEL = Params(ring=MATERIALS["steel-45"])  # paper A's tests: 45 steel rings
+SHIPPED = {
+    "rate-impact": PAPER_A_RATE_IMPACT,
+    "weibull": PAPER_A_WEIBULL,
+    "threshold": PAPER_A_FATIGUE,
+}
+
+# lighter numerics than the defaults: the round trip tests the fit, not the lattice; the
+# threshold law's own calibration (calibrate, WearCurve)
+BASE = STEEL.with_(numerics={"layers": 8, "damage_law": "threshold"})
 # two speeds, eight durations each: passes from 2.7e5 to 1.1e8 (durations share a force field)
 SYNTHETIC = [
     WearTest(f"{n:.0f} rpm {h} h", 2000.0, n, h * 3600.0, 1.0)
@@ -68,9 +82,9 @@ def test_wear_curve_equals_the_force_fields_own_count() -> None:
     assert np.all(np.abs(curve.smooth(mids) - curve.exact(mids)) <= steps + 1e-18)
 
 
-def test_shipped_defaults_are_the_fit_to_paper_a() -> None:
+def test_shipped_threshold_set_is_the_fit_to_paper_a() -> None:
     tests = read_tests(default_data())
-    result = calibrate(Params(ring=MATERIALS["steel-45"]), tests)
+    result = calibrate(STEEL.with_(numerics={"damage_law": "threshold"}), tests)
     assert result.fatigue_n0 == pytest.approx(PAPER_A_FATIGUE["fatigue_n0"], rel=1e-3)
     assert result.fatigue_exponent == pytest.approx(PAPER_A_FATIGUE["fatigue_exponent"], rel=1e-3)
     assert result.rms_log_error == pytest.approx(PAPER_A_FATIGUE["rms_log_error"], abs=1e-3)
@@ -90,48 +104,209 @@ def test_shipped_csv_is_paper_a_table_3() -> None:
     assert all(math.isclose(t.duration, 3 * 3600.0) for t in tests)
 
 
-def test_calibrate_command_writes_a_config_fragment(tmp_path: Path, capsys) -> None:
+# ---------------------------------------------------------------------------------------------
+# every law: the round trip from model-generated wear (docs/model.md 13)
+
+#: known parameters of each law, away from the shipped ones
+TRUE_VALUES = {
+    "rate-impact": {"rate_coefficient": 2.0e-8, "rate_exponent": 3.5, "impact_coefficient": 0.8},
+    "weibull": {
+        "weibull_n0": 5.0e6,
+        "weibull_beta": 2.0,
+        "weibull_exponent": 1.2,
+        "impact_coefficient": 0.5,
+    },
+    "threshold": {"fatigue_n0": 2.0e4, "fatigue_exponent": 12.0},
+}
+LIGHT = STEEL.with_(numerics={"layers": 6, "cage_steps": 12})
+HOURS = (0.5, 1.5, 4.0, 10.0)
+
+
+@pytest.mark.parametrize("law", LAWS, ids=LAWS)
+def test_every_law_recovers_the_parameters_of_model_generated_wear(law: str) -> None:
+    """Wear from the model itself (ForceField.wear) at known parameters, over two loads, two
+    speeds and four durations, is fitted back within 2 % (weibull's shape beta too: several
+    durations tell it from the force exponent)."""
+    truth = LIGHT.with_(numerics={"damage_law": law, **TRUE_VALUES[law]})
+    tests = []
+    for load in (2000.0, 3000.0):
+        for speed in (3000.0, 6000.0):
+            field = force_field(truth.with_(operating={"radial_load": load, "speed": speed}))
+            for h in HOURS:
+                wear = field.wear(h * 3600.0).wear_mass_mg * 1e-6
+                assert wear > 0
+                tests.append(WearTest(f"{load} N {speed} rpm {h} h", load, speed, h * 3600.0, wear))
+    fit = fit_law(law, LIGHT, tests, leave_one_out=False)
+    assert fit.names == LAW_PARAMETERS[law]
+    assert fit.held == ()  # every parameter fitted, beta included
+    expected = [TRUE_VALUES[law][name] for name in fit.names]
+    np.testing.assert_allclose(fit.values, expected, rtol=0.02)
+    np.testing.assert_allclose(fit.predicted, fit.measured, rtol=0.02)
+    assert fit.bond_strength == pytest.approx(36.8858)
+    assert np.all(np.isnan(fit.loo_predicted))  # not asked for
+
+
+# ---------------------------------------------------------------------------------------------
+# the shipped parameter sets are the fits to paper A's tests (issue 12's acceptance)
+
+
+@pytest.fixture(scope="module")
+def paper_a() -> list[WearTest]:
+    return read_tests(default_data())
+
+
+@pytest.fixture(scope="module")
+def surface_fits(paper_a) -> dict:
+    """The default law's fit with leave-one-out; weibull's without (its leave-one-out costs
+    some 30 s on paper A's tests, see the test of its command)."""
+    return {
+        "rate-impact": fit_law("rate-impact", STEEL, paper_a),
+        "weibull": fit_law("weibull", STEEL, paper_a, leave_one_out=False),
+    }
+
+
+def test_default_law_fits_every_test_within_15_and_predicts_every_left_out_within_25(
+    surface_fits,
+) -> None:
+    fit = surface_fits["rate-impact"]
+    assert STEEL.numerics.damage_law == "rate-impact"
+    assert np.all(np.abs(fit.relative_errors) <= 0.15), fit.relative_errors
+    assert np.all(np.abs(fit.loo_errors) <= 0.25), fit.loo_errors
+    # the shipped notes: every test within 14 %, leave-one-out within 20 %
+    assert np.abs(fit.relative_errors).max() < 0.14
+    assert np.abs(fit.loo_errors).max() < 0.20
+
+
+@pytest.mark.parametrize("law", ["rate-impact", "weibull"])
+def test_shipped_surface_law_set_is_the_fit_to_paper_a(surface_fits, law: str) -> None:
+    fit = surface_fits[law]
+    shipped = SHIPPED[law]
+    for name, value, sd in zip(fit.names, fit.values, fit.std, strict=True):
+        assert value == pytest.approx(shipped[name], rel=1e-3, abs=1e-12), name
+        if name not in fit.held:
+            assert sd == pytest.approx(shipped[f"{name}_std"], rel=1e-2), name
+    assert fit.rms_log_error == pytest.approx(shipped["rms_log_error"], abs=1e-3)
+    # weibull: one duration cannot tell beta (held at 2.5), and the fit drops the impacts
+    assert fit.held == ({"rate-impact": (), "weibull": ("weibull_beta", "impact_coefficient")}[law])
+    if law == "weibull":
+        assert np.abs(fit.relative_errors).max() < 0.12
+
+
+def test_shipped_defaults_predict_every_test_within_15(paper_a, surface_fits) -> None:
+    """The model with its shipped defaults (no fit), evaluated at each test's point."""
+    fit = surface_fits["rate-impact"]
+    for i, test in enumerate(paper_a):
+        model = evaluate(params_at(STEEL, test)).wear_mass_mg * 1e-6
+        assert abs(model / test.wear_mass - 1) <= 0.15, test.name
+        # the shipped values are the fit's, to their 5 digits
+        assert model == pytest.approx(fit.predicted[i], rel=1e-3)
+        assert abs(fit.loo_predicted[i] / test.wear_mass - 1) <= 0.25, test.name
+
+
+# ---------------------------------------------------------------------------------------------
+# groovewear calibrate
+
+
+HEADER = "test_piece,radial_load_N,speed_rpm,duration_h,wear_mg\n"
+
+
+def _model_generated_csv(path: Path, law: str) -> Path:
+    """Six tests at one duration (2000 and 3000 N, 3000 to 6000 rpm, 3 h) whose wear is the
+    model's at TRUE_VALUES[law], with light numerics."""
+    truth = LIGHT.with_(numerics={"damage_law": law, **TRUE_VALUES[law]})
+    lines = [HEADER.strip()]
+    for i, (load, speed) in enumerate(
+        [(F, n) for F in (2000.0, 3000.0) for n in (3000.0, 4500.0, 6000.0)], start=1
+    ):
+        point = truth.with_(operating={"radial_load": load, "speed": speed})
+        lines.append(f"{i},{load:g},{speed:g},3,{evaluate(point).wear_mass_mg!r}")
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.mark.parametrize("law", LAWS, ids=LAWS)
+def test_calibrate_command_writes_a_config_fragment(tmp_path: Path, capsys, law: str) -> None:
+    """rate-impact and threshold on paper A's tests give the shipped sets; weibull (whose
+    leave-one-out on paper A's tests is slow) recovers the parameters of model-generated
+    tests at one duration, its shape held at the configured value."""
     out = tmp_path / "fit.toml"
-    assert main(["calibrate", "--out", str(out)]) == 0
+    args = ["calibrate", "--law", law, "--out", str(out)]
+    expected = SHIPPED[law]
+    if law == "weibull":
+        data = _model_generated_csv(tmp_path / "tests.csv", law)
+        beta = TRUE_VALUES[law]["weibull_beta"]
+        args += ["--data", str(data), "--set", "model.layers=6", "--set", "model.cage_steps=12"]
+        args += ["--set", f"model.weibull_beta={beta}"]
+        expected = TRUE_VALUES[law]
+    assert main(args) == 0
     printed = capsys.readouterr().out
-    assert "fatigue_exponent" in printed and "error" in printed
-    assert printed.count("%") >= 6
+    assert f"calibration of the {law} law" in printed
+    header = next(line for line in printed.splitlines() if "measured_mg" in line).split()
+    assert header[-2:] == ["loo_mg", "loo_error"]
+    rows = [line.split() for line in printed.splitlines() if re.match(r"\s+\d+\s+\d+ ", line)]
+    assert len(rows) == 6
+    for row in rows:  # error and leave-one-out error of every test
+        assert row[6].endswith("%") and row[8].endswith("%")
+        assert math.isfinite(float(row[7])) and float(row[7]) > 0
+    for name in LAW_PARAMETERS[law]:
+        assert name in printed
     fragment = tomllib.loads(out.read_text())
-    assert fragment["model"]["fatigue_n0"] == pytest.approx(PAPER_A_FATIGUE["fatigue_n0"], rel=1e-3)
-    assert fragment["model"]["bond_strength_N"] == pytest.approx(36.8858)
+    model = fragment["model"]
+    assert set(fragment) == {"model"}
+    assert set(model) == {"damage_law", "bond_strength_N", *LAW_PARAMETERS[law]}
+    assert model["damage_law"] == law
+    assert model["bond_strength_N"] == pytest.approx(36.8858)
+    for name in LAW_PARAMETERS[law]:
+        assert model[name] == pytest.approx(expected[name], rel=1e-3, abs=1e-12), name
+    # the fragment is a config the commands accept, and it sets the law and its values
+    params = params_from_raw(load_config(out), str(out))
+    num = params.numerics
+    assert num.damage_law == law
+    assert num.bond_strength == pytest.approx(36.8858)
+    for name in LAW_PARAMETERS[law]:
+        assert getattr(num, name) == model[name], name
 
 
 @pytest.mark.parametrize(
     ("content", "message"),
     [
         (
-            "test_piece,radial_load_N,speed_rpm,duration_h\n1,2000,3000,3\n",
+            b"test_piece,radial_load_N,speed_rpm,duration_h\n1,2000,3000,3\n",
             "missing column.*wear_mg",
         ),
         (
-            "test_piece,radial_load_N,speed_rpm,duration_h,wear_mg\n1,2000,fast,3,2\n2,2000,3000,3,2\n",
+            (HEADER + "1,2000,fast,3,2\n2,2000,3000,3,2\n").encode(),
             "line 2, column speed_rpm: not a number",
         ),
         (
-            "test_piece,radial_load_N,speed_rpm,duration_h,wear_mg\n1,2000,3000,3,-2\n2,2000,3000,3,2\n",
-            "line 2, column wear_mg: must be > 0",
+            (HEADER + "1,2000,3000,3,-2\n2,2000,3000,3,2\n").encode(),
+            "line 2, column wear_mg = -2: must be a finite number above 0",
+        ),
+        ((HEADER + "1,2000,3000,3,2\n").encode(), "at least 2 tests"),
+        (
+            (HEADER + "1,2000,3000,3,2\n2,2000,inf,3,2\n3,2500,4000,3,4\n").encode(),
+            "line 3, column speed_rpm = inf: must be a finite number",
         ),
         (
-            "test_piece,radial_load_N,speed_rpm,duration_h,wear_mg\n1,2000,3000,3,2\n",
-            "at least 2 tests",
+            (HEADER + "1,2000,3000,3,nan\n2,2000,3000,3,2\n").encode(),
+            "line 2, column wear_mg = nan: must be a finite number",
+        ),
+        (
+            (HEADER + "Prüfling 1,2000,3000,3,2\n2,2000,3000,3,2\n").encode("latin-1"),
+            "not UTF-8 text",
         ),
     ],
+    ids=["missing-column", "not-a-number", "negative", "one-test", "inf", "nan", "latin-1"],
 )
 def test_bad_test_data_exits_2_with_one_line(tmp_path: Path, capsys, content, message) -> None:
     data = tmp_path / "tests.csv"
-    data.write_text(content)
-    assert main(["calibrate", "--data", str(data)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1
-    assert str(data) in err
-    import re
-
-    assert re.search(message, err)
+    data.write_bytes(content)
+    for command in ("calibrate", "validate"):
+        assert main([command, "--data", str(data)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1
+        assert str(data) in err
+        assert re.search(message, err), err
 
 
 def test_missing_data_file_and_out_folder_exit_2(tmp_path: Path, capsys) -> None:
@@ -141,14 +316,89 @@ def test_missing_data_file_and_out_folder_exit_2(tmp_path: Path, capsys) -> None
     assert "does not exist" in capsys.readouterr().err
 
 
-def test_validate_reports_every_test_and_trend(capsys) -> None:
-    assert main(["validate"]) == 0
+@pytest.mark.parametrize("command", ["calibrate", "validate"])
+def test_unknown_law_exits_2(capsys, command: str) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main([command, "--law", "archard"])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert "--law" in err and "invalid choice: 'archard'" in err
+
+
+# ---------------------------------------------------------------------------------------------
+# groovewear validate
+
+TRENDS = (
+    "wear rises with speed",
+    "wear rises with load",
+    "speed matters more than load",
+    "contact load highest next to the groove",
+    "contact load lowest in the groove",
+    "layer maxima fall with depth",
+    "groove exit harder than entry",
+    "loaded side wears more than the other",
+    "wear smooth in load (no step above x1.5)",
+)
+
+
+def _validate(capsys, *args: str) -> tuple[list[list[str]], list[str], str]:
+    """(test rows split, trend lines, output) of ``groovewear validate``."""
+    assert main(["validate", *args]) == 0
     out = capsys.readouterr().out
     lines = out.splitlines()
-    # six tests, each with measured and model wear mass and rate
-    assert sum(1 for line in lines if line.strip()[:1].isdigit() and "%" in line) == 6
-    trends = [line for line in lines if line.strip().startswith("[")]
-    assert len(trends) == 8
-    # the one structural failure (docs/model.md section 13) and a trend that holds
-    assert any("FAILS" in t and "speed matters more than load" in t for t in trends)
-    assert any("holds" in t and "groove exit harder than entry" in t for t in trends)
+    header = next(line for line in lines if "meas_mg" in line).split()
+    assert header[:8] == [
+        "test",
+        "load_N",
+        "speed_rpm",
+        "meas_mg",
+        "model_mg",
+        "error",
+        "loo_mg",
+        "loo_error",
+    ]
+    rows = [line.split() for line in lines if line.strip()[:1].isdigit() and "%" in line]
+    trends = [line.strip() for line in lines if line.strip().startswith("[")]
+    return rows, trends, out
+
+
+def test_validate_reports_every_test_and_trend(capsys, paper_a) -> None:
+    """The default law: every test within 15 %, every left-out test within 25 %, and every
+    trend of docs/model.md 13 holds (speed matters more than load, exit harder than entry)."""
+    rows, trends, out = _validate(capsys)
+    assert "damage law: rate-impact" in out
+    assert len(rows) == 6
+    for row, test in zip(rows, paper_a, strict=True):
+        assert row[0] == test.name
+        assert float(row[3]) == pytest.approx(test.wear_mass * 1e6, abs=5e-4)
+        error, loo_error = float(row[5].rstrip("%")), float(row[7].rstrip("%"))
+        assert abs(error) <= 15.0, row
+        assert abs(loo_error) <= 25.0, row
+        # the printed errors are those of the printed masses
+        assert error == pytest.approx((float(row[4]) / float(row[3]) - 1) * 100, abs=0.1)
+        assert loo_error == pytest.approx((float(row[6]) / float(row[3]) - 1) * 100, abs=0.1)
+    assert "within 15 %: 6 of 6" in out and "within 25 %: 6 of 6" in out
+    assert len(trends) == 9
+    assert not any("FAILS" in t for t in trends)
+    for trend, claim in zip(trends, TRENDS, strict=True):
+        assert trend.startswith(f"[holds] {claim} ("), trend
+    exit_entry = next(t for t in trends if "exit harder than entry" in t)
+    exit_mg, entry_mg = (
+        float(v) for v in re.search(r"exit end edge (\S+) mg, entry (\S+) mg", exit_entry).groups()
+    )
+    assert exit_mg > entry_mg > 0
+    prof = evaluate(STEEL.with_(numerics={"profiles": True}))
+    assert exit_mg == pytest.approx(prof.wear_mass_exit_mg, rel=1e-2)
+    assert entry_mg == pytest.approx(prof.wear_mass_entry_mg, rel=1e-2)
+
+
+def test_validate_of_the_threshold_law_shows_its_structural_failures(capsys) -> None:
+    """docs/model.md 11.3: the threshold law is not a predictor of load effects."""
+    rows, trends, out = _validate(capsys, "--law", "threshold")
+    assert "damage law: threshold" in out
+    assert len(rows) == 6 and len(trends) == 9
+    failing = [t for t in trends if t.startswith("[FAILS]")]
+    assert any("speed matters more than load" in t for t in failing)
+    assert any("wear smooth in load" in t for t in failing)
+    # the load tests are over-predicted several fold (test_shipped_threshold_set_is_...)
+    assert float(rows[5][5].rstrip("%")) > 500.0

@@ -254,7 +254,7 @@ MONOTONE_SETTINGS = settings(
     max_examples=8,
     deadline=None,
     derandomize=True,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+    suppress_health_check=[HealthCheck.too_slow],
 )
 pairs = st.tuples  # a lower and a higher value of one input, drawn independently and sorted
 
@@ -359,6 +359,11 @@ def test_wear_parts_add_up(law: str, speed: float) -> None:
     assert r.wear_mass_entry_mg > 0 and r.wear_mass_exit_mg > 0
     assert r.wear_mass_entry_mg + r.wear_mass_exit_mg <= r.wear_mass_groove_mg * (1 + 1e-12)
     assert 0 <= r.wear_mass_impact_mg <= r.wear_mass_entry_mg + r.wear_mass_exit_mg
+    # the groove is its two side edges and its two end edges (impacts in the end edges)
+    side = np.asarray(r.wear_mass_side_mg)
+    assert np.all(side >= 0)
+    groove = side.sum() + r.wear_mass_entry_mg + r.wear_mass_exit_mg
+    assert r.wear_mass_groove_mg == pytest.approx(groove, rel=1e-12)
     # the mean depth is at most the deepest
     assert 0 < r.wear_depth_mean_um * 1e-3 <= r.wear_depth_mm * (1 + 1e-12)
     assert r.wear_mass_mg == pytest.approx(r.shed_particles * _particle_mass_mg(), rel=1e-12)
