@@ -475,3 +475,62 @@ def test_default_law_wear_is_smooth_in_load() -> None:
     steps = wear[1:] / wear[:-1]
     assert np.all(steps >= 1.0), steps
     assert np.all(steps <= 1.5), steps
+
+
+# ---------------------------------------------------------------------------------------------
+# one force field, many durations; what the surface laws do not depend on
+
+
+@pytest.mark.parametrize("law", LAWS, ids=LAWS)
+def test_evaluate_batch_shares_one_force_field_between_durations(monkeypatch, law: str) -> None:
+    import model.wear
+
+    calls = []
+    original = model.wear.force_field
+
+    def counting(params):
+        calls.append(params)
+        return original(params)
+
+    points = [light(law, duration=h * HOUR) for h in (5.0, 0.5, 3.0)]
+    alone = [evaluate(p).to_dict() for p in points]
+    monkeypatch.setattr(model.wear, "force_field", counting)
+    batch = [r.to_dict() for r in model.wear.evaluate_batch(points)]
+    assert len(calls) == 1
+    for got, expected in zip(batch, alone, strict=True):
+        assert got.keys() == expected.keys()
+        for name, value in expected.items():
+            np.testing.assert_array_equal(got[name], value, err_msg=name)
+    assert batch[0]["wear_mass_mg"] > batch[2]["wear_mass_mg"] > batch[1]["wear_mass_mg"] > 0
+
+
+@pytest.mark.parametrize("law", SURFACE_LAWS, ids=SURFACE_LAWS)
+def test_surface_laws_do_not_see_the_lattice_fluctuation(law: str) -> None:
+    """The surface laws act on layer 1, whose forces the transfer's fluctuation (docs/model.md
+    9) leaves alone: every wear output is the same with and without it."""
+    plain = evaluate(light(law))
+    noisy = evaluate(light(law, {"fluctuation_sigma": 0.1, "samples": 3, "seed": 5}))
+    for name in (*WEAR_SCALARS, "wear_depth_mean_um", "shed_per_layer", "wear_mass_side_mg"):
+        np.testing.assert_array_equal(getattr(noisy, name), getattr(plain, name), err_msg=name)
+    # the threshold law, on the transferred forces, does see it
+    threshold = [
+        evaluate(light("threshold", extra)).wear_mass_mg
+        for extra in ({}, {"fluctuation_sigma": 0.1, "samples": 3, "seed": 5})
+    ]
+    assert threshold[1] != pytest.approx(threshold[0], rel=1e-3)
+
+
+@pytest.mark.parametrize("law", LAWS, ids=LAWS)
+def test_side_edges_wear_alike_without_a_contact_angle(law: str) -> None:
+    upright = evaluate(
+        STEEL.with_(numerics={**LIGHT, "damage_law": law}, bearing={"contact_angle": 0.0})
+    )
+    np.testing.assert_allclose(upright.edge_force_N[0], upright.edge_force_N[1], rtol=1e-12)
+    loaded, other = upright.wear_mass_side_mg
+    assert loaded == pytest.approx(other, rel=1e-12, abs=0.0)
+    tilted = evaluate(light(law))  # 15 degrees: the loaded edge carries more
+    assert tilted.edge_force_N[0] > tilted.edge_force_N[1]
+    if law != "threshold":  # whose side edges stay below the threshold
+        assert tilted.wear_mass_side_mg[0] > tilted.wear_mass_side_mg[1] > 0
+    else:
+        np.testing.assert_array_equal(tilted.wear_mass_side_mg, [0.0, 0.0])
