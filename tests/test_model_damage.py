@@ -290,6 +290,9 @@ def test_rate_impact_is_exactly_linear_in_duration(fields, k: float) -> None:
     t = 3 * HOUR
     once, longer = field.wear(t), field.wear(k * t)
     assert once.wear_mass_mg > 0 and once.wear_mass_impact_mg > 0
+    # every wear output and the deepest column (wear_depth_mm); not wear_depth_mean_um, the mean
+    # over the columns losing >= 0.01 layer, a set that grows with the duration (its value is
+    # checked against that definition in test_rate_impact_equals_the_brute_force_sum_over_columns)
     for name in (*WEAR_SCALARS, "cycles"):
         assert getattr(longer, name) == pytest.approx(k * getattr(once, name), rel=1e-12), name
     # the force that removes one layer in the duration: F_b (a N)^(-1/m)
