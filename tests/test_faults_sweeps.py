@@ -685,7 +685,7 @@ def test_max_points_is_the_key_that_raises_the_guard(tmp_path):
         "material E inf",
         "fatigue exponent nan",
         "sweep axis inf",
-        "sweep range nan",
+        "sweep range with a nan stop",
         "--set of a base value in a sweep",
         "--set of a sweep axis",
     ],
