@@ -180,7 +180,10 @@ def check_journal(journal: str) -> JournalState | None:
     Raises
     ------
     ConfigError
-        A damaged record with complete records after it (exit 2, with the fix).
+        A damaged record with complete records after it (exit 2, with the fix), or a file whose
+        end is not what a cut write leaves (not a journal: it is never cut).
+    OSError
+        The journal or its lock file cannot be read or created.
     """
     if not os.path.lexists(journal):
         return None

@@ -135,12 +135,14 @@ def _schema_lock(url: str) -> Iterator[None]:
 
 def _with_driver(url: str) -> str:
     """``postgresql://`` without a driver: SQLAlchemy >= 2.1 picks psycopg (3); use psycopg2
-    (the test extra's psycopg2-binary) when psycopg is not installed."""
+    (the test extra's psycopg2-binary) when psycopg is not installed. ``postgres`` (Heroku's
+    spelling, no longer a SQLAlchemy name) is read as ``postgresql``."""
     import importlib.util
 
-    for scheme in ("postgresql://", "postgres://"):
-        if url.startswith(scheme) and importlib.util.find_spec("psycopg") is None:
-            return "postgresql+psycopg2://" + url.removeprefix(scheme)
+    if url.startswith(("postgres://", "postgres+")):
+        url = "postgresql" + url.removeprefix("postgres")
+    if url.startswith("postgresql://") and importlib.util.find_spec("psycopg") is None:
+        return "postgresql+psycopg2://" + url.removeprefix("postgresql://")
     return url
 
 

@@ -102,7 +102,8 @@ def check_storage(storage: str, label: str) -> None:
     from sqlalchemy.exc import ArgumentError, NoSuchModuleError
 
     try:
-        url = make_url(storage)
+        # "postgres://" (no longer a SQLAlchemy name) is read as postgresql (open_storage)
+        url = make_url(re.sub(r"^postgres(?=[+:])", "postgresql", storage))
         url.get_dialect()
     except NoSuchModuleError:
         raise fail(
