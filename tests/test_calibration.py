@@ -14,7 +14,16 @@ import pytest
 
 from model import Params, evaluate
 from model.bonds import fatigue_threshold
-from model.calibration import LAW_PARAMETERS, WearCurve, WearTest, calibrate, fit_law, wear_curves
+from model.calibration import (
+    LAW_PARAMETERS,
+    WearCurve,
+    WearTest,
+    calibrate,
+    fit_law,
+    predict,
+    surface_tests,
+    wear_curves,
+)
 from model.calibration import test_params as params_at
 from model.parameter_sets import PAPER_A_FATIGUE, PAPER_A_RATE_IMPACT, PAPER_A_WEIBULL
 from model.parameters import MATERIALS
@@ -122,12 +131,26 @@ LIGHT = STEEL.with_(numerics={"layers": 6, "cage_steps": 12})
 HOURS = (0.5, 1.5, 4.0, 10.0)
 
 
-@pytest.mark.parametrize("law", LAWS, ids=LAWS)
-def test_every_law_recovers_the_parameters_of_model_generated_wear(law: str) -> None:
+#: (law, known values): each law at TRUE_VALUES, and rate-impact without impact removal (the fit
+#: then holds b at zero)
+ROUND_TRIPS = [
+    ("rate-impact", TRUE_VALUES["rate-impact"]),
+    ("rate-impact", {**TRUE_VALUES["rate-impact"], "impact_coefficient": 0.0}),
+    ("weibull", TRUE_VALUES["weibull"]),
+    ("threshold", TRUE_VALUES["threshold"]),
+]
+
+
+@pytest.mark.parametrize(
+    ("law", "known"),
+    ROUND_TRIPS,
+    ids=["rate-impact", "rate-impact-no-impacts", "weibull", "threshold"],
+)
+def test_every_law_recovers_the_parameters_of_model_generated_wear(law: str, known: dict) -> None:
     """Wear from the model itself (ForceField.wear) at known parameters, over two loads, two
     speeds and four durations, is fitted back within 2 % (weibull's shape beta too: several
     durations tell it from the force exponent)."""
-    truth = LIGHT.with_(numerics={"damage_law": law, **TRUE_VALUES[law]})
+    truth = LIGHT.with_(numerics={"damage_law": law, **known})
     tests = []
     for load in (2000.0, 3000.0):
         for speed in (3000.0, 6000.0):
@@ -138,8 +161,9 @@ def test_every_law_recovers_the_parameters_of_model_generated_wear(law: str) -> 
                 tests.append(WearTest(f"{load} N {speed} rpm {h} h", load, speed, h * 3600.0, wear))
     fit = fit_law(law, LIGHT, tests, leave_one_out=False)
     assert fit.names == LAW_PARAMETERS[law]
-    assert fit.held == ()  # every parameter fitted, beta included
-    expected = [TRUE_VALUES[law][name] for name in fit.names]
+    # every parameter fitted, beta included; b held at zero when there is no impact removal
+    assert fit.held == (() if known.get("impact_coefficient", 1.0) > 0 else ("impact_coefficient",))
+    expected = [known[name] for name in fit.names]
     np.testing.assert_allclose(fit.values, expected, rtol=0.02)
     np.testing.assert_allclose(fit.predicted, fit.measured, rtol=0.02)
     assert fit.bond_strength == pytest.approx(36.8858)
@@ -175,6 +199,19 @@ def test_default_law_fits_every_test_within_15_and_predicts_every_left_out_withi
     # the shipped notes: every test within 14 %, leave-one-out within 20 %
     assert np.abs(fit.relative_errors).max() < 0.14
     assert np.abs(fit.loo_errors).max() < 0.20
+
+
+@pytest.mark.parametrize("left_out", [0, 3, 5])
+def test_leave_one_out_is_the_fit_to_the_other_tests(paper_a, surface_fits, left_out) -> None:
+    fit = surface_fits["rate-impact"]
+    rest = [t for i, t in enumerate(paper_a) if i != left_out]
+    sub = fit_law("rate-impact", STEEL, rest, leave_one_out=False)
+    [test] = surface_tests(STEEL, [paper_a[left_out]])
+    assert predict("rate-impact", sub.values, test) == pytest.approx(
+        fit.loo_predicted[left_out], rel=1e-6
+    )
+    # and not the fit to all six
+    assert abs(fit.loo_predicted[left_out] / fit.predicted[left_out] - 1) > 0.01
 
 
 @pytest.mark.parametrize("law", ["rate-impact", "weibull"])
