@@ -321,6 +321,10 @@ def test_calibrate_command_writes_a_config_fragment(tmp_path: Path, capsys, law:
         ),
         ((HEADER + "1,2000,3000,3,2\n").encode(), "at least 2 tests"),
         (
+            (HEADER + "1,2000,3000,3,2\n2,2000,6000,3,8\n3,3000,4000,3,4\n").encode(),
+            "the rate-impact law fits 3 parameters: it needs at least 4 tests, got 3",
+        ),
+        (
             (HEADER + "1,2000,3000,3,2\n2,2000,inf,3,2\n3,2500,4000,3,4\n").encode(),
             "line 3, column speed_rpm = inf: must be a finite number",
         ),
@@ -333,7 +337,16 @@ def test_calibrate_command_writes_a_config_fragment(tmp_path: Path, capsys, law:
             "not UTF-8 text",
         ),
     ],
-    ids=["missing-column", "not-a-number", "negative", "one-test", "inf", "nan", "latin-1"],
+    ids=[
+        "missing-column",
+        "not-a-number",
+        "negative",
+        "one-test",
+        "three-tests",
+        "inf",
+        "nan",
+        "latin-1",
+    ],
 )
 def test_bad_test_data_exits_2_with_one_line(tmp_path: Path, capsys, content, message) -> None:
     data = tmp_path / "tests.csv"
