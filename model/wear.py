@@ -214,13 +214,18 @@ class _Fluctuation:
         return self.master_shares[:, :, :, r : r + patch.rows, c : c + patch.cols]
 
 
-def _cell_forces(
-    semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_in, c_in, compact=False
-) -> np.ndarray:
+def _row_factor(x_rows: np.ndarray, incline_radius: float | None) -> np.ndarray:
+    """cos(chi_k), chi_k = arcsin(x_k / ro): the groove surface's inclination (A(30)); ones on
+    flat patches (``incline_radius`` None)."""
+    if incline_radius is None:
+        return np.ones(x_rows.size)
+    return np.cos(np.arcsin(np.clip(x_rows / incline_radius, -1.0, 1.0)))
+
+
+def _cell_forces(semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_in, c_in):
     """First-layer cell forces (docs/model.md 8, A(24)-A(27)) of contacts centred at x = 0 and
     at y = each of ``positions``, over rows ``r_in`` and columns ``c_in`` of ``patch`` (both
-    contiguous ranges). Returns (n, positions, patch rows, patch cols), zero outside the
-    window, or with ``compact`` (n, positions, len(r_in), len(c_in))."""
+    contiguous ranges): (n, positions, patch rows, patch cols), zero outside the window."""
     semi_x = np.ascontiguousarray(semi_x, dtype=float)
     n = semi_x.size
     x, y = patch.a_positions(geom)
@@ -229,13 +234,9 @@ def _cell_forces(
     pos = pos.reshape(-1, pos.shape[-1]) if pos.ndim == 2 else pos.reshape(1, -1)
     x_rows = np.ascontiguousarray(x[r_in, 0])
     y_left = np.ascontiguousarray(y[r_in, c_in[0]][None, None, :] - pos[:, :, None])
-    if incline_radius is not None:  # groove surface inclination chi
-        factor = np.cos(np.arcsin(np.clip(x_rows / incline_radius, -1.0, 1.0)))
-    else:
-        factor = np.ones(r_in.size)
+    factor = _row_factor(x_rows, incline_radius)
     t_k, w_k = _gauss_legendre(8)
-    shape = (r_in.size, c_in.size) if compact else (patch.rows, patch.cols)
-    q = np.zeros((n, pos.shape[-1], *shape))
+    q = np.zeros((n, pos.shape[-1], patch.rows, patch.cols))
     _kernels.cell_forces_into(
         semi_x,
         np.ascontiguousarray(semi_y, dtype=float),
@@ -248,8 +249,8 @@ def _cell_forces(
         t_k,
         w_k,
         q,
-        0 if compact else int(r_in[0]),
-        0 if compact else int(c_in[0]),
+        int(r_in[0]),
+        int(c_in[0]),
         int(c_in.size),
     )  # A(24)-A(27), A(30)
     return q
@@ -261,16 +262,14 @@ def _surface_rows(semi_x, semi_y, p0, positions, incline_radius, geom, frame) ->
 
     A particle of a row sits at y = o d (o d + d/2 on odd rows) and the ball at each of the
     positions (a multiple of the step, the row's half-spacing among them), so the offsets of the
-    row's cells from the contact centre are all the multiples of the step. A cell's force is
-    the integral of a log-concave pressure over a convex cell: log-concave, hence unimodal, in
-    the offset; the kernel walks from offset 0 towards its mode and stops where it falls."""
+    row's cells from the contact centre are all the multiples of the step, and only those that
+    bracket [-d/4, d/4] can hold the row's largest force (``_kernels.row_peaks_into``): the
+    same value as the layer-1 envelope of the whole field, for three cells a row at the default
+    step."""
     r_in, _ = _window(frame, geom)
     x, _ = frame[2].a_positions(geom)
     x_rows = np.ascontiguousarray(x[r_in, 0])
-    if incline_radius is not None:  # groove surface inclination chi
-        factor = np.cos(np.arcsin(np.clip(x_rows / incline_radius, -1.0, 1.0)))
-    else:
-        factor = np.ones(r_in.size)
+    factor = _row_factor(x_rows, incline_radius)
     step = float(positions[1] - positions[0]) if len(positions) > 1 else geom.d
     t_k, w_k = _gauss_legendre(8)
     semi_x = np.ascontiguousarray(semi_x, dtype=float)
@@ -292,7 +291,7 @@ def _surface_rows(semi_x, semi_y, p0, positions, incline_radius, geom, frame) ->
 
 
 def _surface_columns(
-    raceway, side, side_positions, end_fields, weight_each, local_weight, impact_energy, geom
+    raceway, side, positions, end_fields, weight_each, local_weight, impact_energy, geom
 ) -> damage.SurfaceColumns:
     """Every surface column of the loaded patches with its layer-1 peak force and weight
     (docs/model.md 11.1): raceway azimuth samples by rows, groove side edges likewise, and the
@@ -306,7 +305,7 @@ def _surface_columns(
                 uniform.semi_x[reps],
                 uniform.semi_y[reps],
                 uniform.p0[reps],
-                side_positions,
+                positions,
                 uniform.args[1],
                 geom,
                 uniform.frame,
