@@ -464,21 +464,22 @@ def _fit_surface(
     data: Sequence[SurfaceTest],
     measured: np.ndarray,
     extra_starts=(),
-    held_beta: float | None = None,
+    held: dict[int, float] | None = None,
 ) -> tuple[np.ndarray, list[tuple[np.ndarray, float]]]:
     """The least-squares optimum (fit coordinates) and the optimum of every start; for
-    weibull with ``held_beta``, the shape is held at that value."""
+    ``held`` maps fit coordinates to the values they are held at."""
     from scipy.optimize import least_squares
 
     lo, hi = (np.asarray(b, float) for b in _BOUNDS[law])
     free = np.ones(lo.size, bool)
-    if held_beta is not None:
-        free[1] = False
+    held = held or {}
+    for index in held:
+        free[index] = False
 
     def solve(x0):
         x0 = np.asarray(x0, float).copy()
-        if held_beta is not None:
-            x0[1] = held_beta
+        for index, value in held.items():
+            x0[index] = value
         x0 = np.clip(x0, lo + 1e-9, hi - 1e-9)
 
         def residual(sub):
@@ -504,7 +505,7 @@ def _fit_surface(
         starts = [*extra_starts, *_starts(law, data, measured)]
     else:  # weibull: N_0 near the passes of the most worn test, a spread of m_w and beta
         t0 = data[int(np.argmax(measured))]
-        betas = (held_beta,) if held_beta is not None else (1.0, 1.5, 2.5, 4.0)
+        betas = (held[1],) if 1 in held else (1.0, 1.5, 2.5, 4.0)
         starts = [*extra_starts] + [
             np.array([math.log(t0.cycles), beta, mw, 0.0])
             for beta in betas
@@ -568,11 +569,10 @@ def fit_law(
     data = surface_tests(base, tests)
     # a Weibull shape is told apart from the force exponent only by wear at several durations
     # (docs/model.md 11.2): with one duration it is held at the configured value
-    held_beta = None
+    fixed: dict[int, float] = {}
     if law == "weibull" and len({t.duration for t in tests}) == 1:
-        held_beta = base.numerics.weibull_beta
-    held = ("weibull_beta",) if held_beta is not None else ()
-    theta, optima = _fit_surface(law, data, measured, held_beta=held_beta)
+        fixed[names.index("weibull_beta")] = base.numerics.weibull_beta
+    theta, optima = _fit_surface(law, data, measured, held=fixed)
     values = _to_values(law, theta)
     b = names.index("impact_coefficient")
     impact_share = [
@@ -582,17 +582,16 @@ def fit_law(
     if max(impact_share) < 1e-6:  # the fit drives b to its bound: no impact removal
         values[b] = 0.0
         theta[b] = _BOUNDS[law][0][b]
-        held = (*held, "impact_coefficient")
-    held_index = tuple(names.index(h) for h in held)
+        fixed[b] = theta[b]
+    held = tuple(names[i] for i in sorted(fixed))
+    held_index = tuple(sorted(fixed))
     std, corr = _spread(law, values, _covariance(law, theta, data, measured, held_index))
     predicted = np.array([predict(law, values, t) for t in data])
     loo = np.full(len(tests), np.nan)
     if leave_one_out:
         for j in range(len(tests)):
             rest = [i for i in range(len(tests)) if i != j]
-            theta_j, _ = _fit_surface(
-                law, [data[i] for i in rest], measured[rest], [theta], held_beta
-            )
+            theta_j, _ = _fit_surface(law, [data[i] for i in rest], measured[rest], [theta], fixed)
             loo[j] = predict(law, _to_values(law, theta_j), data[j])
     rms = float(np.sqrt(np.mean(np.log(np.maximum(predicted, 1e-300) / measured) ** 2)))
     return LawFit(

@@ -207,20 +207,37 @@ class RenewalTable:
         return self._onset
 
     def expected(self, u: np.ndarray) -> np.ndarray:
+        """H(u): interpolated on the grid; below its first step the first two lives'
+        series F(u) + u^(2 beta) Gamma(beta+1)^2 / Gamma(2 beta+1) (the density near 0 is
+        beta s^(beta-1)); past it the asymptote u/mu + (sigma^2/mu^2 - 1)/2."""
         u = np.asarray(u, float)
         out = np.interp(u, self.u, self.expected_grid)
-        small = u < self.u[1]  # only the first life can end: 1 - exp(-u^beta)
-        out = np.where(small, -np.expm1(-(u**self.beta)), out)
+        small = u < self.u[1]
+        if np.any(small):
+            beta = self.beta
+            two = math.exp(2.0 * math.lgamma(beta + 1.0) - math.lgamma(2.0 * beta + 1.0))
+            series = -np.expm1(-(u**beta)) + two * u ** (2.0 * beta)
+            out = np.where(small, series, out)
         far = u > self.u[-1]
         asymptote = u / self.mean + 0.5 * (self.variance / self.mean**2 - 1.0)
         return np.where(far, asymptote, out)
 
     def at_least(self, k: int, u: np.ndarray) -> np.ndarray:
+        """P(at least k lives ended by u): exact for k = 1, interpolated on the grid, and past
+        it the renewal central limit theorem (count ~ normal, mean u/mu, variance
+        u sigma^2/mu^3, with a continuity correction)."""
         u = np.asarray(u, float)
         if k == 1:
             return -np.expm1(-(u**self.beta))
-        out = np.interp(u, self.u, self.at_least_grid[k - 1], right=np.nan)
-        return np.where(np.isnan(out), 1.0, out)  # past U_MAX: k <= 64 lives have all ended
+        out = np.interp(u, self.u, self.at_least_grid[k - 1])
+        far = u > self.u[-1]
+        if np.any(far):
+            from scipy.special import ndtr
+
+            mean = u / self.mean
+            sd = np.sqrt(np.maximum(u, 1e-300) * self.variance / self.mean**3)
+            out = np.where(far, ndtr((mean - (k - 0.5)) / sd), out)
+        return out
 
 
 @functools.lru_cache(maxsize=512)
@@ -255,22 +272,64 @@ def renewal_table(beta: float, layers: int = 64) -> RenewalTable:
     return RenewalTable(beta, u, expected, at_least, mean, variance)
 
 
-#: Shapes of the tables that :func:`renewal_expected` interpolates between.
+#: Shapes of the tables that :func:`renewal` interpolates between.
 BETA_STEP = 0.05
 
 
+class Renewal:
+    """The renewal function of a Weibull life of any shape beta: the table of beta where beta is
+    on the grid of step :data:`BETA_STEP`, else interpolated in beta between the tables of its
+    two grid neighbours. What is interpolated is the ratio of each quantity to the first life's
+    distribution F(u)^k of this very beta (H / F, P_k / F^k): a ratio near 1 where few lives
+    have ended and smooth in beta, where H itself, about u^beta there, is not (within 1e-4 of
+    the exact table at beta = 2.52: docs/model.md 11.2). The model and the calibration both use
+    it, so a fitted beta reproduces the fit's prediction, a least-squares fit sees a function
+    continuous in beta, and a fit needs only the tables of the shapes it visits."""
+
+    def __init__(self, beta: float):
+        k = beta / BETA_STEP
+        lo = math.floor(k + 1e-9)
+        self.beta = beta
+        self.t = max(k - lo, 0.0)
+        self.below = renewal_table(round(lo * BETA_STEP, 10))
+        self.above = renewal_table(round((lo + 1) * BETA_STEP, 10)) if self.t > 1e-9 else None
+        self.onset = (
+            self.below.onset
+            if self.above is None
+            else np.minimum(self.below.onset, self.above.onset)
+        )
+
+    def _blend(self, method: str, power: int, *args) -> np.ndarray:
+        low = getattr(self.below, method)(*args)
+        if self.above is None:
+            return low
+        u = np.asarray(args[-1], float)
+        high = getattr(self.above, method)(*args)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            first = [-(np.expm1(-(u**b)) ** power) for b in (self.below.beta, self.above.beta)]
+            ratio = (1.0 - self.t) * low / first[0] + self.t * high / first[1]
+        mine = -(np.expm1(-(u**self.beta)) ** power)
+        return np.where(u > 0, np.nan_to_num(ratio, nan=1.0) * mine, 0.0)
+
+    def expected(self, u: np.ndarray) -> np.ndarray:
+        """H(u), the expected lives ended by u."""
+        return self._blend("expected", 1, u)
+
+    def at_least(self, k: int, u: np.ndarray) -> np.ndarray:
+        """P(at least k lives ended by u)."""
+        if k == 1:
+            return -np.expm1(-(np.asarray(u, float) ** self.beta))
+        return self._blend("at_least", k, k, u)
+
+
 def renewal_expected(beta: float, u: np.ndarray) -> np.ndarray:
-    """The renewal function H(u) for any shape beta, linear between the tables of the shapes
-    on a grid of step :data:`BETA_STEP` (exact on the grid): smooth enough in beta for a
-    least-squares fit, and a handful of tables for the shapes a fit visits."""
-    k = beta / BETA_STEP
-    lo = math.floor(k + 1e-9)
-    t = k - lo
-    below = renewal_table(round(lo * BETA_STEP, 10)).expected(u)
-    if t < 1e-9:
-        return below
-    above = renewal_table(round((lo + 1) * BETA_STEP, 10)).expected(u)
-    return (1.0 - t) * below + t * above
+    """H(u) for any shape beta (:class:`Renewal`)."""
+    return renewal(beta).expected(u)
+
+
+@functools.lru_cache(maxsize=256)
+def renewal(beta: float) -> Renewal:
+    return Renewal(beta)
 
 
 def weibull(field: Any, cycles: float, numerics: Numerics) -> Removal:
@@ -286,19 +345,13 @@ def weibull(field: Any, cycles: float, numerics: Numerics) -> Removal:
     reference = F_b * (cycles / n0) ** (-beta / mw) if cycles > 0 else math.inf
     if cycles < 1.0:
         return Removal.nothing(layers, reference)
-    table = renewal_table(beta)
+    table = renewal(beta)
     pw = cols.powered(mw / beta, F_b)
     u = (cycles / n0) * pw.g  # ascending
-    # the first life's end, 1 - exp(-u^beta), once for all columns: it is layer 1's share and,
-    # below the table's first step, the whole renewal function
-    first_life = -np.expm1(-(u**beta))
-    n = first_life.copy()
-    lo, hi = np.searchsorted(u, [table.u[1], table.u[-1]], side="right")
-    n[lo:hi] = np.interp(u[lo:hi], table.u, table.expected_grid)
-    n[hi:] = table.expected(u[hi:])  # past the table: the asymptote
+    n = table.expected(u)
     parts = np.bincount(pw.part, weights=pw.w * n, minlength=len(PARTS))
     per_layer = np.zeros(layers)
-    per_layer[0] = float(np.dot(pw.w, first_life))
+    per_layer[0] = float(np.dot(pw.w, table.at_least(1, u)))
     for k in range(2, layers + 1):
         # columns sorted by u: only those past the first grid point where k lives can have
         # ended contribute to layer k (the rest hold under 1e-15 each)
@@ -411,6 +464,9 @@ __all__ = [
     "SurfaceColumns",
     "rate_impact",
     "removal",
+    "Renewal",
+    "renewal",
+    "renewal_expected",
     "renewal_table",
     "threshold",
     "weibull",

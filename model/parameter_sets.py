@@ -46,7 +46,7 @@ PAPER_A_RATE_IMPACT: dict[str, float | str] = {
 #: calibrate --law weibull`` to the same six tests with the same numerics. The shape beta is
 #: held at 2.5: tests at one duration cannot tell it from the force exponent. The fit drives
 #: the impact coefficient to zero: the accelerating renewal carries the speed effect alone.
-#: Every test within 12 %, leave-one-out within 17 %.
+#: Every test within 12 %, leave-one-out within 15 % (b held at 0 in the leave-one-out fits too).
 PAPER_A_WEIBULL: dict[str, float | str] = {
     "weibull_n0": 9.5464e06,
     "weibull_beta": 2.5,

@@ -76,12 +76,6 @@ def test_renewal_function_of_an_exponential_life_is_the_poisson_mean(u: float) -
     assert float(table.expected(u)) == pytest.approx(u, rel=1e-4)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="RenewalTable.expected below the first grid step (u < 64/8192) returns the first "
-    "life alone, 1 - exp(-u^beta); for beta = 1 the second renewal is O(u^2/2): "
-    "expected(0.005) = 0.0049875, not 0.005 (relative error u/2, up to 0.4 %)",
-)
 @pytest.mark.parametrize("u", [0.001, 0.005])
 def test_renewal_function_of_an_exponential_life_below_the_first_grid_step(u: float) -> None:
     assert float(renewal_table(1.0).expected(u)) == pytest.approx(u, rel=1e-4)
@@ -96,15 +90,12 @@ def test_at_least_k_lives_of_an_exponential_life_is_the_poisson_tail(k: int) -> 
     np.testing.assert_allclose(got, expected, rtol=1e-4, atol=2e-5)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="RenewalTable.at_least past the table (u > 64) returns 1 ('k <= 64 lives have all "
-    "ended'), but lives shorter than the scale are not certain: for beta = 1, "
-    "at_least(64, 64.5) = 1.0 where the Poisson tail is 0.54",
-)
-def test_at_least_past_the_table_is_the_poisson_tail() -> None:
-    got = float(renewal_table(1.0).at_least(64, 64.5))
-    assert got == pytest.approx(poisson_tail(64, 64.5), abs=1e-3)
+@pytest.mark.parametrize(("k", "u"), [(64, 64.5), (64, 80.0), (40, 64.5), (12, 100.0)])
+def test_at_least_past_the_table_is_the_renewal_clt(k: int, u: float) -> None:
+    # past u = 64 the count of ended lives is taken as normal (renewal central limit theorem,
+    # continuity-corrected): within 0.01 of the Poisson tail for an exponential life
+    got = float(renewal_table(1.0).at_least(k, u))
+    assert got == pytest.approx(poisson_tail(k, u), abs=0.01)
 
 
 @pytest.mark.parametrize("u", [10.0, 20.0, 40.0, 63.0, 64.0, 64.5, 100.0])
@@ -127,9 +118,16 @@ def test_first_life_and_renewal_interpolation_in_beta() -> None:
         )
         # exact on the grid of shapes
         np.testing.assert_array_equal(renewal_expected(beta, u), renewal_table(beta).expected(u))
-    # linear between the grid's shapes: 2.52 is 40 % of the way from 2.5 to 2.55
-    between = 0.6 * renewal_table(2.5).expected(u) + 0.4 * renewal_table(2.55).expected(u)
-    np.testing.assert_allclose(renewal_expected(2.52, u), between, rtol=1e-12)
+    # between the grid's shapes: the ratio to the first life's distribution of this very beta
+    # is interpolated (2.52 is 40 % of the way from 2.5 to 2.55), and lands within 1e-4 of
+    # the exact table of 2.52
+    first = {b: -np.expm1(-(u**b)) for b in (2.5, 2.52, 2.55)}
+    ratio = 0.6 * renewal_table(2.5).expected(u) / first[2.5]
+    ratio += 0.4 * renewal_table(2.55).expected(u) / first[2.55]
+    np.testing.assert_allclose(renewal_expected(2.52, u), ratio * first[2.52], rtol=1e-12)
+    np.testing.assert_allclose(
+        renewal_expected(2.52, u), renewal_table(2.52).expected(u), rtol=1e-4
+    )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -334,13 +332,6 @@ def test_calibration_predict_equals_the_model(law, numerics, load, speed, hours)
     assert predict(law, values, test) == pytest.approx(model, rel=1e-9)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="off the 0.05 grid of shapes calibration.predict interpolates the renewal function "
-    "linearly between the tables of 2.5 and 2.55 (renewal_expected) while the model uses the "
-    "exact table of 2.52: at beta = 2.52, N_0 = 2e6, 2000 N, 6000 rpm, 3 h they differ by 6.4e-6 "
-    "relative, so a fitted beta off the grid does not reproduce the fit's prediction",
-)
 def test_calibration_predict_equals_the_model_off_the_grid_of_shapes() -> None:
     p = light("weibull", {"weibull_beta": 2.52, "weibull_n0": 2e6}, duration=3 * HOUR)
     num = p.numerics
