@@ -30,6 +30,15 @@ def _antiderivative(c2: float, c: float, t: float) -> float:
 
 
 @nb.njit(cache=True)
+def _row_chord(sx: float, x: float, row_spacing: float) -> tuple[float, float]:
+    """(mid, half) of the part v in [-1/2, 1/2] of a row at x, in row spacings, that lies
+    within the contact's semi-axis sx across the rows (half = 0: the row is unloaded)."""
+    v_lo = max(-0.5, (-sx - x) / row_spacing)
+    v_hi = min(0.5, (sx - x) / row_spacing)
+    return (v_hi + v_lo) / 2.0, max(v_hi - v_lo, 0.0) / 2.0
+
+
+@nb.njit(cache=True)
 def cell_forces_into(
     semi_x: np.ndarray,
     semi_y: np.ndarray,
@@ -67,12 +76,9 @@ def cell_forces_into(
         iy = i if y_left.shape[0] > 1 else 0
         for r in range(rows):
             x = x_rows[r]
-            v_lo = max(-0.5, (-sx - x) / row_spacing)
-            v_hi = min(0.5, (sx - x) / row_spacing)
-            half = max(v_hi - v_lo, 0.0) / 2.0
+            mid, half = _row_chord(sx, x, row_spacing)
             if half == 0.0:
                 continue
-            mid = (v_hi + v_lo) / 2.0
             scale = row_factor[r]
             for p in range(positions):
                 e0 = y_left[iy, p, r] - d / 2.0
@@ -163,17 +169,14 @@ def row_peaks_into(
         sy = semi_y[i]
         for r in range(rows):
             x = x_rows[r]
-            v_lo = max(-0.5, (-sx - x) / row_spacing)
-            v_hi = min(0.5, (sx - x) / row_spacing)
-            half = max(v_hi - v_lo, 0.0) / 2.0
+            mid, half = _row_chord(sx, x, row_spacing)
             if half == 0.0:
                 out[i, r] = 0.0
                 continue
-            mid = (v_hi + v_lo) / 2.0
             # each node's term peaks at offset -v d/2: the sum peaks within their hull, and
             # falls outside it, so the grid offsets that bracket the hull hold the largest
-            k_lo = math.floor(-v_hi * d / 2.0 / step + 1e-9)
-            k_hi = math.ceil(-v_lo * d / 2.0 / step - 1e-9)
+            k_lo = math.floor(-(mid + half) * d / 2.0 / step + 1e-9)
+            k_hi = math.ceil(-(mid - half) * d / 2.0 / step - 1e-9)
             best = 0.0
             for k in range(k_lo, k_hi + 1):
                 f = _offset_cell_force(sx, sy, x, mid, half, k * step, row_spacing, d, t_k, w_k)

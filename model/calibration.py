@@ -156,19 +156,29 @@ def test_params(base: Params, test: WearTest) -> Params:
 def wear_curves(base: Params, tests: Sequence[WearTest]) -> tuple[list[WearCurve], np.ndarray]:
     """Force field of every test as a wear curve (tests that differ only in duration share
     one), and the tests' passes."""
-    curves, cycles = [], []
-    by_point: dict[tuple[float, float], tuple[WearCurve, float]] = {}
+    curves: dict[int, WearCurve] = {}
+    out, cycles = [], []
+    for test, ff in zip(tests, fields_of_tests(base, tests), strict=True):
+        if id(ff) not in curves:
+            curves[id(ff)] = WearCurve(ff)
+        out.append(curves[id(ff)])
+        cycles.append(ff.pass_frequency * test.duration)
+    return out, np.asarray(cycles)
+
+
+def fields_of_tests(base: Params, tests: Sequence[WearTest]) -> list[ForceField]:
+    """The force field of every test; tests that differ only in duration share one."""
+    by_point: dict[tuple[float, float], ForceField] = {}
+    out = []
     for test in tests:
         key = (test.radial_load, test.speed)
         if key not in by_point:
             field = force_field(test_params(base, test))
             if not isinstance(field, ForceField):
                 raise ValueError(f"test {test.name}: design is infeasible: {field.message}")
-            by_point[key] = (WearCurve(field), field.pass_frequency)
-        curve, pass_frequency = by_point[key]
-        curves.append(curve)
-        cycles.append(pass_frequency * test.duration)
-    return curves, np.asarray(cycles)
+            by_point[key] = field
+        out.append(by_point[key])
+    return out
 
 
 def _misfit(curves, cycles, measured, F_b, log_n0, inv_k, smooth=True) -> np.ndarray:
@@ -311,26 +321,18 @@ class SurfaceTest:
 def surface_tests(base: Params, tests: Sequence[WearTest]) -> list[SurfaceTest]:
     """The surface columns of every test (tests that differ only in duration share a force
     field), for :func:`predict`."""
-    by_point: dict[tuple[float, float], ForceField] = {}
     out = []
     surface_base = base.with_(numerics={"damage_law": "rate-impact"})  # any surface law
-    for test in tests:
-        key = (test.radial_load, test.speed)
-        if key not in by_point:
-            field = force_field(test_params(surface_base, test))
-            if not isinstance(field, ForceField):
-                raise ValueError(f"test {test.name}: design is infeasible: {field.message}")
-            by_point[key] = field
-        field = by_point[key]
-        cols = field.surface
+    for test, ff in zip(tests, fields_of_tests(surface_base, tests), strict=True):
+        cols = ff.surface
         out.append(
             SurfaceTest(
                 force=cols.force,
                 weight=cols.weight,
                 impact_energy=float(cols.impact_energy.sum()),
-                cycles=field.pass_frequency * test.duration,
-                particle_mass=field.particle_mass,
-                F_b=field.F_b,
+                cycles=ff.pass_frequency * test.duration,
+                particle_mass=ff.particle_mass,
+                F_b=ff.F_b,
             )
         )
     return out
