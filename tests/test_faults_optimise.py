@@ -540,7 +540,7 @@ def test_malformed_storage_url_exits_2_naming_its_option(tmp_path, where, url, p
             "Failed to import DB access module",
         ),
     ],
-    ids=["postgresql", "postgresql+psycopg2-encoded", "mysql-no-driver"],
+    ids=["pg-refused", "pg-psycopg2-encoded", "mysql-no-driver"],
 )
 def test_database_that_cannot_be_opened_never_shows_a_credential(tmp_path, url, shown, reason):
     cfg = _config(tmp_path)
