@@ -367,6 +367,15 @@ def check_variables(ds: xr.Dataset, names: Sequence[str], option: str = "--var")
             raise DatasetError(f"{option} {name}: unknown variable; valid: {_listing(valid)}")
 
 
+def _ordered_dims(ds: xr.Dataset) -> list[str]:
+    """The dimensions in a stable order for messages: the points' (sweep axes, ``sample``,
+    ``point``), then :data:`EXTRA_DIMS` in their order, then any other (not the order in which
+    the model happens to list its outputs)."""
+    first = [d for d in point_dims(ds) if d in ds.dims] if "status" in ds.variables else []
+    extra = [d for d in EXTRA_DIMS if d in ds.dims and d not in first]
+    return [*first, *extra, *(str(d) for d in ds.dims if d not in first and d not in extra)]
+
+
 def check_dim(ds: xr.Dataset, dim: str, option: str) -> None:
     """Raise :class:`DatasetError` when ``dim`` is not a dimension of ``ds``."""
     if dim not in ds.dims:
@@ -459,7 +468,7 @@ def select(ds: xr.Dataset, sel: Mapping[str, Any]) -> tuple[xr.Dataset, list[str
     notes: list[str] = []
     indexers: dict[str, int] = {}
     masks: list[tuple[str, xr.DataArray]] = []
-    selectable = [*ds.dims]
+    selectable = _ordered_dims(ds)
     selectable += [
         str(name)
         for name, coord in ds.coords.items()
