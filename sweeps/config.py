@@ -174,8 +174,8 @@ class OutputTable(_Table):
 
 
 #: [execution] max_points: the most points a sweep may have unless the config raises it
-#: (docs/reliability.md "Size guard": about 25 overnight sweeps, 1.2 h of the analytic model on
-#: two workers, well inside the client's memory)
+#: (docs/reliability.md "Size guard": about 25 overnight sweeps, 63-71 min of the analytic model
+#: on two workers; the client's peak 446 MiB for a million sampled points)
 DEFAULT_MAX_POINTS = 1_000_000
 
 

@@ -20,6 +20,8 @@ from pathlib import Path
 from sweeps.config import ConfigError, add_set_option, get_path, load_config
 
 DEFAULT_WORKERS = 2
+#: most local worker processes (as [execution] workers)
+MAX_WORKERS = 512
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -85,8 +87,10 @@ def run(args: argparse.Namespace) -> int:
         if args.workers is not None
         else get_path(raw, "execution.workers", DEFAULT_WORKERS)
     )
-    if args.workers is not None and args.workers < 1:
-        raise ConfigError(f"--workers {args.workers}: must be >= 1")
+    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
+        raise ConfigError(
+            f"--workers {args.workers}: must be an integer between 1 and {MAX_WORKERS}"
+        )
     scheduler = args.scheduler or get_path(raw, "execution.scheduler")
     batch_size = (
         args.batch_size if args.batch_size is not None else get_path(raw, "execution.batch_size", 0)

@@ -703,6 +703,22 @@ def test_non_finite_or_absurd_input_exits_2_naming_key_value_and_range(
     assert list(tmp_path.iterdir()) == [cfg]
 
 
+@pytest.mark.parametrize(
+    ("option", "message"),
+    [
+        (["--workers", "100000"], "--workers 100000: must be an integer between 1 and 512"),
+        (["--workers", "0"], "--workers 0: must be an integer between 1 and 512"),
+        (["--batch-size", "-1"], r"--batch-size -1: must be >= 0 \(0: chosen\)"),
+    ],
+    ids=["100000 workers", "zero workers", "negative batch size"],
+)
+def test_absurd_sweep_option_exits_2_before_any_process_starts(work, tmp_path, option, message):
+    out = tmp_path / "opt.nc"
+    proc = run("sweep", str(work / "sweep.toml"), "-o", str(out), *option, cwd=tmp_path)
+    assert_fails(proc, 2, rf"groovewear sweep: {message}")
+    assert "dask dashboard" not in proc.stderr and list(tmp_path.iterdir()) == []
+
+
 def test_fatigue_exponent_inf_is_still_paper_a_static_criterion(tmp_path):
     cfg = tmp_path / "static.toml"
     cfg.write_text('[model]\nfidelity = "standin"\nfatigue_exponent = inf\n')
