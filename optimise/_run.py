@@ -25,7 +25,7 @@ from optimise._results import (
 )
 from optimise._space import OptimiseConfig, parse_optimise
 from optimise._study import WorkerSpec, counted_trials, open_study, storage_url, work
-from optimise._url import check_storage, display_storage, is_url
+from optimise._url import check_storage, display_storage, is_url, mask_text
 from sweeps.config import ConfigError, get_path, load_config
 from sweeps.errors import RunError, describe_os_error
 from sweeps.locks import OutputLocked, output_lock
@@ -100,8 +100,29 @@ def run_optimisation(
     if not is_url(url):
         _check_file_path(Path(url))
     out.parent.mkdir(parents=True, exist_ok=True)
-    with _results_lock(out):
+    with _results_lock(out), _database_errors(url, label):
         return _optimise(raw, source, cfg, url, label, out, timeout, workers, scheduler, echo)
+
+
+@contextlib.contextmanager
+def _database_errors(url: str, label: str) -> Iterator[None]:
+    """A database that fails during the study (the server gone, the database locked by another
+    program) as one line, exit 1, its message masked; what it had committed stays."""
+    if not is_url(url):
+        yield
+        return
+    from optuna.exceptions import StorageInternalError
+    from sqlalchemy.exc import SQLAlchemyError
+
+    try:
+        yield
+    except (StorageInternalError, SQLAlchemyError) as exc:
+        cause = exc.__cause__ if isinstance(exc, StorageInternalError) and exc.__cause__ else exc
+        raise RunError(
+            f"{label} {display_storage(url)}: the database failed during the study "
+            f"({mask_text(_one_line(cause), url)}); every trial it completed is kept: fix the "
+            "cause and rerun the same command to resume"
+        ) from exc
 
 
 def _check_file_path(path: Path) -> None:

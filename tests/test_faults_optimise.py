@@ -578,6 +578,55 @@ def test_credentials_in_a_working_storage_url_are_masked_everywhere(tmp_path, wh
     ]
 
 
+def test_database_locked_by_another_program_during_a_study_exits_1(tmp_path):
+    import sqlite3
+
+    cfg = _config(tmp_path)
+    db = tmp_path / "study.db"
+    url = f"sqlite:///{db}?timeout=1"  # SQLite waits 1 s for a lock (default 5 s)
+    args = (str(cfg), "--output", str(tmp_path / "fault.nc"), "--storage", url)
+    proc = subprocess.Popen(
+        groovewear_cmd("optimise", *args, "--n-trials", "40"),
+        cwd=REPO,
+        env=cli_env(**{DELAY_ENV: "0.3"}),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+    def completed() -> list:
+        try:
+            storage = optuna.storages.RDBStorage(f"sqlite:///{db}")
+            trials = optuna.load_study(study_name="fault", storage=storage).get_trials()
+            storage.engine.dispose()
+        except Exception:  # the study not created yet
+            return []
+        return _snapshot(trials)
+
+    _wait_for(lambda: len(completed()) >= 2, "two complete trials")
+    holder = sqlite3.connect(db, isolation_level=None)
+    holder.execute("BEGIN EXCLUSIVE")  # another program locks the whole database
+    try:
+        _, err = proc.communicate(timeout=120)
+    finally:
+        holder.execute("ROLLBACK")
+        holder.close()
+    assert proc.returncode == 1, err
+    assert "Traceback" not in err
+    assert err.strip().splitlines() == [
+        f"groovewear optimise: --storage {url}: the database failed during the study "
+        "((sqlite3.OperationalError) database is locked); every trial it completed is kept: "
+        "fix the cause and rerun the same command to resume"
+    ]
+    before = completed()
+    assert 2 <= len(before) < 40
+    rerun = _run(*args, "--n-trials", str(len(before) + 2))
+    _complete(rerun)
+    after = completed()
+    assert after[: len(before)] == before
+    assert len(after) == len(before) + 2
+
+
 # ------------------------------------------------------------------------------------------
 # run-time I/O failures
 
