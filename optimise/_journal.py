@@ -68,6 +68,9 @@ class FlockJournalLock(BaseJournalFileLock):
         fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX)
+        except OSError as exc:  # a file system without locks (ENOLCK): name the file
+            os.close(fd)
+            raise OSError(exc.errno, exc.strerror, self.path) from exc
         except BaseException:
             os.close(fd)
             raise
