@@ -1,4 +1,5 @@
-"""Optuna studies over the groove geometry (CONTRACT.md ``[optimise]``).
+"""Optuna studies over the groove geometry (the config's ``[optimise]`` table; README, "Groove
+optimisation").
 
 ``run_optimisation(config, ...)`` is what ``groovewear optimise`` calls: it validates the
 [optimise] table (:func:`parse_optimise`), opens or resumes the study, runs its workers until the

@@ -8,9 +8,9 @@ convention (a value <= 0 is feasible):
   at or above the ball diameter, the ball reaching the recess floor), else 0;
 - ``unloaded``: ``drop_margin_um - min_c margin_c``, where ``margin_c`` is the groove's clearance
   margin at point c: the drop Delta minus the largest approach ``delta_r cos(psi) - Pd/2`` of a
-  ball inside the groove (MODEL.md 3). The ball is unloaded in the groove exactly when the
-  margin is >= 0, so the constraint is continuous in the design and feasible only when the ball
-  leaves the inner ring with ``drop_margin_um`` to spare at every point.
+  ball inside the groove (docs/model.md section 3). The ball is unloaded in the groove exactly
+  when the margin is >= 0, so the constraint is continuous in the design and feasible only when
+  the ball leaves the inner ring with ``drop_margin_um`` to spare at every point.
 """
 
 from __future__ import annotations

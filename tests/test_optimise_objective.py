@@ -76,7 +76,7 @@ def test_infeasible_geometry_has_geometry_violation_one():
 )
 def test_analytic_margin_sign_matches_the_model(width_mm, load_N):
     """The continuous margin computed for the analytic model says 'unloaded' exactly when
-    model.evaluate does (MODEL.md 3)."""
+    model.evaluate does (docs/model.md section 3)."""
     from model import evaluate
 
     p = Params().with_(groove={"width": width_mm * 1e-3}, operating={"radial_load": load_N})
