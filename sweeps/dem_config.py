@@ -28,7 +28,7 @@ _D = DemParams()
 class DemTable(BaseModel):
     """``[model.dem]``: every key optional; defaults are DemParams' (paper B)."""
 
-    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
 
     preset: Literal["paper-b", "reduced"] = "paper-b"
     particle_diameter_mm: float = Field(_D.particle_diameter * 1e3, gt=0.001, le=0.5)
@@ -54,7 +54,9 @@ class DemTable(BaseModel):
     mass_scaling: float = Field(_D.mass_scaling, ge=1)
     ramp_time_us: float = Field(_D.ramp_time * 1e6, ge=0)
     settle_time_us: float = Field(_D.settle_time * 1e6, ge=0)
-    active_length_mm: float = Field(_D.active_length * 1e3, gt=0)
+    active_length_mm: float = Field(
+        _D.active_length * 1e3, gt=0, allow_inf_nan=True
+    )  # inf: all move
     pass_bins: int = Field(_D.pass_bins, ge=1, le=1000)
     seed: int = Field(_D.seed, ge=0)
     max_steps: int = Field(_D.max_steps, ge=1)

@@ -60,15 +60,15 @@ def test_round_trip_of_every_default_key():
         ({"mass_scaling": "10"}, r"f.toml: model.dem.mass_scaling: input should be a valid number"),
         (
             {"particle_diameter_mm": 0},
-            r"model.dem.particle_diameter_mm = 0: must be a number between 0.001 and 0.5",
+            r"model.dem.particle_diameter_mm = 0: must be a finite number between 0.001 and 0.5",
         ),
         ({"preset": "big"}, r"model.dem.preset: input should be 'paper-b' or 'reduced'"),
         ({"pass_bins": 2.5}, r"model.dem.pass_bins: input should be a valid integer"),
         (
             {"time_step_fraction": 2},
-            r"model.dem.time_step_fraction = 2: must be a number between 0 and 1",
+            r"model.dem.time_step_fraction = 2: must be a finite number between 0 and 1",
         ),
-        ({"mass_scaling": 0.5}, r"model.dem.mass_scaling = 0.5: must be a number >= 1"),
+        ({"mass_scaling": 0.5}, r"model.dem.mass_scaling = 0.5: must be a finite number >= 1"),
     ],
 )
 def test_bad_keys_are_rejected_with_the_full_key(data, message):
