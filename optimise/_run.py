@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import errno
 import os
 import shutil
 import sys
@@ -96,9 +95,10 @@ def run_optimisation(
     check_storage(url, label)
     if not is_url(url):
         url = str(Path(url).resolve())  # Dask workers may run elsewhere in the tree
-    _check_file_path(out)  # the results are written after the trials: fail before them
+    # the results are written after the trials: fail before them (bad input, as for a sweep)
+    _check_file_path(out, "--output" if output else f"{source}: output.path")
     if not is_url(url):
-        _check_file_path(Path(url))
+        _check_file_path(Path(url), label)
     out.parent.mkdir(parents=True, exist_ok=True)
     with _results_lock(out), _database_errors(url, label):
         return _optimise(raw, source, cfg, url, label, out, timeout, workers, scheduler, echo)
@@ -125,14 +125,14 @@ def _database_errors(url: str, label: str) -> Iterator[None]:
         ) from exc
 
 
-def _check_file_path(path: Path) -> None:
-    """A file path that is a folder, or under a file, as the OSError that writing it would give
-    (mkdir would say "File exists" for the second)."""
+def _check_file_path(path: Path, label: str) -> None:
+    """A file path that is a folder, or under a file: bad input, refused before any trial
+    with the option or key that gave it (exit 2, as a sweep's output)."""
     if path.is_dir():
-        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
+        raise ConfigError(f"{label} {path}: is a folder, expected a file name")
     for parent in path.parents:
         if parent.exists() and not parent.is_dir():
-            raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR), str(parent))
+            raise ConfigError(f"{label} {path}: {parent} is a file, not a folder")
 
 
 @contextlib.contextmanager

@@ -674,49 +674,54 @@ def test_read_only_storage_folder_exits_1_and_leaves_the_journal_as_it_was(study
     assert list(res.iterdir()) == []  # the results lock was released and removed
 
 
-def test_results_path_that_is_a_folder_exits_1(tmp_path):
+def test_results_path_that_is_a_folder_exits_2(tmp_path):
     cfg = _config(tmp_path)
     out = tmp_path / "fault.nc"
     out.mkdir()
-    line = _error_line(_run(str(cfg), "--output", str(out)), 1)
-    assert line == f"groovewear optimise: {out}: Is a directory (EISDIR)"
+    line = _error_line(_run(str(cfg), "--output", str(out)), 2)
+    assert line == f"groovewear optimise: --output {out}: is a folder, expected a file name"
     assert not out.with_suffix(".journal").exists()
 
 
-def test_results_path_under_a_file_exits_1(tmp_path):
+def test_results_path_under_a_file_exits_2(tmp_path):
     cfg = _config(tmp_path)
     (tmp_path / "res").write_text("a file, not a folder")
     out = tmp_path / "res" / "fault.nc"
-    line = _error_line(_run(str(cfg), "--output", str(out)), 1)
-    assert line == f"groovewear optimise: {tmp_path}/res: Not a directory (ENOTDIR)"
+    line = _error_line(_run(str(cfg), "--output", str(out)), 2)
+    assert line == (f"groovewear optimise: --output {out}: {tmp_path}/res is a file, not a folder")
 
 
 @pytest.mark.parametrize("fault", ["folder", "under-a-file"])
-def test_journal_path_that_cannot_be_a_file_exits_1(tmp_path, fault):
+def test_journal_path_that_cannot_be_a_file_exits_2(tmp_path, fault):
     cfg = _config(tmp_path)
     if fault == "folder":
         journal = tmp_path / "store.journal"
         journal.mkdir()
-        expected = f"{journal}: Is a directory (EISDIR)"
+        expected = f"--storage {journal}: is a folder, expected a file name"
     else:
         (tmp_path / "store").write_text("a file, not a folder")
         journal = tmp_path / "store" / "fault.journal"
-        expected = f"{tmp_path}/store: Not a directory (ENOTDIR)"
+        expected = f"--storage {journal}: {tmp_path}/store is a file, not a folder"
     out = tmp_path / "fault.nc"
-    line = _error_line(_run(str(cfg), "--output", str(out), "--storage", str(journal)), 1)
+    line = _error_line(_run(str(cfg), "--output", str(out), "--storage", str(journal)), 2)
     assert line == f"groovewear optimise: {expected}"
     assert not out.exists()
     assert not Path(f"{out}.lock").exists()
 
 
 def test_debug_prints_the_traceback_then_the_line(tmp_path):
+    # a failure at run time: the results file's folder is read-only
     cfg = _config(tmp_path)
-    out = tmp_path / "fault.nc"
-    out.mkdir()
-    proc = _run(str(cfg), "--output", str(out), "--debug")
+    res = tmp_path / "res"
+    res.mkdir()
+    out = res / "fault.nc"
+    journal = tmp_path / "store" / "fault.journal"
+    proc = _run(
+        str(cfg), "--output", str(out), "--storage", str(journal), "--debug", prefix=_read_only(res)
+    )
     assert proc.returncode == 1
     assert proc.stderr.startswith("Traceback (most recent call last):")
-    assert "IsADirectoryError" in proc.stderr
+    assert "OSError" in proc.stderr or "Read-only" in proc.stderr
     assert proc.stderr.strip().splitlines()[-1] == (
-        f"groovewear optimise: {out}: Is a directory (EISDIR)"
+        f"groovewear optimise: {res}/fault.nc.lock: Read-only file system (EROFS)"
     )
