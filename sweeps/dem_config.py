@@ -1,4 +1,4 @@
-"""The ``[model.dem]`` config table: paper B's groove-edge DEM (MODEL.md 15).
+"""The ``[model.dem]`` config table: paper B's groove-edge DEM (docs/dem.md).
 
 Keys carry their units; :func:`to_dem_params` converts to the SI
 :class:`model.dem.parameters.DemParams`. ``preset = "reduced"`` starts from the small test
