@@ -1,4 +1,4 @@
-"""Verification of the parallel bonds and the integrator (MODEL.md 15, Potyondy & Cundall 2004)."""
+"""Verification of the parallel bonds and the integrator (docs/dem.md, Potyondy & Cundall 2004)."""
 
 from __future__ import annotations
 

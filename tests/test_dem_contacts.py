@@ -1,4 +1,4 @@
-"""Verification of the DEM contact laws (MODEL.md 15, paper B B(16) to B(24))."""
+"""Verification of the DEM contact laws (docs/dem.md, paper B B(16) to B(24))."""
 
 from __future__ import annotations
 

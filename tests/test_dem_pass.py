@@ -1,4 +1,4 @@
-"""The DEM groove pass end to end on a tiny region (MODEL.md 15)."""
+"""The DEM groove pass end to end on a tiny region (docs/dem.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""`groovewear sweep` over 4 DEM points on 2 workers (MODEL.md 15; configs/dem-speed.toml)."""
+"""`groovewear sweep` over 4 DEM points on 2 workers (docs/dem.md; configs/dem-speed.toml)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""``groovewear evaluate CONFIG [--set PATH=VALUE] [--json]`` (CONTRACT.md, issue 2)."""
+"""``groovewear evaluate CONFIG [--set PATH=VALUE] [--json]`` (README "Commands", issue 2)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Groove statics: drop, edge angle, edge forces, edge-fillet contacts, feasibility (MODEL.md 5, 6)."""
+"""Groove statics: drop, edge angle, edge forces, edge-fillet contacts, feasibility (docs/model.md 5, 6)."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ DEFAULT = Params()
 
 
 def _closed_form(width: float, p: Params = DEFAULT) -> tuple[float, float]:
-    """(drop, phi) of MODEL.md 5 [m, rad]."""
+    """(drop, phi) of docs/model.md 5 [m, rad]."""
     R = p.bearing.ball_diameter / 2
     ro = p.bearing.outer_curvature
     y_e = ro - math.sqrt(ro**2 - width**2 / 4)
@@ -119,12 +119,12 @@ def test_edge_fillet_contact_curvatures() -> None:
     b, g = DEFAULT.bearing, DEFAULT.groove
     R = b.ball_diameter / 2
     side = side_edge_shape(DEFAULT)
-    # side edge: convex r_e across, concave dm/2 + R along the rolling direction (MODEL.md 5)
+    # side edge: convex r_e across, concave dm/2 + R along the rolling direction (docs/model.md 5)
     assert side.sum_rho == pytest.approx(
         2 / R - 1 / (b.pitch_diameter / 2 + R) + 1 / g.edge_radius, rel=1e-12
     )
     assert side.major_along_rolling
-    # end edge: convex r_e along the rolling direction, concave ro across (MODEL.md 6)
+    # end edge: convex r_e along the rolling direction, concave ro across (docs/model.md 6)
     end = end_edge_shape(DEFAULT)
     assert end.sum_rho == pytest.approx(
         2 / R + 1 / g.edge_radius - 1 / b.outer_curvature, rel=1e-12
@@ -140,13 +140,13 @@ def test_end_edge_loads_are_the_raceway_loads_at_the_groove_ends(center_deg: flo
     b, g = p.bearing, p.groove
     geo = groove_geometry(p)
     kin = kinematics(p, drop=geo.drop)
-    loads = ball_set_loads(p, geo.drop)  # MODEL.md 3
+    loads = ball_set_loads(p, geo.drop)  # docs/model.md 3
     dist, K_n = loads.distribution, loads.K_n
     for psi_end, value in (
         (g.center - g.span / 2, result.end_edge_load_entry_N),
         (g.center + g.span / 2, result.end_edge_load_exit_N),
     ):
-        # P = Q(psi_g -+ theta/2) + F_c (MODEL.md 6; the weight term is below 2e-5 of it)
+        # P = Q(psi_g -+ theta/2) + F_c (docs/model.md 6; the weight term is below 2e-5 of it)
         expected = raceway_load_at(psi_end, dist, K_n, b.clearance) + kin.centrifugal_force
         assert value == pytest.approx(expected, rel=1e-4)
     if center_deg == 0.0:
@@ -189,7 +189,7 @@ def test_infeasible_points_do_not_stop_a_batch() -> None:
 
 
 def test_end_edge_ellipse_longer_than_the_edge_is_capped_at_half_the_width() -> None:
-    # MODEL.md 6: a > w/2 at an end edge -> a = w/2, p0 scaled so the pressure still
+    # docs/model.md 6: a > w/2 at an end edge -> a = w/2, p0 scaled so the pressure still
     # integrates to the load; at w = 1 mm this capped p0 is the largest of the point
     width = 1.0e-3
     p = DEFAULT.with_(groove={"width": width}, numerics=FAST)

@@ -1,4 +1,4 @@
-"""Exact Hertz point contact (MODEL.md section 4), its limits and the end-edge scale (section 6)."""
+"""Exact Hertz point contact (docs/model.md section 4), its limits and the end-edge scale (section 6)."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ from model.parameters import MATERIALS, Material, Params
 
 STEEL = MATERIALS["bearing-steel"]
 SI3N4 = MATERIALS["si3n4"]
-# MODEL.md 4 reference point: alpha = 0, Si3N4 ball on the bearing steel outer race
+# docs/model.md 4 reference point: alpha = 0, Si3N4 ball on the bearing steel outer race
 ALPHA0 = Params().with_(bearing={"contact_angle": 0.0})
 Q_REF = 624.3  # [N], 4.37 Fr / Z at Fr = 2000 N
 
@@ -70,7 +70,7 @@ def test_ellipticity_solves_the_curvature_difference_equation() -> None:
     shape = _outer()
     k = shape.k
     m = 1 - 1 / k**2
-    F_of_k = ((k**2 + 1) * ellipe(m) - 2 * ellipk(m)) / ((k**2 - 1) * ellipe(m))  # MODEL.md 4
+    F_of_k = ((k**2 + 1) * ellipe(m) - 2 * ellipk(m)) / ((k**2 - 1) * ellipe(m))  # docs/model.md 4
     assert F_of_k == pytest.approx(shape.F_rho, rel=1e-10)
     assert shape.E_k == pytest.approx(ellipe(m), rel=1e-12)
     assert shape.K_k == pytest.approx(ellipk(m), rel=1e-12)

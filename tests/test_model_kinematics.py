@@ -1,4 +1,4 @@
-"""Kinematics of the ball set with the outer ring fixed (MODEL.md section 2)."""
+"""Kinematics of the ball set with the outer ring fixed (docs/model.md section 2)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from model import evaluate
 from model.kinematics import ball_mass, kinematics, passes
 from model.parameters import GRAVITY, MATERIALS, Params
 
-# MODEL.md 2 / issue 2: 6000 rpm, alpha = 0, Si3N4 ball of paper B's bearing
+# docs/model.md 2 / issue 2: 6000 rpm, alpha = 0, Si3N4 ball of paper B's bearing
 ALPHA0 = Params().with_(bearing={"contact_angle": 0.0}, operating={"speed": 6000.0})
 
 
@@ -25,7 +25,7 @@ def test_closed_forms_of_section_2() -> None:
     p = Params().with_(operating={"speed": 4321.0}, groove={"slip": 0.1})
     b = p.bearing
     kin = kinematics(p, drop=25e-6)
-    omega_i = 2 * math.pi * 4321.0 / 60  # MODEL.md 2
+    omega_i = 2 * math.pi * 4321.0 / 60  # docs/model.md 2
     gamma = b.ball_diameter * math.cos(b.contact_angle) / b.pitch_diameter
     omega_c = omega_i * (1 - gamma) / 2
     m_b = MATERIALS["si3n4"].density * math.pi * b.ball_diameter**3 / 6

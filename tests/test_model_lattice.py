@@ -1,4 +1,4 @@
-"""The raceway's hcp lattice: geometry, first-layer forces, transfer, bond counts (MODEL.md 7-9).
+"""The raceway's hcp lattice: geometry, first-layer forces, transfer, bond counts (docs/model.md 7-9).
 
 Positions are rebuilt here from the spec's geometry (hcp, layer 1 an A layer at the surface, ABAB
 into the ring) and the transfer and bond counts are checked against brute force on them.
@@ -81,7 +81,7 @@ def run_transfer(transfer: Transfer, F0: np.ndarray, eps_of_layer=None) -> np.nd
 
 
 # ---------------------------------------------------------------------------------------------
-# geometry (MODEL.md 7)
+# geometry (docs/model.md 7)
 
 
 def test_geometry_constants() -> None:
@@ -121,7 +121,7 @@ def test_a_positions_of_a_patch() -> None:
 
 
 # ---------------------------------------------------------------------------------------------
-# transfer (MODEL.md 9)
+# transfer (docs/model.md 9)
 
 
 @pytest.mark.parametrize("rows", [9, 8])  # patch_around always gives odd rows; a Patch may not
@@ -298,7 +298,7 @@ def test_layer_maximum_never_rises_without_fluctuation() -> None:
 
 
 # ---------------------------------------------------------------------------------------------
-# first-layer forces (MODEL.md 8)
+# first-layer forces (docs/model.md 8)
 
 
 def _reference_contact() -> tuple[float, float, float, float]:
@@ -336,7 +336,7 @@ def test_first_layer_forces_add_up_to_the_contact_load(contact, offset) -> None:
     x, y = patch.a_positions(GEOM)
     q = cell_forces(a, b, p0, x - offset[0], y - offset[1], GEOM.row_spacing, GEOM.d)
     assert np.all(q >= 0.0)
-    assert q.sum() == pytest.approx(Q, rel=0.01)  # MODEL.md 8 invariant
+    assert q.sum() == pytest.approx(Q, rel=0.01)  # docs/model.md 8 invariant
 
 
 @pytest.mark.parametrize("contact", [_reference_contact, _end_edge_contact, _impact_contact])
@@ -378,7 +378,7 @@ def test_cell_forces_integrate_the_pressure_over_each_cell() -> None:
     for xc, yc in [(0.0, 0.0), (2 * H_R, D), (5 * H_R, 0.5 * D), (7 * H_R, 1.5 * D)]:
         q = float(cell_forces(a, b, p0, np.array(xc), np.array(yc), GEOM.row_spacing, GEOM.d))
         assert q == pytest.approx(_dense_cell_integral(a, b, p0, xc, yc), rel=2e-3, abs=1e-4 * Q)
-    # the centre cell: about p0 A_p (MODEL.md 10: ~23 N for the most loaded raceway contact)
+    # the centre cell: about p0 A_p (docs/model.md 10: ~23 N for the most loaded raceway contact)
     q0 = float(cell_forces(a, b, p0, np.array(0.0), np.array(0.0), GEOM.row_spacing, GEOM.d))
     assert q0 == pytest.approx(p0 * GEOM.cell_area, rel=0.1)
     # a contact inside one cell puts its whole load on that particle
@@ -388,7 +388,7 @@ def test_cell_forces_integrate_the_pressure_over_each_cell() -> None:
 
 
 # ---------------------------------------------------------------------------------------------
-# bond counts (MODEL.md 7, 12)
+# bond counts (docs/model.md 7, 12)
 
 
 def _brute_force_bonds(shed: np.ndarray, patch: Patch, periodic: bool = False) -> int:

@@ -1,4 +1,4 @@
-"""Radial load distribution over the discrete ball set with the groove (MODEL.md section 3)."""
+"""Radial load distribution over the discrete ball set with the groove (docs/model.md section 3)."""
 
 from __future__ import annotations
 

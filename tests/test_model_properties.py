@@ -26,7 +26,7 @@ MODEL_SETTINGS = settings(
 )
 COMPONENT_SETTINGS = settings(max_examples=40, deadline=None, derandomize=True)
 
-# the papers' ranges (MODEL.md 1): speed 3000..6000 rpm, load 1000..3000 N, a few hours
+# the papers' ranges (docs/model.md 1): speed 3000..6000 rpm, load 1000..3000 N, a few hours
 speeds = st.floats(3000.0, 6000.0)
 loads = st.floats(1000.0, 3000.0)
 hours = st.floats(0.0, 10.0)

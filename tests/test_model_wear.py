@@ -92,7 +92,7 @@ def test_layer_maxima_fall_with_depth_at_the_defaults() -> None:
 
 
 # ---------------------------------------------------------------------------------------------
-# outputs, bond strength and the cycle threshold (MODEL.md 10, 11, 12)
+# outputs, bond strength and the cycle threshold (docs/model.md 10, 11, 12)
 
 
 def test_outputs_are_consistent_with_each_other() -> None:
@@ -202,7 +202,7 @@ def test_static_limit_is_paper_a_criterion() -> None:
 
 
 def test_static_criterion_sheds_nothing_in_the_load_zone_at_2000_N() -> None:
-    # MODEL.md 10: the most loaded raceway contact gives the centre particle about 23-26 N,
+    # docs/model.md 10: the most loaded raceway contact gives the centre particle about 23-26 N,
     # below 36.9 N; the end edges concentrate load on few particles and shed
     r = evaluate(DEFAULT.with_(numerics={"fatigue_exponent": math.inf, "bond_strength": 36.8858}))
     assert r.wear_mass_raceway_mg == 0.0
@@ -211,7 +211,7 @@ def test_static_criterion_sheds_nothing_in_the_load_zone_at_2000_N() -> None:
 
 
 # ---------------------------------------------------------------------------------------------
-# groove entry and exit impacts (MODEL.md 6)
+# groove entry and exit impacts (docs/model.md 6)
 
 
 def _johnson_impact(m: float, v: float, R: float, E_star: float) -> tuple[float, float]:
@@ -238,7 +238,7 @@ def test_hertz_impact_matches_the_textbook(v: float, R: float) -> None:
 
 
 def _impact_speeds(p: Params) -> tuple[float, float]:
-    """(v_in, v_out) of MODEL.md 6 [m/s]."""
+    """(v_in, v_out) of docs/model.md 6 [m/s]."""
     geo = groove_geometry(p)
     kin = kinematics(p)
     R = p.bearing.ball_diameter / 2

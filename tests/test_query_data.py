@@ -1,6 +1,6 @@
 """Results datasets of known values for the query and plot tests, and checks of their layout.
 
-:func:`write_standin_dataset` writes the layout of CONTRACT.md ("Results dataset") with plain
+:func:`write_standin_dataset` writes the results-dataset layout of the README ("Sweeps") with plain
 xarray from :func:`model.standin.evaluate_standin`, so every number in it is a closed form.
 """
 
