@@ -310,13 +310,11 @@ def _surface_columns(
                 geom,
                 uniform.frame,
             )
-            members = [np.r_[i, uniform.copies.get(int(i), [])] for i in reps]
             if first_other is None:
-                split = {"raceway": np.array([m.size for m in members])}
+                split = {"raceway": uniform.members()}
             else:  # a side-edge contact and its copies may lie on either edge
-                n_loaded = np.array([np.count_nonzero(m < first_other) for m in members])
-                total = np.array([m.size for m in members])
-                split = {"side-loaded": n_loaded, "side-other": total - n_loaded}
+                counts = uniform.members(first_other)
+                split = {"side-loaded": counts[:, 0], "side-other": counts[:, 1]}
             for part, counts in split.items():
                 use = counts > 0
                 forces.append(rows[use].ravel())
@@ -420,6 +418,7 @@ class _UniformSet:
         starts = np.r_[True, ~same] if n else np.zeros(0, bool)
         group = np.cumsum(starts) - 1
         self.order = desc[starts]
+        self._groups = (desc, group)  # every contact (descending) and its representative's rank
         for g in np.nonzero(np.bincount(group, minlength=1) > 1)[0]:
             members = desc[group == g]
             self.copies[int(members[0])] = members[1:]
@@ -492,6 +491,16 @@ class _UniformSet:
                 self.slot[others] = self.slot[i]
                 self.peak[others] = self.peak[i]
                 self.depth[others] = self.depth[i]
+
+    def members(self, first_other: int | None = None) -> np.ndarray:
+        """Contacts each representative of :attr:`order` stands for: (n_order,) counts, or with
+        ``first_other`` (n_order, 2) counts of contacts below it and at or above it."""
+        desc, group = self._groups
+        total = np.bincount(group, minlength=self.order.size)
+        if first_other is None:
+            return total
+        below = np.bincount(group, weights=desc < first_other, minlength=self.order.size)
+        return np.stack([below, total - below], axis=1)
 
     def computed(self) -> np.ndarray:
         """Indices of the contacts transferred so far (the others have zero envelopes)."""
