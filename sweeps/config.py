@@ -392,6 +392,18 @@ def _describe_range(key: str, value: Any, fld: Any, finite: bool = True) -> str:
     return f"{key} = {_number_text(value)}: must be {what} {rule}".rstrip()
 
 
+def _table_of(fld: Any) -> Any:
+    """The table (pydantic model) a field holds, directly or as a member of a union; None for
+    a plain value."""
+    ann = fld.annotation
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        return ann
+    for arg in getattr(ann, "__args__", ()):
+        if isinstance(arg, type) and issubclass(arg, BaseModel):
+            return arg
+    return None
+
+
 def _field_info(model: type[BaseModel], loc: tuple[str, ...]) -> tuple[Any, Any]:
     """(the table, its pydantic FieldInfo) at ``loc`` below ``model`` ((None, None) when the
     path leaves it)."""
@@ -402,15 +414,7 @@ def _field_info(model: type[BaseModel], loc: tuple[str, ...]) -> tuple[Any, Any]
         if not fields or part not in fields:
             return None, None
         owner, fld = current, fields[part]
-        current = None
-        ann = fld.annotation
-        if isinstance(ann, type) and issubclass(ann, BaseModel):
-            current = ann
-        else:
-            for arg in getattr(ann, "__args__", ()):
-                if isinstance(arg, type) and issubclass(arg, BaseModel):
-                    current = arg
-                    break
+        current = _table_of(fld)
     return owner, fld
 
 
@@ -442,14 +446,7 @@ def _allowed_keys(model: type[BaseModel], loc: tuple[str, ...]) -> list[str]:
         fld = getattr(current, "model_fields", {}).get(part)
         if fld is None:
             break
-        ann = fld.annotation
-        if isinstance(ann, type) and issubclass(ann, BaseModel):
-            current = ann
-        else:
-            for arg in getattr(ann, "__args__", ()):
-                if isinstance(arg, type) and issubclass(arg, BaseModel):
-                    current = arg
-                    break
+        current = _table_of(fld) or current
     return list(getattr(current, "model_fields", {}))
 
 
