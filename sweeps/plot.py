@@ -389,7 +389,15 @@ def plot_point(result: WearResult, path: str, params: Params | None = None) -> N
     right.plot(layers, layer_force, "o-", color="tab:red", markersize=5, label="largest force")
     if math.isfinite(result.threshold_N):
         right.axhline(
-            result.threshold_N, color="black", linestyle="--", linewidth=1, label="threshold F_th"
+            result.threshold_N,
+            color="black",
+            linestyle="--",
+            linewidth=1,
+            label=(
+                "threshold F_th"
+                if params is not None and params.numerics.damage_law == "threshold"
+                else "force removing one layer in the duration"
+            ),
         )
     right.set_xticks(layers)
     right.set_xlabel("lattice layer (1 = surface)")
