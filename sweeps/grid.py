@@ -99,6 +99,13 @@ _LONG_NAMES = {
     "model.bond_strength_N": "bond strength parameter",
     "model.fatigue_n0": "fatigue reference cycles",
     "model.fatigue_exponent": "fatigue exponent",
+    "model.damage_law": "damage law",
+    "model.rate_coefficient": "rate-impact removal coefficient a (layers per pass at F_b)",
+    "model.rate_exponent": "rate-impact force exponent m",
+    "model.impact_coefficient": "impact removal coefficient b (particles per joule)",
+    "model.weibull_n0": "weibull characteristic life N_0 at F_b",
+    "model.weibull_beta": "weibull shape beta",
+    "model.weibull_exponent": "weibull force exponent m_w",
     "model.fluctuation_sigma": "relative load fluctuation",
     "model.seed": "random seed",
 }
