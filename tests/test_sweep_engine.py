@@ -272,6 +272,37 @@ span_deg = [16, 32]
                 np.testing.assert_array_equal(sel[spec.name].values, want, err_msg=spec.name)
 
 
+def test_damage_law_axis_puts_the_laws_side_by_side(tmp_path, dask_client):
+    """A string axis over [model] damage_law: each law's values equal model.evaluate's."""
+    from model import evaluate
+
+    text = """
+[model]
+layers = 6
+cage_steps = 6
+[sweep.model]
+damage_law = ["rate-impact", "weibull", "threshold"]
+[sweep.operating]
+radial_load_N = [1500, 2500]
+"""
+    raw, plan, out, report = _sweep(tmp_path, text, dask_client)
+    assert report.ok == 6
+    ds = xr.open_dataset(out)
+    assert list(ds["damage_law"].values) == ["rate-impact", "weibull", "threshold"]
+    for law in ("rate-impact", "weibull", "threshold"):
+        for load in (1500, 2500):
+            point = {"model": {"layers": 6, "cage_steps": 6, "damage_law": law}}
+            expected = evaluate(params_from_raw({**point, "operating": {"radial_load_N": load}}))
+            got = ds.sel(damage_law=law, radial_load_N=load)
+            for name in ("wear_mass_mg", "wear_mass_exit_mg", "wear_depth_mean_um"):
+                assert float(got[name]) == getattr(expected, name), (law, load, name)
+    # the laws differ: the threshold law's cliff in load against the surface laws' smooth rise
+    ratio = ds["wear_mass_mg"].sel(radial_load_N=2500) / ds["wear_mass_mg"].sel(radial_load_N=1500)
+    assert float(ratio.sel(damage_law="threshold")) > 10 * float(
+        ratio.sel(damage_law="rate-impact")
+    )
+
+
 def test_axis_named_like_an_output_is_renamed_table_key(tmp_path, dask_client):
     text = """
 [model]
