@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -24,6 +26,56 @@ def cli_env(**extra: str) -> dict[str, str]:
 def groovewear_cmd(*args: str) -> list[str]:
     """argv running the groovewear command with this interpreter."""
     return [sys.executable, "-m", "sweeps.cli", *args]
+
+
+def run_cli(
+    *args: str,
+    cwd: Path = REPO,
+    env: dict | None = None,
+    timeout: float = 120,
+    prefix: tuple[str, ...] = (),
+) -> subprocess.CompletedProcess:
+    """Run the groovewear command (after ``prefix``, e.g. an ``unshare`` wrapper) in a
+    subprocess, capturing text output."""
+    return subprocess.run(
+        [*prefix, *groovewear_cmd(*args)],
+        capture_output=True,
+        text=True,
+        env=env or cli_env(),
+        cwd=cwd,
+        timeout=timeout,
+    )
+
+
+def wait_for(predicate, what: str, timeout: float = 90) -> None:
+    """Poll until ``predicate()`` holds (a guard against a hung child, not a measurement)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def kill_9_when(proc: subprocess.Popen, ready, what: str, timeout: float = 90) -> None:
+    """Wait until ``ready()`` with ``proc`` still running, then SIGKILL its process group (it
+    was started with ``start_new_session=True``, so its workers go too); kill it in any case
+    if the wait fails."""
+    try:
+        wait_for(lambda: ready() or proc.poll() is not None, what, timeout)
+        assert proc.poll() is None, proc.communicate()
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
+def part_files(out: Path) -> int:
+    """The number of finished batches in a sweep's ``<output>.parts/`` folder."""
+    folder = out.with_name(out.name + ".parts")
+    return len(list(folder.glob("batch-*.npz"))) if folder.exists() else 0
 
 
 @pytest.fixture(scope="session")
@@ -56,14 +108,7 @@ def run_groovewear():
     def run(
         *args: str, env: dict | None = None, timeout: float = 120
     ) -> subprocess.CompletedProcess:
-        return subprocess.run(
-            groovewear_cmd(*args),
-            capture_output=True,
-            text=True,
-            env=env or cli_env(),
-            timeout=timeout,
-            cwd=REPO,
-        )
+        return run_cli(*args, env=env, timeout=timeout)
 
     return run
 

@@ -19,13 +19,12 @@ import re
 import shutil
 import signal
 import subprocess
-import time
 from pathlib import Path
 
 import optuna
 import pytest
 import xarray as xr
-from conftest import REPO, cli_env, groovewear_cmd
+from conftest import REPO, cli_env, groovewear_cmd, run_cli, wait_for
 from optuna.storages.journal import JournalFileBackend
 from optuna.trial import TrialState
 
@@ -69,14 +68,7 @@ def _config(tmp_path: Path, extra: str = "") -> Path:
 
 
 def _run(*args: str, env: dict | None = None, prefix: tuple[str, ...] = ()):
-    return subprocess.run(
-        [*prefix, *groovewear_cmd("optimise", *args)],
-        capture_output=True,
-        text=True,
-        env=env or cli_env(),
-        cwd=REPO,
-        timeout=120,
-    )
+    return run_cli("optimise", *args, env=env, prefix=prefix)
 
 
 def _error_line(proc: subprocess.CompletedProcess, status: int) -> str:
@@ -115,20 +107,24 @@ def _records(data: bytes) -> list[dict]:
     return [json.loads(line) for line in data.splitlines()]
 
 
+def _in_private_mounts(script: str) -> subprocess.CompletedProcess:
+    """Run a shell script as root of a private mount namespace (``unshare``), where it may
+    mount a tiny tmpfs: a real full disk, also for root."""
+    return subprocess.run(
+        ["unshare", "--map-root-user", "--mount", "sh", "-c", script],
+        capture_output=True,
+        text=True,
+        env=cli_env(),
+        cwd=REPO,
+        timeout=120,
+    )
+
+
 def _read_only(folder: Path) -> tuple[str, ...]:
     """argv prefix running a command with ``folder`` bind-mounted read-only in a private mount
     namespace (a real EROFS, also for root)."""
     script = 'mount --bind "$0" "$0" && mount -o remount,bind,ro "$0" "$0" && exec "$@"'
     return ("unshare", "--map-root-user", "--mount", "sh", "-c", script, str(folder))
-
-
-def _wait_for(predicate, what: str, limit_s: float = 60.0) -> None:
-    """Poll until ``predicate()`` holds (a guard against a hung child, not a measurement)."""
-    deadline = time.monotonic() + limit_s
-    while not predicate():
-        if time.monotonic() > deadline:
-            pytest.fail(f"gave up waiting for {what}")
-        time.sleep(0.05)
 
 
 def _complete_count(journal: Path) -> int:
@@ -282,7 +278,7 @@ def test_kill_9_during_a_study_loses_no_complete_trial(tmp_path):
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
-    _wait_for(lambda: _complete_count(journal) >= 3, "three complete trials")
+    wait_for(lambda: _complete_count(journal) >= 3, "three complete trials")
     proc.send_signal(signal.SIGKILL)
     assert proc.wait(timeout=30) == -signal.SIGKILL
     before = _snapshot(_trials(journal))
@@ -313,7 +309,7 @@ def test_torn_record_of_a_dead_worker_is_healed_by_a_running_one(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    _wait_for(lambda: _complete_count(journal) >= 1, "a complete trial")
+    wait_for(lambda: _complete_count(journal) >= 1, "a complete trial")
     with write_locked(str(journal)):  # a second worker that died in the middle of its write
         size = journal.stat().st_size
         with open(journal, "ab") as fh:
@@ -343,14 +339,7 @@ def test_full_disk_during_a_study_resumes_after_space_is_freed(tmp_path):
         f'cp "{disk}/fault.journal" "{tmp_path}/full.journal" && '
         f'rm "{disk}/filler" && {cmd} && cp "{disk}/fault.journal" "{copy}"'
     )
-    proc = subprocess.run(
-        ["unshare", "--map-root-user", "--mount", "sh", "-c", script],
-        capture_output=True,
-        text=True,
-        env=cli_env(),
-        cwd=REPO,
-        timeout=120,
-    )
+    proc = _in_private_mounts(script)
     assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr and "Warning" not in proc.stderr  # the rerun
     full_err = (tmp_path / "full.err").read_text()
@@ -388,14 +377,7 @@ def test_full_disk_while_writing_the_results_keeps_the_earlier_ones(tmp_path):
         f'cp "{disk}/fault.nc" "{tmp_path}/kept.nc" && ls -a "{disk}" > "{tmp_path}/files" && '
         f'rm "{disk}/filler" && {cmd} --n-trials 8 && cp "{disk}/fault.nc" "{tmp_path}/last.nc"'
     )
-    proc = subprocess.run(
-        ["unshare", "--map-root-user", "--mount", "sh", "-c", script],
-        capture_output=True,
-        text=True,
-        env=cli_env(),
-        cwd=REPO,
-        timeout=120,
-    )
+    proc = _in_private_mounts(script)
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "full.rc").read_text().strip() == "1"
     (line,) = (tmp_path / "full.err").read_text().strip().splitlines()
@@ -432,7 +414,7 @@ def test_second_writer_of_one_results_file_exits_2_naming_the_holder(tmp_path):
         text=True,
     )
     lock = Path(f"{out}.lock")
-    _wait_for(lambda: lock.exists() and lock.read_text().strip() == str(first.pid), "the lock")
+    wait_for(lambda: lock.exists() and lock.read_text().strip() == str(first.pid), "the lock")
     line = _error_line(_run(*args), 2)
     assert line == (
         f"groovewear optimise: {out}: another groovewear process (pid {first.pid}) is writing "
@@ -603,7 +585,7 @@ def test_database_locked_by_another_program_during_a_study_exits_1(tmp_path):
             return []
         return _snapshot(trials)
 
-    _wait_for(lambda: len(completed()) >= 2, "two complete trials")
+    wait_for(lambda: len(completed()) >= 2, "two complete trials")
     holder = sqlite3.connect(db, isolation_level=None)
     holder.execute("BEGIN EXCLUSIVE")  # another program locks the whole database
     try:

@@ -17,13 +17,12 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
-from conftest import cli_env, groovewear_cmd
+from conftest import cli_env, groovewear_cmd, kill_9_when, part_files, run_cli, wait_for
 
 from sweeps.dataset import PART_RECORDS, assert_datasets_equal
 
@@ -120,14 +119,7 @@ if __name__ == "__main__":
 
 
 def run(*args: str, cwd: Path, env: dict | None = None, timeout: float = 120):
-    return subprocess.run(
-        groovewear_cmd(*args),
-        capture_output=True,
-        text=True,
-        env=env or cli_env(),
-        cwd=cwd,
-        timeout=timeout,
-    )
+    return run_cli(*args, cwd=cwd, env=env, timeout=timeout)
 
 
 def error_line(proc: subprocess.CompletedProcess, status: int) -> str:
@@ -155,20 +147,6 @@ def summary(proc) -> tuple[int, ...]:
 
 def parts_of(out: Path) -> Path:
     return out.with_name(out.name + ".parts")
-
-
-def n_parts(out: Path) -> int:
-    folder = parts_of(out)
-    return len(list(folder.glob("batch-*.npz"))) if folder.exists() else 0
-
-
-def wait_for(predicate, what: str, timeout: float = 90) -> None:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 @pytest.fixture(scope="module")
@@ -222,7 +200,7 @@ def live(work):
         start_new_session=True,
     )
     try:
-        wait_for(lambda: n_parts(out) >= 1 or proc.poll() is not None, "the first part")
+        wait_for(lambda: part_files(out) >= 1 or proc.poll() is not None, "the first part")
         assert proc.poll() is None, proc.communicate()
         yield proc, out
     finally:
@@ -278,16 +256,8 @@ def test_kill_9_leaves_no_stale_lock_and_resume_equals_a_clean_run(work, tmp_pat
         stderr=subprocess.DEVNULL,
         start_new_session=True,
     )
-    try:
-        wait_for(lambda: n_parts(out) >= 3 or proc.poll() is not None, "three parts")
-        assert proc.poll() is None
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-    done = n_parts(out)
+    kill_9_when(proc, lambda: part_files(out) >= 3, "three parts")
+    done = part_files(out)
     lock = out.with_name("killed.nc.lock")
     assert lock.read_text().strip() == str(proc.pid)  # left behind by kill -9 ...
     resumed = run(*sweep_args(work, out, "--resume"), cwd=work)  # ... and taken over at once
@@ -314,7 +284,7 @@ def interrupted(work) -> Path:
     out = work / "full.nc"
     proc = shim(work, "enospc-after", "5", *sweep_args(work, out), cwd=work)
     assert_fails(proc, 1, DISK_FULL.format(parts=re.escape(str(parts_of(out)))))
-    assert n_parts(out) == 5 and not out.exists()
+    assert part_files(out) == 5 and not out.exists()
     assert not list(parts_of(out).glob("*.tmp"))  # the failed part's temporary file is gone
     assert not out.with_name("full.nc.lock").exists()
     return parts_of(out)
@@ -364,7 +334,7 @@ def test_disk_full_while_assembling_keeps_every_part(work, tmp_path):
         rf"groovewear sweep: {tmp}: No space left on device \(ENOSPC\); all 20 batches are kept "
         rf"in {parts}: fix the cause \(free space, permissions\) and rerun with --resume",
     )
-    assert n_parts(out) == 20 and not out.exists()
+    assert part_files(out) == 20 and not out.exists()
     resumed = run(*sweep_args(work, out, "--resume"), cwd=work)
     assert summary(resumed) == (80, 80, 0, 0, 0, 20)
     assert_equals_clean(work, out)
@@ -389,7 +359,7 @@ def test_write_refused_during_a_sweep_then_resume(work, tmp_path, code, reason):
         rf"3 of 20 batches are kept in {parts}: fix the cause \(free space, permissions\) and "
         r"rerun with --resume",
     )
-    assert n_parts(out) == 3
+    assert part_files(out) == 3
     resumed = run(*sweep_args(work, out, "--resume"), cwd=work)
     assert summary(resumed) == (80, 80, 0, 0, 17, 3)
     assert_equals_clean(work, out)
@@ -493,7 +463,7 @@ def test_damaged_manifest_is_refused_and_overwrite_starts_again(work, interrupte
         r"\(JSONDecodeError: Unterminated string starting at: line 1 column 19 \(char 18\)\); "
         r"its parts cannot be checked: rerun with --overwrite to start again",
     )
-    assert n_parts(out) == 5  # nothing removed
+    assert part_files(out) == 5  # nothing removed
     again = run(*sweep_args(work, out, "--overwrite"), cwd=work)
     assert summary(again) == (80, 80, 0, 0, 20, 0)
     assert_equals_clean(work, out)

@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 import xarray as xr
-from conftest import cli_env, groovewear_cmd
+from conftest import cli_env, groovewear_cmd, kill_9_when, part_files, wait_for
 
 from model.standin import evaluate_standin
 from sweeps.config import load_config, params_from_raw
@@ -35,20 +35,6 @@ SUMMARY = re.compile(
 )
 
 
-def _parts(out) -> int:
-    folder = out.with_name(out.name + ".parts")
-    return len(list(folder.glob("batch-*.npz"))) if folder.exists() else 0
-
-
-def _wait_for(predicate, timeout: float, what: str) -> None:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"timed out waiting for {what}")
-
-
 def test_sigkill_then_resume_computes_only_missing_batches(tmp_path, dask_client):
     cfg = tmp_path / "slow.toml"
     cfg.write_text(SLOW_STANDIN.format(batch=4))  # 20 batches
@@ -61,16 +47,8 @@ def test_sigkill_then_resume_computes_only_missing_batches(tmp_path, dask_client
         stderr=subprocess.PIPE,
         start_new_session=True,  # its own process group: the kill takes its workers too
     )
-    try:
-        _wait_for(lambda: _parts(out) >= 4 or proc.poll() is not None, 90, "part files")
-        assert proc.poll() is None, proc.communicate()
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-    done = _parts(out)
+    kill_9_when(proc, lambda: part_files(out) >= 4, "part files")
+    done = part_files(out)
     assert 4 <= done < 20 and not out.exists()
 
     resumed = subprocess.run(
@@ -148,15 +126,15 @@ def test_distributed_sweep_survives_a_killed_worker(tmp_path):
             stderr=subprocess.PIPE,
             text=True,
         )
-        _wait_for(lambda: _parts(out) >= 3 or sweep.poll() is not None, 90, "part files")
+        wait_for(lambda: part_files(out) >= 3 or sweep.poll() is not None, "part files")
         assert sweep.poll() is None, sweep.communicate()
-        _wait_for(
+        wait_for(
             lambda: any(
                 k.startswith("groovewear-batch")
                 for k in watcher.processing().get(victim_address, ())
             ),
-            30,
             "a batch on the victim",
+            timeout=30,
         )
         victim.send_signal(signal.SIGKILL)  # the worker dies with a batch in flight
         victim.wait(timeout=30)
