@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -70,6 +71,22 @@ def kill_9_when(proc: subprocess.Popen, ready, what: str, timeout: float = 90) -
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
+
+
+def impact_speeds(params) -> tuple[float, float]:
+    """(v_in, v_out) of the ball at the groove's entry and exit end edges, docs/model.md 6
+    [m/s], from the kinematics and the groove geometry (the tests' own copy of the formulas)."""
+    from model.groove import groove_geometry
+    from model.kinematics import kinematics
+    from model.parameters import GRAVITY
+
+    geo = groove_geometry(params)
+    kin = kinematics(params)
+    R = params.bearing.ball_diameter / 2
+    v_out = kin.v_c * math.sqrt(1 - ((R - geo.drop) / R) ** 2)
+    b, g = params.bearing, params.groove
+    a_c = kin.omega_c**2 * b.pitch_diameter / 2 + GRAVITY * math.cos(g.center)
+    return math.sqrt(2 * a_c * geo.drop), v_out
 
 
 def part_files(out: Path) -> int:

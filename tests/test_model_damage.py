@@ -11,16 +11,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import impact_speeds
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from model import Params, damage, evaluate, force_field
 from model.calibration import WearTest, predict, surface_tests
 from model.damage import rate_impact, renewal_expected, renewal_table, weibull
-from model.groove import groove_geometry
 from model.kinematics import kinematics
 from model.outputs import PSI_DEG, SIDES, output_specs
-from model.parameters import GRAVITY, MATERIALS
+from model.parameters import MATERIALS
 from model.wear import _fields, _surface_rows, _window
 
 LAWS = ("rate-impact", "weibull", "threshold")
@@ -370,14 +370,8 @@ def _particle_mass_mg() -> float:
 
 def _impact_energies(p: Params) -> tuple[float, float]:
     """(E_in, E_out) = 1/2 m_b v^2 at the impact speeds of docs/model.md 6 [J]."""
-    geo = groove_geometry(p)
-    kin = kinematics(p)
-    R = p.bearing.ball_diameter / 2
-    v_out = kin.v_c * math.sqrt(1 - ((R - geo.drop) / R) ** 2)
-    a_c = kin.omega_c**2 * p.bearing.pitch_diameter / 2 + GRAVITY * math.cos(p.groove.center)
-    v_in = math.sqrt(2 * a_c * geo.drop)
     m_b = p.ball.density * math.pi / 6 * p.bearing.ball_diameter**3
-    return 0.5 * m_b * v_in**2, 0.5 * m_b * v_out**2
+    return tuple(0.5 * m_b * v**2 for v in impact_speeds(p))
 
 
 @pytest.mark.parametrize(

@@ -11,15 +11,15 @@ from dataclasses import fields
 
 import numpy as np
 import pytest
+from conftest import impact_speeds
 
 from model import evaluate, evaluate_batch, force_field
 from model.bonds import bond_strength, fatigue_threshold
-from model.groove import groove_geometry
 from model.hertz import effective_modulus, hertz_impact
 from model.kinematics import kinematics
 from model.lattice import HcpGeometry
 from model.outputs import WearResult, output_specs
-from model.parameters import GRAVITY, Params
+from model.parameters import Params
 
 FAST = {"layers": 6, "cage_steps": 6}
 DEFAULT = Params().with_(numerics={"damage_law": "threshold"})
@@ -237,21 +237,11 @@ def test_hertz_impact_matches_the_textbook(v: float, R: float) -> None:
     assert work == pytest.approx(0.5 * m * v**2, rel=1e-3)
 
 
-def _impact_speeds(p: Params) -> tuple[float, float]:
-    """(v_in, v_out) of docs/model.md 6 [m/s]."""
-    geo = groove_geometry(p)
-    kin = kinematics(p)
-    R = p.bearing.ball_diameter / 2
-    v_out = kin.v_c * math.sqrt(1 - ((R - geo.drop) / R) ** 2)
-    a_c = kin.omega_c**2 * p.bearing.pitch_diameter / 2 + GRAVITY * math.cos(p.groove.center)
-    return math.sqrt(2 * a_c * geo.drop), v_out
-
-
 @pytest.mark.parametrize("speed", [3000.0, 6000.0])
 def test_evaluated_impacts_are_textbook_impacts_at_the_groove_speeds(speed: float) -> None:
     p = _fast(operating={"speed": speed})
     r = evaluate(p)
-    v_in, v_out = _impact_speeds(p)
+    v_in, v_out = impact_speeds(p)
     R = p.bearing.ball_diameter / 2
     R_e = 1 / (1 / R + 1 / p.groove.edge_radius)
     E_star = effective_modulus(p.ball, p.ring)
@@ -265,7 +255,7 @@ def test_evaluated_impacts_are_textbook_impacts_at_the_groove_speeds(speed: floa
 
 
 def test_exit_impact_exceeds_entry_at_the_defaults() -> None:
-    v_in, v_out = _impact_speeds(DEFAULT)
+    v_in, v_out = impact_speeds(DEFAULT)
     assert v_out > v_in
     r = evaluate(_fast())
     assert r.impact_force_exit_N > r.impact_force_entry_N > 0.0
