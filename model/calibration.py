@@ -146,6 +146,11 @@ class CalibrationResult:
         return self.predicted / self.measured - 1.0
 
 
+def rms_log_error(predicted: np.ndarray, measured: np.ndarray) -> float:
+    """Root mean square of ln(predicted / measured), the misfit every fit minimises [-]."""
+    return float(np.sqrt(np.mean(np.log(np.maximum(predicted, 1e-300) / measured) ** 2)))
+
+
 def test_params(base: Params, test: WearTest) -> Params:
     """The base parameters at a test's operating point."""
     return base.with_(
@@ -269,7 +274,7 @@ def calibrate(
     n0 = math.exp(log_n0)
     T = fatigue_threshold(F_b, cycles, n0, k_b)
     predicted = np.array([c.exact(t) for c, t in zip(full_curves, T, strict=True)])
-    rms = float(np.sqrt(np.mean(np.log(np.maximum(predicted, 1e-30) / measured) ** 2)))
+    rms = rms_log_error(predicted, measured)
     return CalibrationResult(
         bond_strength=F_b,
         fatigue_n0=n0,
@@ -595,7 +600,7 @@ def fit_law(
             rest = [i for i in range(len(tests)) if i != j]
             theta_j, _ = _fit_surface(law, [data[i] for i in rest], measured[rest], [theta], fixed)
             loo[j] = predict(law, _to_values(law, theta_j), data[j])
-    rms = float(np.sqrt(np.mean(np.log(np.maximum(predicted, 1e-300) / measured) ** 2)))
+    rms = rms_log_error(predicted, measured)
     return LawFit(
         law=law,
         names=names,

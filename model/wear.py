@@ -63,7 +63,7 @@ class _Envelopes:
     local_layer_max: np.ndarray
     local_q_max: np.ndarray
     local_weight: float
-    local_ends: tuple[str, ...] = ("entry", "exit")
+    local_ends: tuple[str, ...]
 
     @property
     def samples(self) -> int:
