@@ -135,12 +135,15 @@ class ModelTable(_Table):
     # that configs of the analytic model never import the DEM
     dem: dict[str, Any] | None = None
 
-    @model_validator(mode="after")
-    def _law_defaults(self) -> ModelTable:
-        if self.impact_coefficient is None:
-            law = Numerics(damage_law=self.damage_law)
-            object.__setattr__(self, "impact_coefficient", law.impact_coefficient_used)
-        return self
+    @model_validator(mode="before")
+    @classmethod
+    def _law_defaults(cls, data: Any) -> Any:
+        """The chosen law's calibrated impact coefficient where none is given (a bad law name
+        is reported by the field's own check)."""
+        if isinstance(data, dict) and data.get("impact_coefficient") is None:
+            law = Numerics(damage_law=data.get("damage_law", "rate-impact"))
+            data = {**data, "impact_coefficient": law.impact_coefficient_used}
+        return data
 
 
 class DesignConfig(_Table):
