@@ -415,11 +415,11 @@ class LawFit:
         return table
 
 
-# fit coordinates: log for the scale-like parameters, plain for the exponents
+# the surface laws' fit coordinates: log for the scale-like parameters, plain for the
+# exponents (the threshold law's fit has its own, in calibrate)
 _LOG = {
     "rate-impact": (True, False, True),
     "weibull": (True, False, False, True),
-    "threshold": (True, False),
 }
 _BOUNDS = {  # in fit coordinates
     "rate-impact": ([-80.0, 0.05, -40.0], [10.0, 30.0, 20.0]),
