@@ -16,10 +16,10 @@ import time
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
-from model.dem import DemParams, evaluate_dem, reduced  # noqa: E402
-from model.dem.integrate import advance, compute_forces  # noqa: E402
-from model.dem.simulate import build, planned_steps  # noqa: E402
-from model.parameters import Params  # noqa: E402
+from groovewear.model.dem import DemParams, evaluate_dem, reduced  # noqa: E402
+from groovewear.model.dem.integrate import advance, compute_forces  # noqa: E402
+from groovewear.model.dem.simulate import build, planned_steps  # noqa: E402
+from groovewear.model.parameters import Params  # noqa: E402
 
 
 def main() -> None:

@@ -42,7 +42,7 @@ def run(points: int, fidelity: str, workers: int) -> tuple[int, float, float, fl
         cmd = [
             sys.executable,
             "-m",
-            "sweeps.cli",
+            "groovewear.sweeps.cli",
             "sweep",
             str(REPO / "configs" / "overnight.toml"),
             "--output",

@@ -15,8 +15,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from optimise import run_optimisation
-from sweeps.config import load_config, to_toml
+from groovewear.optimise import run_optimisation
+from groovewear.sweeps.config import load_config, to_toml
 
 REPO = Path(__file__).resolve().parent.parent
 

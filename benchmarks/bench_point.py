@@ -22,8 +22,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import statistics  # noqa: E402
 import time  # noqa: E402
 
-from model import Params, evaluate, force_field  # noqa: E402
-from model.damage import LAWS  # noqa: E402
+from groovewear.model import Params, evaluate, force_field  # noqa: E402
+from groovewear.model.damage import LAWS  # noqa: E402
 
 
 def timed(params: Params, repeats: int) -> tuple[float, float, float]:

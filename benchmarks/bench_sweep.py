@@ -57,8 +57,8 @@ def _standin_raw(n_points: int) -> dict:
 
 
 def _batches(plan, size: int) -> list[list]:
-    from sweeps.config import to_params
-    from sweeps.engine import _design
+    from groovewear.sweeps.config import to_params
+    from groovewear.sweeps.engine import _design
 
     points = [to_params(_design(plan.sweep, i)) for i in range(plan.sweep.n_points)]
     return [points[lo : lo + size] for lo in range(0, len(points), size)]
@@ -118,8 +118,8 @@ def _engine(plan, workers: int, batch_size: int, repeat: int) -> tuple[float, in
     evaluated one point each beforehand."""
     import functools
 
-    from sweeps.cluster import open_client
-    from sweeps.engine import Evaluator, run_sweep
+    from groovewear.sweeps.cluster import open_client
+    from groovewear.sweeps.engine import Evaluator, run_sweep
 
     evaluator = plan.evaluator
     timed = Evaluator(
@@ -198,8 +198,7 @@ def _report(name: str, plan, batch_size: int, repeat: int) -> dict[str, float]:
 def _idle_cpu(seconds: float = 5.0) -> None:
     """CPU share of one core an idle 2-worker cluster takes (client process, each worker)."""
     import psutil
-
-    from sweeps.cluster import open_client
+    from groovewear.sweeps.cluster import open_client
 
     me = psutil.Process()
     with open_client(None, 2, quiet=True) as client:
@@ -234,8 +233,8 @@ def main() -> None:
     args = parser.parse_args()
 
     os.environ["GROOVEWEAR_STANDIN_DELAY"] = str(args.delay)  # inherited by the workers
-    from sweeps.config import load_config
-    from sweeps.engine import plan_sweep
+    from groovewear.sweeps.config import load_config
+    from groovewear.sweeps.engine import plan_sweep
 
     print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPUs")
     _idle_cpu()

@@ -14,9 +14,8 @@ import subprocess
 from pathlib import Path
 
 import numpy as np
-
-from model import Params, evaluate
-from model.parameters import MATERIALS
+from groovewear.model import Params, evaluate
+from groovewear.model.parameters import MATERIALS
 
 # the reference points are those of the "threshold" law (docs/model.md 11.3), whose outputs
 # predate the other damage laws

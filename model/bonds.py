@@ -12,9 +12,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from model.lattice import HcpGeometry
-from model.parameters import Material, Numerics
+from groovewear.model.lattice import HcpGeometry
+from groovewear.model.parameters import Material, Numerics
 
 D_REF = 0.1e-3  # [m] particle diameter of paper A's 36.8858 N
 

@@ -23,11 +23,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from groovewear.model.bonds import fatigue_threshold
+from groovewear.model.parameters import Params
+from groovewear.model.wear import ForceField, force_field
 from scipy.optimize import minimize
-
-from model.bonds import fatigue_threshold
-from model.parameters import Params
-from model.wear import ForceField, force_field
 
 
 @dataclass(frozen=True)
@@ -210,7 +209,7 @@ def calibrate(
     tests : the wear tests
     curves, cycles : precomputed :func:`wear_curves` (optional)
     """
-    from model.bonds import bond_strength
+    from groovewear.model.bonds import bond_strength
 
     if curves is None or cycles is None:
         curves, cycles = wear_curves(base, tests)
@@ -346,7 +345,7 @@ def surface_tests(base: Params, tests: Sequence[WearTest]) -> list[SurfaceTest]:
 def predict(law: str, values: Sequence[float], test: SurfaceTest) -> float:
     """Wear mass [kg] of one test by a surface law with its parameters in the order of
     :data:`LAW_PARAMETERS` (the arithmetic of model.damage, summed over the columns)."""
-    from model.damage import renewal_expected
+    from groovewear.model.damage import renewal_expected
 
     N = test.cycles
     if N < 1.0:
@@ -564,7 +563,7 @@ def fit_law(
     """Fit ``law``'s parameters (F_b held) to the tests' wear masses by least squares on log
     wear, from several starting points, with standard errors, correlations and, with
     ``leave_one_out``, each test predicted from the fit to the others (docs/model.md 13)."""
-    from model.bonds import bond_strength
+    from groovewear.model.bonds import bond_strength
 
     measured = np.array([t.wear_mass for t in tests])
     if np.any(measured <= 0) or not np.all(np.isfinite(measured)):

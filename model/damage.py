@@ -27,12 +27,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from groovewear.model import _kernels
+from groovewear.model.bonds import fatigue_threshold
+from groovewear.model.parameters import Numerics
 from scipy.signal import fftconvolve
 from scipy.special import gamma as gamma_function
-
-from model import _kernels
-from model.bonds import fatigue_threshold
-from model.parameters import Numerics
 
 #: Parts of the surface: raceway contacts, the groove's loaded and other side edge, the entry and
 #: the exit end edge.

@@ -10,9 +10,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from model.hertz import ContactShape, contact_shape
-from model.parameters import Params
+from groovewear.model.hertz import ContactShape, contact_shape
+from groovewear.model.parameters import Params
 
 
 @dataclass(frozen=True)

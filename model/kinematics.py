@@ -10,8 +10,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from model.parameters import GRAVITY, Params
+from groovewear.model.parameters import GRAVITY, Params
 
 
 @dataclass(frozen=True)

@@ -22,8 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from model import _kernels
+from groovewear.model import _kernels
 
 SQRT3_2 = math.sqrt(3.0) / 2.0
 #: fluctuation coefficients (a, b, c) of A(29), a + b + c = 0

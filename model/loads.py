@@ -15,8 +15,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from model.parameters import Params
+from groovewear.model.parameters import Params
 
 
 def wrap_angle(psi: np.ndarray | float) -> np.ndarray:
@@ -154,7 +153,7 @@ class BallSetLoads:
 
 def ball_set_loads(params: Params, drop: float) -> BallSetLoads:
     """Solve docs/model.md 3 for a design whose groove drops a ball by ``drop`` [m]."""
-    from model.hertz import combined_stiffness, inner_race_shape, outer_race_shape
+    from groovewear.model.hertz import combined_stiffness, inner_race_shape, outer_race_shape
 
     b, g = params.bearing, params.groove
     gamma = b.ball_diameter * math.cos(b.contact_angle) / b.pitch_diameter

@@ -16,10 +16,10 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Literal
 
-from model.parameter_sets import PAPER_A_FATIGUE, PAPER_A_RATE_IMPACT, PAPER_A_WEIBULL
+from groovewear.model.parameter_sets import PAPER_A_FATIGUE, PAPER_A_RATE_IMPACT, PAPER_A_WEIBULL
 
 if TYPE_CHECKING:
-    from model.dem.parameters import DemParams
+    from groovewear.model.dem.parameters import DemParams
 
 GRAVITY = 9.80665  # [m/s^2]
 

@@ -17,16 +17,15 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
-
-from model import _alloc, _kernels, damage
-from model.bonds import bond_strength
-from model.groove import edge_forces, end_edge_shape, groove_geometry, side_edge_shape
-from model.hertz import (
+from groovewear.model import _alloc, _kernels, damage
+from groovewear.model.bonds import bond_strength
+from groovewear.model.groove import edge_forces, end_edge_shape, groove_geometry, side_edge_shape
+from groovewear.model.hertz import (
     effective_modulus,
     hertz_impact,
 )
-from model.kinematics import kinematics
-from model.lattice import (
+from groovewear.model.kinematics import kinematics
+from groovewear.model.lattice import (
     HcpGeometry,
     Patch,
     _gauss_legendre,
@@ -34,9 +33,9 @@ from model.lattice import (
     patch_around,
     transfer_for,
 )
-from model.loads import ball_set_loads, raceway_load_at, wrap_angle
-from model.outputs import PSI_DEG, WearResult
-from model.parameters import Params
+from groovewear.model.loads import ball_set_loads, raceway_load_at, wrap_angle
+from groovewear.model.outputs import PSI_DEG, WearResult
+from groovewear.model.parameters import Params
 
 # the model's temporary arrays reuse freed memory instead of fresh pages (model/_alloc.py)
 _alloc.keep_freed_memory()

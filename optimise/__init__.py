@@ -7,10 +7,15 @@ study holds ``n_trials`` trials, and writes the trials with the best design(s), 
 every operating point, to netCDF, CSV and PNG plots.
 """
 
-from optimise._objective import Evaluation, EvaluationError, clearance_margin_um, evaluate_design
-from optimise._results import Report, best_trials, build_dataset
-from optimise._run import run_optimisation
-from optimise._space import (
+from groovewear.optimise._objective import (
+    Evaluation,
+    EvaluationError,
+    clearance_margin_um,
+    evaluate_design,
+)
+from groovewear.optimise._results import Report, best_trials, build_dataset
+from groovewear.optimise._run import run_optimisation
+from groovewear.optimise._space import (
     SAMPLERS,
     Condition,
     OptimiseConfig,
@@ -18,7 +23,7 @@ from optimise._space import (
     parse_optimise,
     scalar_outputs,
 )
-from optimise._study import counted_trials, make_sampler, open_study, work
+from groovewear.optimise._study import counted_trials, make_sampler, open_study, work
 
 __all__ = [
     "SAMPLERS",

@@ -21,11 +21,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-
-from model.outputs import WearResult
-from model.parameters import Params
-from optimise._space import MARGIN_OBJECTIVE, Condition, OptimiseConfig, design_raw
-from sweeps.config import ConfigError, params_from_raw
+from groovewear.model.outputs import WearResult
+from groovewear.model.parameters import Params
+from groovewear.optimise._space import MARGIN_OBJECTIVE, Condition, OptimiseConfig, design_raw
+from groovewear.sweeps.config import ConfigError, params_from_raw
 
 Evaluator = Callable[[Sequence[Params]], list[WearResult]]
 
@@ -41,7 +40,7 @@ def evaluator_for(raw: dict[str, Any], source: str = "<config>") -> tuple[str, E
     -------
     (fidelity, evaluate_batch) : evaluate_batch maps a list of Params to a list of WearResult
     """
-    from sweeps.engine import get_evaluator
+    from groovewear.sweeps.engine import get_evaluator
 
     fidelity = raw.get("model", {}).get("fidelity", "analytic")
     if fidelity not in ("analytic", "standin"):
@@ -56,7 +55,7 @@ def clearance_margin_um(params: Params, fidelity: str) -> float:
     """The groove's clearance margin at one operating point [um]: drop minus the largest
     approach of a ball inside the groove (>= 0: the ball is unloaded in the groove), the model's
     ``groove_clearance_margin_um`` output. NaN when the geometry is infeasible."""
-    from sweeps.engine import get_evaluator
+    from groovewear.sweeps.engine import get_evaluator
 
     (result,) = get_evaluator(fidelity).evaluate_batch([params])
     return float(result.groove_clearance_margin_um)

@@ -13,13 +13,12 @@ from typing import Any
 
 import numpy as np
 import optuna
+from groovewear.model.outputs import OutputSpec, output_specs
+from groovewear.optimise._objective import Evaluation, evaluate_design, evaluator_for
+from groovewear.optimise._space import MARGIN_OBJECTIVE, OptimiseConfig, scalar_outputs
+from groovewear.sweeps.dataset import global_attributes
+from groovewear.sweeps.grid import units_of
 from optuna.trial import FrozenTrial, TrialState
-
-from model.outputs import OutputSpec, output_specs
-from optimise._objective import Evaluation, evaluate_design, evaluator_for
-from optimise._space import MARGIN_OBJECTIVE, OptimiseConfig, scalar_outputs
-from sweeps.dataset import global_attributes
-from sweeps.grid import units_of
 
 #: CF flag values of the ``state`` variable (optuna's TrialState numbering)
 STATE_FLAGS = {s.name.lower(): int(s.value) for s in TrialState}

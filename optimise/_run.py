@@ -12,8 +12,8 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from optimise._objective import evaluator_for
-from optimise._results import (
+from groovewear.optimise._objective import evaluator_for
+from groovewear.optimise._results import (
     Report,
     best_trials,
     build_dataset,
@@ -22,12 +22,12 @@ from optimise._results import (
     write_csv,
     write_plots,
 )
-from optimise._space import OptimiseConfig, parse_optimise
-from optimise._study import WorkerSpec, counted_trials, open_study, storage_url, work
-from optimise._url import check_storage, display_storage, is_url, mask_text
-from sweeps.config import ConfigError, get_path, load_config
-from sweeps.errors import RunError, describe_os_error
-from sweeps.locks import OutputLocked, output_lock
+from groovewear.optimise._space import OptimiseConfig, parse_optimise
+from groovewear.optimise._study import WorkerSpec, counted_trials, open_study, storage_url, work
+from groovewear.optimise._url import check_storage, display_storage, is_url, mask_text
+from groovewear.sweeps.config import ConfigError, get_path, load_config
+from groovewear.sweeps.errors import RunError, describe_os_error
+from groovewear.sweeps.locks import OutputLocked, output_lock
 
 
 def output_path(raw: dict[str, Any], study: str, cli_output: str | None) -> Path:
@@ -195,9 +195,8 @@ def _optimise(
 def _wait_for_running(study: Any, echo: Callable[[str], None], limit_s: float = 600.0) -> None:
     """Other workers (another process on the same storage) may still be finishing the last
     trials: wait for them, so that the report covers the whole budget."""
+    from groovewear.optimise._study import _is_dead
     from optuna.trial import TrialState
-
-    from optimise._study import _is_dead
 
     start = time.time()
     told = False
@@ -218,7 +217,7 @@ def _wait_for_running(study: Any, echo: Callable[[str], None], limit_s: float = 
 def _run_workers(spec: WorkerSpec, workers: int | None, scheduler: str | None) -> int:
     if scheduler is None and (workers is None or workers == 1):
         return work(spec)
-    from sweeps.cluster import open_client
+    from groovewear.sweeps.cluster import open_client
 
     with open_client(scheduler, workers or 1) as client:
         n = workers or len(client.scheduler_info()["workers"]) or 1  # type: ignore[attr-defined]
@@ -238,8 +237,7 @@ def _finish(
     echo: Callable[[str], None],
 ) -> Report:
     import optuna
-
-    from optimise._study import open_storage
+    from groovewear.optimise._study import open_storage
 
     s = optuna.load_study(study_name=cfg.study, storage=open_storage(url))
     trials = s.get_trials(deepcopy=False)

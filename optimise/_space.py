@@ -12,15 +12,20 @@ from pathlib import Path
 from typing import Any
 
 import optuna
+from groovewear.model.outputs import output_specs
+from groovewear.sweeps.config import (
+    DESIGN_TABLES,
+    ConfigError,
+    DesignConfig,
+    set_path,
+    validate_design,
+)
 from optuna.distributions import (
     BaseDistribution,
     CategoricalDistribution,
     FloatDistribution,
     IntDistribution,
 )
-
-from model.outputs import output_specs
-from sweeps.config import DESIGN_TABLES, ConfigError, DesignConfig, set_path, validate_design
 
 SAMPLERS: tuple[str, ...] = ("tpe", "nsga2", "gp", "cmaes", "random")
 #: samplers that search a Pareto front (several objectives)

@@ -32,15 +32,14 @@ from pathlib import Path
 from typing import Any
 
 import optuna
+from groovewear.optimise._journal import SafeJournalBackend
+from groovewear.optimise._objective import EvaluationError, evaluate_design, evaluator_for
+from groovewear.optimise._space import OptimiseConfig, parse_optimise, suggest
+from groovewear.optimise._url import display_storage, is_url, mask_text
+from groovewear.sweeps.config import ConfigError
 from optuna.exceptions import ExperimentalWarning
 from optuna.storages import RetryHeartbeatStaleTrialCallback
 from optuna.trial import FrozenTrial, TrialState
-
-from optimise._journal import SafeJournalBackend
-from optimise._objective import EvaluationError, evaluate_design, evaluator_for
-from optimise._space import OptimiseConfig, parse_optimise, suggest
-from optimise._url import display_storage, is_url, mask_text
-from sweeps.config import ConfigError
 
 warnings.filterwarnings("ignore", category=ExperimentalWarning)
 
@@ -495,7 +494,7 @@ def work(spec: WorkerSpec) -> int:
 
 def config_fingerprint(raw: dict[str, Any], cfg: OptimiseConfig) -> str:
     """What must not change between runs of one study: the design tables and the search."""
-    from sweeps.config import to_toml, validate_design
+    from groovewear.sweeps.config import to_toml, validate_design
 
     design = validate_design(raw).model_dump(mode="json")
     search = {

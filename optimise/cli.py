@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from optimise._run import run_optimisation
-from sweeps.config import add_set_option
+from groovewear.optimise._run import run_optimisation
+from groovewear.sweeps.config import add_set_option
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:

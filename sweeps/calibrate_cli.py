@@ -15,11 +15,16 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-
-from model.calibration import LAW_PARAMETERS, LawFit, WearTest, fit_law
-from model.parameter_sets import DAMAGE_LAWS
-from model.parameters import Params
-from sweeps.config import ConfigError, add_set_option, load_config, params_from_raw, to_toml
+from groovewear.model.calibration import LAW_PARAMETERS, LawFit, WearTest, fit_law
+from groovewear.model.parameter_sets import DAMAGE_LAWS
+from groovewear.model.parameters import Params
+from groovewear.sweeps.config import (
+    ConfigError,
+    add_set_option,
+    load_config,
+    params_from_raw,
+    to_toml,
+)
 
 REQUIRED_COLUMNS = ("test_piece", "radial_load_N", "speed_rpm", "duration_h", "wear_mg")
 #: (above, at most) for each number of a test CSV: the ranges of the config's keys

@@ -21,18 +21,18 @@ import argparse
 import importlib
 import sys
 
-from sweeps.config import ConfigError
-from sweeps.errors import RunError, describe_os_error
+from groovewear.sweeps.config import ConfigError
+from groovewear.sweeps.errors import RunError, describe_os_error
 
 # subcommand -> module defining add_parser(subparsers)
 COMMANDS: dict[str, str] = {
-    "evaluate": "sweeps.evaluate_cli",
-    "sweep": "sweeps.sweep_cli",
-    "query": "sweeps.query_cli",
-    "plot": "sweeps.plot_cli",
-    "optimise": "optimise.cli",
-    "calibrate": "sweeps.calibrate_cli",
-    "validate": "sweeps.validate_cli",
+    "evaluate": "groovewear.sweeps.evaluate_cli",
+    "sweep": "groovewear.sweeps.sweep_cli",
+    "query": "groovewear.sweeps.query_cli",
+    "plot": "groovewear.sweeps.plot_cli",
+    "optimise": "groovewear.optimise.cli",
+    "calibrate": "groovewear.sweeps.calibrate_cli",
+    "validate": "groovewear.sweeps.validate_cli",
 }
 
 

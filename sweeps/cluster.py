@@ -12,7 +12,7 @@ import contextlib
 import sys
 from collections.abc import Iterator
 
-from sweeps.config import ConfigError
+from groovewear.sweeps.config import ConfigError
 
 
 def worker_environ() -> dict[str, object]:
@@ -104,7 +104,7 @@ def open_client(scheduler: str | None, workers: int, *, quiet: bool = False) -> 
                     silence_logs=40,  # logging.ERROR: keep worker chatter off the terminal
                 )
         except (OSError, RuntimeError, TimeoutError) as exc:  # no ports, processes or memory
-            from sweeps.errors import RunError
+            from groovewear.sweeps.errors import RunError
 
             cause = exc.__cause__ or exc.__context__
             detail = _one_line(exc) + (f": {_one_line(cause)}" if cause is not None else "")

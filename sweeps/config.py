@@ -16,9 +16,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import tomli_w
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
-
-from model.parameters import (
+from groovewear.model.parameters import (
     MATERIALS,
     Bearing,
     Groove,
@@ -27,6 +25,7 @@ from model.parameters import (
     Operating,
     Params,
 )
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 
 class ConfigError(ValueError):
@@ -297,7 +296,7 @@ def validate_design(raw: dict[str, Any], source: str = "<config>") -> DesignConf
     validated = _validate(DesignConfig, design, source)
     dem = design.get("model", {}).get("dem") if isinstance(design.get("model"), dict) else None
     if dem is not None:
-        from sweeps.dem_config import validate_dem_table
+        from groovewear.sweeps.dem_config import validate_dem_table
 
         validate_dem_table(dem, source)
     return validated
@@ -519,7 +518,7 @@ def to_params(design: DesignConfig) -> Params:
 def _dem_params(table: dict[str, Any] | None) -> Any:
     if table is None:
         return None
-    from sweeps.dem_config import DemTable, to_dem_params
+    from groovewear.sweeps.dem_config import DemTable, to_dem_params
 
     return to_dem_params(DemTable.model_validate(table))
 

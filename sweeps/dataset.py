@@ -25,8 +25,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from sweeps.grid import Sweep
+from groovewear.sweeps.grid import Sweep
 
 STATUS_FLAGS = np.array([0, 1, 2], dtype=np.int8)
 STATUS_MEANINGS = "ok infeasible error"
@@ -78,7 +77,7 @@ def make_layout(result_type: type, profiles: bool, max_layers: int) -> Layout:
         Largest lattice layer count of the sweep's points [-]; per-layer outputs are padded with
         NaN to it.
     """
-    from model.outputs import DIM_COORDS, output_specs
+    from groovewear.model.outputs import DIM_COORDS, output_specs
 
     specs = tuple(
         VarSpec(s.name, s.units, s.long_name, tuple(s.dims), s.dtype)
@@ -97,7 +96,7 @@ def make_layout(result_type: type, profiles: bool, max_layers: int) -> Layout:
 
 def dim_coord(dim: str, size: int) -> np.ndarray:
     """Coordinate values of an output dimension (``DIM_COORDS``; None means 1..n)."""
-    from model.outputs import DIM_COORDS
+    from groovewear.model.outputs import DIM_COORDS
 
     coord = DIM_COORDS.get(dim)
     if coord is None:
@@ -126,7 +125,7 @@ def pack_results(results: Sequence[Any], errors: Sequence[str | None], layout: L
     """Arrays of a batch: ``status`` (int8), ``message`` (list of str) and one array per output
     with the batch as first axis. ``errors[i]`` is the message of a point whose evaluation
     raised (its ``results[i]`` is ignored)."""
-    from model.outputs import STATUS_CODES
+    from groovewear.model.outputs import STATUS_CODES
 
     n = len(errors)
     status = np.zeros(n, dtype=np.int8)
@@ -378,7 +377,7 @@ def done_batches(parts_dir: Path) -> set[int]:
 def global_attributes(raw: dict[str, Any], title: str) -> dict[str, str]:
     """The provenance attributes of a sweep's dataset: conventions, title, source, version,
     creation time, the resolved config and its sha256."""
-    from sweeps.config import config_sha256, resolved_config, to_toml
+    from groovewear.sweeps.config import config_sha256, resolved_config, to_toml
 
     return {
         "Conventions": "CF-1.10",

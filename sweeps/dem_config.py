@@ -18,9 +18,8 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, Literal
 
+from groovewear.model.dem.parameters import DEFAULT_BOND_STRENGTH, DemParams, reduced
 from pydantic import BaseModel, ConfigDict, Field
-
-from model.dem.parameters import DEFAULT_BOND_STRENGTH, DemParams, reduced
 
 _D = DemParams()
 
@@ -111,7 +110,7 @@ def to_dem_params(table: DemTable) -> DemParams:
 
 def validate_dem_table(data: Any, source: str = "<config>") -> DemTable:
     """Validate a raw ``[model.dem]`` mapping; ConfigError names ``model.dem.<key>``."""
-    from sweeps.config import _validate
+    from groovewear.sweeps.config import _validate
 
     return _validate(DemTable, data, source, prefix=("model", "dem"))
 

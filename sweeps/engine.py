@@ -42,9 +42,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from sweeps.config import ConfigError, config_sha256, to_params
-from sweeps.dataset import (
+from groovewear.sweeps.config import ConfigError, config_sha256, to_params
+from groovewear.sweeps.dataset import (
     PART_RECORDS,
     STATUS_ERROR,
     STATUS_INFEASIBLE,
@@ -59,9 +58,9 @@ from sweeps.dataset import (
     verify_parts,
     write_part,
 )
-from sweeps.errors import RunError, describe_os_error
-from sweeps.grid import Sweep, parse_sweep, validate_points
-from sweeps.locks import output_lock
+from groovewear.sweeps.errors import RunError, describe_os_error
+from groovewear.sweeps.grid import Sweep, parse_sweep, validate_points
+from groovewear.sweeps.locks import output_lock
 
 STANDIN_DELAY_ENV = "GROOVEWEAR_STANDIN_DELAY"
 MANIFEST = "manifest.json"
@@ -78,7 +77,7 @@ RETRIES = 3
 
 
 def _batch_analytic(points: Sequence[Any]) -> list[Any]:
-    from model import evaluate_batch
+    from groovewear.model import evaluate_batch
 
     return list(evaluate_batch(list(points)))
 
@@ -98,7 +97,7 @@ def standin_delay() -> float:
 
 
 def _batch_standin(points: Sequence[Any]) -> list[Any]:
-    from model.standin import evaluate_standin
+    from groovewear.model.standin import evaluate_standin
 
     delay = standin_delay()
     out = []
@@ -110,7 +109,7 @@ def _batch_standin(points: Sequence[Any]) -> list[Any]:
 
 
 def _batch_dem(points: Sequence[Any]) -> list[Any]:
-    from model.dem import evaluate_dem
+    from groovewear.model.dem import evaluate_dem
 
     return [evaluate_dem(params) for params in points]
 
@@ -137,21 +136,21 @@ def get_evaluator(fidelity: str) -> Evaluator:
     """
     if fidelity == "analytic":
         try:
-            from model import evaluate_batch  # noqa: F401
-            from model.outputs import WearResult
+            from groovewear.model import evaluate_batch  # noqa: F401
+            from groovewear.model.outputs import WearResult
         except ImportError as exc:
             raise ConfigError(
                 f'model.fidelity = "analytic": model.evaluate_batch is not available ({exc})'
             ) from None
         return Evaluator("analytic", _batch_analytic, WearResult)
     if fidelity == "standin":
-        from model.outputs import WearResult
+        from groovewear.model.outputs import WearResult
 
         standin_delay()
         return Evaluator("standin", _batch_standin, WearResult)
     if fidelity == "dem":
         try:
-            from model.dem import DemResult, evaluate_dem  # noqa: F401
+            from groovewear.model.dem import DemResult, evaluate_dem  # noqa: F401
         except ImportError as exc:
             raise ConfigError(
                 f'model.fidelity = "dem": model.dem.evaluate_dem is not available ({exc})'
@@ -485,7 +484,7 @@ def _run_locked(
     title: str | None,
     progress: bool | None,
 ) -> SweepReport:
-    from sweeps.cluster import open_client
+    from groovewear.sweeps.cluster import open_client
 
     sweep = plan.sweep
     n = sweep.n_points
@@ -683,6 +682,6 @@ def _compute(
 
 
 def _design(sweep: Sweep, index: int) -> Any:
-    from sweeps.config import validate_design
+    from groovewear.sweeps.config import validate_design
 
     return validate_design(sweep.point_raw(index))

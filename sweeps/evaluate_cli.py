@@ -13,10 +13,9 @@ import sys
 from typing import Any
 
 import numpy as np
-
-from model.outputs import output_specs
-from sweeps.config import ConfigError, add_set_option, load_config, params_from_raw
-from sweeps.errors import RunError
+from groovewear.model.outputs import output_specs
+from groovewear.sweeps.config import ConfigError, add_set_option, load_config, params_from_raw
+from groovewear.sweeps.errors import RunError
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -64,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(format_table(values, specs))
     if args.plot:
-        from sweeps.plot import plot_point
+        from groovewear.sweeps.plot import plot_point
 
         plot_point(result, args.plot, params=params)
         print(f"plot written to {args.plot}", file=sys.stderr)
@@ -73,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
 
 def evaluate_fidelity(params: Any, fidelity: str) -> Any:
     """Evaluate with the model that ``[model] fidelity`` names (the sweep engine's evaluators)."""
-    from sweeps.engine import get_evaluator
+    from groovewear.sweeps.engine import get_evaluator
 
     (result,) = get_evaluator(fidelity).evaluate_batch([params])
     return result

@@ -39,8 +39,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-
-from sweeps.config import (
+from groovewear.sweeps.config import (
     DEFAULT_MAX_POINTS,
     DESIGN_TABLES,
     ConfigError,

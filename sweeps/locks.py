@@ -23,7 +23,7 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
-from sweeps.config import ConfigError
+from groovewear.sweeps.config import ConfigError
 
 __all__ = ["LOCK_SUFFIX", "lock_path_of", "output_lock", "OutputLocked"]
 

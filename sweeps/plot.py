@@ -21,12 +21,11 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+from groovewear.model.outputs import PSI_DEG, WearResult, output_specs
+from groovewear.model.parameters import Params
+from groovewear.sweeps.query import DatasetError, check_variables, select, status_mask
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-
-from model.outputs import PSI_DEG, WearResult, output_specs
-from model.parameters import Params
-from sweeps.query import DatasetError, check_variables, select, status_mask
 
 __all__ = ["PlotError", "axis_label", "plot_heatmap", "plot_line", "plot_point"]
 

@@ -2,7 +2,7 @@
 
 The Python API behind ``groovewear query`` and ``groovewear plot``, for notebooks as well::
 
-    from sweeps.query import open_results, open_many, select, argmin
+    from groovewear.sweeps.query import open_results, open_many, select, argmin
     ds = open_results("overnight.nc")
     best = argmin(select(ds, {"speed_rpm": 6000, "radial_load_N": 2000})[0],
                   "wear_mass_mg", over="span_deg")
@@ -21,8 +21,7 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
-
-from sweeps.config import ConfigError
+from groovewear.sweeps.config import ConfigError
 
 __all__ = [
     "DatasetError",

@@ -18,8 +18,7 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
-
-from sweeps.query import (
+from groovewear.sweeps.query import (
     DatasetError,
     argmin,
     check_dim,

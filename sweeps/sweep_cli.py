@@ -17,7 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from sweeps.config import ConfigError, add_set_option, get_path, load_config
+from groovewear.sweeps.config import ConfigError, add_set_option, get_path, load_config
 
 DEFAULT_WORKERS = 2
 #: most local worker processes (as [execution] workers)
@@ -78,7 +78,7 @@ def output_and_label(args: argparse.Namespace, raw: dict) -> tuple[Path, str]:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``groovewear sweep``; returns the exit status (0 when the file was written)."""
-    from sweeps.engine import plan_sweep, run_sweep
+    from groovewear.sweeps.engine import plan_sweep, run_sweep
 
     raw = load_config(args.config, args.overrides)
     source = str(args.config)

@@ -8,19 +8,18 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
-
-from model import evaluate as _evaluate
-from model.calibration import WearTest, fit_law, test_params
-from model.outputs import PSI_DEG
-from model.parameters import Params
-from sweeps.calibrate_cli import (
+from groovewear.model import evaluate as _evaluate
+from groovewear.model.calibration import WearTest, fit_law, test_params
+from groovewear.model.outputs import PSI_DEG
+from groovewear.model.parameters import Params
+from groovewear.sweeps.calibrate_cli import (
     add_law_option,
     check_enough_tests,
     default_data,
     design_for,
     read_tests,
 )
-from sweeps.config import add_set_option
+from groovewear.sweeps.config import add_set_option
 
 # the tests and the trends share operating points: evaluate each design once (Params hash)
 evaluate = functools.lru_cache(maxsize=64)(_evaluate)

@@ -16,17 +16,16 @@ REPO = Path(__file__).resolve().parent.parent
 
 
 def cli_env(**extra: str) -> dict[str, str]:
-    """The environment for a ``python -m sweeps.cli`` subprocess: the repository importable
-    (installed or not), plus ``extra`` variables."""
+    """The environment for a ``python -m groovewear.sweeps.cli`` subprocess (groovewear installed,
+    editable or not), plus ``extra`` variables."""
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(REPO), env.get("PYTHONPATH", "")) if p)
     env.update(extra)
     return env
 
 
 def groovewear_cmd(*args: str) -> list[str]:
     """argv running the groovewear command with this interpreter."""
-    return [sys.executable, "-m", "sweeps.cli", *args]
+    return [sys.executable, "-m", "groovewear.sweeps.cli", *args]
 
 
 def run_cli(
@@ -76,9 +75,9 @@ def kill_9_when(proc: subprocess.Popen, ready, what: str, timeout: float = 90) -
 def impact_speeds(params) -> tuple[float, float]:
     """(v_in, v_out) of the ball at the groove's entry and exit end edges, docs/model.md 6
     [m/s], from the kinematics and the groove geometry (the tests' own copy of the formulas)."""
-    from model.groove import groove_geometry
-    from model.kinematics import kinematics
-    from model.parameters import GRAVITY
+    from groovewear.model.groove import groove_geometry
+    from groovewear.model.kinematics import kinematics
+    from groovewear.model.parameters import GRAVITY
 
     geo = groove_geometry(params)
     kin = kinematics(params)
@@ -99,7 +98,7 @@ def part_files(out: Path) -> int:
 def dask_client():
     """A Dask client on a LocalCluster of two single-threaded worker processes, shared by the
     session's tests (starting one costs ~1.5 s)."""
-    from sweeps.cluster import open_client
+    from groovewear.sweeps.cluster import open_client
 
     with open_client(None, 2, quiet=True) as client:
         yield client
@@ -133,7 +132,7 @@ def run_groovewear():
 @pytest.fixture
 def opened():
     """open_results, with every file closed at teardown (also when the test fails)."""
-    from sweeps.query import open_results
+    from groovewear.sweeps.query import open_results
 
     handles = []
 

@@ -11,10 +11,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from model import Params, evaluate
-from model.bonds import fatigue_threshold
-from model.calibration import (
+from groovewear.model import Params, evaluate
+from groovewear.model.bonds import fatigue_threshold
+from groovewear.model.calibration import (
     LAW_PARAMETERS,
     WearCurve,
     WearTest,
@@ -24,13 +23,13 @@ from model.calibration import (
     surface_tests,
     wear_curves,
 )
-from model.calibration import test_params as params_at
-from model.parameter_sets import PAPER_A_FATIGUE, PAPER_A_RATE_IMPACT, PAPER_A_WEIBULL
-from model.parameters import MATERIALS
-from model.wear import force_field
-from sweeps.calibrate_cli import default_data, read_tests
-from sweeps.cli import main
-from sweeps.config import load_config, params_from_raw
+from groovewear.model.calibration import test_params as params_at
+from groovewear.model.parameter_sets import PAPER_A_FATIGUE, PAPER_A_RATE_IMPACT, PAPER_A_WEIBULL
+from groovewear.model.parameters import MATERIALS
+from groovewear.model.wear import force_field
+from groovewear.sweeps.calibrate_cli import default_data, read_tests
+from groovewear.sweeps.cli import main
+from groovewear.sweeps.config import load_config, params_from_raw
 
 LAWS = ("rate-impact", "weibull", "threshold")
 STEEL = Params(ring=MATERIALS["steel-45"])  # paper A's tests: 45 steel rings

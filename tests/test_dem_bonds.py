@@ -6,17 +6,16 @@ import math
 
 import numpy as np
 import pytest
-
-from model.dem.bonds import bond_pairs
-from model.dem.integrate import (
+from groovewear.model.dem.bonds import bond_pairs
+from groovewear.model.dem.integrate import (
     advance,
     compute_forces,
     kinetic_energy,
     particle_system,
     potential_energy,
 )
-from model.dem.packing import hcp_lattice
-from model.dem.parameters import DemParams
+from groovewear.model.dem.packing import hcp_lattice
+from groovewear.model.dem.parameters import DemParams
 
 R = 10e-6
 RHO, E, NU = 7810.0, 207e9, 0.30

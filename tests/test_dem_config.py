@@ -5,10 +5,14 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
-
-from model.dem import DemParams, reduced
-from sweeps.config import ConfigError
-from sweeps.dem_config import DemTable, dem_params_from_raw, to_dem_params, validate_dem_table
+from groovewear.model.dem import DemParams, reduced
+from groovewear.sweeps.config import ConfigError
+from groovewear.sweeps.dem_config import (
+    DemTable,
+    dem_params_from_raw,
+    to_dem_params,
+    validate_dem_table,
+)
 
 
 def test_empty_table_gives_paper_b_defaults():

@@ -6,15 +6,14 @@ import math
 
 import numpy as np
 import pytest
-
-from model.dem.contacts import (
+from groovewear.model.dem.contacts import (
     effective_modulus,
     effective_shear_modulus,
     hertz_collision,
     hertz_mindlin,
     tsuji_alpha,
 )
-from model.dem.integrate import advance, compute_forces, particle_system
+from groovewear.model.dem.integrate import advance, compute_forces, particle_system
 
 R = 10e-6  # particle radius [m]
 RHO, E, NU = 7810.0, 207e9, 0.30  # bearing steel, paper B Table 2

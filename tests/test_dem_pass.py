@@ -7,12 +7,11 @@ import math
 
 import numpy as np
 import pytest
-
-from model.dem import DemParams, DemResult, evaluate_dem, reduced
-from model.dem.outputs import DIM_COORDS
-from model.groove import groove_geometry
-from model.outputs import REGIONS, SIDES, output_specs
-from model.parameters import Params
+from groovewear.model.dem import DemParams, DemResult, evaluate_dem, reduced
+from groovewear.model.dem.outputs import DIM_COORDS
+from groovewear.model.groove import groove_geometry
+from groovewear.model.outputs import REGIONS, SIDES, output_specs
+from groovewear.model.parameters import Params
 
 #: a tiny region: coarse particles, heavy mass scaling; seconds to run
 TINY = dataclasses.replace(

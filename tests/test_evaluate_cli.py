@@ -10,10 +10,9 @@ import sys
 from pathlib import Path
 
 import pytest
-
-from model import MATERIALS, Params, evaluate
-from model.outputs import output_specs
-from sweeps.cli import main
+from groovewear.model import MATERIALS, Params, evaluate
+from groovewear.model.outputs import output_specs
+from groovewear.sweeps.cli import main
 
 # reduced numerics where the test's point is the command, not the numbers
 FAST_SET = ["--set", "model.layers=3", "--set", "model.cage_steps=6"]
@@ -212,7 +211,7 @@ def test_bad_input_exits_2_with_one_line_naming_the_key(
 ) -> None:
     text, extra, pattern = BAD_INPUTS[case]
     # rejected before any computation: the model is never called
-    import model
+    from groovewear import model
 
     def refuse(*args, **kwargs):
         raise AssertionError("the model was evaluated for a bad config")
@@ -262,7 +261,7 @@ def test_bad_option_exits_2_with_one_line(capsys) -> None:
 
 def _groovewear(*argv: str) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "sweeps.cli", *argv],
+        [sys.executable, "-m", "groovewear.sweeps.cli", *argv],
         capture_output=True,
         text=True,
         timeout=120,

@@ -25,11 +25,10 @@ import optuna
 import pytest
 import xarray as xr
 from conftest import REPO, cli_env, groovewear_cmd, run_cli, wait_for
+from groovewear.optimise._journal import write_locked
+from groovewear.optimise._study import DELAY_ENV
 from optuna.storages.journal import JournalFileBackend
 from optuna.trial import TrialState
-
-from optimise._journal import write_locked
-from optimise._study import DELAY_ENV
 
 CONFIG = """
 [model]

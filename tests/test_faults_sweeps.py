@@ -3,7 +3,7 @@ and checks the exit status, the one-line message (no traceback) and the data lef
 
 Faults the machine cannot produce on demand (a full disk, a read-only file system, a model that
 refuses a point) are injected by ``faults.py``, a small wrapper written into the module's folder that patches
-one function in the subprocess and then runs ``sweeps.cli.main`` with the given arguments (see docs/reliability.md for the same cases by hand). Sweeps use the stand-in model and
+one function in the subprocess and then runs ``groovewear.sweeps.cli.main`` with the given arguments (see docs/reliability.md for the same cases by hand). Sweeps use the stand-in model and
 one worker; the ones that must still be running while another command runs slow the stand-in
 down with ``GROOVEWEAR_STANDIN_DELAY``.
 """
@@ -23,8 +23,7 @@ import numpy as np
 import pytest
 import xarray as xr
 from conftest import cli_env, groovewear_cmd, kill_9_when, part_files, run_cli, wait_for
-
-from sweeps.dataset import PART_RECORDS, assert_datasets_equal
+from groovewear.sweeps.dataset import PART_RECORDS, assert_datasets_equal
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 
@@ -85,8 +84,8 @@ if __name__ == "__main__":
 
         builtins.open = open_
     elif fault == "enospc-assemble":  # the disk fills up while the final file is written
-        import sweeps.engine
-
+        import groovewear.sweeps.engine
+        from groovewear import sweeps
         def assemble(parts, target, *a, **k):
             raise oserror(errno.ENOSPC, str(target))
 
@@ -99,8 +98,8 @@ if __name__ == "__main__":
 
         matplotlib.figure.Figure.savefig = savefig
     elif fault == "model-refuses":  # a valid point the model cannot compute
-        import model.standin
-
+        import groovewear.model.standin
+        from groovewear import model
         def refuse(params):
             raise ValueError("no ring displacement carries the radial load (all balls in the groove?)")
 
@@ -108,7 +107,7 @@ if __name__ == "__main__":
     else:
         raise SystemExit(f"unknown fault {fault}")
 
-    from sweeps.cli import main
+    from groovewear.sweeps.cli import main
 
     sys.exit(main(argv))
 '''

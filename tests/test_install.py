@@ -13,14 +13,13 @@ import sys
 from pathlib import Path
 
 import platformdirs
-
-import model
+from groovewear import model
 
 PACKAGE = Path(model.__file__).resolve().parent
 
 PROBE = """
 import json, os, numba
-import model._kernels as k
+import groovewear.model._kernels as k
 import numpy as np
 out = np.zeros((1, 1))
 k.row_peaks_into(np.array([1e-3]), np.array([1e-4]), np.array([1e9]), np.array([0.0]),
@@ -43,7 +42,7 @@ def _probe(tmp_path: Path, **env: str) -> dict:
 
 def test_the_default_cache_is_the_per_user_cache_folder(tmp_path) -> None:
     got = _probe(tmp_path)
-    expected = os.path.join(platformdirs.user_cache_dir("groovewear"), "numba")
+    expected = os.path.join(platformdirs.user_cache_dir("groovewear"), "numba", "groovewear.model")
     assert got["env"] == got["config"] == expected
     assert not Path(expected).resolve().is_relative_to(PACKAGE)
     assert got["force"] > 0  # the kernel ran (and was cached there)

@@ -12,16 +12,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import impact_speeds
+from groovewear.model import Params, damage, evaluate, force_field
+from groovewear.model.calibration import WearTest, predict, surface_tests
+from groovewear.model.damage import rate_impact, renewal_expected, renewal_table, weibull
+from groovewear.model.kinematics import kinematics
+from groovewear.model.outputs import PSI_DEG, SIDES, output_specs
+from groovewear.model.parameters import MATERIALS
+from groovewear.model.wear import _fields, _surface_rows, _window
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-from model import Params, damage, evaluate, force_field
-from model.calibration import WearTest, predict, surface_tests
-from model.damage import rate_impact, renewal_expected, renewal_table, weibull
-from model.kinematics import kinematics
-from model.outputs import PSI_DEG, SIDES, output_specs
-from model.parameters import MATERIALS
-from model.wear import _fields, _surface_rows, _window
 
 LAWS = ("rate-impact", "weibull", "threshold")
 SURFACE_LAWS = ("rate-impact", "weibull")
@@ -471,7 +470,7 @@ def test_default_law_wear_is_smooth_in_load() -> None:
 
 @pytest.mark.parametrize("law", LAWS, ids=LAWS)
 def test_evaluate_batch_shares_one_force_field_between_durations(monkeypatch, law: str) -> None:
-    import model.wear
+    from groovewear import model
 
     calls = []
     original = model.wear.force_field

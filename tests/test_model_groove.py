@@ -6,12 +6,11 @@ import math
 
 import numpy as np
 import pytest
-
-from model import evaluate, evaluate_batch
-from model.groove import edge_forces, end_edge_shape, groove_geometry, side_edge_shape
-from model.kinematics import kinematics
-from model.loads import ball_set_loads, raceway_load_at
-from model.parameters import Params
+from groovewear.model import evaluate, evaluate_batch
+from groovewear.model.groove import edge_forces, end_edge_shape, groove_geometry, side_edge_shape
+from groovewear.model.kinematics import kinematics
+from groovewear.model.loads import ball_set_loads, raceway_load_at
+from groovewear.model.parameters import Params
 
 FAST = {"layers": 3, "cage_steps": 8}
 DEFAULT = Params()

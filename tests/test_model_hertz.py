@@ -6,18 +6,17 @@ import math
 
 import numpy as np
 import pytest
-from scipy.special import ellipe, ellipk
-
-from model.groove import end_edge_shape
-from model.hertz import (
+from groovewear.model.groove import end_edge_shape
+from groovewear.model.hertz import (
     combined_stiffness,
     contact_shape,
     effective_modulus,
     inner_race_shape,
     outer_race_shape,
 )
-from model.kinematics import kinematics
-from model.parameters import MATERIALS, Material, Params
+from groovewear.model.kinematics import kinematics
+from groovewear.model.parameters import MATERIALS, Material, Params
+from scipy.special import ellipe, ellipk
 
 STEEL = MATERIALS["bearing-steel"]
 SI3N4 = MATERIALS["si3n4"]

@@ -6,11 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from model import Params
-from model import _kernels as K
-from model.lattice import Patch, Transfer
-from model.wear import force_field
+from groovewear.model import Params
+from groovewear.model import _kernels as K
+from groovewear.model.lattice import Patch, Transfer
+from groovewear.model.wear import force_field
 
 
 def _loop_envelopes(q, transfer, eps, depths, reduce_cols):
@@ -107,7 +106,7 @@ def test_fluctuation_draws_only_where_force_can_reach(kind) -> None:
     # eps is drawn, per sample, layer by layer and row by row, for the particles that force
     # from the loaded window can reach: one more row and column up and left after an A layer,
     # down and right after a B layer
-    from model.wear import _Fluctuation
+    from groovewear.model.wear import _Fluctuation
 
     patch = Patch(rows=15, cols=13, row0=-8, col0=-6)
     window = (6, 9, 5, 8)  # rows 6:9, columns 5:8 carry first-layer force
@@ -139,7 +138,7 @@ def test_allocator_keeps_freed_memory_unless_the_user_set_it(monkeypatch) -> Non
     import ctypes
     import sys
 
-    from model import _alloc
+    from groovewear.model import _alloc
 
     monkeypatch.setenv("MALLOC_MMAP_THRESHOLD_", "131072")
     assert _alloc.keep_freed_memory() is False  # the user's setting is left alone

@@ -5,10 +5,9 @@ from __future__ import annotations
 import math
 
 import pytest
-
-from model import evaluate
-from model.kinematics import ball_mass, kinematics, passes
-from model.parameters import GRAVITY, MATERIALS, Params
+from groovewear.model import evaluate
+from groovewear.model.kinematics import ball_mass, kinematics, passes
+from groovewear.model.parameters import GRAVITY, MATERIALS, Params
 
 # docs/model.md 2 / issue 2: 6000 rpm, alpha = 0, Si3N4 ball of paper B's bearing
 ALPHA0 = Params().with_(bearing={"contact_angle": 0.0}, operating={"speed": 6000.0})

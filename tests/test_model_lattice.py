@@ -10,12 +10,10 @@ import math
 
 import numpy as np
 import pytest
-from scipy.spatial import cKDTree
-
-from model.groove import end_edge_shape
-from model.hertz import outer_race_shape
-from model.kinematics import kinematics
-from model.lattice import (
+from groovewear.model.groove import end_edge_shape
+from groovewear.model.hertz import outer_race_shape
+from groovewear.model.kinematics import kinematics
+from groovewear.model.lattice import (
     HcpGeometry,
     Patch,
     Transfer,
@@ -24,7 +22,8 @@ from model.lattice import (
     cell_forces_grid,
     patch_around,
 )
-from model.parameters import Params
+from groovewear.model.parameters import Params
+from scipy.spatial import cKDTree
 
 D = 0.1e-3  # [m] paper A's particle diameter
 GEOM = HcpGeometry(D)

@@ -6,20 +6,19 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import quad
-
-from model import evaluate
-from model.groove import groove_geometry
-from model.hertz import combined_stiffness, inner_race_shape, outer_race_shape
-from model.kinematics import kinematics
-from model.loads import (
+from groovewear.model import evaluate
+from groovewear.model.groove import groove_geometry
+from groovewear.model.hertz import combined_stiffness, inner_race_shape, outer_race_shape
+from groovewear.model.kinematics import kinematics
+from groovewear.model.loads import (
     in_groove,
     load_distribution,
     raceway_load_at,
     stribeck_qmax,
     wrap_angle,
 )
-from model.parameters import Params
+from groovewear.model.parameters import Params
+from scipy.integrate import quad
 
 DEFAULT = Params()
 NO_GROOVE_SPAN = 1e-9  # [rad]: a groove no ball can be inside

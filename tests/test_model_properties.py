@@ -10,15 +10,14 @@ import math
 
 import numpy as np
 import pytest
+from groovewear.model import evaluate, force_field
+from groovewear.model.groove import edge_forces
+from groovewear.model.hertz import contact_shape
+from groovewear.model.lattice import Patch, Transfer, bonds_touching
+from groovewear.model.parameters import MATERIALS, Params
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy.special import ellipe, ellipk
-
-from model import evaluate, force_field
-from model.groove import edge_forces
-from model.hertz import contact_shape
-from model.lattice import Patch, Transfer, bonds_touching
-from model.parameters import MATERIALS, Params
 
 FAST = {"layers": 6, "cage_steps": 6}
 MODEL_SETTINGS = settings(

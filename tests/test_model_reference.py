@@ -12,9 +12,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from model import Params, evaluate
-from model.parameters import MATERIALS
+from groovewear.model import Params, evaluate
+from groovewear.model.parameters import MATERIALS
 
 # the reference predates the damage laws: it is the "threshold" law's (docs/model.md 11.3)
 THRESHOLD = Params(ring=MATERIALS["steel-45"]).with_(numerics={"damage_law": "threshold"})

@@ -12,14 +12,13 @@ from dataclasses import fields
 import numpy as np
 import pytest
 from conftest import impact_speeds
-
-from model import evaluate, evaluate_batch, force_field
-from model.bonds import bond_strength, fatigue_threshold
-from model.hertz import effective_modulus, hertz_impact
-from model.kinematics import kinematics
-from model.lattice import HcpGeometry
-from model.outputs import WearResult, output_specs
-from model.parameters import Params
+from groovewear.model import evaluate, evaluate_batch, force_field
+from groovewear.model.bonds import bond_strength, fatigue_threshold
+from groovewear.model.hertz import effective_modulus, hertz_impact
+from groovewear.model.kinematics import kinematics
+from groovewear.model.lattice import HcpGeometry
+from groovewear.model.outputs import WearResult, output_specs
+from groovewear.model.parameters import Params
 
 FAST = {"layers": 6, "cage_steps": 6}
 DEFAULT = Params().with_(numerics={"damage_law": "threshold"})

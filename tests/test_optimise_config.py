@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import pytest
+from groovewear.optimise import SAMPLERS, parse_optimise, scalar_outputs
+from groovewear.sweeps.cli import main
+from groovewear.sweeps.config import ConfigError
 from optuna.distributions import CategoricalDistribution, FloatDistribution, IntDistribution
-
-from optimise import SAMPLERS, parse_optimise, scalar_outputs
-from sweeps.cli import main
-from sweeps.config import ConfigError
 
 GOOD = """
 [model]
@@ -31,7 +30,7 @@ weight = 0.4
 
 
 def test_good_table_parses_with_defaults(write_config):
-    from sweeps.config import load_config
+    from groovewear.sweeps.config import load_config
 
     path = write_config(GOOD, "duty.toml")
     cfg = parse_optimise(load_config(path), str(path))
@@ -49,7 +48,7 @@ def test_good_table_parses_with_defaults(write_config):
 
 
 def test_integer_keys_and_choices(write_config):
-    from sweeps.config import load_config
+    from groovewear.sweeps.config import load_config
 
     text = GOOD.replace(
         "[[optimise.conditions]]",
@@ -175,7 +174,7 @@ BAD = [
 
 @pytest.mark.parametrize("edit, pattern", [b[1:] for b in BAD], ids=[b[0] for b in BAD])
 def test_bad_table_raises_one_line(write_config, edit, pattern):
-    from sweeps.config import load_config
+    from groovewear.sweeps.config import load_config
 
     old, new = edit
     assert old in GOOD

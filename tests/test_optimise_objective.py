@@ -5,12 +5,11 @@ from __future__ import annotations
 import math
 
 import pytest
-
-from model.groove import groove_geometry
-from model.parameters import Params
-from model.standin import approach_um, standin_wear_mg
-from optimise import clearance_margin_um, evaluate_design, parse_optimise
-from optimise._objective import evaluator_for
+from groovewear.model.groove import groove_geometry
+from groovewear.model.parameters import Params
+from groovewear.model.standin import approach_um, standin_wear_mg
+from groovewear.optimise import clearance_margin_um, evaluate_design, parse_optimise
+from groovewear.optimise._objective import evaluator_for
 
 RAW = {
     "model": {"fidelity": "standin"},
@@ -77,7 +76,7 @@ def test_infeasible_geometry_has_geometry_violation_one():
 def test_analytic_margin_sign_matches_the_model(width_mm, load_N):
     """The continuous margin computed for the analytic model says 'unloaded' exactly when
     model.evaluate does (docs/model.md section 3)."""
-    from model import evaluate
+    from groovewear.model import evaluate
 
     p = Params().with_(groove={"width": width_mm * 1e-3}, operating={"radial_load": load_N})
     p = p.with_(numerics={"layers": 2, "cage_steps": 12})

@@ -21,9 +21,8 @@ from pathlib import Path
 import optuna
 import pytest
 from conftest import REPO, cli_env, groovewear_cmd
+from groovewear.optimise._study import open_storage
 from optuna.trial import TrialState
-
-from optimise._study import open_storage
 
 CONFIG = """
 [model]
@@ -166,7 +165,7 @@ def test_study_on_postgresql_never_shows_the_password(postgres, tmp_path, capsys
     assert len({tuple(sorted(t.params.items())) for t in trials}) == 12
 
     # a rerun with a larger budget resumes the study (in this process: cheaper)
-    from sweeps.cli import main
+    from groovewear.sweeps.cli import main
 
     assert main([*base, "--n-trials", "15"]) == 0
     cap = capsys.readouterr()

@@ -17,10 +17,9 @@ import tempfile
 from pathlib import Path
 
 import pytest
-
-from model.standin import constrained_optimum, standin_wear_mg
-from optimise import SAMPLERS, best_trials, open_study, parse_optimise, work
-from optimise._study import WorkerSpec
+from groovewear.model.standin import constrained_optimum, standin_wear_mg
+from groovewear.optimise import SAMPLERS, best_trials, open_study, parse_optimise, work
+from groovewear.optimise._study import WorkerSpec
 
 TRIALS = {"tpe": 120, "nsga2": 200, "cmaes": 150, "random": 600, "gp": 14}
 
@@ -92,8 +91,8 @@ def test_sampler_finds_the_constrained_optimum(sampler, fast_dir):
 def test_the_constraint_is_active_at_the_optimum():
     """The bowl's centre (width 2.5 mm) is infeasible, so a sampler that ignored the
     constraint would report it instead of w*."""
-    from optimise import evaluate_design
-    from optimise._objective import evaluator_for
+    from groovewear.optimise import evaluate_design
+    from groovewear.optimise._objective import evaluator_for
 
     raw = _raw("tpe")
     cfg = parse_optimise(raw)

@@ -10,10 +10,9 @@ import optuna
 import pytest
 import xarray as xr
 from conftest import REPO, cli_env, groovewear_cmd
+from groovewear.optimise import run_optimisation
+from groovewear.optimise._study import CRASH_ENV, DELAY_ENV, open_storage
 from optuna.trial import TrialState
-
-from optimise import run_optimisation
-from optimise._study import CRASH_ENV, DELAY_ENV, open_storage
 
 CONFIG = """
 [model]
@@ -144,7 +143,7 @@ def test_crashed_study_resumes_and_retries_the_lost_trial(write_config, tmp_path
 
 
 def test_resume_with_a_different_search_is_refused(write_config, tmp_path, capsys):
-    from sweeps.cli import main
+    from groovewear.sweeps.cli import main
 
     out = tmp_path / "r.nc"
     path = _config(write_config)
@@ -247,7 +246,7 @@ def test_same_seed_same_trials(write_config, tmp_path):
 
 
 def test_interrupted_trial_is_retried_on_rerun(write_config, tmp_path, monkeypatch):
-    import optimise._study as study_mod
+    import groovewear.optimise._study as study_mod
 
     path = _config(write_config)
     out = tmp_path / "int.nc"
@@ -288,9 +287,9 @@ def test_scheduler_address_runs_the_study_on_that_cluster(write_config, tmp_path
 
 
 def test_a_repeated_design_reuses_the_first_result(write_config, tmp_path):
-    from optimise import open_study, parse_optimise, work
-    from optimise._study import WorkerSpec
-    from sweeps.config import load_config
+    from groovewear.optimise import open_study, parse_optimise, work
+    from groovewear.optimise._study import WorkerSpec
+    from groovewear.sweeps.config import load_config
 
     path = _config(write_config)
     raw = load_config(path)

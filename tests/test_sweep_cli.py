@@ -6,10 +6,9 @@ import json
 import os
 
 import pytest
-
-import sweeps.cluster
-from sweeps.cli import main
-from sweeps.config import config_sha256, load_config
+from groovewear import sweeps
+from groovewear.sweeps.cli import main
+from groovewear.sweeps.config import config_sha256, load_config
 
 GOOD = """
 [model]

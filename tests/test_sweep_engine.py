@@ -10,12 +10,17 @@ import netCDF4
 import numpy as np
 import pytest
 import xarray as xr
-
-from model.outputs import PSI_DEG, WearResult, output_specs
-from model.standin import evaluate_standin
-from sweeps.config import config_sha256, load_config, params_from_raw, resolved_config, to_toml
-from sweeps.dataset import assert_datasets_equal
-from sweeps.engine import Evaluator, _batch_standin, plan_sweep, run_batch, run_sweep
+from groovewear.model.outputs import PSI_DEG, WearResult, output_specs
+from groovewear.model.standin import evaluate_standin
+from groovewear.sweeps.config import (
+    config_sha256,
+    load_config,
+    params_from_raw,
+    resolved_config,
+    to_toml,
+)
+from groovewear.sweeps.dataset import assert_datasets_equal
+from groovewear.sweeps.engine import Evaluator, _batch_standin, plan_sweep, run_batch, run_sweep
 
 STANDIN_GRID = """
 [model]
@@ -249,7 +254,7 @@ def test_run_batch_isolates_the_failing_point():
 
 def test_small_real_grid_equals_model_evaluate(tmp_path, dask_client):
     """The analytic model (model.evaluate_batch on the workers) against model.evaluate."""
-    from model import evaluate
+    from groovewear.model import evaluate
 
     text = """
 [sweep.operating]
@@ -274,7 +279,7 @@ span_deg = [16, 32]
 
 def test_damage_law_axis_puts_the_laws_side_by_side(tmp_path, dask_client):
     """A string axis over [model] damage_law: each law's values equal model.evaluate's."""
-    from model import evaluate
+    from groovewear.model import evaluate
 
     text = """
 [model]
@@ -328,7 +333,7 @@ def test_a_config_without_sweep_is_one_point(tmp_path, dask_client):
 def fake_dem_batch(points):
     """DemResult-shaped outputs with known values: exercises the ``region`` and ``pass_bin``
     dims (the latter of a length only the results know) without running the DEM."""
-    from model.dem import DemResult
+    from groovewear.model.dem import DemResult
 
     out = []
     for p in points:
@@ -347,7 +352,7 @@ def fake_dem_batch(points):
 
 
 def test_result_types_with_other_dims_store_them(tmp_path, dask_client):
-    from model.dem import DemParams, DemResult
+    from groovewear.model.dem import DemParams, DemResult
 
     text = """
 [model]
@@ -385,8 +390,7 @@ def dying_batch(points):
 
 def test_a_batch_that_keeps_killing_workers_is_recorded_as_error(tmp_path):
     import dask
-
-    from sweeps.cluster import open_client
+    from groovewear.sweeps.cluster import open_client
 
     # the batch at 30 degrees kills its worker; the one at 20 degrees shares the batch
     text = '[model]\nfidelity = "standin"\n[sweep.groove]\nspan_deg = [20, 30]\n'

@@ -8,10 +8,9 @@ import time
 
 import dask
 import pytest
-
-from sweeps.config import load_config, to_params
-from sweeps.dataset import assert_datasets_equal
-from sweeps.engine import _design, batch_of, plan_sweep, run_sweep
+from groovewear.sweeps.config import load_config, to_params
+from groovewear.sweeps.dataset import assert_datasets_equal
+from groovewear.sweeps.engine import _design, batch_of, plan_sweep, run_sweep
 
 GRID = """
 [model]
@@ -128,7 +127,7 @@ def test_local_cluster_bounds_dasks_logs_and_quiets_its_processes(dask_client):
 
 
 def test_automatic_batch_size_follows_the_clusters_worker_threads(tmp_path, dask_client):
-    from sweeps.engine import auto_batch_size
+    from groovewear.sweeps.engine import auto_batch_size
 
     plan = _plan(tmp_path, GRID)
     threads = sum(dask_client.nthreads().values())

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from sweeps.config import ConfigError
-from sweeps.grid import long_name_of, parse_sweep, units_of, validate_points
+from groovewear.sweeps.config import ConfigError
+from groovewear.sweeps.grid import long_name_of, parse_sweep, units_of, validate_points
 
 
 def sweep_of(table: dict, **base):

@@ -3,8 +3,8 @@
 ``evaluate_dem(params) -> DemResult`` is the evaluator of ``[model] fidelity = "dem"``.
 """
 
-from model.dem.outputs import DemResult
-from model.dem.parameters import DemParams, reduced
-from model.dem.simulate import evaluate_dem
+from groovewear.model.dem.outputs import DemResult
+from groovewear.model.dem.parameters import DemParams, reduced
+from groovewear.model.dem.simulate import evaluate_dem
 
 __all__ = ["DemParams", "DemResult", "evaluate_dem", "reduced"]

@@ -19,10 +19,9 @@ from dataclasses import dataclass, field
 
 import numba as nb
 import numpy as np
+from groovewear.model.dem.bonds import Bonds, bond_energy, bond_forces
+from groovewear.model.dem.contacts import hertz_mindlin
 from scipy.spatial import cKDTree
-
-from model.dem.bonds import Bonds, bond_energy, bond_forces
-from model.dem.contacts import hertz_mindlin
 
 # indices of the ball-load vector handed to the kernel
 L_MODE, L_Q0, L_TRAMP, L_T, L_KI = 0, 1, 2, 3, 4
@@ -1089,8 +1088,12 @@ def particle_system(
     time_step_fraction : dt over the critical step (used when ``dt`` is None and bonds exist)
     dt : time step [s]
     """
-    from model.dem.bonds import bond_pairs, make_bonds
-    from model.dem.contacts import effective_modulus, effective_shear_modulus, tsuji_alpha
+    from groovewear.model.dem.bonds import bond_pairs, make_bonds
+    from groovewear.model.dem.contacts import (
+        effective_modulus,
+        effective_shear_modulus,
+        tsuji_alpha,
+    )
 
     pos = np.array(pos, dtype=float)
     n = pos.shape[0]

@@ -10,7 +10,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from model.outputs import DIM_COORDS, REGIONS, SIDES, missing_arrays, output_field, output_specs
+from groovewear.model.outputs import (
+    DIM_COORDS,
+    REGIONS,
+    SIDES,
+    missing_arrays,
+    output_field,
+    output_specs,
+)
 
 #: bins of the pass: coordinate 1..n
 DIM_COORDS["pass_bin"] = None
@@ -92,7 +99,7 @@ class DemResult:
         params : model.parameters.Params whose ``dem`` sets the ``pass_bin`` length (None:
             the defaults)
         """
-        from model.dem.parameters import DemParams
+        from groovewear.model.dem.parameters import DemParams
 
         dem = getattr(params, "dem", None) or DemParams()
         sizes = {"region": len(REGIONS), "side": len(SIDES), "pass_bin": dem.pass_bins}

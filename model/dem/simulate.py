@@ -8,10 +8,9 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-
-from model.dem.bonds import bond_pairs, make_bonds
-from model.dem.contacts import effective_modulus, effective_shear_modulus, tsuji_alpha
-from model.dem.integrate import (
+from groovewear.model.dem.bonds import bond_pairs, make_bonds
+from groovewear.model.dem.contacts import effective_modulus, effective_shear_modulus, tsuji_alpha
+from groovewear.model.dem.integrate import (
     L_BODY,
     L_CBALL,
     L_DIR,
@@ -33,12 +32,12 @@ from model.dem.integrate import (
     compute_forces,
     critical_time_step,
 )
-from model.dem.outputs import DemResult
-from model.dem.packing import Packing, pack_region
-from model.dem.parameters import DemParams
-from model.dem.trajectory import Trajectory, first_touch, trajectory
-from model.outputs import REGIONS
-from model.parameters import Params
+from groovewear.model.dem.outputs import DemResult
+from groovewear.model.dem.packing import Packing, pack_region
+from groovewear.model.dem.parameters import DemParams
+from groovewear.model.dem.trajectory import Trajectory, first_touch, trajectory
+from groovewear.model.outputs import REGIONS
+from groovewear.model.parameters import Params
 
 #: steps per compiled call
 CHUNK = 100

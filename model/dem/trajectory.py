@@ -30,11 +30,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
-from model.groove import GrooveGeometry, groove_geometry
-from model.hertz import combined_stiffness, inner_race_shape, outer_race_shape
-from model.kinematics import Kinematics, kinematics
-from model.parameters import Params
+from groovewear.model.groove import GrooveGeometry, groove_geometry
+from groovewear.model.hertz import combined_stiffness, inner_race_shape, outer_race_shape
+from groovewear.model.kinematics import Kinematics, kinematics
+from groovewear.model.parameters import Params
 
 
 @dataclass(frozen=True)
@@ -92,7 +91,7 @@ class Trajectory:
 def _ball_loads(params: Params, drop: float, psi: np.ndarray) -> tuple[np.ndarray, str]:
     """Quasi-static load of a ball on the raceway at azimuths psi [N]: the largest over the
     cage angles of the ball-set equilibrium (docs/model.md 3, model.loads)."""
-    from model.loads import ball_set_loads, raceway_load_at
+    from groovewear.model.loads import ball_set_loads, raceway_load_at
 
     loads = ball_set_loads(params, drop)
     clearance = params.bearing.clearance
