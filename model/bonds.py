@@ -12,10 +12,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from groovewear.model.constants import D_REF
 from groovewear.model.lattice import HcpGeometry
 from groovewear.model.parameters import Material, Numerics
-
-D_REF = 0.1e-3  # [m] particle diameter of paper A's 36.8858 N
 
 
 def paper_eq12_strength(d: float, ring: Material) -> float:

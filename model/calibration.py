@@ -178,8 +178,8 @@ def fields_of_tests(base: Params, tests: Sequence[WearTest]) -> list[ForceField]
         key = (test.radial_load, test.speed)
         if key not in by_point:
             field = force_field(test_params(base, test))
-            if not isinstance(field, ForceField):
-                raise ValueError(f"test {test.name}: design is infeasible: {field.message}")
+            if not field.feasible:
+                raise ValueError(f"test {test.name}: design is infeasible: {field.outcome.message}")
             by_point[key] = field
         out.append(by_point[key])
     return out

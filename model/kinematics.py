@@ -10,7 +10,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from groovewear.model.parameters import GRAVITY, Params
+from groovewear.model.constants import GRAVITY
+from groovewear.model.parameters import Params
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,9 @@
 """The model's outputs (docs/model.md section 12): one dataclass whose fields carry units and names.
 
-The dataset writer of ``sweeps`` reads units, long names and dimensions from the field metadata
-(:func:`output_specs`), so there is one list of outputs in the project: this one.
+This is the one registry of outputs in the project: the dataset writer of ``sweeps``, the
+command line and the optimiser read every output's name, units, long name, extra dimension and
+dtype from the field metadata (:func:`output_specs`, :class:`OutputSpec`), and the coordinates,
+units and long names of the extra dimensions from :data:`DIM_COORDS` and :data:`DIM_ATTRS`.
 """
 
 from __future__ import annotations
@@ -36,13 +38,60 @@ DIM_COORDS: dict[str, Any] = {
 }
 
 
+#: Units and long names of the outputs' extra dimensions (the CF attributes of their coordinate
+#: variables); a result class with other dims registers them here, as in :data:`DIM_COORDS`.
+DIM_ATTRS: dict[str, dict[str, str]] = {
+    "layer": {"units": "1", "long_name": "lattice layer (1 = surface)"},
+    "side": {"long_name": "groove side edge"},
+    "psi_deg": {"units": "degree", "long_name": "azimuth around the raceway"},
+    "region": {"long_name": "region of the groove pass"},
+    "pass_bin": {"units": "1", "long_name": "bin of the ball's travel through the pass"},
+}
+
+
 @dataclass(frozen=True)
 class OutputSpec:
+    """What a writer needs of one output.
+
+    Attributes
+    ----------
+    name : the variable's name (the result's field)
+    units : CF units ("1" for counts and ratios)
+    long_name : CF long name
+    dims : its extra dimensions beyond the point's: () for a scalar, else one of
+        :data:`DIM_COORDS` ("layer", "side", "psi_deg", "region", "pass_bin")
+    dtype : "f8" (NaN when missing) or "bool" (stored as a 0/1 flag, False when missing)
+    """
+
     name: str
     units: str
     long_name: str
     dims: tuple[str, ...]
     dtype: str
+
+    @property
+    def dim(self) -> str | None:
+        """The extra dimension, None for a scalar output."""
+        return self.dims[0] if self.dims else None
+
+    @property
+    def profile(self) -> bool:
+        """An optional profile around the raceway (over ``psi_deg``, only with ``profiles``)."""
+        return self.dims == ("psi_deg",)
+
+    @property
+    def fill_value(self) -> float | bool:
+        """The value of a missing output (an infeasible or failed point)."""
+        return False if self.dtype == "bool" else math.nan
+
+    @property
+    def attrs(self) -> dict[str, Any]:
+        """CF attributes of the stored variable: units and long name, and for a bool output
+        its 0/1 flag values and meanings."""
+        out: dict[str, Any] = {"units": self.units, "long_name": self.long_name}
+        if self.dtype == "bool":
+            out.update(flag_values=np.array([0, 1], dtype=np.int8), flag_meanings="false true")
+        return out
 
 
 def output_field(units: str, long_name: str, dims: tuple[str, ...] = (), dtype: str = "f8") -> Any:
@@ -93,6 +142,25 @@ class WearResult:
     shed_particles: float = output_field("1", "number of shed (removed) particles")
     shed_per_layer: Any = output_field(
         "1", "particles removed from each lattice layer (quasi-static removal)", ("layer",)
+    )
+    # expected removal per ball pass over the groove, by part (section 11.1)
+    removal_per_pass_entry: float = output_field(
+        "1", "particles removed per ball pass at the groove entry end edge (with its impact)"
+    )
+    removal_per_pass_exit: float = output_field(
+        "1", "particles removed per ball pass at the groove exit end edge (with its impact)"
+    )
+    removal_per_pass_side_loaded: float = output_field(
+        "1", "particles removed per ball pass at the groove's loaded side edge"
+    )
+    removal_per_pass_side_other: float = output_field(
+        "1", "particles removed per ball pass at the groove's other side edge"
+    )
+    removal_per_pass_impact_entry: float = output_field(
+        "1", "particles removed per ball pass by the impact at the groove entry"
+    )
+    removal_per_pass_impact_exit: float = output_field(
+        "1", "particles removed per ball pass by the impact at the groove exit"
     )
     max_force_per_layer_N: Any = output_field(
         "N", "largest particle force per lattice layer", ("layer",)
@@ -152,7 +220,7 @@ class WearResult:
         out: dict[str, Any] = {"status": self.status, "message": self.message}
         for spec in output_specs(profiles=True):
             value = getattr(self, spec.name)
-            if spec.dims == ("psi_deg",) and (value is None or profiles is False):
+            if spec.profile and (value is None or profiles is False):
                 continue
             out[spec.name] = value
         return out
@@ -175,7 +243,7 @@ def output_specs(profiles: bool = True, result_type: type = WearResult) -> list[
     for f in fields(result_type):
         if "units" not in f.metadata:
             continue
-        if not profiles and f.metadata["dims"] == ("psi_deg",):
+        if not profiles and tuple(f.metadata["dims"]) == ("psi_deg",):
             continue
         specs.append(
             OutputSpec(

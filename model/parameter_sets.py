@@ -19,6 +19,8 @@ the tests show. The uncertainties are those of the least-squares fit on log wear
 
 from __future__ import annotations
 
+from groovewear.model.constants import BOND_STRENGTH_REF
+
 #: Damage laws of docs/model.md section 11, by their ``[model] damage_law`` name.
 DAMAGE_LAWS: tuple[str, ...] = ("rate-impact", "weibull", "threshold")
 
@@ -59,7 +61,7 @@ PAPER_A_WEIBULL: dict[str, float | str] = {
 }
 
 PAPER_A_FATIGUE: dict[str, float | str] = {
-    "bond_strength_N": 36.8858,
+    "bond_strength_N": BOND_STRENGTH_REF,
     "fatigue_n0": 2.3842e4,
     "fatigue_exponent": 12.770,
     "fatigue_n0_log_std": 0.755,

@@ -16,12 +16,35 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Literal
 
+from groovewear.model.constants import D_REF, GRAVITY
 from groovewear.model.parameter_sets import PAPER_A_FATIGUE, PAPER_A_RATE_IMPACT, PAPER_A_WEIBULL
 
 if TYPE_CHECKING:
     from groovewear.model.dem.parameters import DemParams
 
-GRAVITY = 9.80665  # [m/s^2]
+__all__ = [
+    "GRAVITY",
+    "MATERIALS",
+    "RESTITUTION_BALL",
+    "RESTITUTION_CUSTOM",
+    "RESTITUTION_RING",
+    "Bearing",
+    "Groove",
+    "Material",
+    "Numerics",
+    "Operating",
+    "Params",
+]
+
+#: Coefficients of restitution of paper B, Table 2 ("collision recovery factor"): bearing-steel
+#: rings 0.56, Si3N4 balls 0.45. Only the DEM uses them (docs/dem.md); the analytic model does
+#: not.
+RESTITUTION_RING: float = 0.56
+RESTITUTION_BALL: float = 0.45
+#: Restitution of a material given by its constants alone (a config's ``[materials] ring = {E_GPa
+#: = ..., nu = ...}`` table without ``restitution``): 0.5, a round value between paper B's two,
+#: from no source; kept so that such configs run as before.
+RESTITUTION_CUSTOM: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -38,24 +61,29 @@ class Material:
     density : float
         Density [kg/m^3].
     restitution : float
-        Coefficient of restitution used by the DEM [-].
+        Coefficient of restitution used by the DEM [-] (default: paper B's ring,
+        :data:`RESTITUTION_RING`).
     """
 
     name: str
     E: float
     nu: float
     density: float
-    restitution: float = 0.56
+    restitution: float = RESTITUTION_RING
 
 
 #: Material presets with their sources (docs/model.md section 1).
 MATERIALS: dict[str, Material] = {
     # paper B, Table 2: GCr15 bearing steel rings
-    "bearing-steel": Material("bearing-steel", E=207e9, nu=0.30, density=7810.0, restitution=0.56),
-    # paper A: 45 steel test rings
-    "steel-45": Material("steel-45", E=209e9, nu=0.269, density=7850.0, restitution=0.56),
+    "bearing-steel": Material(
+        "bearing-steel", E=207e9, nu=0.30, density=7810.0, restitution=RESTITUTION_RING
+    ),
+    # paper A: 45 steel test rings (paper A gives no restitution: paper B's ring value)
+    "steel-45": Material(
+        "steel-45", E=209e9, nu=0.269, density=7850.0, restitution=RESTITUTION_RING
+    ),
     # paper B, Table 2: silicon nitride balls
-    "si3n4": Material("si3n4", E=310e9, nu=0.29, density=3120.0, restitution=0.45),
+    "si3n4": Material("si3n4", E=310e9, nu=0.29, density=3120.0, restitution=RESTITUTION_BALL),
 }
 
 
@@ -170,7 +198,8 @@ class Numerics:
     bond_strength_mode : str
         "strength_N" (a given strength scaled with (d/d_ref)^2) or "paper_eq12".
     bond_strength : float
-        F_b at d_ref = 0.1 mm [N] (mode "strength_N").
+        F_b at d_ref = 0.1 mm [N] (mode "strength_N"; default paper A's 36.8858 N,
+        ``constants.BOND_STRENGTH_REF``).
     fatigue_n0 : float
         N_0: passes before the bond strength starts to fall [-] (default: fitted to paper A's
         tests, :data:`model.parameter_sets.PAPER_A_FATIGUE`).
@@ -196,7 +225,7 @@ class Numerics:
         Return the load profile around the raceway.
     """
 
-    particle_diameter: float = 0.1e-3
+    particle_diameter: float = D_REF
     layers: int = 12
     cage_steps: int = 36
     position_substeps: int = 4

@@ -15,10 +15,10 @@ from conftest import impact_speeds
 from groovewear.model import Params, damage, evaluate, force_field
 from groovewear.model.calibration import WearTest, predict, surface_tests
 from groovewear.model.damage import rate_impact, renewal_expected, renewal_table, weibull
+from groovewear.model.envelopes import contact_envelopes, loaded_window, surface_rows
 from groovewear.model.kinematics import kinematics
 from groovewear.model.outputs import PSI_DEG, SIDES, output_specs
 from groovewear.model.parameters import MATERIALS
-from groovewear.model.wear import _fields, _surface_rows, _window
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -203,11 +203,11 @@ def test_row_peaks_equal_the_layer_one_envelope(load: float, substeps: int) -> N
         assert uniform.semi_x.size > 0
         assert positions.size == substeps
         args = (uniform.semi_x, uniform.semi_y, uniform.p0, positions, incline, geom)
-        rows = _surface_rows(*args, uniform.frame)
-        env, _, _ = _fields(
+        rows = surface_rows(*args, uniform.frame)
+        env, _, _ = contact_envelopes(
             *args, layers, reduce_cols=True, depth=[1], frame=uniform.frame
         )  # (contacts, samples, layers, patch rows)
-        r_in, _ = _window(uniform.frame, geom)
+        r_in, _ = loaded_window(uniform.frame, geom)
         layer_one = env[:, 0, 0, :]
         scale = float(layer_one.max())
         assert scale > 0

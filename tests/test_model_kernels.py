@@ -106,12 +106,12 @@ def test_fluctuation_draws_only_where_force_can_reach(kind) -> None:
     # eps is drawn, per sample, layer by layer and row by row, for the particles that force
     # from the loaded window can reach: one more row and column up and left after an A layer,
     # down and right after a B layer
-    from groovewear.model.wear import _Fluctuation
+    from groovewear.model.envelopes import Fluctuation
 
     patch = Patch(rows=15, cols=13, row0=-8, col0=-6)
     window = (6, 9, 5, 8)  # rows 6:9, columns 5:8 carry first-layer force
     rngs = [np.random.default_rng([5, s]) for s in range(3)]
-    fluct = _Fluctuation(patch, window, rngs, 0.2, kind, 6)
+    fluct = Fluctuation(patch, window, rngs, 0.2, kind, 6)
     boxes = [(6, 9, 5, 8), (5, 9, 4, 8), (5, 10, 4, 9), (4, 10, 3, 9), (4, 11, 3, 10)]
     np.testing.assert_array_equal(fluct.boxes, boxes)
     n = sum((r1 - r0) * (c1 - c0) for r0, r1, c0, c1 in boxes)
