@@ -30,7 +30,7 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="gw-overnight-") as tmp:
         out = Path(tmp) / "overnight.nc"
-        command = [sys.executable, "-m", "sweeps.cli", "sweep", args.config]
+        command = [sys.executable, "-m", "groovewear.sweeps.cli", "sweep", args.config]
         command += ["--workers", str(args.workers), "--output", str(out), "--quiet"]
         t0 = time.perf_counter()
         subprocess.run(command, check=True, cwd=REPO)

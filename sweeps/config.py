@@ -25,11 +25,10 @@ from groovewear.model.parameters import (
     Operating,
     Params,
 )
+from groovewear.sweeps.errors import ConfigError
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-
-class ConfigError(ValueError):
-    """Bad input: a one-line message naming the file, the key and what is wrong (exit 2)."""
+# bad input raises ConfigError (groovewear.sweeps.errors, re-exported here)
 
 
 # strict: no strings for numbers or booleans (integers still count as floats)
@@ -227,19 +226,6 @@ def parse_override(text: str) -> tuple[str, Any]:
     except tomllib.TOMLDecodeError:
         value = raw.strip()
     return key, value
-
-
-def add_set_option(parser: Any, example: str = "groove.span_deg=30") -> None:
-    """The ``--set PATH=VALUE`` option of every command that reads a config (an argparse
-    parser); the values land in ``args.overrides`` for :func:`load_config`."""
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="PATH=VALUE",
-        help=f"override one config value, e.g. {example}",
-    )
 
 
 def set_path(raw: dict[str, Any], path: str, value: Any) -> dict[str, Any]:

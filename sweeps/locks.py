@@ -23,15 +23,11 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
-from groovewear.sweeps.config import ConfigError
+from groovewear.sweeps.errors import OutputLocked
 
 __all__ = ["LOCK_SUFFIX", "lock_path_of", "output_lock", "OutputLocked"]
 
 LOCK_SUFFIX = ".lock"
-
-
-class OutputLocked(ConfigError):
-    """Another process holds the output's lock (exit 2)."""
 
 
 def lock_path_of(output: Path) -> Path:

@@ -23,17 +23,14 @@ import numpy as np
 import xarray as xr
 from groovewear.model.outputs import PSI_DEG, WearResult, output_specs
 from groovewear.model.parameters import Params
-from groovewear.sweeps.query import DatasetError, check_variables, select, status_mask
+from groovewear.sweeps.errors import PlotError
+from groovewear.sweeps.query import check_variables, select, status_mask
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 __all__ = ["PlotError", "axis_label", "plot_heatmap", "plot_line", "plot_point"]
 
 SUFFIXES = (".png", ".pdf", ".svg")
-
-
-class PlotError(DatasetError):
-    """A plot that cannot be drawn from the given input (exit 2 in the CLI)."""
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ The Python API behind ``groovewear query`` and ``groovewear plot``, for notebook
 
 Every function takes and returns :class:`xarray.Dataset` objects; nothing here needs the model.
 Bad input (unknown dimension, variable or value, a file that is not a groovewear dataset) raises
-:class:`DatasetError`, a :class:`sweeps.config.ConfigError`, which the CLI maps to exit status 2.
+:class:`DatasetError` (groovewear.sweeps.errors), which the CLI maps to exit status 2.
 """
 
 from __future__ import annotations
@@ -21,9 +21,10 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
-from groovewear.sweeps.config import ConfigError
+from groovewear.sweeps.errors import DatasetError
 
 __all__ = [
+    "parse_selections",
     "DatasetError",
     "EXTRA_DIMS",
     "STATUS_OK",
@@ -43,10 +44,6 @@ STATUS_OK = 0
 
 #: Dimensions of outputs beyond the sweep points: per layer, per side, profiles, regions.
 EXTRA_DIMS: tuple[str, ...] = ("layer", "side", "psi_deg", "region")
-
-
-class DatasetError(ConfigError):
-    """A results file or a query on it is bad input: one line naming the file or the key."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -630,4 +627,18 @@ def argmin(ds: xr.Dataset, var: str, over: str, report: Sequence[str] = ()) -> x
     for name, coord in ds.coords.items():  # keep scalar selections as scalar coordinates
         if coord.ndim == 0 and name not in out.coords:
             out = out.assign_coords({name: coord})
+    return out
+
+
+def parse_selections(items: list[str]) -> dict[str, str]:
+    """``["span_deg=24", "side=loaded"]`` -> ``{"span_deg": "24", "side": "loaded"}``."""
+    out: dict[str, str] = {}
+    for item in items:
+        dim, sep, value = item.partition("=")
+        dim, value = dim.strip(), value.strip()
+        if not sep or not dim or not value:
+            raise DatasetError(f"--sel {item}: expected DIM=VALUE, e.g. --sel span_deg=24")
+        if dim in out:
+            raise DatasetError(f"--sel {dim}: given twice ({out[dim]} and {value})")
+        out[dim] = value
     return out

@@ -27,9 +27,9 @@ from groovewear.model.calibration import test_params as params_at
 from groovewear.model.parameter_sets import PAPER_A_FATIGUE, PAPER_A_RATE_IMPACT, PAPER_A_WEIBULL
 from groovewear.model.parameters import MATERIALS
 from groovewear.model.wear import force_field
-from groovewear.sweeps.calibrate_cli import default_data, read_tests
 from groovewear.sweeps.cli import main
 from groovewear.sweeps.config import load_config, params_from_raw
+from groovewear.sweeps.testdata import default_data, read_tests
 
 LAWS = ("rate-impact", "weibull", "threshold")
 STEEL = Params(ring=MATERIALS["steel-45"])  # paper A's tests: 45 steel rings

@@ -84,12 +84,12 @@ if __name__ == "__main__":
 
         builtins.open = open_
     elif fault == "enospc-assemble":  # the disk fills up while the final file is written
-        import groovewear.sweeps.engine
-        from groovewear import sweeps
+        from groovewear.sweeps import engine
+
         def assemble(parts, target, *a, **k):
             raise oserror(errno.ENOSPC, str(target))
 
-        sweeps.engine.assemble = assemble
+        engine.assemble = assemble
     elif fault == "erofs-savefig":  # a plot into a read-only file system
         import matplotlib.figure
 
@@ -98,12 +98,12 @@ if __name__ == "__main__":
 
         matplotlib.figure.Figure.savefig = savefig
     elif fault == "model-refuses":  # a valid point the model cannot compute
-        import groovewear.model.standin
-        from groovewear import model
+        from groovewear.model import standin
+
         def refuse(params):
             raise ValueError("no ring displacement carries the radial load (all balls in the groove?)")
 
-        model.standin.evaluate_standin = refuse
+        standin.evaluate_standin = refuse
     else:
         raise SystemExit(f"unknown fault {fault}")
 

@@ -6,7 +6,7 @@ import json
 import os
 
 import pytest
-from groovewear import sweeps
+from groovewear.sweeps import cluster
 from groovewear.sweeps.cli import main
 from groovewear.sweeps.config import config_sha256, load_config
 
@@ -25,7 +25,7 @@ def no_compute(monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("a Dask client was opened: computation started")
 
-    monkeypatch.setattr(sweeps.cluster, "open_client", refuse)
+    monkeypatch.setattr(cluster, "open_client", refuse)
 
 
 def run_sweep_cli(capsys, *args):

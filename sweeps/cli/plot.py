@@ -11,9 +11,9 @@ import argparse
 import sys
 from typing import Any
 
-from groovewear.sweeps.plot import PlotError, plot_heatmap, plot_line
-from groovewear.sweeps.query import combine_notes, open_many
-from groovewear.sweeps.query_cli import parse_selections
+from groovewear.sweeps.errors import PlotError
+from groovewear.sweeps.plot import plot_heatmap, plot_line
+from groovewear.sweeps.query import combine_notes, open_many, parse_selections
 
 
 def run(args: argparse.Namespace) -> int:

@@ -14,8 +14,9 @@ from typing import Any
 
 import numpy as np
 from groovewear.model.outputs import output_specs
-from groovewear.sweeps.config import ConfigError, add_set_option, load_config, params_from_raw
-from groovewear.sweeps.errors import RunError
+from groovewear.sweeps.cli._options import add_set_option
+from groovewear.sweeps.config import load_config, params_from_raw
+from groovewear.sweeps.errors import ConfigError, RunError
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:

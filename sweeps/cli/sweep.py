@@ -17,7 +17,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from groovewear.sweeps.config import ConfigError, add_set_option, get_path, load_config
+from groovewear.sweeps.cli._options import add_cluster_options, add_set_option
+from groovewear.sweeps.config import get_path, load_config
+from groovewear.sweeps.errors import ConfigError
 
 DEFAULT_WORKERS = 2
 #: most local worker processes (as [execution] workers)
@@ -39,8 +41,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "-o",
         help="netCDF file to write (default: [output] path, else results/<config stem>.nc)",
     )
-    p.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786)")
-    p.add_argument("--workers", type=int, help="local worker processes (default 2)")
+    add_cluster_options(p, "local worker processes (default 2)")
     p.add_argument("--batch-size", type=int, help="points per batch (default: chosen)")
     group = p.add_mutually_exclusive_group()
     group.add_argument(

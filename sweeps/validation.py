@@ -1,9 +1,9 @@
-"""``groovewear validate``: the model against paper A's tests and the papers' trends
-(docs/model.md 13), for the chosen damage law (docs/model.md 11)."""
+"""The model against wear tests and the papers' trends (docs/model.md 13), for
+``groovewear validate``: the test-by-test table with leave-one-out predictions, and each
+trend's claim, source, whether it holds and the numbers that show it."""
 
 from __future__ import annotations
 
-import argparse
 import functools
 from dataclasses import dataclass
 
@@ -12,14 +12,6 @@ from groovewear.model import evaluate as _evaluate
 from groovewear.model.calibration import WearTest, fit_law, test_params
 from groovewear.model.outputs import PSI_DEG
 from groovewear.model.parameters import Params
-from groovewear.sweeps.calibrate_cli import (
-    add_law_option,
-    check_enough_tests,
-    default_data,
-    design_for,
-    read_tests,
-)
-from groovewear.sweeps.config import add_set_option
 
 # the tests and the trends share operating points: evaluate each design once (Params hash)
 evaluate = functools.lru_cache(maxsize=64)(_evaluate)
@@ -31,38 +23,6 @@ class Trend:
     source: str
     holds: bool
     evidence: str
-
-
-def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "validate",
-        help="model vs paper A's measured wear, and the papers' trends",
-        description="Print measured vs predicted wear mass and wear rate for paper A's tests "
-        "with the error and the leave-one-out error (each test predicted by the law fitted to "
-        "the others), and whether the trends the papers report hold.",
-    )
-    add_law_option(p)
-    p.add_argument("--data", help="test CSV (default: paper A's tests)")
-    p.add_argument("--config", help="design and numerics (default: paper A's bearing, 45 steel)")
-    add_set_option(p)
-    p.set_defaults(func=run)
-
-
-def run(args: argparse.Namespace) -> int:
-    data = args.data or default_data()
-    tests = read_tests(data)
-    base = design_for(args)
-    check_enough_tests(tests, base.numerics.damage_law, data)
-    print(f"damage law: {base.numerics.damage_law} (docs/model.md 11)")
-    print(test_table(base, tests))
-    print()
-    print("trends reported by the papers (docs/model.md 13):")
-    for trend in trends(base):
-        print(
-            f"  [{'holds' if trend.holds else 'FAILS'}] {trend.claim} ({trend.source}): "
-            f"{trend.evidence}"
-        )
-    return 0
 
 
 def test_table(base: Params, tests: list[WearTest]) -> str:

@@ -18,14 +18,15 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+from groovewear.sweeps.errors import DatasetError
 from groovewear.sweeps.query import (
-    DatasetError,
     argmin,
     check_dim,
     check_variables,
     combine_notes,
     default_variables,
     open_many,
+    parse_selections,
     point_dims,
     select,
 )
@@ -38,20 +39,6 @@ class Column:
     name: str
     units: str
     values: np.ndarray  # flattened over the rows
-
-
-def parse_selections(items: list[str]) -> dict[str, str]:
-    """``["span_deg=24", "side=loaded"]`` -> ``{"span_deg": "24", "side": "loaded"}``."""
-    out: dict[str, str] = {}
-    for item in items:
-        dim, sep, value = item.partition("=")
-        dim, value = dim.strip(), value.strip()
-        if not sep or not dim or not value:
-            raise DatasetError(f"--sel {item}: expected DIM=VALUE, e.g. --sel span_deg=24")
-        if dim in out:
-            raise DatasetError(f"--sel {dim}: given twice ({out[dim]} and {value})")
-        out[dim] = value
-    return out
 
 
 def _flag_labels(var: xr.DataArray) -> dict[int, str] | None:

@@ -1,13 +1,16 @@
 """The ``groovewear`` command: a thin layer that parses arguments and calls one function.
 
-Each subcommand lives in the module that owns it and registers itself through
+One module per subcommand in this package; each registers itself through
 ``add_parser(subparsers)``, which sets ``func`` to a callable taking the parsed arguments and
-returning the exit status. Every command goes through :func:`main`, which maps what it raises:
+returning the exit status. Options used by several commands are in :mod:`._options`; the
+library logic the commands call lives outside this package. Every command goes through
+:func:`main`, which maps what it raises (groovewear.sweeps.errors):
 
-- bad input (:class:`sweeps.config.ConfigError`): one line on stderr, exit 2;
-- a failure at run time the user can act on (:class:`sweeps.errors.RunError`, an
-  :class:`OSError` such as a full disk, a read-only file system, a path that is a folder, no
-  permission; :class:`MemoryError`): one line naming the path and the OS error, exit 1;
+- bad input (:class:`InputError`: ConfigError, DatasetError, PlotError, OutputLocked): one line
+  on stderr, exit 2;
+- a failure at run time the user can act on (:class:`RunError`, an :class:`OSError` such as a
+  full disk, a read-only file system, a path that is a folder, no permission;
+  :class:`MemoryError`): one line naming the path and the OS error, exit 1;
 - Ctrl-C: "interrupted", exit 130.
 
 The traceback is printed only with the global option ``--debug`` (before or after the
@@ -21,18 +24,17 @@ import argparse
 import importlib
 import sys
 
-from groovewear.sweeps.config import ConfigError
-from groovewear.sweeps.errors import RunError, describe_os_error
+from groovewear.sweeps.errors import GroovewearError, exit_status, one_line
 
 # subcommand -> module defining add_parser(subparsers)
 COMMANDS: dict[str, str] = {
-    "evaluate": "groovewear.sweeps.evaluate_cli",
-    "sweep": "groovewear.sweeps.sweep_cli",
-    "query": "groovewear.sweeps.query_cli",
-    "plot": "groovewear.sweeps.plot_cli",
-    "optimise": "groovewear.optimise.cli",
-    "calibrate": "groovewear.sweeps.calibrate_cli",
-    "validate": "groovewear.sweeps.validate_cli",
+    "evaluate": "groovewear.sweeps.cli.evaluate",
+    "sweep": "groovewear.sweeps.cli.sweep",
+    "query": "groovewear.sweeps.cli.query",
+    "plot": "groovewear.sweeps.cli.plot",
+    "optimise": "groovewear.sweeps.cli.optimise",
+    "calibrate": "groovewear.sweeps.cli.calibrate",
+    "validate": "groovewear.sweeps.cli.validate",
 }
 
 
@@ -82,19 +84,15 @@ def main(argv: list[str] | None = None) -> int:
     prefix = f"groovewear {args.command}"
     try:
         return int(args.func(args) or 0)
-    except ConfigError as exc:
-        return _fail(prefix, str(exc), 2, debug)
+    except GroovewearError as exc:
+        return _fail(prefix, one_line(exc), exit_status(exc), debug)
     except BrokenPipeError:  # output piped into head & co.
         import os
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except RunError as exc:
-        return _fail(prefix, str(exc), 1, debug)
-    except OSError as exc:
-        return _fail(prefix, describe_os_error(exc), 1, debug)
-    except MemoryError:
-        return _fail(prefix, "out of memory", 1, debug)
+    except (OSError, MemoryError) as exc:
+        return _fail(prefix, one_line(exc), 1, debug)
     except KeyboardInterrupt:
         print(f"{prefix}: interrupted", file=sys.stderr)
         return 130
@@ -106,10 +104,5 @@ def _fail(prefix: str, message: str, status: int, debug: bool) -> int:
         import traceback
 
         traceback.print_exc()
-    lines = message.strip().splitlines() or [""]
-    print(f"{prefix}: {lines[0]}", file=sys.stderr)
+    print(f"{prefix}: {message}", file=sys.stderr)
     return status
-
-
-if __name__ == "__main__":
-    sys.exit(main())

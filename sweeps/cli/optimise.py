@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from groovewear.optimise._run import run_optimisation
-from groovewear.sweeps.config import add_set_option
+from groovewear.sweeps.cli._options import add_cluster_options, add_set_option
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -25,10 +25,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--study", help="study name (default: [optimise] study or the config's stem)")
     p.add_argument("--n-trials", type=int, help="the study's total trials, all workers together")
     p.add_argument("--timeout", type=float, help="start no new trial after S seconds")
-    p.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786)")
-    p.add_argument(
-        "--workers", type=int, help="local Dask worker processes (default 1: in-process)"
-    )
+    add_cluster_options(p, "local Dask worker processes (default 1: in-process)")
     p.add_argument(
         "--output",
         help="results netCDF path (default [output] path or results/<study>.nc); one run "
@@ -41,7 +38,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the study; 0 on success (ConfigError -> exit 2 in sweeps.cli)."""
+    """Run the study; 0 on success (bad input -> exit 2 in groovewear.sweeps.cli)."""
     run_optimisation(
         args.config,
         overrides=args.overrides,

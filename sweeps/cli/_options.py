@@ -1,0 +1,61 @@
+"""Options shared by several commands, so that each is spelled and explained once."""
+
+from __future__ import annotations
+
+import argparse
+
+from groovewear.model.parameter_sets import DAMAGE_LAWS
+from groovewear.model.parameters import Params
+from groovewear.sweeps.testdata import test_design
+
+__all__ = [
+    "add_cluster_options",
+    "add_law_option",
+    "add_set_option",
+    "add_test_data_options",
+    "design_for",
+]
+
+
+def add_set_option(parser: argparse.ArgumentParser, example: str = "groove.span_deg=30") -> None:
+    """The ``--set PATH=VALUE`` option of every command that reads a config; the values land
+    in ``args.overrides`` for :func:`groovewear.sweeps.config.load_config`."""
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help=f"override one config value, e.g. {example}",
+    )
+
+
+def add_cluster_options(parser: argparse.ArgumentParser, workers_help: str) -> None:
+    """``--scheduler ADDRESS`` and ``--workers N`` (a local cluster of N processes)."""
+    parser.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786)")
+    parser.add_argument("--workers", type=int, help=workers_help)
+
+
+def add_law_option(parser: argparse.ArgumentParser) -> None:
+    """``--law NAME``: the damage law of docs/model.md 11."""
+    parser.add_argument(
+        "--law",
+        choices=DAMAGE_LAWS,
+        help="damage law (default: the config's [model] damage_law, rate-impact)",
+    )
+
+
+def add_test_data_options(parser: argparse.ArgumentParser) -> None:
+    """``--data CSV``, ``--config TOML``, ``--law`` and ``--set``: wear tests and their design."""
+    add_law_option(parser)
+    parser.add_argument("--data", help="test CSV (default: paper A's tests)")
+    parser.add_argument(
+        "--config",
+        help="design and numerics of the tests (default: paper A's bearing with 45 steel rings)",
+    )
+    add_set_option(parser)
+
+
+def design_for(args: argparse.Namespace) -> Params:
+    """The tests' design from ``--config``, ``--set`` and ``--law``."""
+    return test_design(args.config, args.overrides, args.law)
