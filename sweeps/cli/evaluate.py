@@ -16,7 +16,7 @@ import numpy as np
 from groovewear.model.outputs import output_specs
 from groovewear.sweeps.cli._options import add_set_option
 from groovewear.sweeps.config import load_config, params_from_raw
-from groovewear.sweeps.errors import ConfigError, RunError
+from groovewear.sweeps.errors import ConfigError, GroovewearError, RunError, one_line
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -49,13 +49,12 @@ def run(args: argparse.Namespace) -> int:
     fidelity = raw.get("model", {}).get("fidelity", "analytic")
     try:
         result = evaluate_fidelity(params, fidelity)
-    except (ConfigError, MemoryError, KeyboardInterrupt):
+    except (GroovewearError, MemoryError, KeyboardInterrupt):
         raise
     except Exception as exc:  # the model's own refusal of a valid but impossible point
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
-        reason = f"{type(exc).__name__}: {first}" if first else type(exc).__name__
         raise RunError(
-            f"{args.config}: the {fidelity} model failed at this point ({reason})"
+            f"{args.config}: the {fidelity} model failed at this point "
+            f"({one_line(exc, with_type=True)})"
         ) from exc
     values = result.to_dict()
     specs = output_specs(profiles=params.numerics.profiles, result_type=type(result))
