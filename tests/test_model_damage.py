@@ -521,3 +521,62 @@ def test_side_edges_wear_alike_without_a_contact_angle(law: str) -> None:
         assert tilted.wear_mass_side_mg[0] > tilted.wear_mass_side_mg[1] > 0
     else:
         np.testing.assert_array_equal(tilted.wear_mass_side_mg, [0.0, 0.0])
+
+
+# ---------------------------------------------------------------------------------------------
+# removal per ball pass (docs/model.md 11.1, 12)
+
+PER_PASS = {
+    "entry": "removal_per_pass_entry",
+    "exit": "removal_per_pass_exit",
+    "side-loaded": "removal_per_pass_side_loaded",
+    "side-other": "removal_per_pass_side_other",
+}
+
+
+def test_removal_per_pass_is_the_rate_impact_sum_over_the_parts_columns() -> None:
+    """By hand from the force field's surface columns: a sum_c w_c (F1_c / F_b)^m over the
+    part's columns, plus b E_end at an end edge (E_end = 1/2 m_b v^2 of docs/model.md 6), at
+    every duration (the law is linear in N)."""
+    p = light("rate-impact", {"impact_coefficient": 0.8}, radial_load=2500.0, speed=5000.0)
+    field = force_field(p)
+    num = p.numerics
+    cols = field.surface
+    g = num.rate_coefficient * (cols.force / field.F_b) ** num.rate_exponent
+    energies = dict(zip(("entry", "exit"), _impact_energies(p), strict=True))
+    for hours in (1.0, 3.0, 7.5):
+        r = field.wear(hours * HOUR)
+        for part, name in PER_PASS.items():
+            mine = cols.part == damage.PARTS.index(part)
+            expected = float(np.sum(cols.weight[mine] * g[mine])) + 0.8 * energies.get(part, 0.0)
+            assert getattr(r, name) == pytest.approx(expected, rel=1e-12), (part, hours)
+        for end, energy in energies.items():
+            value = getattr(r, f"removal_per_pass_impact_{end}")
+            assert value == pytest.approx(0.8 * energy, rel=1e-12)
+    # at this point (the groove ball loaded: 2500 N) the end edges remove ~400x more per pass than
+    # the loaded side edge, which removes ~15x more than the other; the exit's impact is the
+    # harder, and most of each end's removal
+    per_pass = [getattr(r, name) for name in PER_PASS.values()]
+    np.testing.assert_allclose(
+        per_pass, [1.18303e-5, 6.35099e-5, 2.85363e-8, 1.95124e-9], rtol=1e-5
+    )
+    assert r.removal_per_pass_impact_exit > r.removal_per_pass_impact_entry > 0.0
+
+
+@pytest.mark.parametrize("law", LAWS, ids=LAWS)
+def test_removal_per_pass_times_the_passes_is_the_parts_wear(law: str, fields) -> None:
+    """Per pass over the groove: the part's removed particles over N = f_p t for every law, so
+    that times N and m_p it is the part's wear mass; no pass, no value (NaN)."""
+    field = fields[law]
+    r = field.wear(3.0 * HOUR)
+    m_p = _particle_mass_mg()
+    assert r.removal_per_pass_entry * r.cycles * m_p == pytest.approx(r.wear_mass_entry_mg, 1e-12)
+    assert r.removal_per_pass_exit * r.cycles * m_p == pytest.approx(r.wear_mass_exit_mg, 1e-12)
+    sides = np.array([r.removal_per_pass_side_loaded, r.removal_per_pass_side_other])
+    np.testing.assert_allclose(sides * r.cycles * m_p, r.wear_mass_side_mg, rtol=1e-12)
+    impacts = r.removal_per_pass_impact_entry + r.removal_per_pass_impact_exit
+    assert impacts * r.cycles * m_p == pytest.approx(r.wear_mass_impact_mg, rel=1e-12, abs=0.0)
+    if law == "threshold":  # its impacts load the lattice instead of removing by energy
+        assert impacts == 0.0
+    none = field.wear(0.0)
+    assert math.isnan(none.removal_per_pass_entry) and none.wear_mass_mg == 0.0
