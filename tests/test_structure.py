@@ -1,0 +1,126 @@
+"""The code's shape (docs/architecture.md): module sizes, no import cycles, the layers' direction,
+and no reference to files a user of the project does not have."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+PACKAGES = {
+    "model": "groovewear.model",
+    "sweeps": "groovewear.sweeps",
+    "optimise": "groovewear.optimise",
+}
+MAX_LINES = 700
+
+
+def _modules() -> dict[str, Path]:
+    """Import name -> file of every module of the three packages."""
+    out = {}
+    for folder, package in PACKAGES.items():
+        for path in sorted((REPO / folder).rglob("*.py")):
+            parts = path.relative_to(REPO / folder).with_suffix("").parts
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            out[".".join((package, *parts))] = path
+    return out
+
+
+MODULES = _modules()
+
+
+def _top_level_imports(name: str, path: Path) -> set[str]:
+    """The project modules ``name`` imports when it is imported (statements at module level,
+    inside ``if``/``try`` too; imports inside functions run later and cannot cycle at import)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found: set[str] = set()
+
+    def visit(body: list[ast.stmt]) -> None:
+        for node in body:
+            if isinstance(node, ast.Import):
+                found.update(alias.name for alias in node.names)
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
+                    module = f"{base}.{node.module}" if node.module else base
+                else:
+                    module = node.module or ""
+                found.add(module)
+                found.update(f"{module}.{alias.name}" for alias in node.names)
+            elif isinstance(node, ast.If):
+                if not (isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING"):
+                    visit(node.body)
+                visit(node.orelse)
+            elif isinstance(node, ast.Try):
+                visit(node.body)
+                for handler in node.handlers:
+                    visit(handler.body)
+
+    visit(tree.body)
+    # importing a.b.c imports the packages a and a.b first, except those that hold ``name``
+    # (they are being imported already when ``name`` runs)
+    closed = set()
+    for module in found:
+        parts = module.split(".")
+        closed.update(".".join(parts[:i]) for i in range(1, len(parts) + 1))
+    return {m for m in closed if m in MODULES and m != name and not name.startswith(m + ".")}
+
+
+def test_every_module_is_at_most_700_lines() -> None:
+    sizes = {name: len(path.read_text().splitlines()) for name, path in MODULES.items()}
+    assert len(sizes) > 40  # the walk found the packages
+    assert {n: s for n, s in sizes.items() if s > MAX_LINES} == {}
+
+
+def test_there_is_no_import_cycle_among_the_projects_modules() -> None:
+    graph = {name: _top_level_imports(name, path) for name, path in MODULES.items()}
+    assert "groovewear.model.parameters" in graph["groovewear.sweeps.config"]  # sees packages
+    state: dict[str, int] = {}
+    cycles: list[list[str]] = []
+
+    def walk(node: str, stack: list[str]) -> None:
+        state[node] = 1
+        stack.append(node)
+        for nxt in sorted(graph[node]):
+            if state.get(nxt) == 1:
+                cycles.append(stack[stack.index(nxt) :] + [nxt])
+            elif nxt not in state:
+                walk(nxt, stack)
+        stack.pop()
+        state[node] = 2
+
+    for node in sorted(graph):
+        if node not in state:
+            walk(node, [])
+    assert cycles == []
+
+
+@pytest.mark.parametrize(
+    ("lower", "upper"),
+    [("groovewear.model", "groovewear.sweeps"), ("groovewear.model", "groovewear.optimise")],
+)
+def test_the_model_knows_nothing_of_sweeps_or_optimise(lower: str, upper: str) -> None:
+    offenders = {
+        name: sorted(m for m in _top_level_imports(name, path) if m.startswith(upper))
+        for name, path in MODULES.items()
+        if name.startswith(lower)
+    }
+    assert {n: m for n, m in offenders.items() if m} == {}
+
+
+def test_no_file_cites_documents_a_user_does_not_have() -> None:
+    shipped = [*MODULES.values(), *REPO.glob("docs/*.md"), REPO / "README.md"]
+    shipped += [*REPO.glob("configs/*.toml"), *REPO.glob("tests/*.py"), *REPO.glob("benchmarks/*")]
+    names = ("MODEL" + ".md", "CONTRACT" + ".md", "ARCHITECTURE" + ".md", "../" + "shared")
+    hits = [
+        f"{p.relative_to(REPO)}: {n}"
+        for p in shipped
+        if p.is_file()
+        for n in names
+        if n in p.read_text(encoding="utf-8", errors="replace")
+    ]
+    assert hits == []
