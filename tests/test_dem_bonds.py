@@ -6,8 +6,9 @@ import math
 
 import numpy as np
 import pytest
-from groovewear.model.dem.bonds import bond_pairs
+from groovewear.model.dem.bonds import BondSpec, bond_pairs
 from groovewear.model.dem.integrate import (
+    ContactSpec,
     advance,
     compute_forces,
     kinetic_energy,
@@ -21,9 +22,18 @@ R = 10e-6
 RHO, E, NU = 7810.0, 207e9, 0.30
 
 
-def _chain(n: int, **kw):
+def _chain(n: int, fixed=None, time_step_fraction=0.5, **bond):
     pos = [[2 * R * k, 0.0, 0.0] for k in range(n)]
-    return particle_system(pos, R, RHO, E, NU, bonded=True, **kw)
+    return particle_system(
+        pos,
+        R,
+        RHO,
+        E,
+        NU,
+        fixed=fixed,
+        bonds=BondSpec(**bond),
+        time_step_fraction=time_step_fraction,
+    )
 
 
 def test_bonded_chain_axial_stiffness():
@@ -123,7 +133,7 @@ def test_energy_drift_over_10000_undamped_steps():
         E,
         NU,
         vel=vel,
-        bonded=True,
+        bonds=BondSpec(),
         time_step_fraction=DemParams().time_step_fraction,
     )
     system.omega[:] = rng.normal(scale=2e3, size=pts.shape)
@@ -162,13 +172,8 @@ def test_runs_are_reproducible_bit_for_bit():
             E,
             NU,
             vel=vel,
-            bonded=True,
-            restitution=0.56,
-            friction=0.08,
-            rolling_friction=0.05,
-            tensile_strength=3e7,
-            shear_strength=3e7,
-            bond_damping=0.1,
+            bonds=BondSpec(tensile_strength=3e7, shear_strength=3e7, damping=0.1),
+            contact=ContactSpec(restitution=0.56, friction=0.08, rolling_friction=0.05),
         )
         compute_forces(system)
         advance(system, 3000)

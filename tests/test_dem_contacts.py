@@ -7,13 +7,14 @@ import math
 import numpy as np
 import pytest
 from groovewear.model.dem.contacts import (
+    Contact,
     effective_modulus,
     effective_shear_modulus,
     hertz_collision,
     hertz_mindlin,
     tsuji_alpha,
 )
-from groovewear.model.dem.integrate import advance, compute_forces, particle_system
+from groovewear.model.dem.integrate import ContactSpec, advance, compute_forces, particle_system
 
 R = 10e-6  # particle radius [m]
 RHO, E, NU = 7810.0, 207e9, 0.30  # bearing steel, paper B Table 2
@@ -28,7 +29,7 @@ def _collide(v0: float, restitution: float, steps_per_contact: int = 1000):
     m = RHO * 4 / 3 * math.pi * R**3
     t_c, _ = hertz_collision(m / 2, R / 2, effective_modulus(E, NU, E, NU), v0)
     system = particle_system(
-        pos, R, RHO, E, NU, vel=vel, restitution=restitution, dt=t_c / steps_per_contact
+        pos, R, RHO, E, NU, vel=vel, contact=ContactSpec(restitution), dt=t_c / steps_per_contact
     )
     compute_forces(system)
     stats = np.zeros(8)
@@ -101,8 +102,9 @@ def test_tangential_force_never_exceeds_coulomb():
         vr = rng.normal(scale=rng.choice([1e-3, 1.0, 10.0]), size=3)
         xi = rng.normal(scale=10 ** rng.uniform(-10, -6), size=3)
         dgamma = rng.choice([0.0, 0.5])
+        c = Contact(E_star, G_star, alpha, mu, 0.0, dgamma)
         Fn, fx, fy, fz, *_ = hertz_mindlin(
-            delta, *n, *vr, *xi, R / 2, 1e-11, E_star, G_star, alpha, mu, dgamma, 1e-9
+            delta, tuple(n), tuple(vr), tuple(xi), R / 2, 1e-11, c, 1e-9
         )
         F_adh = 2 * math.pi * (R / 2) * dgamma
         ft = math.sqrt(fx * fx + fy * fy + fz * fz)
@@ -118,25 +120,9 @@ def test_mindlin_stiffness_below_the_coulomb_limit():
     G_star = effective_shear_modulus(E, NU, E, NU)
     delta, R_star, dt = 1e-8, R / 2, 1e-9
     # a small tangential velocity for one step, no damping: f = k_t v dt, k_t = 8 G* sqrt(R* d)
+    c = Contact(E_star, G_star, 0.0, 0.5, 0.0, 0.0)
     _, fx, fy, fz, xix, _, _ = hertz_mindlin(
-        delta,
-        0.0,
-        0.0,
-        1.0,
-        1e-3,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        0.0,
-        R_star,
-        1e-11,
-        E_star,
-        G_star,
-        0.0,
-        0.5,
-        0.0,
-        dt,
+        delta, (0.0, 0.0, 1.0), (1e-3, 0.0, 0.0), (0.0, 0.0, 0.0), R_star, 1e-11, c, dt
     )
     k_t = 8 * G_star * math.sqrt(R_star * delta)
     assert xix == pytest.approx(1e-3 * dt, rel=1e-12)
@@ -147,8 +133,10 @@ def test_mindlin_stiffness_below_the_coulomb_limit():
 def test_dmt_adhesion_lowers_the_normal_force():
     E_star = effective_modulus(E, NU, E, NU)
     G_star = effective_shear_modulus(E, NU, E, NU)
-    args = (0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, R / 2, 1e-11, E_star, G_star, 0.0, 0.1)
-    Fn0 = hertz_mindlin(1e-8, *args, 0.0, 1e-9)[0]
-    Fn1 = hertz_mindlin(1e-8, *args, 0.05, 1e-9)[0]
+    z3 = (0.0, 0.0, 0.0)
+    c0 = Contact(E_star, G_star, 0.0, 0.1, 0.0, 0.0)
+    c1 = c0._replace(dgamma=0.05)
+    Fn0 = hertz_mindlin(1e-8, (0.0, 0.0, 1.0), z3, z3, R / 2, 1e-11, c0, 1e-9)[0]
+    Fn1 = hertz_mindlin(1e-8, (0.0, 0.0, 1.0), z3, z3, R / 2, 1e-11, c1, 1e-9)[0]
     assert Fn0 == pytest.approx(4 / 3 * E_star * math.sqrt(R / 2) * 1e-12, rel=1e-9)
     assert Fn0 - Fn1 == pytest.approx(2 * math.pi * (R / 2) * 0.05, rel=1e-12)  # B(19)

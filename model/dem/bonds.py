@@ -28,15 +28,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
 from scipy.spatial import cKDTree
 
 
-@dataclass
-class Bonds:
-    """Bond arrays (one entry per bond, each bond once).
+class Bonds(NamedTuple):
+    """Bond arrays (one entry per bond, each bond once); a NamedTuple, so the numba kernels take
+    it as one argument.
 
     Attributes
     ----------
@@ -84,28 +85,14 @@ def bond_pairs(pos: np.ndarray, radius: np.ndarray, tolerance: float = 1e-3) -> 
     return np.sort(pairs[keep].astype(np.int64), axis=1)
 
 
-def make_bonds(
-    pos: np.ndarray,
-    radius: np.ndarray,
-    mass: np.ndarray,
-    fixed: np.ndarray,
-    pairs: np.ndarray,
-    modulus: float,
-    stiffness_ratio: float,
-    radius_ratio: float,
-    tensile_strength: float,
-    shear_strength: float,
-    damping: float,
-    strength_scatter: float = 0.0,
-    seed: int = 0,
-) -> Bonds:
-    """Parallel bonds on the given pairs (bonds between two fixed particles are left out).
+@dataclass(frozen=True)
+class BondSpec:
+    """Constants of the parallel bonds ([PC] 2.2; defaults of docs/dem.md in
+    :class:`model.dem.parameters.DemParams`).
 
-    Parameters
+    Attributes
     ----------
-    pos : particle centres [m], radius : radii [m], mass : masses [kg], fixed : held fixed
-    pairs : (B, 2) particle indices
-    modulus : bond modulus E_c [Pa]; k_n = E_c / L
+    modulus : bond modulus E_c [Pa]; k_n = E_c / L. None: the particles' Young's modulus
     stiffness_ratio : k_n / k_s [-]
     radius_ratio : lambda [-]
     tensile_strength, shear_strength : sigma_c, tau_c [Pa]
@@ -113,6 +100,36 @@ def make_bonds(
     strength_scatter : coefficient of variation of the strengths [-]
     seed : seed of the scatter
     """
+
+    modulus: float | None = None
+    stiffness_ratio: float = 2.5
+    radius_ratio: float = 1.0
+    tensile_strength: float = math.inf
+    shear_strength: float = math.inf
+    damping: float = 0.0
+    strength_scatter: float = 0.0
+    seed: int = 0
+
+
+def make_bonds(
+    pos: np.ndarray,
+    radius: np.ndarray,
+    mass: np.ndarray,
+    fixed: np.ndarray,
+    pairs: np.ndarray,
+    spec: BondSpec,
+) -> Bonds:
+    """Parallel bonds on the given pairs (bonds between two fixed particles are left out).
+
+    Parameters
+    ----------
+    pos : particle centres [m], radius : radii [m], mass : masses [kg], fixed : held fixed
+    pairs : (B, 2) particle indices
+    spec : the bonds' constants (``spec.modulus`` must be set)
+    """
+    if spec.modulus is None:
+        raise ValueError("make_bonds: spec.modulus must be set")
+    modulus, damping = spec.modulus, spec.damping
     pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
     keep = ~(fixed[pairs[:, 0]] & fixed[pairs[:, 1]])
     pairs = pairs[keep]
@@ -120,20 +137,20 @@ def make_bonds(
     d = pos[j] - pos[i]
     L = np.linalg.norm(d, axis=1)
     n0 = d / L[:, None]
-    Rb = radius_ratio * np.minimum(radius[i], radius[j])
+    Rb = spec.radius_ratio * np.minimum(radius[i], radius[j])
     area = np.pi * Rb**2
     inertia = np.pi * Rb**4 / 4.0
     kn = modulus / L
-    ks = kn / stiffness_ratio
+    ks = kn / spec.stiffness_ratio
     m_eff = np.where(
         fixed[i], mass[j], np.where(fixed[j], mass[i], mass[i] * mass[j] / (mass[i] + mass[j]))
     )
     damp_n = 2.0 * damping * np.sqrt(m_eff * kn * area)
     damp_s = 2.0 * damping * np.sqrt(m_eff * ks * area)
-    rng = np.random.default_rng(seed)
-    if strength_scatter > 0:
-        scale_t = np.clip(rng.normal(1.0, strength_scatter, i.size), 0.0, None)
-        scale_s = np.clip(rng.normal(1.0, strength_scatter, i.size), 0.0, None)
+    rng = np.random.default_rng(spec.seed)
+    if spec.strength_scatter > 0:
+        scale_t = np.clip(rng.normal(1.0, spec.strength_scatter, i.size), 0.0, None)
+        scale_s = np.clip(rng.normal(1.0, spec.strength_scatter, i.size), 0.0, None)
     else:
         scale_t = scale_s = np.ones(i.size)
     return Bonds(
@@ -146,8 +163,8 @@ def make_bonds(
         radius=Rb,
         kn=kn,
         ks=ks,
-        sigma_c=tensile_strength * scale_t,
-        tau_c=shear_strength * scale_s,
+        sigma_c=spec.tensile_strength * scale_t,
+        tau_c=spec.shear_strength * scale_s,
         damp_n=damp_n,
         damp_s=damp_s,
         intact=np.ones(i.size, dtype=np.bool_),
@@ -183,36 +200,17 @@ def _bond_deformation(b, pos, pos0, theta, radius, bi, bj, n0):
 
 
 @nb.njit(cache=True, fastmath=True)
-def bond_forces(
-    pos,
-    pos0,
-    vel,
-    omega,
-    theta,
-    radius,
-    bi,
-    bj,
-    bidx,
-    n0,
-    area,
-    inertia,
-    polar,
-    Rb,
-    kn,
-    ks,
-    sigma_c,
-    tau_c,
-    damp_n,
-    damp_s,
-    intact,
-    break_step,
-    step,
-    force,
-    moment,
-):
-    """Add the forces and moments of the intact bonds listed in ``bidx`` to ``force``/``moment``;
-    break the bonds whose stress exceeds their strength ([PC] eq. 13). Returns the number broken
-    in this call."""
+def bond_forces(p, bonds, bidx, step):
+    """Add the forces and moments of the intact bonds listed in ``bidx`` to ``p.force`` /
+    ``p.moment``; break the bonds whose stress exceeds their strength ([PC] eq. 13). ``p`` is
+    the particles' bundle (:class:`model.dem.state.Particles`), ``bonds`` the :class:`Bonds`.
+    Returns the number broken in this call."""
+    pos, pos0, vel, omega, theta, radius = p.pos, p.pos0, p.vel, p.omega, p.theta, p.radius
+    force, moment = p.force, p.moment
+    bi, bj, n0, Rb, kn, ks = bonds.i, bonds.j, bonds.n0, bonds.radius, bonds.kn, bonds.ks
+    area, inertia, polar = bonds.area, bonds.inertia, bonds.polar
+    sigma_c, tau_c, damp_n, damp_s = bonds.sigma_c, bonds.tau_c, bonds.damp_n, bonds.damp_s
+    intact, break_step = bonds.intact, bonds.break_step
     broken = 0
     for kb in range(bidx.size):
         b = bidx[kb]
@@ -285,8 +283,10 @@ def bond_forces(
 
 
 @nb.njit(cache=True, fastmath=True)
-def bond_energy(pos, pos0, theta, radius, bi, bj, n0, area, inertia, polar, kn, ks, intact):
-    """Elastic energy stored in the intact bonds [J]."""
+def bond_energy(pos, pos0, theta, radius, bonds):
+    """Elastic energy stored in the intact bonds [J] (``bonds``: :class:`Bonds`)."""
+    bi, bj, n0, kn, ks = bonds.i, bonds.j, bonds.n0, bonds.kn, bonds.ks
+    area, inertia, polar, intact = bonds.area, bonds.inertia, bonds.polar, bonds.intact
     e = 0.0
     for b in range(bi.size):
         if not intact[b]:

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -117,34 +118,40 @@ def hertz_collision(m_star: float, R_star: float, E_star: float, v0: float) -> t
     return 2.0 * d_max / v0 * integral, K * d_max**1.5
 
 
+class Contact(NamedTuple):
+    """Constants of one kind of contact (particle-particle or ball-particle), handed to the
+    kernels as one argument.
+
+    Attributes
+    ----------
+    E_star, G_star : effective moduli [Pa] (B(17), B(23))
+    alpha : Tsuji damping coefficient alpha_d [-] (B(18))
+    mu : sliding friction [-]; mu_r : rolling friction [-]
+    dgamma : DMT adhesion energy [J/m^2] (B(19))
+    """
+
+    E_star: float
+    G_star: float
+    alpha: float
+    mu: float
+    mu_r: float
+    dgamma: float
+
+
 @nb.njit(cache=True, fastmath=True)
-def hertz_mindlin(
-    delta: float,
-    nx: float,
-    ny: float,
-    nz: float,
-    vrx: float,
-    vry: float,
-    vrz: float,
-    xix: float,
-    xiy: float,
-    xiz: float,
-    R_star: float,
-    m_star: float,
-    E_star: float,
-    G_star: float,
-    alpha_d: float,
-    mu: float,
-    dgamma: float,
-    dt: float,
-):
+def hertz_mindlin(delta, n, vr, xi, R_star, m_star, c, dt):
     """One contact's forces (B(16) to B(24)).
 
-    ``n`` points from body i to body j, ``vr = v_j - v_i`` at the contact point, ``xi`` the
-    stored tangential spring. Returns (F_n, fx, fy, fz, xix, xiy, xiz): F_n >= -F_adh is the
-    normal force magnitude (compression positive; body j receives +F_n n, body i -F_n n), f the
+    ``n`` = (nx, ny, nz) points from body i to body j, ``vr = v_j - v_i`` at the contact point,
+    ``xi`` the stored tangential spring (3-tuples), ``c`` the :class:`Contact` constants, dt
+    the time step [s]. Returns (F_n, fx, fy, fz, xix, xiy, xiz): F_n >= -F_adh is the normal
+    force magnitude (compression positive; body j receives +F_n n, body i -F_n n), f the
     tangential force on body i, and the updated spring.
     """
+    nx, ny, nz = n
+    vrx, vry, vrz = vr
+    xix, xiy, xiz = xi
+    E_star, G_star, alpha_d, mu, dgamma = c.E_star, c.G_star, c.alpha, c.mu, c.dgamma
     sqrt_rd = math.sqrt(R_star * delta)
     K_n = 4.0 / 3.0 * E_star * math.sqrt(R_star)  # B(17)
     vn = vrx * nx + vry * ny + vrz * nz  # separation speed (negative while approaching)

@@ -8,8 +8,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from groovewear.model.dem.bonds import bond_pairs, make_bonds
-from groovewear.model.dem.contacts import effective_modulus, effective_shear_modulus, tsuji_alpha
+from groovewear.model.dem.bonds import BondSpec, bond_pairs, make_bonds
 from groovewear.model.dem.integrate import (
     L_BODY,
     L_CBALL,
@@ -27,10 +26,12 @@ from groovewear.model.dem.integrate import (
     MODE_RAMP,
     MODE_RING,
     Ball,
+    ContactSpec,
     System,
     advance,
     compute_forces,
     critical_time_step,
+    new_stats,
 )
 from groovewear.model.dem.outputs import DemResult
 from groovewear.model.dem.packing import Packing, pack_region
@@ -87,14 +88,16 @@ def build(params: Params, dem: DemParams) -> Setup:
         mass,
         pack.fixed,
         pairs,
-        modulus=dem.bond_modulus if dem.bond_modulus is not None else ring.E,
-        stiffness_ratio=dem.stiffness_ratio,
-        radius_ratio=dem.bond_radius_ratio,
-        tensile_strength=dem.tensile_strength,
-        shear_strength=dem.shear_strength,
-        damping=dem.bond_damping,
-        strength_scatter=dem.strength_scatter,
-        seed=dem.seed,
+        BondSpec(
+            modulus=dem.bond_modulus if dem.bond_modulus is not None else ring.E,
+            stiffness_ratio=dem.stiffness_ratio,
+            radius_ratio=dem.bond_radius_ratio,
+            tensile_strength=dem.tensile_strength,
+            shear_strength=dem.shear_strength,
+            damping=dem.bond_damping,
+            strength_scatter=dem.strength_scatter,
+            seed=dem.seed,
+        ),
     )
     dt_crit = critical_time_step(mass, inertia, radius, bonds)
     e_pp = dem.restitution_particles or ring.restitution
@@ -121,12 +124,9 @@ def build(params: Params, dem: DemParams) -> Setup:
         omega=np.zeros(3),
         radius=R,
         mass=path.kin.ball_mass,
-        E_star=effective_modulus(ball_mat.E, ball_mat.nu, ring.E, ring.nu),
-        G_star=effective_shear_modulus(ball_mat.E, ball_mat.nu, ring.E, ring.nu),
-        alpha=tsuji_alpha(e_bp),
-        mu=dem.friction_ball,
-        mu_r=dem.rolling_friction,
-        dgamma=dem.surface_energy,
+        contact=ContactSpec(
+            e_bp, dem.friction_ball, dem.rolling_friction, dem.surface_energy
+        ).contact(ball_mat.E, ball_mat.nu, ring.E, ring.nu),
         load=load,
         ring_x=path.table_x.copy(),
         ring_s=np.zeros_like(path.table_x),
@@ -143,12 +143,9 @@ def build(params: Params, dem: DemParams) -> Setup:
         inertia=inertia,
         fixed=pack.fixed.copy(),
         bonds=bonds,
-        E_star=effective_modulus(ring.E, ring.nu, ring.E, ring.nu),
-        G_star=effective_shear_modulus(ring.E, ring.nu, ring.E, ring.nu),
-        alpha=tsuji_alpha(e_pp),
-        mu=dem.friction_particles,
-        mu_r=dem.rolling_friction,
-        dgamma=dem.surface_energy,
+        contact=ContactSpec(
+            e_pp, dem.friction_particles, dem.rolling_friction, dem.surface_energy
+        ).contact(ring.E, ring.nu, ring.E, ring.nu),
         dt=dem.time_step_fraction * dt_crit,
         skin=0.1 * dem.particle_diameter,
         ball=ball,
@@ -240,8 +237,7 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
     ball.load[L_MOVE] = 1.0
     ball.vel[:] = 0.0
     z0 = float(ball.pos[2])
-    stats_all = np.zeros(8)
-    stats_all[4] = np.inf
+    stats_all = new_stats()
     peak_region = np.zeros(len(REGIONS))
     L_g = path.groove_length
     log_step, log_x = [system.step], [float(ball.pos[0])]
@@ -254,8 +250,7 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
         ball.load[L_VOUT] = f * path.speed_outside
         ball.load[L_VIN] = f * path.speed_inside
         ball.omega[:] = f * path.spin
-        stats = np.zeros(8)
-        stats[4] = np.inf
+        stats = new_stats()
         x_before = float(ball.pos[0])
         if abs(x_before - x_active) > 0.5 * dem.particle_diameter:
             system.activate(x_before, dem.active_length)
