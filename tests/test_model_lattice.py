@@ -1,6 +1,6 @@
 """The raceway's hcp lattice: geometry, first-layer forces, transfer, bond counts (docs/model.md 7-9).
 
-Positions are rebuilt here from the spec's geometry (hcp, layer 1 an A layer at the surface, ABAB
+Positions are rebuilt here from docs/model.md 7's geometry (hcp, layer 1 an A layer at the surface, ABAB
 into the ring) and the transfer and bond counts are checked against brute force on them.
 """
 

@@ -12,12 +12,12 @@ from dataclasses import fields
 import numpy as np
 import pytest
 from conftest import impact_speeds
-from groovewear.model import evaluate, evaluate_batch, force_field
+from groovewear.model import ForceField, evaluate, evaluate_batch, force_field
 from groovewear.model.bonds import bond_strength, fatigue_threshold
 from groovewear.model.hertz import effective_modulus, hertz_impact
 from groovewear.model.kinematics import kinematics
 from groovewear.model.lattice import HcpGeometry
-from groovewear.model.outputs import WearResult, output_specs
+from groovewear.model.outputs import DIM_ATTRS, DIM_COORDS, WearResult, output_specs
 from groovewear.model.parameters import Params
 
 FAST = {"layers": 6, "cage_steps": 6}
@@ -305,3 +305,47 @@ def test_wear_result_failed_has_every_output_missing() -> None:
             assert np.all(np.isnan(value)), f.name
         elif f.metadata["dtype"] == "f8":
             assert math.isnan(value), f.name
+
+
+def test_an_infeasible_force_field_carries_its_outcome_for_every_duration() -> None:
+    """force_field has one return type: an infeasible design (docs/model.md 5) gives a stopped
+    ForceField whose wear is its outcome at any duration, as evaluate gives it."""
+    p = _fast(groove={"width": 7e-3})  # wider than the ball
+    field = force_field(p)
+    assert isinstance(field, ForceField) and not field.feasible and field.envelopes is None
+    for duration in (0.0, 3600.0):
+        r = field.wear(duration)
+        assert r.status == "infeasible" and "groove width 7 mm" in r.message
+        assert r is field.outcome
+    assert_same_result(evaluate(p), field.outcome)
+    assert force_field(_fast()).feasible
+
+
+def test_output_specs_carry_what_a_dataset_writer_needs() -> None:
+    """The one registry of outputs: every output has a name, units, a long name, at most one
+    extra dimension among the registered ones with its coordinates and CF attributes, and a
+    missing value."""
+    specs = output_specs(profiles=True)
+    names = [s.name for s in specs]
+    assert len(names) == len(set(names))
+    assert set(names) == {f.name for f in fields(WearResult)} - {"status", "message"}
+    for s in specs:
+        assert s.units and s.long_name, s.name
+        assert s.dtype in ("f8", "bool"), s.name
+        assert len(s.dims) <= 1 and s.dim == (s.dims[0] if s.dims else None), s.name
+        if s.dim is not None:
+            assert s.dim in DIM_COORDS and s.dim in DIM_ATTRS, s.name
+        assert s.attrs["units"] == s.units and s.attrs["long_name"] == s.long_name
+    by_name = {s.name: s for s in specs}
+    assert by_name["shed_per_layer"].dim == "layer"
+    assert by_name["wear_mass_side_mg"].dim == "side" and by_name["edge_force_N"].dim == "side"
+    assert by_name["contact_load_N"].profile and not by_name["shed_per_layer"].profile
+    flag = by_name["ball_unloaded_in_groove"]
+    assert flag.fill_value is False and flag.attrs["flag_meanings"] == "false true"
+    assert math.isnan(by_name["wear_mass_mg"].fill_value)
+    for part in ("entry", "exit", "side_loaded", "side_other", "impact_entry", "impact_exit"):
+        spec = by_name[f"removal_per_pass_{part}"]
+        assert spec.units == "1" and spec.dims == () and "per ball pass" in spec.long_name
+    assert {s.name for s in output_specs(profiles=False)} == {
+        n for n in names if not by_name[n].profile
+    }
