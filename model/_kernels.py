@@ -426,7 +426,8 @@ def shed_stats(
     per_layer: np.ndarray,
     bonds: np.ndarray,
 ) -> None:
-    """Shed particles per layer and bonds with at least one shed end (docs/model.md 11, 12).
+    """Shed particles per layer and bonds with at least one shed end (the threshold law,
+    docs/model.md 11.3, 12).
 
     V : (n, samples, layers, rows, cols) envelopes; a particle is shed where V > thr. Only
     V[idx[k], s, :depth[s]] is searched for shed particles (nothing deeper may be shed).

@@ -37,7 +37,7 @@ def bond_strength(numerics: Numerics, ring: Material) -> float:
 def fatigue_threshold(
     F_b: float, cycles: np.ndarray | float, n0: float, exponent: float
 ) -> np.ndarray:
-    """F_th(N) = F_b max(1, N / N_0)^(-1 / k_b) [N] (docs/model.md 11).
+    """F_th(N) = F_b max(1, N / N_0)^(-1 / k_b) [N] (docs/model.md 11.3).
 
     ``exponent`` = inf gives paper A's static criterion F_th = F_b.
     """

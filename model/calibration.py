@@ -3,7 +3,7 @@
 The force field of a test does not depend on the bond parameters, so each test's force field is
 computed once and its wear becomes a function of the threshold alone: W_i(T), a decreasing step
 function (shed particles are counted). The threshold after N_i passes is
-T_i = F_b max(1, N_i / N_0)^(-1/k_b) (docs/model.md 11).
+T_i = F_b max(1, N_i / N_0)^(-1/k_b) (docs/model.md 11.3).
 
 Identifiability. With every test past N_0, log T_i = [log F_b + (log N_0) / k_b] - (log N_i) / k_b:
 the tests fix the slope 1/k_b and the intercept, not F_b and N_0 apart. The fit therefore holds F_b

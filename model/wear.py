@@ -308,7 +308,7 @@ def evaluate(params: Params) -> WearResult:
 
 def evaluate_batch(points: Sequence[Params]) -> list[WearResult]:
     """:func:`evaluate` over many points; points that differ only in duration share one force
-    field (the cycle threshold is applied per duration, docs/model.md 11). One force field is alive
+    field (the damage law is applied per duration, docs/model.md 11). One force field is alive
     at a time: each is dropped once its points are evaluated."""
     groups: dict[Params, list[int]] = {}
     for i, params in enumerate(points):
