@@ -11,6 +11,7 @@ from groovewear.sweeps.testdata import test_design
 __all__ = [
     "add_cluster_options",
     "add_law_option",
+    "add_results_options",
     "add_set_option",
     "add_test_data_options",
     "design_for",
@@ -27,6 +28,20 @@ def add_set_option(parser: argparse.ArgumentParser, example: str = "groove.span_
         default=[],
         metavar="PATH=VALUE",
         help=f"override one config value, e.g. {example}",
+    )
+
+
+def add_results_options(parser: argparse.ArgumentParser) -> None:
+    """The results files (one or more, combined along their coordinates) and ``--sel``."""
+    parser.add_argument(
+        "dataset", nargs="+", help="results file(s) written by groovewear sweep or optimise"
+    )
+    parser.add_argument(
+        "--sel",
+        action="append",
+        default=[],
+        metavar="DIM=VALUE",
+        help="fix a dimension (exact, else nearest within one coordinate spacing); repeatable",
     )
 
 

@@ -11,6 +11,7 @@ import argparse
 import sys
 from typing import Any
 
+from groovewear.sweeps.cli._options import add_results_options
 from groovewear.sweeps.errors import PlotError
 from groovewear.sweeps.plot import plot_heatmap, plot_line
 from groovewear.sweeps.query import combine_notes, open_many, parse_selections
@@ -48,15 +49,12 @@ def add_parser(subparsers: Any) -> None:
             "with --sel or have one value. Points whose status is not ok are not drawn."
         ),
     )
-    parser.add_argument("dataset", nargs="+", help="results file(s) written by groovewear sweep")
+    add_results_options(parser)
     parser.add_argument("--x", required=True, metavar="DIM", help="horizontal axis")
     parser.add_argument(
         "--y", required=True, metavar="VAR|DIM", help="variable (a dimension with --z)"
     )
     parser.add_argument("--z", metavar="VAR", help="heat map of VAR over --x and --y")
     parser.add_argument("--hue", metavar="DIM", help="one line per value of DIM")
-    parser.add_argument(
-        "--sel", action="append", default=[], metavar="DIM=VALUE", help="fix a dimension"
-    )
     parser.add_argument("--out", required=True, metavar="FILE.png", help="image to write")
     parser.set_defaults(func=run)

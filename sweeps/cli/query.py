@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+from groovewear.sweeps.cli._options import add_results_options
 from groovewear.sweeps.errors import DatasetError
 from groovewear.sweeps.query import (
     argmin,
@@ -209,14 +210,7 @@ def add_parser(subparsers: Any) -> None:
             "coordinates, the DIM value minimising VAR among the points whose status is ok."
         ),
     )
-    parser.add_argument("dataset", nargs="+", help="results file(s) written by groovewear sweep")
-    parser.add_argument(
-        "--sel",
-        action="append",
-        default=[],
-        metavar="DIM=VALUE",
-        help="fix a dimension (exact, else nearest within one coordinate spacing); repeatable",
-    )
+    add_results_options(parser)
     parser.add_argument(
         "--var",
         action="append",
