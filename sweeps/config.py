@@ -1,9 +1,15 @@
-"""TOML configs: loading, ``--set`` overrides, validation, and conversion to model Params.
+"""TOML configs: loading, ``--set`` overrides, the frozen :class:`Config`, and Params.
+
+:func:`load_config` reads a file, applies ``--set`` overrides and validates the design tables
+([bearing], [materials], [groove], [operating], [model], :mod:`sweeps.tables`) once. It returns
+a :class:`Config`: frozen, typed (``config.design``, ``config.output``, ``config.execution``), and
+carrying its resolved form (``config.resolved``: every default filled in, secrets masked), its
+TOML (``config.toml``) and its one hash (``config.sha256``). Sweeps and studies apply a point's or
+a trial's values with :meth:`Config.apply`, the one place that validates again; the [sweep] and
+[optimise] tables are read by their own packages (``sweeps.grid``, ``optimise``) from the Config.
 
 This is the one place where the configs' unit-suffixed keys (``width_mm``, ``speed_rpm``) become
-the SI fields of :mod:`model.parameters`. The design tables ([bearing], [materials], [groove],
-[operating], [model]) are validated here; the [sweep] and [optimise] tables by their own packages
-(``sweeps.grid``, ``optimise``), which get them raw.
+the SI fields of :mod:`model.parameters` (:func:`to_params`).
 """
 
 from __future__ import annotations
@@ -12,8 +18,10 @@ import copy
 import hashlib
 import math
 import tomllib
+from collections.abc import Iterator, Mapping
+from functools import cached_property
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import tomli_w
 from groovewear.model.parameters import (
@@ -25,170 +33,237 @@ from groovewear.model.parameters import (
     Operating,
     Params,
 )
+from groovewear.sweeps.dem_config import to_dem_params
 from groovewear.sweeps.errors import ConfigError
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from groovewear.sweeps.tables import (
+    ALL_TABLES,
+    DEFAULT_MAX_POINTS,
+    DESIGN_TABLES,
+    BearingTable,
+    DesignConfig,
+    ExecutionTable,
+    GrooveTable,
+    MaterialsTable,
+    MaterialTable,
+    ModelTable,
+    OperatingTable,
+    OutputTable,
+    construct_checked,
+    validate_table,
+)
 
-# bad input raises ConfigError (groovewear.sweeps.errors, re-exported here)
+__all__ = [
+    "ALL_TABLES",
+    "DEFAULT_MAX_POINTS",
+    "DESIGN_TABLES",
+    "BearingTable",
+    "Config",
+    "ConfigError",
+    "DesignConfig",
+    "ExecutionTable",
+    "GrooveTable",
+    "MaterialTable",
+    "MaterialsTable",
+    "ModelTable",
+    "OperatingTable",
+    "OutputTable",
+    "config_sha256",
+    "get_path",
+    "load_config",
+    "params_from_raw",
+    "resolved_config",
+    "set_path",
+    "strip_secrets",
+    "to_params",
+    "to_toml",
+    "validate_design",
+]
 
-
-# strict: no strings for numbers or booleans (integers still count as floats)
-#: every float finite unless its field says otherwise (fatigue_exponent = inf is paper A's static
-#: criterion), and within a physical range (the bounds of each Field; _describe states them)
-_STRICT = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
-
-
-class _Table(BaseModel):
-    model_config = _STRICT
-
-
-class BearingTable(_Table):
-    pitch_diameter_mm: float = Field(42.5, gt=0, le=10000)
-    ball_diameter_mm: float = Field(6.35, gt=0, le=500)
-    balls: int = Field(14, ge=3, le=200)
-    outer_curvature_mm: float = Field(3.38, gt=0, le=1000)
-    inner_curvature_mm: float = Field(3.38, gt=0, le=1000)
-    contact_angle_deg: float = Field(15.0, ge=0, lt=60)
-    clearance_um: float = Field(0.0, ge=0, le=1000)
-    outer_ring_mass_g: float = Field(97.66, gt=0, le=1e7)
-
-    @model_validator(mode="after")
-    def _geometry(self) -> BearingTable:
-        R = self.ball_diameter_mm / 2
-        if self.outer_curvature_mm <= R:
-            raise ValueError(
-                f"bearing.outer_curvature_mm: must exceed the ball radius ({R:g} mm), "
-                f"got {self.outer_curvature_mm:g}"
-            )
-        if self.inner_curvature_mm <= R:
-            raise ValueError(
-                f"bearing.inner_curvature_mm: must exceed the ball radius ({R:g} mm), "
-                f"got {self.inner_curvature_mm:g}"
-            )
-        if self.ball_diameter_mm >= self.pitch_diameter_mm:
-            raise ValueError(
-                "bearing.ball_diameter_mm: must be less than pitch_diameter_mm "
-                f"({self.pitch_diameter_mm:g}), got {self.ball_diameter_mm:g}"
-            )
-        return self
-
-
-class MaterialTable(_Table):
-    E_GPa: float = Field(gt=0, le=2000)
-    nu: float = Field(gt=-1, lt=0.5)
-    density_kg_m3: float = Field(gt=0, le=25000)
-    restitution: float = Field(0.5, gt=0, le=1)
+#: tables left out of the hash: where a run writes and how many workers it uses
+UNHASHED_TABLES = ("output", "execution")
 
 
-MaterialName = Literal["bearing-steel", "steel-45", "si3n4"]
+# --------------------------------------------------------------------------------------------
+# the Config
 
 
-class MaterialsTable(_Table):
-    ring: MaterialName | MaterialTable = "bearing-steel"
-    ball: MaterialName | MaterialTable = "si3n4"
+class Config(Mapping[str, Any]):
+    """A validated config, frozen.
 
+    A read-only mapping of the config's tables as given (``config["sweep"]`` is a copy), with
+    the validated tables as attributes. Build it with :func:`load_config` or
+    :meth:`Config.from_raw`; derive a point's or a trial's with :meth:`apply`.
 
-class GrooveTable(_Table):
-    span_deg: float = Field(24.0, gt=0, lt=180)
-    center_deg: float = Field(0.0, ge=-180, le=180)
-    width_mm: float = Field(3.0, gt=0, le=500)
-    edge_radius_mm: float = Field(0.2, gt=0, le=100)
-    depth_mm: float = Field(0.5, gt=0, le=100)
-    slip: float = Field(0.0, ge=0, lt=1)
+    Attributes
+    ----------
+    source : the config file's name, for messages ("<config>" without a file)
+    design : the validated design tables (config units)
+    output, execution : the validated [output] and [execution] tables
+    """
 
+    __slots__ = ("__dict__", "_raw", "design", "execution", "output", "source")
 
-class OperatingTable(_Table):
-    speed_rpm: float = Field(6000.0, gt=0, le=100000)
-    radial_load_N: float = Field(2000.0, gt=0, le=1e6)
-    duration_h: float = Field(3.0, ge=0, le=1e6)
+    def __init__(
+        self,
+        raw: Mapping[str, Any],
+        design: DesignConfig,
+        source: str = "<config>",
+        output: OutputTable | None = None,
+        execution: ExecutionTable | None = None,
+    ) -> None:
+        sets = object.__setattr__
+        sets(self, "_raw", copy.deepcopy(dict(raw)))
+        sets(self, "design", design)
+        sets(self, "source", source)
+        sets(self, "output", output if output is not None else OutputTable())
+        sets(self, "execution", execution if execution is not None else ExecutionTable())
 
-
-class ModelTable(_Table):
-    particle_diameter_mm: float = Field(0.1, gt=0.005, le=1.0)
-    layers: int = Field(12, ge=1, le=64)
-    cage_steps: int = Field(36, ge=1, le=720)
-    # even, so that the half-spacing offset of alternate rows is a ball position; at least 4
-    # (d/4), where halving the step changes the shed count by under 1 %
-    position_substeps: int = Field(Numerics.position_substeps, ge=4, le=64, multiple_of=2)
-    fluctuation_sigma: float = Field(0.0, ge=0, le=1)
-    fluctuation_kind: Literal["normal", "uniform"] = "normal"
-    samples: int = Field(1, ge=1, le=1024)
-    seed: int = Field(0, ge=0)
-    bond_strength_mode: Literal["strength_N", "paper_eq12"] = "strength_N"
-    bond_strength_N: float = Field(Numerics.bond_strength, gt=0, le=1e6)
-    fatigue_n0: float = Field(Numerics.fatigue_n0, gt=0, le=1e30)
-    fatigue_exponent: float = Field(Numerics.fatigue_exponent, gt=0, allow_inf_nan=True)
-    # the damage laws of docs/model.md 11 and their parameters; impact_coefficient left out
-    # takes the chosen law's calibrated value (filled in below, so that it travels resolved)
-    damage_law: Literal["rate-impact", "weibull", "threshold"] = "rate-impact"
-    rate_coefficient: float = Field(Numerics.rate_coefficient, gt=0)
-    rate_exponent: float = Field(Numerics.rate_exponent, gt=0, le=50)
-    impact_coefficient: float | None = Field(None, ge=0)
-    weibull_n0: float = Field(Numerics.weibull_n0, gt=0)
-    weibull_beta: float = Field(Numerics.weibull_beta, gt=0, le=20)
-    weibull_exponent: float = Field(Numerics.weibull_exponent, gt=0, le=50)
-    profiles: bool = False
-    # "standin": the closed-form stand-in of model.standin, for testing sweeps and studies
-    fidelity: Literal["analytic", "dem", "standin"] = "analytic"
-    # [model.dem]: paper B's DEM (sweeps.dem_config.DemTable), validated in validate_design so
-    # that configs of the analytic model never import the DEM
-    dem: dict[str, Any] | None = None
-
-    @model_validator(mode="before")
     @classmethod
-    def _law_defaults(cls, data: Any) -> Any:
-        """The chosen law's calibrated impact coefficient where none is given (a bad law name
-        is reported by the field's own check)."""
-        if isinstance(data, dict) and data.get("impact_coefficient") is None:
-            law = Numerics(damage_law=data.get("damage_law", "rate-impact"))
-            data = {**data, "impact_coefficient": law.impact_coefficient_used}
-        return data
+    def from_raw(cls, raw: Mapping[str, Any], source: str = "<config>") -> Config:
+        """Check the top-level tables of a raw mapping and validate its design tables (once).
+
+        Raises
+        ------
+        ConfigError
+            Unknown table, a table that is a value, or a bad key anywhere (named in full).
+        """
+        raw = dict(raw)
+        output, execution = check_tables(raw, source)
+        return cls(raw, validate_design(raw, source), source, output, execution)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"Config is frozen: cannot set {name!r}")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"Config is frozen: cannot delete {name!r}")
+
+    def __getstate__(self) -> dict[str, Any]:
+        # the cached properties are rebuilt where they are used (a worker needs few of them)
+        return {k: getattr(self, k) for k in ("_raw", "design", "source", "output", "execution")}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        for key, value in state.items():
+            object.__setattr__(self, key, value)
+
+    # the mapping of the tables as given ------------------------------------------------------
+
+    def __getitem__(self, name: str) -> Any:
+        return copy.deepcopy(self._raw[name])
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._raw)
+
+    def __len__(self) -> int:
+        return len(self._raw)
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, Config):
+            return self.source == other.source and self._raw == other._raw
+        return NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"Config(source={self.source!r}, sha256={self.sha256[:12]}...)"
+
+    def get_path(self, path: str, default: Any = None) -> Any:
+        """The value at a dotted path of the tables as given (a copy), else ``default``."""
+        return get_path(self._raw, path, default)
+
+    # derived, computed once --------------------------------------------------------------------
+
+    @property
+    def fidelity(self) -> str:
+        """``[model] fidelity``: the evaluator's name (sweeps.evaluators)."""
+        return self.design.model.fidelity
+
+    @cached_property
+    def resolved(self) -> dict[str, Any]:
+        """The config with every design default filled in, the DEM table's included, and every
+        URL's credentials masked: what travels with a dataset (a fresh copy each time is not
+        needed: treat it as read-only)."""
+        design = self.design.model_dump(mode="json")
+        rest = {k: copy.deepcopy(v) for k, v in self._raw.items() if k not in DESIGN_TABLES}
+        return strip_secrets({**design, **rest})
+
+    @cached_property
+    def toml(self) -> str:
+        """:attr:`resolved` as TOML: the datasets' ``config`` attribute."""
+        return to_toml(self.resolved)
+
+    @cached_property
+    def sha256(self) -> str:
+        """Hash of :attr:`resolved` without [output] and [execution]: two configs that compute
+        the same results hash the same, wherever they write and however many workers they use.
+        The datasets' ``config_sha256``; a resume compares it."""
+        hashed = {k: v for k, v in self.resolved.items() if k not in UNHASHED_TABLES}
+        return hashlib.sha256(to_toml(hashed).encode()).hexdigest()
+
+    @cached_property
+    def params(self) -> Params:
+        """The model's SI inputs (:func:`to_params`)."""
+        return to_params(self.design)
+
+    # applying values ---------------------------------------------------------------------------
+
+    def _raw_with(self, values: Mapping[str, Any]) -> dict[str, Any]:
+        raw = copy.deepcopy(self._raw)
+        for path, value in values.items():
+            node = raw
+            parts = path.split(".")
+            for part in parts[:-1]:
+                child = node.setdefault(part, {})
+                if not isinstance(child, dict):  # materials.ring = "steel-45", then .E_GPa
+                    raise ConfigError(f"{self.source}: {path}: '{part}' is a value, not a table")
+                node = child
+            node[parts[-1]] = copy.deepcopy(value)
+        return raw
+
+    def apply(self, values: Mapping[str, Any]) -> Config:
+        """This config with design values set (``{"groove.span_deg": 30}``), validated: the
+        one place that validates after loading.
+
+        Raises
+        ------
+        ConfigError
+            A value outside its range, or a design that does not fit (named in full).
+        """
+        raw = self._raw_with(values)
+        return Config(
+            raw, validate_design(raw, self.source), self.source, self.output, self.execution
+        )
+
+    def apply_checked(self, values: Mapping[str, Any]) -> Config:
+        """:meth:`apply` for values already applied to this config once (by the sweep's plan on
+        the client, or a trial's design with one of the duty cycle's checked operating points):
+        the same Config, built without validating again (sweeps.tables.construct_checked).
+        """
+        raw = self._raw_with(values)
+        design = {k: raw[k] for k in DESIGN_TABLES if k in raw}
+        built = construct_checked(DesignConfig, design)
+        return Config(raw, built, self.source, self.output, self.execution)
 
 
-class DesignConfig(_Table):
-    """The model's inputs as a config gives them (units in the key names)."""
+def load_config(path: str | Path | None, overrides: list[str] | tuple[str, ...] = ()) -> Config:
+    """Read a config (None: the empty config), apply ``--set`` overrides, check the top-level
+    tables and validate the design tables, once.
 
-    bearing: BearingTable = BearingTable()
-    materials: MaterialsTable = MaterialsTable()
-    groove: GrooveTable = GrooveTable()
-    operating: OperatingTable = OperatingTable()
-    model: ModelTable = ModelTable()
-
-    @model_validator(mode="after")
-    def _groove_fits(self) -> DesignConfig:
-        Dw = self.bearing.ball_diameter_mm
-        if self.groove.width_mm >= Dw:
-            raise ValueError(
-                f"groove.width_mm: must be less than bearing.ball_diameter_mm ({Dw:g}), "
-                f"got {self.groove.width_mm:g}"
-            )
-        if self.groove.width_mm >= 2 * self.bearing.outer_curvature_mm:
-            raise ValueError(
-                "groove.width_mm: must be less than twice bearing.outer_curvature_mm "
-                f"({2 * self.bearing.outer_curvature_mm:g}), got {self.groove.width_mm:g}"
-            )
-        return self
+    Raises
+    ------
+    ConfigError
+        A missing or unreadable file, bad TOML, a bad override or a bad key (named in full).
+    """
+    raw = read_toml(path) if path is not None else {}
+    for text in overrides:
+        key, value = parse_override(text)
+        raw = set_path(raw, key, value)
+    return Config.from_raw(raw, str(path) if path is not None else "<config>")
 
 
-class OutputTable(_Table):
-    # None: results/<config file stem>.nc (sweeps) or results/<study>.nc (studies)
-    path: str | None = None
-
-
-#: [execution] max_points: the most points a sweep may have unless the config raises it
-#: (docs/reliability.md "Size guard": about 25 overnight sweeps, 63-71 min of the analytic model
-#: on two workers; the client's peak 446 MiB for a million sampled points)
-DEFAULT_MAX_POINTS = 1_000_000
-
-
-class ExecutionTable(_Table):
-    workers: int = Field(2, ge=1, le=512)
-    scheduler: str | None = None
-    batch_size: int = Field(0, ge=0)  # 0: chosen by the engine
-    max_points: int = Field(DEFAULT_MAX_POINTS, ge=1)  # the size guard of sweeps.grid
-
-
-DESIGN_TABLES = ("bearing", "materials", "groove", "operating", "model")
-ALL_TABLES = (*DESIGN_TABLES, "sweep", "output", "execution", "optimise")
+def as_config(config: Config | Mapping[str, Any], source: str = "<config>") -> Config:
+    """A Config as it is; a raw mapping validated into one (for callers that build configs as
+    dicts: tests, benchmarks)."""
+    return config if isinstance(config, Config) else Config.from_raw(config, source)
 
 
 # --------------------------------------------------------------------------------------------
@@ -228,9 +303,9 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key, value
 
 
-def set_path(raw: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
+def set_path(raw: Mapping[str, Any], path: str, value: Any) -> dict[str, Any]:
     """A deep copy of ``raw`` with the dotted ``path`` set to ``value``."""
-    out = copy.deepcopy(raw)
+    out = copy.deepcopy(dict(raw))
     node = out
     parts = path.split(".")
     for part in parts[:-1]:
@@ -242,200 +317,38 @@ def set_path(raw: dict[str, Any], path: str, value: Any) -> dict[str, Any]:
     return out
 
 
-def get_path(raw: dict[str, Any], path: str, default: Any = None) -> Any:
+def get_path(raw: Mapping[str, Any], path: str, default: Any = None) -> Any:
+    """The value at a dotted path of a raw mapping or a :class:`Config` (as given), else
+    ``default``."""
+    if isinstance(raw, Config):
+        return raw.get_path(path, default)
     node: Any = raw
     for part in path.split("."):
-        if not isinstance(node, dict) or part not in node:
+        if not isinstance(node, Mapping) or part not in node:
             return default
         node = node[part]
     return node
 
 
-def load_config(path: str | Path | None, overrides: list[str] | tuple[str, ...] = ()) -> dict:
-    """Read a config (None: the empty config) and apply ``--set`` overrides; check the
-    top-level tables and the design tables. Returns the raw (merged) mapping."""
-    raw = read_toml(path) if path is not None else {}
-    for text in overrides:
-        key, value = parse_override(text)
-        raw = set_path(raw, key, value)
-    source = str(path) if path is not None else "<config>"
-    check_tables(raw, source)
-    validate_design(raw, source)
-    return raw
-
-
-def check_tables(raw: dict[str, Any], source: str) -> None:
+def check_tables(raw: Mapping[str, Any], source: str) -> tuple[OutputTable, ExecutionTable]:
+    """Check the top-level tables' names and kinds; validate [output] and [execution]."""
     for key, value in raw.items():
         if key not in ALL_TABLES:
             raise ConfigError(f"{source}: unknown table [{key}]; allowed: {', '.join(ALL_TABLES)}")
         if not isinstance(value, dict):
             raise ConfigError(f"{source}: '{key}' must be a table ([{key}]), got {value!r}")
-    if "output" in raw:
-        _validate(OutputTable, raw["output"], source, prefix=("output",))
-    if "execution" in raw:
-        _validate(ExecutionTable, raw["execution"], source, prefix=("execution",))
+    output = validate_table(OutputTable, raw.get("output", {}), source, prefix=("output",))
+    execution = validate_table(
+        ExecutionTable, raw.get("execution", {}), source, prefix=("execution",)
+    )
+    return output, execution
 
 
-def validate_design(raw: dict[str, Any], source: str = "<config>") -> DesignConfig:
-    """Validate the design tables of a raw config; ConfigError names the key on failure."""
+def validate_design(raw: Mapping[str, Any], source: str = "<config>") -> DesignConfig:
+    """Validate the design tables of a raw config (the [model.dem] table included);
+    ConfigError names the key on failure. Every validation of a design goes through here."""
     design = {k: raw[k] for k in DESIGN_TABLES if k in raw}
-    validated = _validate(DesignConfig, design, source)
-    dem = design.get("model", {}).get("dem") if isinstance(design.get("model"), dict) else None
-    if dem is not None:
-        from groovewear.sweeps.dem_config import validate_dem_table
-
-        validate_dem_table(dem, source)
-    return validated
-
-
-def _validate(model: type[BaseModel], data: Any, source: str, prefix: tuple = ()) -> Any:
-    try:
-        return model.model_validate(data)
-    except ValidationError as exc:
-        raise ConfigError(f"{source}: {_describe(exc, model, prefix)}") from None
-
-
-def _describe(exc: ValidationError, model: type[BaseModel], prefix: tuple) -> str:
-    err = exc.errors(include_url=False)[0]
-    loc = tuple(str(p) for p in (*prefix, *err["loc"]))
-    # pydantic names union members in the location (e.g. "MaterialTable"); drop them
-    loc = tuple(p for p in loc if not p[:1].isupper() and not p.startswith("literal["))
-    key = ".".join(loc)
-    kind = err["type"]
-    if kind == "extra_forbidden":
-        allowed = _allowed_keys(model, loc[len(prefix) : -1])
-        return f"{key}: unknown key; allowed: {', '.join(allowed)}"
-    if kind == "value_error":
-        msg = str(err["msg"]).removeprefix("Value error, ")
-        return msg if msg.split(":")[0].count(".") else f"{key}: {msg}"
-    if "materials" in loc[:1] and len(loc) >= 2:
-        return _describe_material(exc, loc[:2])
-    if kind == "missing":
-        return f"{key}: required key missing"
-    if kind in _RANGE_ERRORS:
-        owner, fld = _field_info(model, loc[len(prefix) :])
-        if fld is not None:
-            finite = owner.model_config.get("allow_inf_nan", True) is False
-            return _describe_range(key, err.get("input"), fld, finite)
-    return f"{key}: {err['msg'][:1].lower()}{err['msg'][1:]} (got {err.get('input')!r})"
-
-
-#: pydantic error types of a number outside its field's bounds or not finite
-_RANGE_ERRORS = frozenset(
-    {"finite_number", "greater_than", "greater_than_equal", "less_than", "less_than_equal"}
-)
-
-
-def _number_text(value: Any) -> str:
-    """``1e+06`` -> ``"1e6"``, ``inf`` -> ``"inf"``, ``-5`` -> ``"-5"``."""
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        return repr(value)
-    if isinstance(value, int):
-        return str(value) if abs(value) < 10**6 else _number_text(float(value))
-    text = f"{value:g}"
-    if "e" in text:
-        mantissa, _, exponent = text.partition("e")
-        text = f"{mantissa}e{int(exponent)}"
-    return text
-
-
-def _describe_range(key: str, value: Any, fld: Any, finite: bool = True) -> str:
-    """``operating.radial_load_N = inf: must be a finite number between 0 and 1e6 (0
-    excluded)``: the key, the value and the field's allowed range (``finite``: the table
-    refuses inf and nan unless the field allows them)."""
-    import annotated_types as at
-
-    lo = hi = None
-    lo_open = hi_open = False
-    allow_inf = False
-    for meta in fld.metadata:
-        if isinstance(meta, at.Gt):
-            lo, lo_open = meta.gt, True
-        elif isinstance(meta, at.Ge):
-            lo = meta.ge
-        elif isinstance(meta, at.Lt):
-            hi, hi_open = meta.lt, True
-        elif isinstance(meta, at.Le):
-            hi = meta.le
-        elif getattr(meta, "allow_inf_nan", False):
-            allow_inf = True
-    what = "an integer" if fld.annotation is int else "a finite number"
-    if allow_inf or (not finite and fld.annotation is not int):
-        what = "a number"
-    if lo is not None and hi is not None:
-        excluded = [_number_text(b) for b, o in ((lo, lo_open), (hi, hi_open)) if o]
-        rule = f"between {_number_text(lo)} and {_number_text(hi)}"
-        if len(excluded) == 2:
-            rule += " (both excluded)"
-        elif excluded:
-            rule += f" ({excluded[0]} excluded)"
-    elif lo is not None:
-        rule = f"{'>' if lo_open else '>='} {_number_text(lo)}"
-    elif hi is not None:
-        rule = f"{'<' if hi_open else '<='} {_number_text(hi)}"
-    else:
-        rule = ""
-    if allow_inf:
-        rule += " (or inf)"
-    return f"{key} = {_number_text(value)}: must be {what} {rule}".rstrip()
-
-
-def _table_of(fld: Any) -> Any:
-    """The table (pydantic model) a field holds, directly or as a member of a union; None for
-    a plain value."""
-    ann = fld.annotation
-    if isinstance(ann, type) and issubclass(ann, BaseModel):
-        return ann
-    for arg in getattr(ann, "__args__", ()):
-        if isinstance(arg, type) and issubclass(arg, BaseModel):
-            return arg
-    return None
-
-
-def _field_info(model: type[BaseModel], loc: tuple[str, ...]) -> tuple[Any, Any]:
-    """(the table, its pydantic FieldInfo) at ``loc`` below ``model`` ((None, None) when the
-    path leaves it)."""
-    current: Any = model
-    owner, fld = None, None
-    for part in loc:
-        fields = getattr(current, "model_fields", None)
-        if not fields or part not in fields:
-            return None, None
-        owner, fld = current, fields[part]
-        current = _table_of(fld)
-    return owner, fld
-
-
-def _describe_material(exc: ValidationError, loc: tuple[str, ...]) -> str:
-    """A material is a preset name or a table: report the error of the form the user chose."""
-    key = ".".join(loc)
-    names = ", ".join(f'"{n}"' for n in MATERIALS)
-    for err in exc.errors(include_url=False):
-        where = [str(p) for p in err["loc"]]
-        if "MaterialTable" in where:
-            sub = where[where.index("MaterialTable") + 1 :]
-            if err["type"] == "model_type":
-                continue
-            name = ".".join([*loc, *sub])
-            if err["type"] == "missing":
-                return f"{name}: required key missing (a material table needs E_GPa, nu, density_kg_m3)"
-            if err["type"] == "extra_forbidden":
-                return f"{name}: unknown key; allowed: {', '.join(MaterialTable.model_fields)}"
-            if err["type"] in _RANGE_ERRORS and sub and sub[0] in MaterialTable.model_fields:
-                return _describe_range(name, err.get("input"), MaterialTable.model_fields[sub[0]])
-            return f"{name}: {err['msg'][:1].lower()}{err['msg'][1:]} (got {err.get('input')!r})"
-    bad = exc.errors(include_url=False)[0].get("input")
-    return f"{key}: expected one of {names} or a table {{E_GPa, nu, density_kg_m3}} (got {bad!r})"
-
-
-def _allowed_keys(model: type[BaseModel], loc: tuple[str, ...]) -> list[str]:
-    current: Any = model
-    for part in loc:
-        fld = getattr(current, "model_fields", {}).get(part)
-        if fld is None:
-            break
-        current = _table_of(fld) or current
-    return list(getattr(current, "model_fields", {}))
+    return validate_table(DesignConfig, design, source)
 
 
 # --------------------------------------------------------------------------------------------
@@ -497,28 +410,20 @@ def to_params(design: DesignConfig) -> Params:
             weibull_exponent=m.weibull_exponent,
             profiles=m.profiles,
         ),
-        dem=_dem_params(m.dem),
+        dem=None if m.dem is None else to_dem_params(m.dem),
     )
 
 
-def _dem_params(table: dict[str, Any] | None) -> Any:
-    if table is None:
-        return None
-    from groovewear.sweeps.dem_config import DemTable, to_dem_params
-
-    return to_dem_params(DemTable.model_validate(table))
-
-
-def params_from_raw(raw: dict[str, Any], source: str = "<config>") -> Params:
-    """Validate the design tables of a raw config and convert them to Params."""
+def params_from_raw(raw: Config | Mapping[str, Any], source: str = "<config>") -> Params:
+    """The Params of a Config, or of a raw config's design tables (validated)."""
+    if isinstance(raw, Config):
+        return raw.params
     return to_params(validate_design(raw, source))
 
 
-def resolved_config(raw: dict[str, Any]) -> dict[str, Any]:
-    """The config with every design default filled in (what travels with a dataset)."""
-    design = validate_design(raw).model_dump(mode="json")
-    out = {**design, **{k: copy.deepcopy(v) for k, v in raw.items() if k not in DESIGN_TABLES}}
-    return strip_secrets(out)
+def resolved_config(raw: Config | Mapping[str, Any]) -> dict[str, Any]:
+    """The resolved form of a config (:attr:`Config.resolved`)."""
+    return as_config(raw).resolved
 
 
 def strip_secrets(raw: dict[str, Any]) -> dict[str, Any]:
@@ -565,11 +470,11 @@ def strip_secrets(raw: dict[str, Any]) -> dict[str, Any]:
     return clean(raw)
 
 
-def to_toml(raw: dict[str, Any]) -> str:
+def to_toml(raw: Mapping[str, Any]) -> str:
     """Serialise a config mapping as TOML (None values dropped: TOML has no null)."""
 
     def drop_none(value: Any) -> Any:
-        if isinstance(value, dict):
+        if isinstance(value, Mapping):
             return {k: drop_none(v) for k, v in value.items() if v is not None}
         if isinstance(value, list):
             return [drop_none(v) for v in value]
@@ -578,8 +483,6 @@ def to_toml(raw: dict[str, Any]) -> str:
     return tomli_w.dumps(drop_none(raw))
 
 
-def config_sha256(raw: dict[str, Any]) -> str:
-    """Hash of the resolved config without [output] and [execution]: two configs that compute
-    the same results hash the same, wherever they write and however many workers they use."""
-    resolved = {k: v for k, v in resolved_config(raw).items() if k not in ("output", "execution")}
-    return hashlib.sha256(to_toml(resolved).encode()).hexdigest()
+def config_sha256(raw: Config | Mapping[str, Any]) -> str:
+    """:attr:`Config.sha256` of a config."""
+    return as_config(raw).sha256

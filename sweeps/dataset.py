@@ -22,37 +22,26 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from groovewear.sweeps.grid import Sweep
+from groovewear.sweeps.registry import (
+    STATUS_CODES,
+    STATUS_ERROR,
+    STATUS_FLAG_MEANINGS,
+    STATUS_FLAG_VALUES,
+    OutputSpec,
+    dim_attrs,
+    output_specs,
+)
 
-STATUS_FLAGS = np.array([0, 1, 2], dtype=np.int8)
-STATUS_MEANINGS = "ok infeasible error"
-STATUS_OK, STATUS_INFEASIBLE, STATUS_ERROR = 0, 1, 2
+if TYPE_CHECKING:
+    from groovewear.sweeps.config import Config
+
 #: bytes of full-size arrays held at once while assembling the final file
 ASSEMBLY_BUDGET = 256 * 2**20
 COMPRESSION = {"compression": "zlib", "complevel": 4, "shuffle": True}
-
-_DIM_ATTRS = {
-    "layer": {"units": "1", "long_name": "lattice layer (1 = surface)"},
-    "side": {"long_name": "groove side edge"},
-    "psi_deg": {"units": "degree", "long_name": "azimuth around the raceway"},
-    "region": {"long_name": "region of the groove pass"},
-    "sample": {"units": "1", "long_name": "sample index"},
-    "point": {"units": "1", "long_name": "point index"},
-}
-
-
-@dataclass(frozen=True)
-class VarSpec:
-    """One output variable: name, units, long name, extra dims, declared dtype."""
-
-    name: str
-    units: str
-    long_name: str
-    dims: tuple[str, ...]
-    dtype: str
 
 
 @dataclass(frozen=True)
@@ -60,7 +49,8 @@ class Layout:
     """What each point contributes: the outputs and the fixed lengths of their dims (a dim
     absent from ``dim_sizes`` takes the largest length any result gives it)."""
 
-    specs: tuple[VarSpec, ...]
+    #: the outputs, as the result class declares them (model.outputs.output_specs)
+    specs: tuple[OutputSpec, ...]
     dim_sizes: dict[str, int]
 
 
@@ -77,12 +67,9 @@ def make_layout(result_type: type, profiles: bool, max_layers: int) -> Layout:
         Largest lattice layer count of the sweep's points [-]; per-layer outputs are padded with
         NaN to it.
     """
-    from groovewear.model.outputs import DIM_COORDS, output_specs
+    from groovewear.model.outputs import DIM_COORDS
 
-    specs = tuple(
-        VarSpec(s.name, s.units, s.long_name, tuple(s.dims), s.dtype)
-        for s in output_specs(profiles, result_type)
-    )
+    specs = tuple(output_specs(profiles, result_type))
     sizes: dict[str, int] = {}
     for spec in specs:
         for dim in spec.dims:
@@ -125,8 +112,6 @@ def pack_results(results: Sequence[Any], errors: Sequence[str | None], layout: L
     """Arrays of a batch: ``status`` (int8), ``message`` (list of str) and one array per output
     with the batch as first axis. ``errors[i]`` is the message of a point whose evaluation
     raised (its ``results[i]`` is ignored)."""
-    from groovewear.model.outputs import STATUS_CODES
-
     n = len(errors)
     status = np.zeros(n, dtype=np.int8)
     message: list[str] = []
@@ -374,19 +359,18 @@ def done_batches(parts_dir: Path) -> set[int]:
 # the final file
 
 
-def global_attributes(raw: dict[str, Any], title: str) -> dict[str, str]:
-    """The provenance attributes of a sweep's dataset: conventions, title, source, version,
-    creation time, the resolved config and its sha256."""
-    from groovewear.sweeps.config import config_sha256, resolved_config, to_toml
-
+def global_attributes(config: Config, title: str) -> dict[str, str]:
+    """The provenance attributes of a sweep's or a study's dataset: conventions, title,
+    source, version, creation time, the resolved config (:attr:`Config.toml`) and its hash
+    (:attr:`Config.sha256`)."""
     return {
         "Conventions": "CF-1.10",
         "title": title,
         "source": "groovewear",
         "groovewear_version": groovewear_version(),
         "created": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
-        "config": to_toml(resolved_config(raw)),
-        "config_sha256": config_sha256(raw),
+        "config": config.toml,
+        "config_sha256": config.sha256,
     }
 
 
@@ -473,34 +457,21 @@ def assemble(
         # coordinates
         if sweep.mode == "grid":
             for axis in sweep.axes:
-                _write_coord(
-                    nc,
-                    axis.name,
-                    (axis.name,),
-                    np.asarray(axis.values),
-                    {"units": axis.units, "long_name": axis.long_name, "config_path": axis.path},
-                )
+                _write_coord(nc, axis.name, (axis.name,), np.asarray(axis.values), axis.attrs)
         else:
             dim = sweep_dims[0]
-            _write_coord(nc, dim, (dim,), np.arange(n, dtype=np.int64), _DIM_ATTRS[dim])
+            _write_coord(nc, dim, (dim,), np.arange(n, dtype=np.int64), dim_attrs(dim))
             for name, values in sweep.coords().items():
                 axis = next(a for a in sweep.axes if a.name == name)
-                _write_coord(
-                    nc,
-                    name,
-                    (dim,),
-                    values,
-                    {"units": axis.units, "long_name": axis.long_name, "config_path": axis.path},
-                )
+                _write_coord(nc, name, (dim,), values, axis.attrs)
         for dim in extra_dims:
-            attrs_d = _DIM_ATTRS.get(dim, {"units": "1", "long_name": dim.replace("_", " ")})
-            _write_coord(nc, dim, (dim,), dim_coord(dim, sizes[dim]), attrs_d)
+            _write_coord(nc, dim, (dim,), dim_coord(dim, sizes[dim]), dim_attrs(dim))
 
         # status and message
         var = nc.createVariable("status", "i1", sweep_dims, **COMPRESSION)
         var.setncattr("long_name", "evaluation status")
-        var.setncattr("flag_values", STATUS_FLAGS)
-        var.setncattr("flag_meanings", STATUS_MEANINGS)
+        var.setncattr("flag_values", STATUS_FLAG_VALUES)
+        var.setncattr("flag_meanings", STATUS_FLAG_MEANINGS)
         if coords_attr:
             var.setncattr("coordinates", coords_attr)
         var[...] = status.reshape(grid_shape)
@@ -547,8 +518,8 @@ def assemble(
     return status
 
 
-def _groups(specs: Sequence[VarSpec], n: int, sizes: dict[str, int]) -> list[list[VarSpec]]:
-    groups: list[list[VarSpec]] = [[]]
+def _groups(specs: Sequence[OutputSpec], n: int, sizes: dict[str, int]) -> list[list[OutputSpec]]:
+    groups: list[list[OutputSpec]] = [[]]
     used = 0
     for s in specs:
         nbytes = 8 * n * int(np.prod([sizes[d] for d in s.dims]))

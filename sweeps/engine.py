@@ -19,22 +19,20 @@ a task carries the sweep's description rather than its points (:func:`batch_of`)
 debugging logs are bounded (``sweeps.cluster.BOUNDED_LOGS``), so the client's memory does not
 grow with the sweep.
 
-Evaluators (``[model] fidelity``): "analytic" -> ``model.evaluate_batch``; "standin" ->
-``model.standin.evaluate_standin`` per point; "dem" -> ``model.dem.evaluate_dem`` per point with
-result type ``model.dem.DemResult``. Environment variable ``GROOVEWEAR_STANDIN_DELAY`` (seconds,
-default 0) makes the stand-in sleep that long per point, read on the worker: it makes the cheap
-stand-in slow enough for tests that kill processes mid-run and for benchmarks.
+The points' evaluator is ``[model] fidelity``'s in the registry of :mod:`sweeps.evaluators`.
+Every point is validated once, on the client, when the sweep is planned (:func:`plan_sweep`); the
+workers rebuild the points from the sweep's description without validating them again
+(:meth:`sweeps.grid.Sweep.point_checked`). The part files, the manifest and the checks of a
+resume are :mod:`sweeps.parts`'.
 """
 
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import os
 import shutil
 import sys
-import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
@@ -42,12 +40,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from groovewear.sweeps.config import ConfigError, config_sha256, to_params
+from groovewear.sweeps.config import Config, as_config
 from groovewear.sweeps.dataset import (
-    PART_RECORDS,
-    STATUS_ERROR,
-    STATUS_INFEASIBLE,
-    STATUS_OK,
     Layout,
     append_record,
     assemble,
@@ -55,116 +49,35 @@ from groovewear.sweeps.dataset import (
     global_attributes,
     make_layout,
     pack_results,
-    verify_parts,
     write_part,
 )
-from groovewear.sweeps.errors import RunError, describe_os_error
+from groovewear.sweeps.errors import RunError, describe_os_error, one_line
+from groovewear.sweeps.evaluators import (  # noqa: F401  (re-exported: the engine's API before)
+    STANDIN_DELAY_ENV,
+    Evaluator,
+    _batch_standin,
+    get_evaluator,
+    standin_delay,
+)
 from groovewear.sweeps.grid import Sweep, parse_sweep, validate_points
 from groovewear.sweeps.locks import output_lock
+from groovewear.sweeps.parts import (  # noqa: F401  (check_output: re-exported)
+    check_final,
+    check_output,
+    check_output_path,
+    check_output_state,
+    parts_dir_of,
+    resume_state,
+    start_parts,
+)
+from groovewear.sweeps.registry import STATUS_ERROR, STATUS_INFEASIBLE, STATUS_OK
 
-STANDIN_DELAY_ENV = "GROOVEWEAR_STANDIN_DELAY"
-MANIFEST = "manifest.json"
 #: largest automatic batch [points]; at ~50 ms per analytic point a batch takes a few seconds
 MAX_AUTO_BATCH = 64
 #: most batches a sweep is cut into automatically (part files in the parts folder)
 MAX_BATCHES = 5000
 #: task retries when a worker is lost or a batch raises outside the per-point guard
 RETRIES = 3
-
-
-# --------------------------------------------------------------------------------------------
-# evaluators
-
-
-def _batch_analytic(points: Sequence[Any]) -> list[Any]:
-    from groovewear.model import evaluate_batch
-
-    return list(evaluate_batch(list(points)))
-
-
-def standin_delay() -> float:
-    """Seconds per point the stand-in sleeps (``GROOVEWEAR_STANDIN_DELAY``, default 0)."""
-    text = os.environ.get(STANDIN_DELAY_ENV, "").strip()
-    if not text:
-        return 0.0
-    try:
-        delay = float(text)
-    except ValueError:
-        raise ConfigError(f"{STANDIN_DELAY_ENV}={text!r}: expected seconds (a number)") from None
-    if not math.isfinite(delay) or delay < 0:
-        raise ConfigError(f"{STANDIN_DELAY_ENV}={text!r}: expected seconds >= 0")
-    return delay
-
-
-def _batch_standin(points: Sequence[Any]) -> list[Any]:
-    from groovewear.model.standin import evaluate_standin
-
-    delay = standin_delay()
-    out = []
-    for params in points:
-        if delay:
-            time.sleep(delay)
-        out.append(evaluate_standin(params))
-    return out
-
-
-def _batch_dem(points: Sequence[Any]) -> list[Any]:
-    from groovewear.model.dem import evaluate_dem
-
-    return [evaluate_dem(params) for params in points]
-
-
-@dataclass(frozen=True)
-class Evaluator:
-    """A batch evaluator: ``evaluate_batch(list[Params]) -> list[result]`` (a picklable
-    module-level function, run on the workers) and the result dataclass whose output fields
-    become the dataset's variables."""
-
-    name: str
-    evaluate_batch: Callable[[Sequence[Any]], list[Any]]
-    result_type: type
-
-
-def get_evaluator(fidelity: str) -> Evaluator:
-    """The evaluator of ``[model] fidelity``; its model is imported here, on the client, so a
-    missing model is reported before any computation.
-
-    Raises
-    ------
-    ConfigError
-        Unknown fidelity, or its model cannot be imported.
-    """
-    if fidelity == "analytic":
-        try:
-            from groovewear.model import evaluate_batch  # noqa: F401
-            from groovewear.model.outputs import WearResult
-        except ImportError as exc:
-            raise ConfigError(
-                f'model.fidelity = "analytic": model.evaluate_batch is not available ({exc})'
-            ) from None
-        return Evaluator("analytic", _batch_analytic, WearResult)
-    if fidelity == "standin":
-        from groovewear.model.outputs import WearResult
-
-        standin_delay()
-        return Evaluator("standin", _batch_standin, WearResult)
-    if fidelity == "dem":
-        try:
-            from groovewear.model.dem import DemResult, evaluate_dem  # noqa: F401
-        except ImportError as exc:
-            raise ConfigError(
-                f'model.fidelity = "dem": model.dem.evaluate_dem is not available ({exc})'
-            ) from None
-        return Evaluator("dem", _batch_dem, DemResult)
-    raise ConfigError(
-        f'model.fidelity: expected one of "analytic", "dem", "standin", got {fidelity!r}'
-    )
-
-
-def _one_line(exc: BaseException) -> str:
-    lines = str(exc).strip().splitlines()
-    text = lines[0] if lines else ""
-    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 def run_batch(
@@ -190,7 +103,7 @@ def run_batch(
                 errors.append(None)
             except Exception as exc:
                 results.append(None)
-                errors.append(_one_line(exc))
+                errors.append(one_line(exc, with_type=True))
     return pack_results(results, errors, layout)
 
 
@@ -215,7 +128,7 @@ def run_sweep_batch(
 ) -> dict:
     """:func:`run_batch` on points ``first..end-1`` of ``sweep`` (from :func:`batch_of`), built
     on the worker exactly as the client validated them."""
-    points = [to_params(_design(sweep, i)) for i in range(first, end)]
+    points = [sweep.point_checked(i).params for i in range(first, end)]
     return run_batch(evaluate_batch, points, layout)
 
 
@@ -223,74 +136,7 @@ def run_sweep_batch(
 # output paths and the parts folder
 
 
-def parts_dir_of(output: Path) -> Path:
-    return output.with_name(output.name + ".parts")
-
-
-def check_output_path(output: Path, resume: bool, overwrite: bool, label: str = "--output") -> None:
-    """Refuse an output the run could not write: the folder missing or not writable, the
-    output a folder. ``label`` says where the path came from in messages ("--output", or
-    "<config>: output.path =").
-
-    Raises
-    ------
-    ConfigError
-        As above, or both --resume and --overwrite.
-    """
-    if resume and overwrite:
-        raise ConfigError("--resume and --overwrite: choose one")
-    folder = output.parent
-    if not folder.is_dir():
-        raise ConfigError(f"{label} {output}: folder {folder} does not exist")
-    try:  # try it: os.access says yes to root everywhere, even on read-only file systems
-        fd, probe = tempfile.mkstemp(prefix=".groovewear-probe-", dir=folder)
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise ConfigError(
-            f"{label} {output}: folder {folder} is not writable ({exc.strerror})"
-        ) from None
-    if output.is_dir():
-        raise ConfigError(f"{label} {output}: is a folder, expected a file name")
-
-
-def check_output_state(
-    output: Path, resume: bool, overwrite: bool, label: str = "--output"
-) -> None:
-    """With the output's lock held: refuse an existing output or the parts of an interrupted
-    sweep (no process holds the lock, so nothing is running) without --resume/--overwrite.
-
-    A parts folder without a manifest and without parts (a run stopped between creating it and
-    writing its manifest) holds nothing and is removed.
-
-    Raises
-    ------
-    ConfigError
-    """
-    parts = parts_dir_of(output)
-    if parts.is_dir() and not (parts / MANIFEST).exists():
-        if not any(p.name.startswith("batch-") for p in parts.iterdir()):
-            shutil.rmtree(parts)
-    if output.exists() and not (resume or overwrite):
-        raise ConfigError(
-            f"{label} {output}: file exists; pass --overwrite to replace it "
-            "(or --resume to finish an interrupted sweep)"
-        )
-    if parts.exists() and not (resume or overwrite):
-        raise ConfigError(
-            f"{label} {output}: {parts.name} holds an interrupted sweep; pass --resume to "
-            "finish it or --overwrite to start again"
-        )
-
-
-def check_output(output: Path, resume: bool, overwrite: bool, label: str = "--output") -> None:
-    """:func:`check_output_path` and :func:`check_output_state` (without the lock: what a
-    caller that only plans can check)."""
-    check_output_path(output, resume, overwrite, label)
-    check_output_state(output, resume, overwrite, label)
-
-
-def auto_batch_size(n_points: int, workers: int, fidelity: str) -> int:
+def auto_batch_size(n_points: int, workers: int, fidelity: str | Evaluator) -> int:
     """Points per batch when the config does not say: :data:`MAX_AUTO_BATCH` for one worker,
     ``sqrt(2 n_points / (workers - 1))`` for more, at most :data:`MAX_AUTO_BATCH` points and at
     most :data:`MAX_BATCHES` batches; one point for the DEM.
@@ -304,28 +150,13 @@ def auto_batch_size(n_points: int, workers: int, fidelity: str) -> int:
     ``sqrt((workers - 1) n_points / 2)`` batches: 36 points per batch for 625 points on 2
     workers, 64 from 2000 points on.
     """
-    if fidelity == "dem":
+    evaluator = fidelity if isinstance(fidelity, Evaluator) else get_evaluator(fidelity)
+    if evaluator.one_point_batches:
         return max(1, math.ceil(n_points / MAX_BATCHES))
     size = MAX_AUTO_BATCH
     if workers > 1:
         size = min(size, math.ceil(math.sqrt(2 * n_points / (workers - 1))))
     return max(1, min(size, n_points), math.ceil(n_points / MAX_BATCHES))
-
-
-def _read_manifest(parts: Path) -> dict[str, Any]:
-    try:
-        return json.loads((parts / MANIFEST).read_text())
-    except (OSError, ValueError) as exc:
-        raise ConfigError(
-            f"{parts}: no readable {MANIFEST} ({_one_line(exc)}); its parts cannot be checked: "
-            "rerun with --overwrite to start again"
-        ) from None
-
-
-def _write_json(path: Path, data: dict[str, Any]) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True))
-    os.replace(tmp, path)
 
 
 # --------------------------------------------------------------------------------------------
@@ -363,39 +194,54 @@ class SweepReport:
 class Plan:
     """A checked sweep, ready to run: everything is validated, nothing computed."""
 
-    raw: dict[str, Any]
-    source: str
+    config: Config
     sweep: Sweep
     evaluator: Evaluator
     layout: Layout
-    sha256: str
     max_layers: int
     profiles: bool
 
+    @property
+    def source(self) -> str:
+        return self.config.source
+
+    @property
+    def sha256(self) -> str:
+        """The config's hash (``config_sha256``), which a resume compares."""
+        return self.config.sha256
+
 
 def plan_sweep(
-    raw: dict[str, Any], source: str = "<config>", evaluator: Evaluator | None = None
+    config: Config | dict[str, Any], source: str | None = None, evaluator: Evaluator | None = None
 ) -> Plan:
-    """Parse the [sweep] table, validate every point and resolve the evaluator.
+    """Parse the [sweep] table, validate every point (once) and resolve the evaluator.
+
+    Parameters
+    ----------
+    config
+        From :func:`sweeps.config.load_config` (a raw mapping is validated into a Config).
+    source
+        The config's name in messages (default: the Config's).
+    evaluator
+        Instead of ``[model] fidelity``'s (sweeps.evaluators), e.g. a test's.
 
     Raises
     ------
     ConfigError
         Anything wrong with the config or any of its points.
     """
-    sweep = parse_sweep(raw, source)
+    config = as_config(config, source or "<config>")
+    sweep = parse_sweep(config, source)
     summary = validate_points(sweep, source)
     if evaluator is None:
         evaluator = get_evaluator(summary.fidelity)
     layout = make_layout(evaluator.result_type, summary.profiles, summary.max_layers)
     sweep = sweep.avoiding({s.name for s in layout.specs} | {"status", "message"})
     return Plan(
-        raw=raw,
-        source=source,
+        config=config,
         sweep=sweep,
         evaluator=evaluator,
         layout=layout,
-        sha256=config_sha256(raw),
         max_layers=summary.max_layers,
         profiles=summary.profiles,
     )
@@ -492,32 +338,13 @@ def _run_locked(
     t0 = time.perf_counter()
 
     if resume and output.exists() and not parts.exists():
-        _check_final(output, plan.sha256)
-        report = SweepReport(output, n, 0, 0, already_complete=True)
-        return report
+        check_final(output, plan.sha256)
+        return SweepReport(output, n, 0, 0, already_complete=True)
 
     if overwrite and parts.exists():
         shutil.rmtree(parts)
     if resume and parts.exists():
-        manifest = _read_manifest(parts)
-        if manifest.get("config_sha256") != plan.sha256:
-            raise ConfigError(
-                f"--resume {output}: the config differs from the interrupted sweep's "
-                f"(config_sha256 {str(manifest.get('config_sha256'))[:12]}... vs "
-                f"{plan.sha256[:12]}...); rerun with --overwrite to start again"
-            )
-        if manifest.get("n_points") != n:
-            raise ConfigError(f"--resume {output}: the interrupted sweep had another grid")
-        size = int(manifest["batch_size"])
-        total = math.ceil(n / size)
-        done, warnings = verify_parts(parts, total)
-        for warning in warnings:
-            print(f"groovewear sweep: {warning}", file=sys.stderr)
-        if done:
-            print(
-                f"resume: {len(done)} of {total} batches done, computing {total - len(done)}",
-                file=sys.stderr,
-            )
+        size, done = resume_state(output, parts, plan.sha256, n)
     else:
         size, done = batch_size, set()  # size 0: chosen once the workers are known
 
@@ -526,16 +353,14 @@ def _run_locked(
             client = stack.enter_context(open_client(scheduler, workers))  # before any file
         if not size:
             threads = sum(client.nthreads().values())  # 0 while a scheduler awaits workers
-            size = auto_batch_size(n, threads or workers, plan.evaluator.name)
+            size = auto_batch_size(n, threads or workers, plan.evaluator)
         n_batches = math.ceil(n / size)
         todo = [b for b in range(n_batches) if b not in done]
         report = SweepReport(output, n, n_batches, size, reused_batches=len(done))
         report.dims = dict(zip(sweep.dims, sweep.shape, strict=True))
         if not parts.exists():
-            parts.mkdir()
-            (parts / PART_RECORDS).touch()
-            _write_json(
-                parts / MANIFEST,
+            start_parts(
+                parts,
                 {
                     "config_sha256": plan.sha256,
                     "n_points": n,
@@ -562,7 +387,7 @@ def _run_locked(
                 ) from exc
     report.computed_batches = len(todo)
 
-    attrs = global_attributes(plan.raw, title or "groovewear sweep")
+    attrs = global_attributes(plan.config, title or "groovewear sweep")
     for stale in output.parent.glob(f".{output.name}.*.tmp"):  # a run killed while assembling
         stale.unlink(missing_ok=True)
     tmp = output.with_name(f".{output.name}.{os.getpid()}.tmp")
@@ -578,7 +403,7 @@ def _run_locked(
         if isinstance(exc, RunError):
             raise
         raise RunError(
-            f"{tmp}: writing the dataset failed ({_one_line(exc)}); all {n_batches} batches "
+            f"{tmp}: writing the dataset failed ({one_line(exc)}); all {n_batches} batches "
             f"are kept in {parts}: fix the cause and rerun with --resume"
         ) from exc
     finally:
@@ -593,23 +418,6 @@ def _run_locked(
 
 def _points_in(batches: Sequence[int], size: int, n: int) -> int:
     return sum(min(size, n - b * size) for b in batches)
-
-
-def _check_final(output: Path, sha256: str) -> None:
-    import netCDF4
-
-    try:
-        with netCDF4.Dataset(output) as nc:
-            theirs = nc.getncattr("config_sha256")
-    except (OSError, AttributeError) as exc:
-        raise ConfigError(
-            f"--resume {output}: not a groovewear dataset ({_one_line(exc)})"
-        ) from None
-    if theirs != sha256:
-        raise ConfigError(
-            f"--resume {output}: the file was written from another config "
-            f"(config_sha256 {theirs[:12]}... vs {sha256[:12]}...); pass --overwrite to replace it"
-        )
 
 
 def _compute(
@@ -669,7 +477,7 @@ def _compute(
             try:
                 arrays = future.result()
             except Exception as exc:  # lost more often than retries allow, or unpicklable
-                message = f"batch lost: {_one_line(exc)}"
+                message = f"batch lost: {one_line(exc, with_type=True)}"
                 arrays = pack_results([None] * (hi - lo), [message] * (hi - lo), layout)
             append_record(parts, write_part(parts, batch, lo, arrays, layout))
             future.release()
@@ -679,9 +487,3 @@ def _compute(
                 queue.add(submit(nxt))
     finally:
         bar.close()
-
-
-def _design(sweep: Sweep, index: int) -> Any:
-    from groovewear.sweeps.config import validate_design
-
-    return validate_design(sweep.point_raw(index))

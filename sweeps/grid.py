@@ -22,7 +22,7 @@ dimension ``sample``; ``points`` lists the points themselves::
     operating.speed_rpm = 3000
     operating.radial_load_N = 2000
 
-along a dimension ``point``. Every point is validated (sweeps.config.validate_design) before any
+along a dimension ``point``. Every point is validated (``Config.apply``, once) before any
 computation.
 
 Size guard: a sweep of more points than ``[execution] max_points`` (default
@@ -32,21 +32,25 @@ before any value, sample or point is made (:func:`check_size`).
 
 from __future__ import annotations
 
-import copy
 import math
-from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from groovewear.sweeps.config import (
-    DEFAULT_MAX_POINTS,
-    DESIGN_TABLES,
-    ConfigError,
-    get_path,
-    resolved_config,
-    validate_design,
-)
+from groovewear.sweeps.config import DESIGN_TABLES, Config, ConfigError, as_config, get_path
+from groovewear.sweeps.registry import RESERVED_DIMS, key_attrs, long_name_of, units_of
+
+__all__ = [
+    "RESERVED_DIMS",
+    "Axis",
+    "PointsSummary",
+    "Sweep",
+    "check_size",
+    "long_name_of",
+    "parse_sweep",
+    "units_of",
+    "validate_points",
+]
 
 MODES = ("grid", "sobol", "lhs", "points")
 SWEEP_KEYS = ("mode", "samples", "seed", "points")
@@ -57,75 +61,6 @@ RANGE_KEYS = frozenset({"start", "stop", "num", "step"})
 STOP_RTOL = 1e-9
 #: config paths that cannot be swept
 FIXED_PATHS = ("model.fidelity",)
-#: dimension names the dataset uses for its own purposes
-RESERVED_DIMS = ("sample", "point", "layer", "side", "psi_deg", "region")
-
-_UNITS = {
-    "_mm": "mm",
-    "_um": "um",
-    "_deg": "degree",
-    "_rpm": "rpm",
-    "_N": "N",
-    "_h": "h",
-    "_g": "g",
-    "_GPa": "GPa",
-    "_MPa": "MPa",
-    "_kg_m3": "kg m-3",
-}
-_LONG_NAMES = {
-    "bearing.pitch_diameter_mm": "pitch diameter",
-    "bearing.ball_diameter_mm": "ball diameter",
-    "bearing.balls": "number of balls",
-    "bearing.outer_curvature_mm": "outer raceway curvature radius",
-    "bearing.inner_curvature_mm": "inner raceway curvature radius",
-    "bearing.contact_angle_deg": "contact angle",
-    "bearing.clearance_um": "radial clearance",
-    "bearing.outer_ring_mass_g": "outer ring mass",
-    "materials.ring": "ring material",
-    "materials.ball": "ball material",
-    "groove.span_deg": "groove span angle",
-    "groove.center_deg": "groove centre azimuth",
-    "groove.width_mm": "groove width",
-    "groove.edge_radius_mm": "groove edge radius",
-    "groove.depth_mm": "groove depth",
-    "groove.slip": "slip in the groove",
-    "operating.speed_rpm": "inner ring speed, revolutions per minute",
-    "operating.radial_load_N": "radial load",
-    "operating.duration_h": "test duration",
-    "model.particle_diameter_mm": "lattice particle diameter",
-    "model.layers": "number of lattice layers",
-    "model.cage_steps": "cage positions per revolution",
-    "model.bond_strength_N": "bond strength parameter",
-    "model.fatigue_n0": "fatigue reference cycles",
-    "model.fatigue_exponent": "fatigue exponent",
-    "model.damage_law": "damage law",
-    "model.rate_coefficient": "rate-impact removal coefficient a (layers per pass at F_b)",
-    "model.rate_exponent": "rate-impact force exponent m",
-    "model.impact_coefficient": "impact removal coefficient b (particles per joule)",
-    "model.weibull_n0": "weibull characteristic life N_0 at F_b",
-    "model.weibull_beta": "weibull shape beta",
-    "model.weibull_exponent": "weibull force exponent m_w",
-    "model.fluctuation_sigma": "relative load fluctuation",
-    "model.seed": "random seed",
-}
-
-
-def units_of(key: str) -> str:
-    """CF ``units`` of a config key from its suffix (``span_deg`` -> ``"degree"``), else "1"."""
-    for suffix, units in _UNITS.items():
-        if key.endswith(suffix):
-            return units
-    return "1"
-
-
-def long_name_of(path: str) -> str:
-    """A readable name of a config path (``"groove.span_deg"`` -> ``"groove span angle"``)."""
-    if path in _LONG_NAMES:
-        return _LONG_NAMES[path]
-    key = path.rsplit(".", 1)[-1]
-    for suffix in _UNITS:
-        key = key.removesuffix(suffix)
-    return f"{path.split('.')[0]} {key.replace('_', ' ')}"
 
 
 @dataclass(frozen=True)
@@ -138,11 +73,16 @@ class Axis:
 
     @property
     def units(self) -> str:
-        return units_of(self.path.rsplit(".", 1)[-1])
+        return units_of(self.path)
 
     @property
     def long_name(self) -> str:
         return long_name_of(self.path)
+
+    @property
+    def attrs(self) -> dict[str, Any]:
+        """CF attributes of the axis's coordinate: units, long name, config path."""
+        return key_attrs(self.path)
 
 
 @dataclass(frozen=True)
@@ -158,7 +98,8 @@ class Sweep:
     axes: tuple[Axis, ...]
     dims: tuple[str, ...]
     shape: tuple[int, ...]
-    base: dict[str, Any] = field(repr=False)
+    #: the validated config the points' values are applied to
+    base: Config = field(repr=False)
     #: for sample/point modes: per point, {path: value}
     table: tuple[dict[str, Any], ...] = field(default=(), repr=False)
 
@@ -180,19 +121,14 @@ class Sweep:
             return {a.path: a.values[int(i)] for a, i in zip(self.axes, where, strict=True)}
         return dict(self.table[index])
 
-    def point_raw(self, index: int) -> dict[str, Any]:
-        """The raw config of one point: the base config with the point's values set."""
-        raw = copy.deepcopy(self.base)
-        for path, value in self.point_values(index).items():
-            node = raw
-            parts = path.split(".")
-            for part in parts[:-1]:
-                child = node.setdefault(part, {})
-                if not isinstance(child, dict):  # e.g. materials.ring = "steel-45", swept E_GPa
-                    raise ConfigError(f"sweep.{path}: '{part}' is a value, not a table")
-                node = child
-            node[parts[-1]] = copy.deepcopy(value)
-        return raw
+    def point_config(self, index: int) -> Config:
+        """The config of one point, validated (:meth:`Config.apply`)."""
+        return self.base.apply(self.point_values(index))
+
+    def point_checked(self, index: int) -> Config:
+        """The config of one point that :func:`validate_points` has validated, built without
+        validating again (:meth:`Config.apply_checked`): what the workers use."""
+        return self.base.apply_checked(self.point_values(index))
 
     def avoiding(self, taken: set[str]) -> Sweep:
         """This sweep with every axis whose name is in ``taken`` (an output variable's name,
@@ -205,27 +141,27 @@ class Sweep:
         dims = tuple(a.name for a in axes) if self.mode == "grid" else self.dims
         return replace(self, axes=axes, dims=dims)
 
-    def iter_raw(self) -> Iterator[dict[str, Any]]:
-        for i in range(self.n_points):
-            yield self.point_raw(i)
-
 
 # --------------------------------------------------------------------------------------------
 # parsing
 
 
-def parse_sweep(raw: dict[str, Any], source: str = "<config>") -> Sweep:
-    """Read the [sweep] table of a raw config (without validating the points).
+def parse_sweep(config: Config | dict[str, Any], source: str | None = None) -> Sweep:
+    """Read the [sweep] table of a config (without validating the points; a raw mapping is
+    validated into a Config first). ``source`` names the config in messages (default: the
+    Config's).
 
     Raises
     ------
     ConfigError
         Unknown key, empty axis, bad range, duplicate axis name, unknown mode, ...
     """
-    table = raw.get("sweep", {})
+    config = as_config(config, source or "<config>")
+    source = source or config.source
+    table = config.get("sweep", {})
     if not isinstance(table, dict):
         raise ConfigError(f"{source}: 'sweep' must be a table ([sweep]), got {table!r}")
-    base = {k: v for k, v in raw.items() if k != "sweep"}
+    base = config
     allowed = (*SWEEP_KEYS, *DESIGN_TABLES)
     for key in table:
         if key not in allowed:
@@ -253,7 +189,7 @@ def parse_sweep(raw: dict[str, Any], source: str = "<config>") -> Sweep:
                 )
             specs.extend(_collect(value, key, source))
 
-    max_points = max_points_of(raw, source)
+    max_points = config.execution.max_points
     if mode == "points":
         if specs:
             raise ConfigError(
@@ -292,16 +228,6 @@ def parse_sweep(raw: dict[str, Any], source: str = "<config>") -> Sweep:
             base=base,
         )
     return _sampled_sweep(mode, table, specs, base, source, max_points)
-
-
-def max_points_of(raw: dict[str, Any], source: str = "<config>") -> int:
-    """``[execution] max_points`` of a raw config (default :data:`DEFAULT_MAX_POINTS`)."""
-    value = get_path(raw, "execution.max_points", DEFAULT_MAX_POINTS)
-    if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-        raise ConfigError(
-            f"{source}: execution.max_points: expected an integer >= 1, got {value!r}"
-        )
-    return value
 
 
 def check_size(n_points: int, lengths: list[int], max_points: int, source: str) -> None:
@@ -453,9 +379,9 @@ def _sampled_sweep(
     mode: str,
     table: dict[str, Any],
     specs: list[tuple[str, Any]],
-    base: dict,
+    base: Config,
     source: str,
-    max_points: int = DEFAULT_MAX_POINTS,
+    max_points: int,
 ) -> Sweep:
     from scipy.stats import qmc
 
@@ -527,7 +453,7 @@ def _flatten(point: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _points_sweep(points: Any, base: dict[str, Any], source: str) -> Sweep:
+def _points_sweep(points: Any, base: Config, source: str) -> Sweep:
     where = f"{source}: sweep.points"
     if not isinstance(points, list) or not points:
         raise ConfigError(f'{where}: mode = "points" needs one or more [[sweep.points]] tables')
@@ -556,7 +482,7 @@ def _points_sweep(points: Any, base: dict[str, Any], source: str) -> Sweep:
             raise ConfigError(f"{where}: {path}: '{name}' is a reserved dimension name")
         names[name] = path
     # a point that leaves a path out takes the base config's value there
-    resolved = resolved_config(base)
+    resolved = base.resolved
     full_rows = []
     for row in rows:
         full = {}
@@ -595,19 +521,19 @@ class PointsSummary:
     fidelity: str
 
 
-def validate_points(sweep: Sweep, source: str = "<config>") -> PointsSummary:
-    """Validate every point of a sweep (sweeps.config.validate_design), before any computation;
-    the first bad point is reported with its key and its axis values.
+def validate_points(sweep: Sweep, source: str | None = None) -> PointsSummary:
+    """Validate every point of a sweep (:meth:`Config.apply`, once per point), before any
+    computation; the first bad point is reported with its key and its axis values.
 
     Raises
     ------
     ConfigError
         The first invalid point.
     """
-    max_layers, profiles, fidelity = 0, False, None
+    max_layers, profiles, fidelity = 0, False, sweep.base.fidelity
     for i in range(sweep.n_points):
         try:
-            design = validate_design(sweep.point_raw(i), source)
+            design = sweep.point_config(i).design
         except ConfigError as exc:
             values = ", ".join(
                 f"{p.rsplit('.', 1)[-1]}={v!r}" for p, v in sweep.point_values(i).items()
@@ -616,6 +542,4 @@ def validate_points(sweep: Sweep, source: str = "<config>") -> PointsSummary:
         max_layers = max(max_layers, design.model.layers)
         profiles = profiles or design.model.profiles
         fidelity = design.model.fidelity
-    if fidelity is None:
-        fidelity = validate_design(sweep.base, source).model.fidelity
     return PointsSummary(sweep.n_points, max_layers, profiles, fidelity)

@@ -38,9 +38,11 @@ def test_list_and_range_axes_expand_in_config_order_c_order():
         "operating.radial_load_N": 3000,
         "groove.span_deg": 36,
     }
-    raw = s.point_raw(4)
-    assert raw["operating"] == {"speed_rpm": 3000, "radial_load_N": 2000}
-    assert raw["groove"] == {"span_deg": 24}
+    point = s.point_config(4)
+    assert point["operating"] == {"speed_rpm": 3000, "radial_load_N": 2000}
+    assert point["groove"] == {"span_deg": 24}
+    assert point.design.operating.radial_load_N == 2000.0
+    assert point.design.groove.span_deg == 24.0 and point.design.groove.width_mm == 3.0
 
 
 def test_step_range_includes_stop_when_it_lands_on_it():

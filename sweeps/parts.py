@@ -1,0 +1,175 @@
+"""The parts folder of a sweep: output checks, the manifest, and the checks of a resume.
+
+``<output>.parts/`` holds the part files (``batch-NNNNNN.npz``, :mod:`sweeps.dataset`), their
+records (``manifest-parts.jsonl``) and the manifest (``manifest.json``: the config's
+``config_sha256``, the number of points, the batch size). A resume is allowed only with the same
+config (the same ``config_sha256``) and grid; it keeps the interrupted run's batch size and
+recomputes any part that is missing, empty, truncated or altered (:func:`resume_state`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from groovewear.sweeps.dataset import PART_RECORDS, verify_parts
+from groovewear.sweeps.errors import ConfigError, one_line
+
+__all__ = [
+    "MANIFEST",
+    "check_final",
+    "check_output",
+    "check_output_path",
+    "check_output_state",
+    "parts_dir_of",
+    "resume_state",
+    "start_parts",
+]
+
+MANIFEST = "manifest.json"
+
+
+def parts_dir_of(output: Path) -> Path:
+    return output.with_name(output.name + ".parts")
+
+
+def check_output_path(output: Path, resume: bool, overwrite: bool, label: str = "--output") -> None:
+    """Refuse an output the run could not write: the folder missing or not writable, the
+    output a folder. ``label`` says where the path came from in messages ("--output", or
+    "<config>: output.path =").
+
+    Raises
+    ------
+    ConfigError
+        As above, or both --resume and --overwrite.
+    """
+    if resume and overwrite:
+        raise ConfigError("--resume and --overwrite: choose one")
+    folder = output.parent
+    if not folder.is_dir():
+        raise ConfigError(f"{label} {output}: folder {folder} does not exist")
+    try:  # try it: os.access says yes to root everywhere, even on read-only file systems
+        fd, probe = tempfile.mkstemp(prefix=".groovewear-probe-", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ConfigError(
+            f"{label} {output}: folder {folder} is not writable ({exc.strerror})"
+        ) from None
+    if output.is_dir():
+        raise ConfigError(f"{label} {output}: is a folder, expected a file name")
+
+
+def check_output_state(
+    output: Path, resume: bool, overwrite: bool, label: str = "--output"
+) -> None:
+    """With the output's lock held: refuse an existing output or the parts of an interrupted
+    sweep (no process holds the lock, so nothing is running) without --resume/--overwrite.
+
+    A parts folder without a manifest and without parts (a run stopped between creating it and
+    writing its manifest) holds nothing and is removed.
+
+    Raises
+    ------
+    ConfigError
+    """
+    parts = parts_dir_of(output)
+    if parts.is_dir() and not (parts / MANIFEST).exists():
+        if not any(p.name.startswith("batch-") for p in parts.iterdir()):
+            shutil.rmtree(parts)
+    if output.exists() and not (resume or overwrite):
+        raise ConfigError(
+            f"{label} {output}: file exists; pass --overwrite to replace it "
+            "(or --resume to finish an interrupted sweep)"
+        )
+    if parts.exists() and not (resume or overwrite):
+        raise ConfigError(
+            f"{label} {output}: {parts.name} holds an interrupted sweep; pass --resume to "
+            "finish it or --overwrite to start again"
+        )
+
+
+def check_output(output: Path, resume: bool, overwrite: bool, label: str = "--output") -> None:
+    """:func:`check_output_path` and :func:`check_output_state` (without the lock: what a
+    caller that only plans can check)."""
+    check_output_path(output, resume, overwrite, label)
+    check_output_state(output, resume, overwrite, label)
+
+
+def read_manifest(parts: Path) -> dict[str, Any]:
+    try:
+        return json.loads((parts / MANIFEST).read_text())
+    except (OSError, ValueError) as exc:
+        raise ConfigError(
+            f"{parts}: no readable {MANIFEST} ({one_line(exc)}); its parts cannot be checked: "
+            "rerun with --overwrite to start again"
+        ) from None
+
+
+def write_json(path: Path, data: dict[str, Any]) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True))
+    os.replace(tmp, path)
+
+
+def check_final(output: Path, sha256: str) -> None:
+    """Refuse to resume into a finished dataset written from another config."""
+    import netCDF4
+
+    try:
+        with netCDF4.Dataset(output) as nc:
+            theirs = nc.getncattr("config_sha256")
+    except (OSError, AttributeError) as exc:
+        raise ConfigError(
+            f"--resume {output}: not a groovewear dataset ({one_line(exc)})"
+        ) from None
+    if theirs != sha256:
+        raise ConfigError(
+            f"--resume {output}: the file was written from another config "
+            f"(config_sha256 {theirs[:12]}... vs {sha256[:12]}...); pass --overwrite to replace it"
+        )
+
+
+def resume_state(output: Path, parts: Path, sha256: str, n_points: int) -> tuple[int, set[int]]:
+    """(batch size, usable batches) of the interrupted sweep in ``parts``, after checking that
+    it ran the same config (``sha256``) over the same number of points; every unusable part is
+    removed with a warning on stderr.
+
+    Raises
+    ------
+    ConfigError
+        No readable manifest, another config or another grid.
+    """
+    manifest = read_manifest(parts)
+    if manifest.get("config_sha256") != sha256:
+        raise ConfigError(
+            f"--resume {output}: the config differs from the interrupted sweep's "
+            f"(config_sha256 {str(manifest.get('config_sha256'))[:12]}... vs "
+            f"{sha256[:12]}...); rerun with --overwrite to start again"
+        )
+    if manifest.get("n_points") != n_points:
+        raise ConfigError(f"--resume {output}: the interrupted sweep had another grid")
+    size = int(manifest["batch_size"])
+    total = math.ceil(n_points / size)
+    done, warnings = verify_parts(parts, total)
+    for warning in warnings:
+        print(f"groovewear sweep: {warning}", file=sys.stderr)
+    if done:
+        print(
+            f"resume: {len(done)} of {total} batches done, computing {total - len(done)}",
+            file=sys.stderr,
+        )
+    return size, done
+
+
+def start_parts(parts: Path, manifest: dict[str, Any]) -> None:
+    """Create the parts folder with empty part records and its manifest."""
+    parts.mkdir()
+    (parts / PART_RECORDS).touch()
+    write_json(parts / MANIFEST, manifest)
