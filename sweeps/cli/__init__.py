@@ -35,6 +35,8 @@ COMMANDS: dict[str, str] = {
     "optimise": "groovewear.sweeps.cli.optimise",
     "calibrate": "groovewear.sweeps.cli.calibrate",
     "validate": "groovewear.sweeps.cli.validate",
+    "sensitivity": "groovewear.sweeps.cli.sensitivity",
+    "init": "groovewear.sweeps.cli.init",
 }
 
 
