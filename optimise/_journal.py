@@ -35,9 +35,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from groovewear.optimise._optuna import BaseJournalFileLock
 from groovewear.sweeps.config import ConfigError
 from optuna.storages.journal import JournalFileBackend
-from optuna.storages.journal._file import BaseJournalFileLock
 
 #: suffix of the flock file that serialises the writers of a journal
 WRITE_LOCK_SUFFIX = ".write-lock"

@@ -16,47 +16,45 @@ convention (a value <= 0 is feasible):
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from groovewear.model.outputs import WearResult
 from groovewear.model.parameters import Params
-from groovewear.optimise._space import MARGIN_OBJECTIVE, Condition, OptimiseConfig, design_raw
-from groovewear.sweeps.config import ConfigError, params_from_raw
-
-Evaluator = Callable[[Sequence[Params]], list[WearResult]]
+from groovewear.optimise._space import MARGIN_OBJECTIVE, Condition, OptimiseConfig
+from groovewear.sweeps.config import Config
+from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.evaluators import EVALUATORS, Evaluator, get_evaluator
 
 
 class EvaluationError(RuntimeError):
     """The model failed (status "error") at an operating point: the trial fails."""
 
 
-def evaluator_for(raw: dict[str, Any], source: str = "<config>") -> tuple[str, Evaluator]:
-    """The batch evaluator chosen by ``[model] fidelity``.
+def evaluator_for(config: Config) -> Evaluator:
+    """The evaluator of ``[model] fidelity`` (sweeps.evaluators), if optimise supports it.
 
-    Returns
-    -------
-    (fidelity, evaluate_batch) : evaluate_batch maps a list of Params to a list of WearResult
+    Raises
+    ------
+    ConfigError
+        A fidelity whose results do not carry what the constraints need (the DEM's).
     """
-    from groovewear.sweeps.engine import get_evaluator
-
-    fidelity = raw.get("model", {}).get("fidelity", "analytic")
-    if fidelity not in ("analytic", "standin"):
+    evaluator = get_evaluator(config.fidelity)
+    if not evaluator.optimise:
+        allowed = ", ".join(n for n in EVALUATORS if get_evaluator(n).optimise)
         raise ConfigError(
-            f"{source}: model.fidelity: {fidelity!r} is not supported by optimise; "
-            "allowed: analytic, standin"
+            f"{config.source}: model.fidelity: {config.fidelity!r} is not supported by "
+            f"optimise; allowed: {allowed}"
         )
-    return fidelity, get_evaluator(fidelity).evaluate_batch
+    return evaluator
 
 
 def clearance_margin_um(params: Params, fidelity: str) -> float:
     """The groove's clearance margin at one operating point [um]: drop minus the largest
     approach of a ball inside the groove (>= 0: the ball is unloaded in the groove), the model's
     ``groove_clearance_margin_um`` output. NaN when the geometry is infeasible."""
-    from groovewear.sweeps.engine import get_evaluator
-
     (result,) = get_evaluator(fidelity).evaluate_batch([params])
     return float(result.groove_clearance_margin_um)
 
@@ -95,29 +93,31 @@ class Evaluation:
 
 
 def condition_params(
-    raw: dict[str, Any], values: dict[str, Any], conditions: Sequence[Condition]
+    config: Config, values: dict[str, Any], conditions: Sequence[Condition]
 ) -> list[Params]:
-    """Params of one design at every operating point of the duty cycle."""
-    design = design_raw(raw, values)
-    return [params_from_raw(c.apply(design)) for c in conditions]
+    """Params of one design at every operating point of the duty cycle.
+
+    The design is validated once (:meth:`Config.apply`); the operating points were validated on
+    the config by :func:`optimise._space.parse_optimise`, and no rule ties [operating] to another
+    table, so each is set on the validated design without validating again."""
+    design = config.apply(values)
+    return [design.apply_checked(c.values()).params for c in conditions]
 
 
 def evaluate_design(
-    raw: dict[str, Any],
+    config: Config,
     values: dict[str, Any],
     cfg: OptimiseConfig,
-    fidelity: str,
-    evaluate: Evaluator,
+    evaluator: Evaluator | None = None,
 ) -> Evaluation:
-    """Evaluate a design at every condition; objectives, margins and constraint values.
+    """Evaluate a design at every condition; objectives, margins and constraints.
 
     Parameters
     ----------
-    raw : the raw config (design tables and [optimise])
+    config : the loaded config (design tables and [optimise])
     values : {config path: value} of the design variables (config units: deg, mm)
     cfg : the validated [optimise] table
-    fidelity : "standin" or "analytic" (selects how the clearance margin is computed)
-    evaluate : batch evaluator, list of Params -> list of WearResult
+    evaluator : the evaluator (default: [model] fidelity's, :func:`evaluator_for`)
 
     Returns
     -------
@@ -125,11 +125,15 @@ def evaluate_design(
 
     Raises
     ------
+    ConfigError
+        A value outside its key's range.
     EvaluationError
         The model reports status "error" at some condition.
     """
-    points = condition_params(raw, values, cfg.conditions)
-    results = evaluate(points)
+    if evaluator is None:
+        evaluator = evaluator_for(config)
+    points = condition_params(config, values, cfg.conditions)
+    results = evaluator.evaluate_batch(points)
     status = [r.status for r in results]
     for r, c in zip(results, cfg.conditions, strict=True):
         if r.status == "error":

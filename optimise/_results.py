@@ -16,8 +16,9 @@ import optuna
 from groovewear.model.outputs import OutputSpec, output_specs
 from groovewear.optimise._objective import Evaluation, evaluate_design, evaluator_for
 from groovewear.optimise._space import MARGIN_OBJECTIVE, OptimiseConfig, scalar_outputs
+from groovewear.sweeps.config import Config
 from groovewear.sweeps.dataset import global_attributes
-from groovewear.sweeps.grid import units_of
+from groovewear.sweeps.registry import units_of
 from optuna.trial import FrozenTrial, TrialState
 
 #: CF flag values of the ``state`` variable (optuna's TrialState numbering)
@@ -72,11 +73,10 @@ class Report:
     paths: dict[str, Path]
 
 
-def reevaluate(
-    raw: dict[str, Any], source: str, cfg: OptimiseConfig, best: list[FrozenTrial]
-) -> list[Evaluation]:
-    fidelity, evaluate = evaluator_for(raw, source)
-    return [evaluate_design(raw, _values(t, cfg), cfg, fidelity, evaluate) for t in best]
+def reevaluate(config: Config, cfg: OptimiseConfig, best: list[FrozenTrial]) -> list[Evaluation]:
+    """Each best design evaluated again at every condition."""
+    evaluator = evaluator_for(config)
+    return [evaluate_design(config, _values(t, cfg), cfg, evaluator) for t in best]
 
 
 def _values(trial: FrozenTrial, cfg: OptimiseConfig) -> dict[str, Any]:
@@ -94,7 +94,7 @@ def _var_names(cfg: OptimiseConfig) -> dict[str, str]:
 
 def build_dataset(
     study: optuna.Study,
-    raw: dict[str, Any],
+    config: Config,
     cfg: OptimiseConfig,
     best: list[FrozenTrial],
     evaluations: list[Evaluation],
@@ -291,7 +291,7 @@ def build_dataset(
         },
     )
     ds.attrs = {
-        **global_attributes(raw, f"groovewear optimisation study {cfg.study}"),
+        **global_attributes(config, f"groovewear optimisation study {cfg.study}"),
         "study_name": study.study_name,
         "storage": storage_display,
         "sampler": cfg.sampler,

@@ -25,14 +25,14 @@ from groovewear.optimise._results import (
 from groovewear.optimise._space import OptimiseConfig, parse_optimise
 from groovewear.optimise._study import WorkerSpec, counted_trials, open_study, storage_url, work
 from groovewear.optimise._url import check_storage, display_storage, is_url, mask_text
-from groovewear.sweeps.config import ConfigError, get_path, load_config
-from groovewear.sweeps.errors import RunError, describe_os_error
+from groovewear.sweeps.config import Config, load_config
+from groovewear.sweeps.errors import ConfigError, RunError, describe_os_error, one_line
 from groovewear.sweeps.locks import OutputLocked, output_lock
 
 
-def output_path(raw: dict[str, Any], study: str, cli_output: str | None) -> Path:
+def output_path(config: Config, study: str, cli_output: str | None) -> Path:
     """``--output``, else [output] path, else ``results/<study>.nc``."""
-    path = Path(cli_output or get_path(raw, "output.path") or f"results/{study}.nc")
+    path = Path(cli_output or config.output.path or f"results/{study}.nc")
     if path.suffix != ".nc":
         raise ConfigError(f"output path {path}: must end in .nc (netCDF)")
     return path
@@ -72,9 +72,9 @@ def run_optimisation(
     Report
     """
     raw = load_config(config, list(overrides))
-    source = str(config) if config is not None else "<config>"
-    cfg = parse_optimise(raw, source)
-    evaluator_for(raw, source)  # an unsupported fidelity fails before any trial
+    source = raw.source
+    cfg = parse_optimise(raw)
+    evaluator_for(raw)  # an unsupported fidelity fails before any trial
     if n_trials is not None:
         if n_trials < 1:
             raise ConfigError(f"--n-trials {n_trials}: must be >= 1")
@@ -83,8 +83,9 @@ def run_optimisation(
         raise ConfigError(f"--timeout {timeout}: must be > 0 seconds")
     # [execution] workers / scheduler, when the config sets them, stand in for the options
     if workers is None and scheduler is None:
-        workers = get_path(raw, "execution.workers")
-        scheduler = get_path(raw, "execution.scheduler")
+        # (as given: a config that leaves them out runs in this process)
+        workers = raw.get_path("execution.workers")
+        scheduler = raw.get_path("execution.scheduler")
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers {workers}: must be an integer >= 1")
     if study is not None:
@@ -120,7 +121,7 @@ def _database_errors(url: str, label: str) -> Iterator[None]:
         cause = exc.__cause__ if isinstance(exc, StorageInternalError) and exc.__cause__ else exc
         raise RunError(
             f"{label} {display_storage(url)}: the database failed during the study "
-            f"({mask_text(_one_line(cause), url)}); every trial it completed is kept: fix the "
+            f"({mask_text(one_line(cause), url)}); every trial it completed is kept: fix the "
             "cause and rerun the same command to resume"
         ) from exc
 
@@ -150,7 +151,7 @@ def _results_lock(out: Path) -> Iterator[None]:
 
 
 def _optimise(
-    raw: dict[str, Any],
+    raw: Config,
     source: str,
     cfg: OptimiseConfig,
     url: str,
@@ -180,8 +181,8 @@ def _optimise(
             f"running {cfg.n_trials - done} more ({cfg.sampler} sampler)"
         )
         spec = WorkerSpec(
-            raw=raw,
-            source=source,
+            config=raw,
+            cfg=cfg,
             storage=url,
             study=cfg.study,
             n_trials=cfg.n_trials,
@@ -229,7 +230,7 @@ def _run_workers(spec: WorkerSpec, workers: int | None, scheduler: str | None) -
 
 
 def _finish(
-    raw: dict[str, Any],
+    raw: Config,
     source: str,
     cfg: OptimiseConfig,
     url: str,
@@ -255,7 +256,7 @@ def _finish(
         + f"; {feasible_n} feasible"
     )
     best = best_trials(s, cfg)
-    evaluations = reevaluate(raw, source, cfg, best)
+    evaluations = reevaluate(raw, cfg, best)
     echo(format_best(cfg, best, evaluations))
     out.parent.mkdir(parents=True, exist_ok=True)
     ds = build_dataset(s, raw, cfg, best, evaluations, display_storage(url))
@@ -271,7 +272,7 @@ def _finish(
         raise RunError(f"{describe_os_error(exc)}; {_kept(shown, out)}") from exc
     except RuntimeError as exc:  # the netCDF library's own errors (a full disk among them)
         raise RunError(
-            f"{out}: writing the results failed ({_one_line(exc)}{_free_space(out)}); "
+            f"{out}: writing the results failed ({one_line(exc)}{_free_space(out)}); "
             f"{_kept(shown, out)}"
         ) from exc
     paths = {"netcdf": out, "csv": csv_path}
@@ -288,11 +289,6 @@ def _kept(shown: str, out: Path) -> str:
         "(free space, permissions) and rerun the same command to write the results (it runs "
         "no trial twice)"
     )
-
-
-def _one_line(exc: BaseException) -> str:
-    text = str(exc).strip()
-    return text.splitlines()[0] if text else type(exc).__name__
 
 
 def _free_space(path: Path) -> str:

@@ -13,13 +13,8 @@ from typing import Any
 
 import optuna
 from groovewear.model.outputs import output_specs
-from groovewear.sweeps.config import (
-    DESIGN_TABLES,
-    ConfigError,
-    DesignConfig,
-    set_path,
-    validate_design,
-)
+from groovewear.sweeps.config import DESIGN_TABLES, Config, DesignConfig, as_config
+from groovewear.sweeps.errors import ConfigError
 from optuna.distributions import (
     BaseDistribution,
     CategoricalDistribution,
@@ -119,12 +114,11 @@ class Condition:
     duration_h: float | None
     weight: float
 
-    def apply(self, raw: dict[str, Any]) -> dict[str, Any]:
-        """The raw config at this operating point."""
-        out = set_path(raw, "operating.speed_rpm", self.speed_rpm)
-        out = set_path(out, "operating.radial_load_N", self.radial_load_N)
+    def values(self) -> dict[str, float]:
+        """{config path: value} of this operating point (for :meth:`Config.apply`)."""
+        out = {"operating.speed_rpm": self.speed_rpm, "operating.radial_load_N": self.radial_load_N}
         if self.duration_h is not None:
-            out = set_path(out, "operating.duration_h", self.duration_h)
+            out["operating.duration_h"] = self.duration_h
         return out
 
 
@@ -173,13 +167,14 @@ def _number(value: Any) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
-def parse_optimise(raw: dict[str, Any], source: str = "<config>") -> OptimiseConfig:
-    """Validate the raw [optimise] table of a config.
+def parse_optimise(config: Config | dict[str, Any], source: str | None = None) -> OptimiseConfig:
+    """Validate the [optimise] table of a config (each condition and each bound of the space
+    applied to the config once, :meth:`Config.apply`).
 
     Parameters
     ----------
-    raw : the raw config mapping (from :func:`sweeps.config.load_config`)
-    source : the config file's name, for messages
+    config : from :func:`sweeps.config.load_config` (a raw mapping is validated into one)
+    source : the config file's name, for messages (default: the Config's)
 
     Returns
     -------
@@ -190,6 +185,8 @@ def parse_optimise(raw: dict[str, Any], source: str = "<config>") -> OptimiseCon
     ConfigError
         With one line naming the key, what is wrong and the allowed values.
     """
+    raw = as_config(config, source or "<config>")
+    source = source or raw.source
     table = raw.get("optimise")
     if not isinstance(table, dict) or not table:
         raise ConfigError(f"{source}: [optimise]: table missing; the optimise command needs one")
@@ -290,7 +287,7 @@ def _parse_objectives(
     return tuple(objectives), tuple(directions)
 
 
-def _parse_conditions(value: Any, raw: dict[str, Any], source: str) -> tuple[Condition, ...]:
+def _parse_conditions(value: Any, raw: Config, source: str) -> tuple[Condition, ...]:
     key = "optimise.conditions"
     if value is None or (isinstance(value, list) and not value):
         raise _fail(
@@ -325,9 +322,9 @@ def _parse_conditions(value: Any, raw: dict[str, Any], source: str) -> tuple[Con
             float(weight),
         )
         try:  # the operating point must be a valid design too (positive load, ...)
-            validate_design(cond.apply(raw), source)
+            raw.apply(cond.values())
         except ConfigError as exc:
-            detail = str(exc).removeprefix(f"{source}: ")
+            detail = str(exc).removeprefix(f"{raw.source}: ")
             raise _fail(source, where, detail) from None
         out.append(cond)
     return tuple(out)
@@ -337,7 +334,7 @@ def _table_fields(table: str) -> dict[str, Any]:
     return DesignConfig.model_fields[table].annotation.model_fields
 
 
-def _parse_space(value: Any, raw: dict[str, Any], source: str) -> tuple[SpaceParam, ...]:
+def _parse_space(value: Any, raw: Config, source: str) -> tuple[SpaceParam, ...]:
     key = "optimise.space"
     if not isinstance(value, dict) or not value:
         raise _fail(
@@ -373,7 +370,7 @@ def _parse_space(value: Any, raw: dict[str, Any], source: str) -> tuple[SpacePar
 
 
 def _parse_param(
-    path: str, spec: Any, annotation: Any, raw: dict[str, Any], source: str, where: str
+    path: str, spec: Any, annotation: Any, raw: Config, source: str, where: str
 ) -> SpaceParam:
     if not isinstance(spec, dict):
         raise _fail(source, where, "must be a table {low, high, log?, step?} or {choices = [...]}")
@@ -419,12 +416,12 @@ def _parse_param(
     )  # fmt: skip
 
 
-def _check_value(path: str, value: Any, raw: dict[str, Any], source: str, where: str) -> None:
+def _check_value(path: str, value: Any, raw: Config, source: str, where: str) -> None:
     """The design at this value must validate (inside the key's allowed range)."""
     try:
-        validate_design(set_path(raw, path, value), source)
+        raw.apply({path: value})
     except ConfigError as exc:
-        detail = str(exc).removeprefix(f"{source}: ")
+        detail = str(exc).removeprefix(f"{raw.source}: ")
         raise _fail(source, where, f"{value!r} is not an allowed design value ({detail})") from None
 
 
@@ -443,12 +440,4 @@ def suggest(trial: optuna.Trial, space: tuple[SpaceParam, ...]) -> dict[str, Any
             out[p.path] = trial.suggest_float(
                 p.name, dist.low, dist.high, step=dist.step, log=dist.log
             )
-    return out
-
-
-def design_raw(raw: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
-    """The raw config with the trial's design values set."""
-    out = raw
-    for path, value in values.items():
-        out = set_path(out, path, value)
     return out

@@ -34,9 +34,17 @@ from typing import Any
 import optuna
 from groovewear.optimise._journal import SafeJournalBackend
 from groovewear.optimise._objective import EvaluationError, evaluate_design, evaluator_for
-from groovewear.optimise._space import OptimiseConfig, parse_optimise, suggest
+from groovewear.optimise._optuna import (
+    fail_trial,
+    frozen_trial,
+    rdb_engine,
+    set_constraint,
+    trial_id,
+)
+from groovewear.optimise._space import OptimiseConfig, suggest
 from groovewear.optimise._url import display_storage, is_url, mask_text
-from groovewear.sweeps.config import ConfigError
+from groovewear.sweeps.config import DESIGN_TABLES, Config, to_toml
+from groovewear.sweeps.errors import ConfigError
 from optuna.exceptions import ExperimentalWarning
 from optuna.storages import RetryHeartbeatStaleTrialCallback
 from optuna.trial import FrozenTrial, TrialState
@@ -204,7 +212,7 @@ class StudyLock:
         from sqlalchemy import text
 
         key = int.from_bytes(hashlib.sha256(self._study.encode()).digest()[:8], "big", signed=True)
-        engine = self._backend.engine  # type: ignore[attr-defined]
+        engine = rdb_engine(self._backend)
         with engine.connect() as conn:
             conn.execute(text("SELECT pg_advisory_lock(:k)"), {"k": key})
             conn.commit()
@@ -296,11 +304,10 @@ def recover_stale(study: optuna.Study) -> list[int]:
         if not _is_dead(t.user_attrs.get("worker")):
             continue
         try:
-            study._storage.set_trial_state_values(t._trial_id, state=TrialState.FAIL)
+            t = fail_trial(study, t)
         except optuna.exceptions.UpdateFinishedTrialError:
             continue
         failed.append(t.number)
-        t = study._storage.get_trial(t._trial_id)
         retry(study, t)
     return failed
 
@@ -336,12 +343,16 @@ def _heartbeat(storage: optuna.storages.BaseStorage, trial_id: int) -> Iterator[
 class WorkerSpec:
     """What a worker needs (picklable, for Dask)."""
 
-    raw: dict[str, Any]
-    source: str
+    config: Config
+    cfg: OptimiseConfig
     storage: str
     study: str
     n_trials: int
     deadline: float | None  # time.time() after which no new trial starts
+
+    @property
+    def source(self) -> str:
+        return self.config.source
 
     def __repr__(self) -> str:  # Dask logs a failed task's arguments: no credentials there
         return (
@@ -376,7 +387,7 @@ def run_trial(
     trial: optuna.Trial, study: optuna.Study, spec: WorkerSpec, cfg: OptimiseConfig
 ) -> list[float]:
     """Suggest a design, evaluate it over the duty cycle, record constraints and attributes."""
-    fidelity, evaluate = _evaluator(spec.raw, spec.source)
+    evaluator = evaluator_for(spec.config)
     values = suggest(trial, cfg.space)
     if os.environ.get(CRASH_ENV) == str(trial.number):
         os._exit(3)  # simulate a killed worker: the trial stays RUNNING
@@ -388,9 +399,9 @@ def run_trial(
         record = {**twin.user_attrs["evaluation"], "reused_from": twin.number}
         trial.set_user_attr("evaluation", record)
         for key, value in twin.constraints.items():
-            _set_constraint(trial, key, value)
+            set_constraint(trial, key, value)
         return list(twin.values)
-    ev = evaluate_design(spec.raw, values, cfg, fidelity, evaluate)
+    ev = evaluate_design(spec.config, values, cfg, evaluator)
     # one attribute, one journal write
     trial.set_user_attr(
         "evaluation",
@@ -404,19 +415,8 @@ def run_trial(
         },
     )
     for key, value in ev.constraints.items():
-        _set_constraint(trial, key, value)
+        set_constraint(trial, key, value)
     return _objective_values(ev, cfg, study)
-
-
-def _set_constraint(trial: optuna.Trial, key: str, value: float) -> None:
-    """``trial.set_constraint``, except that a retried trial, which starts with its failed
-    attempt's system attributes (constraints included), gets its own values: Optuna would keep
-    the copied ones and warn."""
-    name = f"constraints:{key}"
-    if name in trial.storage.get_trial_system_attrs(trial._trial_id):
-        trial.storage.set_trial_system_attr(trial._trial_id, name, float(value))
-    else:
-        trial.set_constraint(key, value)
 
 
 def _same_design(study: optuna.Study, trial: optuna.Trial) -> FrozenTrial | None:
@@ -426,16 +426,6 @@ def _same_design(study: optuna.Study, trial: optuna.Trial) -> FrozenTrial | None
         if t.params == params and "objectives" in t.user_attrs.get("evaluation", {}):
             return t
     return None
-
-
-_EVALUATORS: dict[str, Any] = {}
-
-
-def _evaluator(raw: dict[str, Any], source: str) -> Any:
-    fidelity = raw.get("model", {}).get("fidelity", "analytic")
-    if fidelity not in _EVALUATORS:
-        _EVALUATORS[fidelity] = evaluator_for(raw, source)
-    return _EVALUATORS[fidelity]
 
 
 def work(spec: WorkerSpec) -> int:
@@ -450,7 +440,7 @@ def work(spec: WorkerSpec) -> int:
     optuna.logging.set_verbosity(logging.WARNING)
     # the ask/tell loop records heartbeats itself (see _heartbeat)
     warnings.filterwarnings("ignore", message="Heartbeat of storage is supposed to be used")
-    cfg = parse_optimise(spec.raw, spec.source)
+    cfg = spec.cfg
     storage = open_storage(spec.storage)
     lock = StudyLock(spec.storage, spec.study, storage)
     with lock():
@@ -470,7 +460,7 @@ def work(spec: WorkerSpec) -> int:
                 break
             trial = study.ask()
             trial.set_user_attr("worker", _worker_record())
-        with _heartbeat(storage, trial._trial_id):
+        with _heartbeat(storage, trial_id(trial)):
             try:
                 values = run_trial(trial, study, spec, cfg)
             except EvaluationError as exc:
@@ -479,7 +469,7 @@ def work(spec: WorkerSpec) -> int:
             except BaseException:  # interrupted or a bug: fail it, and retry it next time
                 study.tell(trial, state=TrialState.FAIL)
                 with lock():
-                    frozen = study._storage.get_trial(trial._trial_id)
+                    frozen = frozen_trial(study, trial)
                     RetryHeartbeatStaleTrialCallback(max_retry=MAX_RETRY)(study, frozen)
                 raise
             else:
@@ -492,14 +482,13 @@ def work(spec: WorkerSpec) -> int:
 # opening and running a study
 
 
-def config_fingerprint(raw: dict[str, Any], cfg: OptimiseConfig) -> str:
-    """What must not change between runs of one study: the design tables and the search."""
-    from groovewear.sweeps.config import to_toml, validate_design
-
-    design = validate_design(raw).model_dump(mode="json")
+def config_fingerprint(config: Config, cfg: OptimiseConfig) -> str:
+    """What must not change between runs of one study: the resolved design tables and the
+    search ([optimise] without n_trials, storage, study and seed)."""
+    design = {k: v for k, v in config.resolved.items() if k in DESIGN_TABLES}
     search = {
         k: v
-        for k, v in raw["optimise"].items()
+        for k, v in config["optimise"].items()
         if k not in ("n_trials", "storage", "study", "seed")
     }
     text = to_toml({"design": design, "search": search})
@@ -507,7 +496,7 @@ def config_fingerprint(raw: dict[str, Any], cfg: OptimiseConfig) -> str:
 
 
 def open_study(
-    raw: dict[str, Any],
+    config: Config,
     source: str,
     cfg: OptimiseConfig,
     storage: str,
@@ -520,7 +509,7 @@ def open_study(
 
     Parameters
     ----------
-    raw, source : the raw config and its file name (for messages)
+    config, source : the loaded config and its file name (for messages)
     cfg : the validated [optimise] table
     storage : database URL or journal file path
     study : study name
@@ -541,7 +530,7 @@ def open_study(
     optuna.logging.set_verbosity(logging.WARNING)
     backend = open_storage(storage, label)
     lock = StudyLock(storage, study, backend)
-    fingerprint = config_fingerprint(raw, cfg)
+    fingerprint = config_fingerprint(config, cfg)
     with lock():
         s = optuna.create_study(
             study_name=study,

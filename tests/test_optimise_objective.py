@@ -10,6 +10,7 @@ from groovewear.model.parameters import Params
 from groovewear.model.standin import approach_um, standin_wear_mg
 from groovewear.optimise import clearance_margin_um, evaluate_design, parse_optimise
 from groovewear.optimise._objective import evaluator_for
+from groovewear.sweeps.config import Config
 
 RAW = {
     "model": {"fidelity": "standin"},
@@ -30,9 +31,9 @@ RAW = {
 
 
 def _evaluate(raw, values):
-    cfg = parse_optimise(raw)
-    fidelity, evaluate = evaluator_for(raw)
-    return evaluate_design(raw, values, cfg, fidelity, evaluate)
+    config = Config.from_raw(raw)
+    cfg = parse_optimise(config)
+    return evaluate_design(config, values, cfg, evaluator_for(config))
 
 
 def test_objective_is_the_weighted_sum_over_the_duty_cycle():

@@ -20,6 +20,7 @@ import pytest
 from groovewear.model.standin import constrained_optimum, standin_wear_mg
 from groovewear.optimise import SAMPLERS, best_trials, open_study, parse_optimise, work
 from groovewear.optimise._study import WorkerSpec
+from groovewear.sweeps.config import Config
 
 TRIALS = {"tpe": 120, "nsga2": 200, "cmaes": 150, "random": 600, "gp": 14}
 
@@ -60,11 +61,11 @@ def test_trial_budgets_cover_every_sampler():
 
 @pytest.mark.parametrize("sampler", SAMPLERS, ids=SAMPLERS)
 def test_sampler_finds_the_constrained_optimum(sampler, fast_dir):
-    raw = _raw(sampler)
-    cfg = parse_optimise(raw, "contract.toml")
+    raw = Config.from_raw(_raw(sampler), "contract.toml")
+    cfg = parse_optimise(raw)
     storage = str(fast_dir / "study.journal")
     study, _ = open_study(raw, "contract.toml", cfg, storage, "contract")
-    work(WorkerSpec(raw, "contract.toml", storage, "contract", cfg.n_trials, None))
+    work(WorkerSpec(raw, cfg, storage, "contract", cfg.n_trials, None))
 
     trials = study.get_trials()
     assert len(trials) == cfg.n_trials
@@ -94,14 +95,14 @@ def test_the_constraint_is_active_at_the_optimum():
     from groovewear.optimise import evaluate_design
     from groovewear.optimise._objective import evaluator_for
 
-    raw = _raw("tpe")
+    raw = Config.from_raw(_raw("tpe"))
     cfg = parse_optimise(raw)
-    fidelity, evaluate = evaluator_for(raw)
+    evaluator = evaluator_for(raw)
     centre = {"groove.span_deg": 20.0, "groove.width_mm": 2.5, "groove.edge_radius_mm": 0.3}
-    ev = evaluate_design(raw, centre, cfg, fidelity, evaluate)
+    ev = evaluate_design(raw, centre, cfg, evaluator)
     assert ev.objectives[0] == pytest.approx(1.0, rel=1e-12)
     assert ev.unloaded_violation > 0
     at_opt = evaluate_design(
-        raw, {f"groove.{k}": v for k, v in constrained_optimum().items()}, cfg, fidelity, evaluate
+        raw, {f"groove.{k}": v for k, v in constrained_optimum().items()}, cfg, evaluator
     )
     assert at_opt.unloaded_violation == pytest.approx(0.0, abs=1e-6)

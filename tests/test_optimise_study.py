@@ -299,7 +299,7 @@ def test_a_repeated_design_reuses_the_first_result(write_config, tmp_path):
     design = {"groove.span_deg": 18.0, "groove.width_mm": 3.1, "groove.edge_radius_mm": 0.25}
     study.enqueue_trial(design)
     study.enqueue_trial(design)
-    work(WorkerSpec(raw, str(path), journal, "dup", 2, None))
+    work(WorkerSpec(raw, cfg, journal, "dup", 2, None))
     first, second = study.get_trials()
     assert first.params == second.params == design
     assert second.user_attrs["evaluation"]["reused_from"] == 0

@@ -1,0 +1,70 @@
+"""Every use of Optuna's private attributes, in one adapter.
+
+Optuna's public API does not cover a few things the studies need: a trial's storage id
+(``Trial._trial_id``, ``FrozenTrial._trial_id``), the study's storage (``Study._storage``), the
+trials' system attributes (where ``Trial.set_constraint`` keeps its values), an RDB storage's
+SQLAlchemy engine, and the journal's file-lock base class (``optuna.storages.journal._file``).
+They are reached here and nowhere else, so an Optuna upgrade that moves one is fixed in one file.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import optuna
+from optuna.storages.journal._file import BaseJournalFileLock
+from optuna.trial import FrozenTrial, TrialState
+
+__all__ = [
+    "BaseJournalFileLock",
+    "fail_trial",
+    "frozen_trial",
+    "rdb_engine",
+    "set_constraint",
+    "study_storage",
+    "trial_id",
+]
+
+
+def trial_id(trial: optuna.Trial | FrozenTrial) -> int:
+    """The trial's id in its storage (not its number within the study)."""
+    return trial._trial_id
+
+
+def study_storage(study: optuna.Study) -> optuna.storages.BaseStorage:
+    """The storage a study reads and writes."""
+    return study._storage
+
+
+def frozen_trial(study: optuna.Study, trial: optuna.Trial | FrozenTrial) -> FrozenTrial:
+    """The trial as its storage holds it now."""
+    return study_storage(study).get_trial(trial_id(trial))
+
+
+def fail_trial(study: optuna.Study, trial: FrozenTrial) -> FrozenTrial:
+    """Mark a RUNNING trial FAIL in the storage; the trial as stored afterwards.
+
+    Raises
+    ------
+    optuna.exceptions.UpdateFinishedTrialError
+        The trial finished meanwhile.
+    """
+    study_storage(study).set_trial_state_values(trial_id(trial), state=TrialState.FAIL)
+    return frozen_trial(study, trial)
+
+
+def set_constraint(trial: optuna.Trial, key: str, value: float) -> None:
+    """``trial.set_constraint``, except that a retried trial, which starts with its failed
+    attempt's system attributes (constraints included), gets its own values: Optuna would keep
+    the copied ones and warn."""
+    name = f"constraints:{key}"
+    tid = trial_id(trial)
+    if name in trial.storage.get_trial_system_attrs(tid):
+        trial.storage.set_trial_system_attr(tid, name, float(value))
+    else:
+        trial.set_constraint(key, value)
+
+
+def rdb_engine(storage: optuna.storages.BaseStorage) -> Any:
+    """The SQLAlchemy engine of an :class:`optuna.storages.RDBStorage`."""
+    return storage.engine  # type: ignore[attr-defined]
