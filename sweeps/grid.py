@@ -3,7 +3,8 @@
 A sweep is a base config (the design tables) plus a [sweep] table whose values become axes::
 
     [sweep]
-    mode = "grid"                      # or "sobol", "lhs" (with samples, seed), or "points"
+    mode = "grid"                      # or "sobol", "lhs" (with samples, seed), or "points",
+                                       # or "saltelli", "morris" (sensitivity designs)
     [sweep.operating]
     speed_rpm = [3000, 4000, 5000]     # a list axis
     radial_load_N = {start = 1000, stop = 3000, num = 3}   # numpy.linspace
@@ -14,7 +15,10 @@ Each axis is a dimension named by its key (``speed_rpm``), or ``<table>_<key>`` 
 also the name of an output variable (``model.bond_strength_N`` -> ``model_bond_strength_N``); the grid is the outer product of the
 axes in the order the config gives them (C order: the last axis varies fastest). ``sobol`` and
 ``lhs`` draw ``samples`` points over the ranges' ``[start, stop]`` (scipy.stats.qmc) along one
-dimension ``sample``; ``points`` lists the points themselves::
+dimension ``sample``; ``saltelli`` and ``morris`` draw a sensitivity design over them
+(:mod:`sweeps.sensitivity`: Saltelli's N (D + 2) points for Sobol' indices, ``samples = N`` a
+power of two; Morris's r (D + 1) points of ``samples = r`` trajectories on ``levels`` levels,
+default 4), which ``groovewear sensitivity`` analyses; ``points`` lists the points themselves::
 
     [sweep]
     mode = "points"
@@ -52,8 +56,8 @@ __all__ = [
     "validate_points",
 ]
 
-MODES = ("grid", "sobol", "lhs", "points")
-SWEEP_KEYS = ("mode", "samples", "seed", "points")
+MODES = ("grid", "sobol", "lhs", "points", "saltelli", "morris")
+SWEEP_KEYS = ("mode", "samples", "seed", "levels", "points")
 RANGE_NUM = frozenset({"start", "stop", "num"})
 RANGE_STEP = frozenset({"start", "stop", "step"})
 RANGE_KEYS = frozenset({"start", "stop", "num", "step"})
@@ -174,9 +178,11 @@ def parse_sweep(config: Config | dict[str, Any], source: str | None = None) -> S
         for key in ("samples", "seed"):
             if key in table:
                 raise ConfigError(
-                    f'{source}: sweep.{key}: only used with mode = "sobol" or "lhs" '
-                    f"(mode is {mode!r})"
+                    f'{source}: sweep.{key}: only used with mode = "sobol", "lhs", "saltelli" '
+                    f'or "morris" (mode is {mode!r})'
                 )
+    if mode != "morris" and "levels" in table:
+        raise ConfigError(f'{source}: sweep.levels: only used with mode = "morris"')
     if mode != "points" and "points" in table:
         raise ConfigError(f'{source}: sweep.points: only used with mode = "points"')
 
@@ -413,6 +419,8 @@ def _sampled_sweep(
             )
         bounds.append((spec["start"], spec["stop"]))
     d = len(specs)
+    if mode in ("saltelli", "morris"):
+        return _sensitivity_sweep(mode, table, specs, bounds, base, source, max_points)
     if mode == "sobol":
         sampler = qmc.Sobol(d, scramble=True, rng=np.random.default_rng(seed))
         import warnings
@@ -437,6 +445,46 @@ def _sampled_sweep(
     )
     return Sweep(
         mode=mode, axes=axes, dims=("sample",), shape=(samples,), base=base, table=tuple(rows)
+    )
+
+
+def _sensitivity_sweep(
+    mode: str,
+    table: dict[str, Any],
+    specs: list[tuple[str, Any]],
+    bounds: list[tuple[Any, Any]],
+    base: Config,
+    source: str,
+    max_points: int,
+) -> Sweep:
+    """A Saltelli or Morris design (sweeps.sensitivity) along ``sample``; the values stay
+    floats (the analysis reads the design exactly), so an integer-only key cannot be an input."""
+    from groovewear.sweeps.sensitivity import DEFAULT_LEVELS, Design, check_design, design
+
+    samples = _integral(table.get("samples"))
+    levels = _integral(table.get("levels", DEFAULT_LEVELS))
+    if levels is None:
+        raise ConfigError(f"{source}: sweep.levels: expected an integer, got {table['levels']!r}")
+    check_design(mode, samples, levels, source)
+    plan = Design(
+        mode=mode,
+        samples=samples,
+        seed=table.get("seed", 0),
+        levels=levels,
+        paths=tuple(p for p, _ in specs),
+        names=tuple(p.rsplit(".", 1)[-1] for p, _ in specs),
+        bounds=tuple((float(lo), float(hi)) for lo, hi in bounds),
+    )
+    check_size(plan.n_points, [], max_points, source)
+    values = design(plan)
+    rows = tuple(
+        {path: float(v) for path, v in zip(plan.paths, row, strict=True)} for row in values
+    )
+    axes = tuple(
+        Axis(path, path.rsplit(".", 1)[-1], tuple(r[path] for r in rows)) for path in plan.paths
+    )
+    return Sweep(
+        mode=mode, axes=axes, dims=("sample",), shape=(len(rows),), base=base, table=rows
     )
 
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 import json
 import tomllib
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -153,12 +153,16 @@ def stored_design(ds: xr.Dataset, source: str = "dataset") -> tuple[Design, np.n
             f"{source}: the {d.mode} design has {len(points)} points, the file "
             f"{ds.sizes.get('sample', 0)} samples"
         )
-    for j, name in enumerate(d.names):
+    names = []
+    for j, (path, name) in enumerate(zip(d.paths, d.names, strict=True)):
+        # an axis whose key is also an output's name is stored as <table>_<key>
+        name = next((n for n in (name, "_".join(path.split(".")[-2:])) if n in ds.coords), name)
         if name not in ds.coords or not np.allclose(
             ds[name].values, points[:, j], rtol=1e-9, atol=0.0
         ):
             raise DatasetError(f"{source}: the stored {name} is not the {d.mode} design's")
-    return d, points
+        names.append(name)
+    return replace(d, names=tuple(names)), points
 
 
 def _outputs(ds: xr.Dataset, names: Sequence[str], source: str) -> dict[str, np.ndarray]:

@@ -4,6 +4,7 @@ and the command's outputs."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -173,3 +174,103 @@ def test_the_command_prints_writes_and_plots_the_indices(tmp_path, capsys) -> No
     code = main(["sensitivity", str(path), "--var", "y", "--plot", str(tmp_path / "x.jpg")])
     assert code == 2
     assert capsys.readouterr().err.strip().endswith("the file name must end in .png")
+
+
+# ---------------------------------------------------------------------------------------------
+# through the sweep engine: a saltelli sweep of a test evaluator with Ishigami's indices
+
+ISHIGAMI_RANGES = {
+    "operating.speed_rpm": (1000.0, 7000.0),
+    "operating.radial_load_N": (500.0, 3500.0),
+    "groove.span_deg": (10.0, 40.0),
+}
+
+
+def ishigami_batch(points: list) -> list:
+    """The stand-in's results with wear_mass_mg replaced by Ishigami's function of the three
+    swept inputs, each mapped linearly from its range onto [-pi, pi]."""
+    from groovewear.model.standin import evaluate_standin
+
+    out = []
+    for params in points:
+        values = (
+            params.operating.speed,
+            params.operating.radial_load,
+            math.degrees(params.groove.span),
+        )
+        x = np.array(
+            [
+                [
+                    -math.pi + 2 * math.pi * (v - lo) / (hi - lo)
+                    for v, (lo, hi) in zip(values, ISHIGAMI_RANGES.values(), strict=True)
+                ]
+            ]
+        )
+        result = evaluate_standin(params)
+        out.append(dataclasses.replace(result, wear_mass_mg=float(ishigami(x)[0])))
+    return out
+
+
+def test_a_saltelli_sweep_through_the_engine_gives_ishigamis_indices(tmp_path) -> None:
+    from dask.distributed import Client
+    from groovewear.model.outputs import WearResult
+    from groovewear.sweeps.config import Config
+    from groovewear.sweeps.engine import plan_sweep, run_sweep
+    from groovewear.sweeps.evaluators import Evaluator
+
+    sweep: dict = {"mode": "saltelli", "samples": 2**12, "seed": 2}
+    for path, (lo, hi) in ISHIGAMI_RANGES.items():
+        table, key = path.split(".")
+        sweep.setdefault(table, {})[key] = {"start": lo, "stop": hi}
+    raw = {"model": {"fidelity": "standin"}, "execution": {"batch_size": 4096}, "sweep": sweep}
+    evaluator = Evaluator("ishigami", ishigami_batch, WearResult)
+    plan = plan_sweep(Config.from_raw(raw, "ishigami.toml"), evaluator=evaluator)
+    assert plan.sweep.shape == (2**12 * 5,)
+    out = tmp_path / "ishigami.nc"
+    with Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=None) as c:
+        run_sweep(plan, out, client=c, progress=False)
+    with xr.open_dataset(out) as ds:
+        s = sobol_indices(ds, ["wear_mass_mg"], resamples=100).sel(output="wear_mass_mg")
+    s1, st = ishigami_indices()
+    np.testing.assert_allclose(s["S1"].values, s1, atol=0.02)
+    np.testing.assert_allclose(s["ST"].values, st, atol=0.02)
+    assert list(s["input_path"].values) == list(ISHIGAMI_RANGES)
+
+
+@pytest.mark.parametrize(
+    ("sweep", "message"),
+    [
+        ({"mode": "saltelli", "samples": 48}, r"s.toml: sweep.samples: .*power of two"),
+        ({"mode": "saltelli", "samples": 8, "levels": 4}, r"sweep.levels: only used with .*morris"),
+        ({"mode": "morris", "samples": 8, "levels": 5}, r"sweep.levels: .*even number"),
+        ({"mode": "saltelli", "samples": 2**17}, r"more than|max_points|points"),
+    ],
+)
+def test_sensitivity_modes_are_checked_before_any_point(sweep: dict, message: str) -> None:
+    from groovewear.sweeps.config import Config
+    from groovewear.sweeps.engine import plan_sweep
+
+    sweep = {**sweep, "operating": {"speed_rpm": {"start": 3000, "stop": 6000}}}
+    raw = {"model": {"fidelity": "standin"}, "sweep": sweep, "execution": {"max_points": 10**5}}
+    with pytest.raises(ConfigError, match=message):
+        plan_sweep(Config.from_raw(raw, "s.toml"))
+
+
+def test_a_morris_sweep_stores_floats_on_the_levels_grid() -> None:
+    from groovewear.sweeps.config import Config
+    from groovewear.sweeps.engine import plan_sweep
+
+    sweep = {
+        "mode": "morris",
+        "samples": 6,
+        "seed": 1,
+        "operating": {
+            "speed_rpm": {"start": 3000, "stop": 6000},
+            "radial_load_N": {"start": 1000, "stop": 2500},
+        },
+    }
+    plan = plan_sweep(Config.from_raw({"model": {"fidelity": "standin"}, "sweep": sweep}, "m"))
+    assert plan.sweep.shape == (6 * 3,)
+    speeds = np.array(plan.sweep.axes[0].values)
+    # 4 levels: 3000 + 1000 k, and each trajectory moves one input at a time
+    np.testing.assert_allclose(np.sort(np.unique(speeds)), [3000.0, 4000.0, 5000.0, 6000.0])
