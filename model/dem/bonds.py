@@ -50,6 +50,8 @@ class Bonds(NamedTuple):
     damp_n, damp_s : dashpot coefficients [N s/m]
     intact : bond still holds
     break_step : step at which it broke (-1: intact)
+    sigma_max, tau_max : largest tensile and shear stress since the last reset [Pa] (the
+        per-pass fatigue damage of docs/dem.md, Damage)
     """
 
     i: np.ndarray
@@ -67,6 +69,8 @@ class Bonds(NamedTuple):
     damp_s: np.ndarray
     intact: np.ndarray
     break_step: np.ndarray
+    sigma_max: np.ndarray
+    tau_max: np.ndarray
 
     @property
     def count(self) -> int:
@@ -169,6 +173,8 @@ def make_bonds(
         damp_s=damp_s,
         intact=np.ones(i.size, dtype=np.bool_),
         break_step=np.full(i.size, -1, dtype=np.int64),
+        sigma_max=np.zeros(i.size),
+        tau_max=np.zeros(i.size),
     )
 
 
@@ -211,6 +217,7 @@ def bond_forces(p, bonds, bidx, step):
     area, inertia, polar = bonds.area, bonds.inertia, bonds.polar
     sigma_c, tau_c, damp_n, damp_s = bonds.sigma_c, bonds.tau_c, bonds.damp_n, bonds.damp_s
     intact, break_step = bonds.intact, bonds.break_step
+    sigma_max, tau_max = bonds.sigma_max, bonds.tau_max
     broken = 0
     for kb in range(bidx.size):
         b = bidx[kb]
@@ -233,6 +240,11 @@ def bond_forces(p, bonds, bidx, step):
         s_mag = math.sqrt(sx * sx + sy * sy + sz * sz)
         sigma = kn[b] * dn + kn[b] * Rb[b] * th_b  # [PC] eq. 13, tension positive
         tau = ks[b] * s_mag + ks[b] * Rb[b] * abs(th_n)
+        # the stress history's maxima, for the per-pass damage (docs/dem.md, Damage)
+        if sigma > sigma_max[b]:
+            sigma_max[b] = sigma
+        if tau > tau_max[b]:
+            tau_max[b] = tau
         if sigma > sigma_c[b] or tau > tau_c[b]:
             intact[b] = False
             break_step[b] = step

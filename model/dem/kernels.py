@@ -121,6 +121,27 @@ def _pair_contacts(p, pl, intact, c, dt):
 
 
 @nb.njit(cache=True, fastmath=True)
+def _record_contact(work, zone_x, x0, Fn, f, n, vr, dt):
+    """Add one ball contact's step to the record of its particle's zone (by the particle's
+    bonding-time x): normal impulse, friction work f_t . v_t dt (the energy the tangential
+    force takes from the relative motion: dissipated by sliding and damping, or stored in the
+    Mindlin spring), tangential impulse, largest normal force (model.dem.state.W_*)."""
+    z = 0
+    while z < zone_x.size and x0 > zone_x[z]:
+        z += 1
+    fx, fy, fz = f
+    nx, ny, nz = n
+    vrx, vry, vrz = vr
+    vn = vrx * nx + vry * ny + vrz * nz
+    if Fn > 0.0:
+        work[z, 0] += Fn * dt
+    work[z, 1] += (fx * (vrx - vn * nx) + fy * (vry - vn * ny) + fz * (vrz - vn * nz)) * dt
+    work[z, 2] += math.sqrt(fx * fx + fy * fy + fz * fz) * dt
+    if Fn > work[z, 3]:
+        work[z, 3] = Fn
+
+
+@nb.njit(cache=True, fastmath=True)
 def _ball_contacts(p, ball, dt):
     """Contacts of the ball (body i, infinitely heavy in rolling and spin) with its candidate
     particles; adds the particles' reaction to ``bforce``. Returns the largest normal force."""
@@ -137,6 +158,7 @@ def _ball_contacts(p, ball, dt):
     R = ball.radius
     c = ball.contact
     mu_r = c.mu_r
+    pos0, zone_x, work = p.pos0, ball.zone_x, ball.work
     fmax = 0.0
     for kc in range(cand.size):
         k = cand[kc]
@@ -178,6 +200,9 @@ def _ball_contacts(p, ball, dt):
         xi[k, 2] = x2
         if Fn > fmax:
             fmax = Fn
+        _record_contact(
+            work, zone_x, pos0[k, 0], Fn, (fx, fy, fz), (nx, ny, nz), (vrx, vry, vrz), dt
+        )
         bforce[0] += -Fn * nx + fx
         bforce[1] += -Fn * ny + fy
         bforce[2] += -Fn * nz + fz

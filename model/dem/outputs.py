@@ -57,6 +57,64 @@ class DemResult:
         "1", "bonds broken while the ball's load was applied before the pass"
     )
     broken_bond_fraction: float = output_field("1", "bonds broken during the pass over all bonds")
+    # per-pass fatigue damage of the bonds (docs/dem.md, Damage): D = (sigma_max / sigma_c)^m
+    # + (tau_max / tau_c)^m over the pass, m the rate-impact law's exponent (docs/model.md 11.1)
+    damage_exponent: float = output_field(
+        "1", "exponent m of the per-pass bond damage (the rate-impact law's, docs/model.md 11.1)"
+    )
+    damage_region: Any = output_field(
+        "1", "summed per-pass bond damage by groove region", ("region",)
+    )
+    damage_side: Any = output_field("1", "summed per-pass bond damage by groove side", ("side",))
+    damage_max_region: Any = output_field(
+        "1", "largest per-pass damage of one bond by groove region", ("region",)
+    )
+    damage_max_side: Any = output_field(
+        "1", "largest per-pass damage of one bond by groove side", ("side",)
+    )
+    passes_to_break_region: Any = output_field(
+        "1", "passes to the first bond break by groove region (1 / largest damage)", ("region",)
+    )
+    passes_to_break_side: Any = output_field(
+        "1", "passes to the first bond break by groove side (1 / largest damage)", ("side",)
+    )
+    damage_entry: float = output_field("1", "summed per-pass bond damage at the groove entry end")
+    damage_middle: float = output_field("1", "summed per-pass bond damage along the groove middle")
+    damage_exit: float = output_field("1", "summed per-pass bond damage at the groove exit end")
+    damage_loaded: float = output_field(
+        "1", "summed per-pass bond damage on the side the contact angle loads"
+    )
+    damage_other: float = output_field("1", "summed per-pass bond damage on the other side")
+    damage_raceway: float = output_field(
+        "1", "summed per-pass bond damage on the raceway before and after the groove"
+    )
+    passes_to_break_entry: float = output_field(
+        "1", "passes to the first bond break at the groove entry end (1 / largest damage)"
+    )
+    passes_to_break_exit: float = output_field(
+        "1", "passes to the first bond break at the groove exit end (1 / largest damage)"
+    )
+    passes_to_break_loaded: float = output_field(
+        "1", "passes to the first bond break on the loaded side (1 / largest damage)"
+    )
+    passes_to_break_other: float = output_field(
+        "1", "passes to the first bond break on the other side (1 / largest damage)"
+    )
+    # the ball's contacts with the particles of each region (docs/dem.md, the exit effect)
+    ball_impulse_region_N_s: Any = output_field(
+        "N s", "normal impulse of the ball's contacts with the region's particles", ("region",)
+    )
+    ball_friction_work_region_J: Any = output_field(
+        "J",
+        "friction work of the ball's contacts with the region's particles (f_t . v_t dt)",
+        ("region",),
+    )
+    ball_tangential_impulse_region_N_s: Any = output_field(
+        "N s", "tangential impulse of the ball's contacts with the region's particles", ("region",)
+    )
+    ball_peak_contact_force_region_N: Any = output_field(
+        "N", "largest ball-particle normal force on the region's particles", ("region",)
+    )
     peak_ball_force_region_N: Any = output_field(
         "N", "largest total particle force on the ball by region of the ball", ("region",)
     )

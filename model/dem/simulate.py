@@ -8,7 +8,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from groovewear.model.dem.bonds import BondSpec, bond_pairs, make_bonds
+from groovewear.model.dem.bonds import Bonds, BondSpec, bond_pairs, make_bonds
 from groovewear.model.dem.integrate import (
     L_BODY,
     L_CBALL,
@@ -36,6 +36,7 @@ from groovewear.model.dem.integrate import (
 from groovewear.model.dem.outputs import DemResult
 from groovewear.model.dem.packing import Packing, pack_region
 from groovewear.model.dem.parameters import DemParams
+from groovewear.model.dem.state import W_FRICTION, W_IMPULSE, W_PEAK, W_TANGENTIAL, WORK_SIZE
 from groovewear.model.dem.trajectory import Trajectory, first_touch, trajectory
 from groovewear.model.outputs import REGIONS
 from groovewear.model.parameters import Params
@@ -54,6 +55,7 @@ class Setup:
     path: Trajectory
     critical_dt: float
     edge_radius: float
+    damage_exponent: float
 
 
 def groove_length(dem: DemParams) -> float:
@@ -150,7 +152,12 @@ def build(params: Params, dem: DemParams) -> Setup:
         skin=0.1 * dem.particle_diameter,
         ball=ball,
     )
-    return Setup(dem, pack, system, path, dt_crit, params.groove.edge_radius)
+    reach = params.groove.edge_radius + dem.particle_diameter
+    ball.zone_x = np.array([-reach, dem.end_length, L_g - dem.end_length, L_g + reach])
+    ball.work = np.zeros((ball.zone_x.size + 1, WORK_SIZE))
+    # m of the default damage law (docs/model.md 11.1) for the per-pass bond damage
+    m = params.numerics.rate_exponent
+    return Setup(dem, pack, system, path, dt_crit, params.groove.edge_radius, m)
 
 
 def planned_steps(setup: Setup) -> tuple[int, int]:
@@ -236,6 +243,10 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
     ball.load[L_CBALL] = dem.ball_damping * c_crit
     ball.load[L_MOVE] = 1.0
     ball.vel[:] = 0.0
+    # the pass's stress history and contact record start here (docs/dem.md, Damage)
+    system.bonds.sigma_max[:] = 0.0
+    system.bonds.tau_max[:] = 0.0
+    ball.work[:] = 0.0
     z0 = float(ball.pos[2])
     stats_all = new_stats()
     peak_region = np.zeros(len(REGIONS))
@@ -283,6 +294,9 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
     by_bin = np.bincount(bins, minlength=dem.pass_bins).astype(float)
     total = float(broke.sum())
     steps = system.step
+    in_groove = (mid[:, 0] >= -reach) & (mid[:, 0] <= L_g + reach)
+    damage = _damage_outputs(b, setup.damage_exponent, in_groove, region, loaded)
+    contact = _contact_outputs(ball.work)
     return {
         "status": "ok",
         "message": (
@@ -302,6 +316,8 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
         "broken_bonds_settle": float(settle_broken),
         "broken_bonds_raceway": total - float(groove.sum()),
         "broken_bond_fraction": total / max(b.count, 1),
+        **damage,
+        **contact,
         "peak_ball_force_region_N": peak_region,
         "peak_contact_force_N": stats_all[1],
         "peak_particle_contact_force_N": stats_all[0],
@@ -317,6 +333,77 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
         "particles": float(system.n),
         "fixed_particles": float(system.fixed.sum()),
         "bonds": float(b.count),
+    }
+
+
+def bond_damage(
+    sigma_max: np.ndarray,
+    tau_max: np.ndarray,
+    sigma_c: np.ndarray,
+    tau_c: np.ndarray,
+    m: float,
+) -> np.ndarray:
+    """Per-pass fatigue damage of each bond (docs/dem.md, Damage):
+    D = (max(sigma_max, 0) / sigma_c)^m + (tau_max / tau_c)^m, Miner's sum for one pass on a
+    Basquin curve through the static strength at one cycle, with the exponent m of the
+    rate-impact law (docs/model.md 11.1). Compression (sigma < 0) does no damage.
+
+    Parameters
+    ----------
+    sigma_max, tau_max : largest tensile and shear stress of each bond over the pass [Pa]
+    sigma_c, tau_c : the bonds' tensile and shear strengths [Pa]
+    m : exponent [-]
+    """
+    return (np.maximum(sigma_max, 0.0) / sigma_c) ** m + (tau_max / tau_c) ** m
+
+
+def _damage_outputs(
+    b: Bonds, m: float, in_groove: np.ndarray, region: np.ndarray, loaded: np.ndarray
+) -> dict:
+    """Summed and largest damage and passes to the first break by region and side."""
+    D = bond_damage(b.sigma_max, b.tau_max, b.sigma_c, b.tau_c, m)
+    masks_r = [in_groove & (region == k) for k in range(len(REGIONS))]
+    masks_s = [in_groove & loaded, in_groove & ~loaded]
+
+    def agg(masks: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        total = np.array([D[k].sum() for k in masks])
+        largest = np.array([D[k].max() if k.any() else 0.0 for k in masks])
+        with np.errstate(divide="ignore"):
+            passes = np.where(largest > 0, 1.0 / np.maximum(largest, 1e-300), np.inf)
+        return total, largest, passes
+
+    tr, mr, pr = agg(masks_r)
+    ts, ms, ps = agg(masks_s)
+    return {
+        "damage_exponent": m,
+        "damage_region": tr,
+        "damage_side": ts,
+        "damage_max_region": mr,
+        "damage_max_side": ms,
+        "passes_to_break_region": pr,
+        "passes_to_break_side": ps,
+        "damage_entry": tr[0],
+        "damage_middle": tr[1],
+        "damage_exit": tr[2],
+        "damage_loaded": ts[0],
+        "damage_other": ts[1],
+        "damage_raceway": float(D[~in_groove].sum()),
+        "passes_to_break_entry": pr[0],
+        "passes_to_break_exit": pr[2],
+        "passes_to_break_loaded": ps[0],
+        "passes_to_break_other": ps[1],
+    }
+
+
+def _contact_outputs(work: np.ndarray) -> dict:
+    """The ball's contact record of the groove zones entry, middle, exit (zones 1..3 of
+    ``Ball.zone_x``; 0 and 4 are the raceway before and after)."""
+    w = work[1:4]
+    return {
+        "ball_impulse_region_N_s": w[:, W_IMPULSE].copy(),
+        "ball_friction_work_region_J": w[:, W_FRICTION].copy(),
+        "ball_tangential_impulse_region_N_s": w[:, W_TANGENTIAL].copy(),
+        "ball_peak_contact_force_region_N": w[:, W_PEAK].copy(),
     }
 
 

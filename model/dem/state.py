@@ -80,7 +80,9 @@ class BallState(NamedTuple):
     """The ball as the kernels see it: ``present`` False for a system without a ball; centre
     [m], velocity [m/s], spin [rad/s], the particles' force on it [N] (3,); the tangential
     springs per particle [m] (N, 3); candidate particles; the load vector (L_* indices) and
-    the inner-ring table (x [m], s_i [m]); mass [kg], radius [m]; contact constants."""
+    the inner-ring table (x [m], s_i [m]); mass [kg], radius [m]; contact constants; the
+    contact zones' bounds along the particles' bonding-time x [m] (Z - 1 increasing edges) and
+    the contact record per zone (Z, WORK_SIZE), see the W_* indices."""
 
     present: bool
     pos: np.ndarray
@@ -95,6 +97,15 @@ class BallState(NamedTuple):
     mass: float
     radius: float
     contact: Contact
+    zone_x: np.ndarray
+    work: np.ndarray
+
+
+#: columns of the ball's contact record per zone (docs/dem.md, the exit effect): normal
+#: impulse sum F_n dt [N s], friction work sum f_t . v_t dt [J], tangential impulse
+#: sum |f_t| dt [N s], largest normal force [N]
+W_IMPULSE, W_FRICTION, W_TANGENTIAL, W_PEAK = 0, 1, 2, 3
+WORK_SIZE = 4
 
 
 @dataclass
@@ -111,6 +122,8 @@ class Ball:
     ring_x, ring_s : inner-ring position along the load direction vs the ball's x [m]
     xi : tangential springs of the ball's contacts, per particle [m], shape (N, 3)
     candidates : particles within reach of the ball
+    zone_x : bounds of the contact zones along the particles' bonding-time x [m]
+    work : the contact record per zone (W_* columns), accumulated by the kernels
     """
 
     pos: np.ndarray
@@ -124,6 +137,8 @@ class Ball:
     ring_s: np.ndarray
     xi: np.ndarray
     candidates: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    zone_x: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    work: np.ndarray = field(default_factory=lambda: np.zeros((1, WORK_SIZE)))
 
 
 @dataclass
@@ -264,6 +279,8 @@ def ball_state(system: System) -> BallState:
             1.0,
             1.0,
             _NO_CONTACT,
+            np.zeros(0),
+            np.zeros((1, WORK_SIZE)),
         )
     return BallState(
         True,
@@ -279,6 +296,8 @@ def ball_state(system: System) -> BallState:
         float(ball.mass),
         float(ball.radius),
         ball.contact,
+        ball.zone_x,
+        ball.work,
     )
 
 
