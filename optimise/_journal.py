@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from groovewear.optimise._optuna import BaseJournalFileLock
-from groovewear.sweeps.config import ConfigError
+from groovewear.sweeps.errors import ConfigError
 from optuna.storages.journal import JournalFileBackend
 
 #: suffix of the flock file that serialises the writers of a journal

@@ -15,7 +15,8 @@ import re
 from collections.abc import Callable
 from urllib.parse import unquote
 
-from groovewear.sweeps.config import ConfigError, strip_secrets
+from groovewear.sweeps.config import strip_secrets
+from groovewear.sweeps.errors import ConfigError
 
 _URL = re.compile(r"(?P<scheme>[A-Za-z][A-Za-z0-9+.\-]*)://(?P<rest>.*)", re.DOTALL)
 _SECRET_KEY = re.compile(r"pass|pwd|secret|token|key|credential|auth", re.IGNORECASE)

@@ -3,7 +3,7 @@
 :func:`open_client` gives a :class:`dask.distributed.Client` either on a fresh
 :class:`~dask.distributed.LocalCluster` of single-threaded worker processes, or connected to a
 running scheduler (``--scheduler tcp://host:8786``). An address where no scheduler answers raises
-:class:`sweeps.config.ConfigError` within a few seconds instead of hanging.
+:class:`sweeps.errors.ConfigError` within a few seconds instead of hanging.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import contextlib
 import sys
 from collections.abc import Iterator
 
-from groovewear.sweeps.config import ConfigError
+from groovewear.sweeps.errors import ConfigError, one_line
 
 
 def worker_environ() -> dict[str, object]:
@@ -107,7 +107,7 @@ def open_client(scheduler: str | None, workers: int, *, quiet: bool = False) -> 
             from groovewear.sweeps.errors import RunError
 
             cause = exc.__cause__ or exc.__context__
-            detail = _one_line(exc) + (f": {_one_line(cause)}" if cause is not None else "")
+            detail = one_line(exc) + (f": {one_line(cause)}" if cause is not None else "")
             raise RunError(
                 f"could not start a local Dask cluster of {workers} worker processes ({detail})"
             ) from exc
@@ -130,7 +130,7 @@ def open_client(scheduler: str | None, workers: int, *, quiet: bool = False) -> 
             client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
     except Exception as exc:  # refused, timed out, bad scheme, or a non-Dask server answering
         raise ConfigError(
-            f"--scheduler {scheduler}: no Dask scheduler answers there ({_one_line(exc)})"
+            f"--scheduler {scheduler}: no Dask scheduler answers there ({one_line(exc)})"
         ) from None
     try:
         _announce(client, quiet)
@@ -144,8 +144,3 @@ def _announce(client: object, quiet: bool) -> None:
         return
     link = getattr(client, "dashboard_link", None)
     print(f"dask dashboard: {link or 'not available'}", file=sys.stderr)
-
-
-def _one_line(exc: BaseException) -> str:
-    text = str(exc).strip().splitlines()
-    return text[0] if text else type(exc).__name__

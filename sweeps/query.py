@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 from groovewear.sweeps.errors import DatasetError
+from groovewear.sweeps.registry import EXTRA_DIMS, STATUS_OK
 
 __all__ = [
     "parse_selections",
@@ -39,11 +40,8 @@ __all__ = [
     "status_mask",
 ]
 
-#: Value of the ``status`` variable for a point that computed (``flag_meanings`` "ok ...").
-STATUS_OK = 0
-
-#: Dimensions of outputs beyond the sweep points: per layer, per side, profiles, regions.
-EXTRA_DIMS: tuple[str, ...] = ("layer", "side", "psi_deg", "region")
+# STATUS_OK: the ``status`` of a point that computed; EXTRA_DIMS: the outputs' dimensions
+# beyond the sweep points (layer, side, psi_deg, region, pass_bin): sweeps.registry's
 
 
 # --------------------------------------------------------------------------------------------

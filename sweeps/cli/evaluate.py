@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from groovewear.model.outputs import output_specs
 from groovewear.sweeps.cli._options import add_set_option
-from groovewear.sweeps.config import load_config, params_from_raw
+from groovewear.sweeps.config import load_config
 from groovewear.sweeps.errors import ConfigError, GroovewearError, RunError, one_line
 
 
@@ -44,9 +44,9 @@ def run(args: argparse.Namespace) -> int:
         if not args.plot.lower().endswith(".png"):
             raise ConfigError(f"--plot {args.plot}: the plot file must end in .png")
         overrides.append("model.profiles=true")
-    raw = load_config(args.config, overrides)
-    params = params_from_raw(raw, args.config)
-    fidelity = raw.get("model", {}).get("fidelity", "analytic")
+    config = load_config(args.config, overrides)
+    params = config.params
+    fidelity = config.fidelity
     try:
         result = evaluate_fidelity(params, fidelity)
     except (GroovewearError, MemoryError, KeyboardInterrupt):
@@ -71,8 +71,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def evaluate_fidelity(params: Any, fidelity: str) -> Any:
-    """Evaluate with the model that ``[model] fidelity`` names (the sweep engine's evaluators)."""
-    from groovewear.sweeps.engine import get_evaluator
+    """Evaluate with the model that ``[model] fidelity`` names (sweeps.evaluators)."""
+    from groovewear.sweeps.evaluators import get_evaluator
 
     (result,) = get_evaluator(fidelity).evaluate_batch([params])
     return result
