@@ -483,9 +483,7 @@ def _sensitivity_sweep(
     axes = tuple(
         Axis(path, path.rsplit(".", 1)[-1], tuple(r[path] for r in rows)) for path in plan.paths
     )
-    return Sweep(
-        mode=mode, axes=axes, dims=("sample",), shape=(len(rows),), base=base, table=rows
-    )
+    return Sweep(mode=mode, axes=axes, dims=("sample",), shape=(len(rows),), base=base, table=rows)
 
 
 def _flatten(point: dict[str, Any]) -> dict[str, Any]:
