@@ -57,10 +57,8 @@ def _standin_raw(n_points: int) -> dict:
 
 
 def _batches(plan, size: int) -> list[list]:
-    from groovewear.sweeps.config import to_params
-    from groovewear.sweeps.engine import _design
 
-    points = [to_params(_design(plan.sweep, i)) for i in range(plan.sweep.n_points)]
+    points = [plan.sweep.point_checked(i).params for i in range(plan.sweep.n_points)]
     return [points[lo : lo + size] for lo in range(0, len(points), size)]
 
 

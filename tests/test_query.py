@@ -279,7 +279,8 @@ def test_csv_reads_back_to_the_file_values(grid_file, capsys, opened):
         point = ds.sel(radial_load_N=float(row["radial_load_N"]), span_deg=float(row["span_deg"]))
         assert float(row["speed_rpm"]) == 5000.0
         for name in names[:-1]:
-            assert float(row[name]) == float(point[name]), name  # exact round trip
+            want = float(point[name])  # exact round trip (NaN: an output the stand-in lacks)
+            assert float(row[name]) == want or (math.isnan(want) and row[name] in ("", "nan")), name
         assert row["status"] == "ok"
 
 

@@ -8,9 +8,9 @@ import time
 
 import dask
 import pytest
-from groovewear.sweeps.config import load_config, to_params
+from groovewear.sweeps.config import load_config
 from groovewear.sweeps.dataset import assert_datasets_equal
-from groovewear.sweeps.engine import _design, batch_of, plan_sweep, run_sweep
+from groovewear.sweeps.engine import batch_of, plan_sweep, run_sweep
 
 GRID = """
 [model]
@@ -60,8 +60,8 @@ def test_results_are_identical_across_batch_sizes(tmp_path, dask_client, text):
 def test_a_batch_task_builds_the_clients_points(tmp_path, text):
     plan = _plan(tmp_path, text)
     sweep, first, end = batch_of(plan.sweep, 5, 9)
-    built = [to_params(_design(sweep, i)) for i in range(first, end)]
-    assert built == [to_params(_design(plan.sweep, i)) for i in range(5, 9)]
+    built = [sweep.point_checked(i).params for i in range(first, end)]
+    assert built == [plan.sweep.point_config(i).params for i in range(5, 9)]
     if plan.sweep.mode == "grid":
         assert (sweep, first, end) == (plan.sweep, 5, 9)
     else:  # only the batch's rows travel
