@@ -25,12 +25,13 @@ class Case:
 
     Attributes
     ----------
-    name : label
+    key : short name (``groovewear crosscheck --case KEY``); name : label
     radial_load : Fr [N]; speed : inner ring speed [rpm]
     ring : ring material's name (model.parameters.MATERIALS)
     center_deg : the groove's centre psi_g from the load line [deg]
     """
 
+    key: str
     name: str
     radial_load: float
     speed: float
@@ -48,16 +49,16 @@ class Case:
 
 #: paper A's test 4 (45 steel rings, 2000 N, 6000 rpm) and paper B's loads at 6000 rpm
 CASES: tuple[Case, ...] = (
-    Case("paper A test 4", 2000.0, 6000.0, ring="steel-45"),
-    Case("paper B 1000 N", 1000.0, 6000.0),
-    Case("paper B 1500 N", 1500.0, 6000.0),
-    Case("paper B 2000 N", 2000.0, 6000.0),
+    Case("a4", "paper A test 4", 2000.0, 6000.0, ring="steel-45"),
+    Case("b1000", "paper B 1000 N", 1000.0, 6000.0),
+    Case("b1500", "paper B 1500 N", 1500.0, 6000.0),
+    Case("b2000", "paper B 2000 N", 2000.0, 6000.0),
 )
 #: the groove off the load line (paper B's 2000 N, 6000 rpm): the two end edges carry
 #: different loads (docs/model.md 6)
 OFF_LOAD_LINE: tuple[Case, ...] = (
-    Case("2000 N, centre -10 deg", 2000.0, 6000.0, center_deg=-10.0),
-    Case("2000 N, centre +10 deg", 2000.0, 6000.0, center_deg=10.0),
+    Case("centre-10", "2000 N, centre -10 deg", 2000.0, 6000.0, center_deg=-10.0),
+    Case("centre+10", "2000 N, centre +10 deg", 2000.0, 6000.0, center_deg=10.0),
 )
 
 #: the analytic outputs compared (docs/model.md 12)
@@ -107,6 +108,7 @@ def crosscheck_row(case: Case, base: Params, dem: DemParams | None = None) -> di
         return float(x[k]) if x is not None else math.nan
 
     row = {
+        "key": case.key,
         "case": case.name,
         "radial_load_N": case.radial_load,
         "speed_rpm": case.speed,

@@ -35,6 +35,7 @@ COMMANDS: dict[str, str] = {
     "optimise": "groovewear.sweeps.cli.optimise",
     "calibrate": "groovewear.sweeps.cli.calibrate",
     "validate": "groovewear.sweeps.cli.validate",
+    "crosscheck": "groovewear.sweeps.cli.crosscheck",
     "sensitivity": "groovewear.sweeps.cli.sensitivity",
     "init": "groovewear.sweeps.cli.init",
 }

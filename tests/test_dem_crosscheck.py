@@ -1,0 +1,83 @@
+"""The two fidelities side by side (docs/dem.md, Cross-check): model/dem/crosscheck.py and
+``groovewear crosscheck``, on a tiny DEM region (seconds a pass)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import pytest
+from conftest import run_cli
+from groovewear.model.dem import reduced
+from groovewear.model.dem.crosscheck import CASES, OFF_LOAD_LINE, crosscheck_row, format_table
+from groovewear.model.parameters import MATERIALS, Params
+from groovewear.model.wear import evaluate
+
+#: coarse particles and heavy mass scaling, the default (static) bond strength
+TINY = dataclasses.replace(
+    reduced(), particle_diameter=50e-6, depth=0.11e-3, mass_scaling=1000.0, pass_bins=5
+)
+TINY_SET = (
+    "--set",
+    "model.dem.preset=reduced",
+    "--set",
+    "model.dem.particle_diameter_mm=0.05",
+    "--set",
+    "model.dem.depth_mm=0.11",
+    "--set",
+    "model.dem.mass_scaling=1000",
+)
+
+
+@pytest.fixture(scope="module")
+def row_b2000() -> dict:
+    case = next(c for c in CASES if c.key == "b2000")
+    return crosscheck_row(case, Params(), TINY)
+
+
+def test_the_cases_are_paper_a_test_4_and_paper_b_loads():
+    assert [(c.radial_load, c.speed, c.ring) for c in CASES] == [
+        (2000.0, 6000.0, "steel-45"),
+        (1000.0, 6000.0, "bearing-steel"),
+        (1500.0, 6000.0, "bearing-steel"),
+        (2000.0, 6000.0, "bearing-steel"),
+    ]
+    assert [c.center_deg for c in OFF_LOAD_LINE] == [-10.0, 10.0]
+    p = CASES[0].params(Params(), TINY)
+    assert p.ring == MATERIALS["steel-45"] and p.operating.radial_load == 2000.0
+    assert OFF_LOAD_LINE[1].params(Params(), None).groove.center == pytest.approx(
+        math.radians(10.0)
+    )
+
+
+def test_row_holds_both_fidelities_on_the_same_footing(row_b2000):
+    r = row_b2000
+    assert r["dem_status"] == "ok" and r["analytic_status"] == "ok"
+    # the analytic side is model.evaluate's removal per pass (docs/model.md 11.1)
+    a = evaluate(Params())
+    assert r["removal_per_pass_exit"] == a.removal_per_pass_exit
+    assert r["analytic_exit_entry"] == pytest.approx(
+        a.removal_per_pass_exit / a.removal_per_pass_entry, rel=1e-12
+    )
+    assert r["analytic_passes_per_particle_entry"] == pytest.approx(
+        1.0 / a.removal_per_pass_entry, rel=1e-12
+    )
+    # the DEM side: damage positive where the ball touches the end edges, loaded side first
+    assert r["damage_entry"] > 0 and r["damage_exit"] > 0
+    assert r["damage_loaded"] > r["damage_other"]
+    assert r["dem_exit_entry"] == pytest.approx(r["damage_exit"] / r["damage_entry"], rel=1e-12)
+    assert r["passes_to_break_entry"] * r["damage_entry"] >= 1.0  # sum >= largest
+    assert r["friction_work_entry_J"] > 0 and r["impulse_exit_N_s"] > 0
+    assert r["particles"] > 0 and r["steps"] > 0 and r["cpu_time_s"] > 0
+    table = format_table([r])
+    assert "paper B 2000 N" in table and f"{r['dem_exit_entry']:.3g}" in table
+
+
+def test_crosscheck_command_prints_json_rows():
+    proc = run_cli("crosscheck", *TINY_SET, "--case", "b2000", "--json", timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    (row,) = json.loads(proc.stdout)
+    assert row["key"] == "b2000"
+    assert row["particles"] < 10_000  # the tiny region (5.8k), not paper B's (53.7k)
+    assert row["damage_entry"] > 0 and row["analytic_exit_entry"] > 1.0
