@@ -1,0 +1,22 @@
+"""groovewear: wear of the discrete groove in cageless ball bearings.
+
+The import names are :mod:`groovewear.model` (the physics), :mod:`groovewear.sweeps` (configs,
+sweeps on Dask, netCDF results, queries, the ``groovewear`` command) and
+:mod:`groovewear.optimise` (Optuna studies over the groove geometry); the example configs are
+the data package ``groovewear.configs`` (``groovewear init`` writes them out).
+``python -m groovewear`` is the ``groovewear`` command.
+
+This file is installed as ``groovewear/__init__.py``: pyproject.toml maps the package
+``groovewear`` to this folder, so that the repository keeps its three top-level folders.
+"""
+
+from __future__ import annotations
+
+from importlib.metadata import PackageNotFoundError, version
+
+try:
+    __version__: str = version("groovewear")
+except PackageNotFoundError:  # imported from a source tree that was never installed
+    __version__ = "0+unknown"
+
+__all__ = ["__version__"]
