@@ -34,6 +34,11 @@ import numba as nb
 import numpy as np
 from scipy.spatial import cKDTree
 
+#: columns of the particles' packed rows (model.dem.state.Particles.state): centre, centre at
+#: bonding, rotation since bonding, velocity, spin (3 each), radius
+S_POS, S_POS0, S_THETA, S_VEL, S_OMEGA, S_R = 0, 3, 6, 9, 12, 15
+STATE_SIZE = 16
+
 
 class Bonds(NamedTuple):
     """Bond arrays (one entry per bond, each bond once); a NamedTuple, so the numba kernels take
@@ -52,6 +57,10 @@ class Bonds(NamedTuple):
     break_step : step at which it broke (-1: intact)
     sigma_max, tau_max : largest tensile and shear stress since the last reset [Pa] (the
         per-pass fatigue damage of docs/dem.md, Damage)
+    coef : per bond, what the force kernel reads, one contiguous row of 16 (128 bytes) per
+        bond, columns C_*: n0 (3), k_n, k_s, k_n A [N/m], k_s A [N/m], k_n R_b [Pa/rad],
+        k_s R_b [Pa/rad], k_n I [N m/rad], k_s J [N m/rad], damp_n, damp_s [N s/m], sigma_c,
+        tau_c [Pa]; a copy made by :func:`make_bonds` (change the strengths there)
     """
 
     i: np.ndarray
@@ -71,6 +80,7 @@ class Bonds(NamedTuple):
     break_step: np.ndarray
     sigma_max: np.ndarray
     tau_max: np.ndarray
+    coef: np.ndarray
 
     @property
     def count(self) -> int:
@@ -157,7 +167,7 @@ def make_bonds(
         scale_s = np.clip(rng.normal(1.0, spec.strength_scatter, i.size), 0.0, None)
     else:
         scale_t = scale_s = np.ones(i.size)
-    return Bonds(
+    bonds = Bonds(
         i=i,
         j=j,
         n0=n0,
@@ -175,7 +185,38 @@ def make_bonds(
         break_step=np.full(i.size, -1, dtype=np.int64),
         sigma_max=np.zeros(i.size),
         tau_max=np.zeros(i.size),
+        coef=np.zeros((0, COEF_SIZE)),
     )
+    return bonds._replace(coef=bond_coefficients(bonds))
+
+
+#: columns of :attr:`Bonds.coef`
+C_N0 = 0  # 0, 1, 2
+C_KN, C_KS, C_KA, C_SA, C_KR, C_SR, C_KI, C_SJ, C_DN, C_DS, C_SC, C_TC = range(3, 15)
+COEF_SIZE = 16
+
+
+def bond_coefficients(bonds: Bonds) -> np.ndarray:
+    """The rows of :attr:`Bonds.coef` from the bond arrays (the polar moment is ``polar``)."""
+    coef = np.zeros((bonds.i.size, COEF_SIZE))
+    coef[:, C_N0 : C_N0 + 3] = bonds.n0
+    columns = {
+        C_KN: bonds.kn,
+        C_KS: bonds.ks,
+        C_KA: bonds.kn * bonds.area,
+        C_SA: bonds.ks * bonds.area,
+        C_KR: bonds.kn * bonds.radius,
+        C_SR: bonds.ks * bonds.radius,
+        C_KI: bonds.kn * bonds.inertia,
+        C_SJ: bonds.ks * bonds.polar,
+        C_DN: bonds.damp_n,
+        C_DS: bonds.damp_s,
+        C_SC: bonds.sigma_c,
+        C_TC: bonds.tau_c,
+    }
+    for column, values in columns.items():
+        coef[:, column] = values
+    return coef
 
 
 @nb.njit(cache=True, fastmath=True)
@@ -207,28 +248,44 @@ def _bond_deformation(b, pos, pos0, theta, radius, bi, bj, n0):
 
 @nb.njit(cache=True, fastmath=True)
 def bond_forces(p, bonds, bidx, step):
-    """Add the forces and moments of the intact bonds listed in ``bidx`` to ``p.force`` /
-    ``p.moment``; break the bonds whose stress exceeds their strength ([PC] eq. 13). ``p`` is
-    the particles' bundle (:class:`model.dem.state.Particles`), ``bonds`` the :class:`Bonds`.
-    Returns the number broken in this call."""
-    pos, pos0, vel, omega, theta, radius = p.pos, p.pos0, p.vel, p.omega, p.theta, p.radius
-    force, moment = p.force, p.moment
-    bi, bj, n0, Rb, kn, ks = bonds.i, bonds.j, bonds.n0, bonds.radius, bonds.kn, bonds.ks
-    area, inertia, polar = bonds.area, bonds.inertia, bonds.polar
-    sigma_c, tau_c, damp_n, damp_s = bonds.sigma_c, bonds.tau_c, bonds.damp_n, bonds.damp_s
-    intact, break_step = bonds.intact, bonds.break_step
+    """Add the forces and moments of the intact bonds listed in ``bidx`` to the particles'
+    force and moment (``p.fm``); break the bonds whose stress exceeds their strength ([PC] eq.
+    13). ``p`` is the particles' bundle (:class:`model.dem.state.Particles`; the kernel reads
+    its packed rows ``p.state``), ``bonds`` the :class:`Bonds` (their rows ``coef``). Returns
+    the number broken in this call."""
+    st, fm, bd = p.state, p.fm, bonds.coef
+    bi, bj, intact, break_step = bonds.i, bonds.j, bonds.intact, bonds.break_step
     sigma_max, tau_max = bonds.sigma_max, bonds.tau_max
     broken = 0
     for kb in range(bidx.size):
-        b = bidx[kb]
+        b = nb.uint64(bidx[kb])  # unsigned: no negative-index wraparound in the indexing
         if not intact[b]:
             continue
-        i = bi[b]
-        j = bj[b]
-        nx, ny, nz = n0[b, 0], n0[b, 1], n0[b, 2]
-        ri = radius[i]
-        rj = radius[j]
-        dx, dy, dz, dn, wx, wy, wz = _bond_deformation(b, pos, pos0, theta, radius, bi, bj, n0)
+        i = nb.uint64(bi[b])
+        j = nb.uint64(bj[b])
+        nx, ny, nz = bd[b, C_N0], bd[b, C_N0 + 1], bd[b, C_N0 + 2]
+        ri = st[i, S_R]
+        rj = st[j, S_R]
+        tix, tiy, tiz = st[i, S_THETA], st[i, S_THETA + 1], st[i, S_THETA + 2]
+        tjx, tjy, tjz = st[j, S_THETA], st[j, S_THETA + 1], st[j, S_THETA + 2]
+        # relative displacement of the contact points, Delta = (u_j - u_i) - t x n0 with
+        # t = r_i theta_i + r_j theta_j (the module docstring's Delta, one cross product)
+        tx = ri * tix + rj * tjx
+        ty = ri * tiy + rj * tjy
+        tz = ri * tiz + rj * tjz
+        dx = (st[j, S_POS] - st[j, S_POS0]) - (st[i, S_POS] - st[i, S_POS0]) - (ty * nz - tz * ny)
+        dy = (
+            (st[j, S_POS + 1] - st[j, S_POS0 + 1])
+            - (st[i, S_POS + 1] - st[i, S_POS0 + 1])
+            - (tz * nx - tx * nz)
+        )
+        dz = (
+            (st[j, S_POS + 2] - st[j, S_POS0 + 2])
+            - (st[i, S_POS + 2] - st[i, S_POS0 + 2])
+            - (tx * ny - ty * nx)
+        )
+        dn = dx * nx + dy * ny + dz * nz
+        wx, wy, wz = tjx - tix, tjy - tiy, tjz - tiz
         sx = dx - dn * nx
         sy = dy - dn * ny
         sz = dz - dn * nz
@@ -238,59 +295,58 @@ def bond_forces(p, bonds, bidx, step):
         bz = wz - th_n * nz
         th_b = math.sqrt(bx * bx + by * by + bz * bz)
         s_mag = math.sqrt(sx * sx + sy * sy + sz * sz)
-        sigma = kn[b] * dn + kn[b] * Rb[b] * th_b  # [PC] eq. 13, tension positive
-        tau = ks[b] * s_mag + ks[b] * Rb[b] * abs(th_n)
+        sigma = bd[b, C_KN] * dn + bd[b, C_KR] * th_b  # [PC] eq. 13, tension positive
+        tau = bd[b, C_KS] * s_mag + bd[b, C_SR] * abs(th_n)
         # the stress history's maxima, for the per-pass damage (docs/dem.md, Damage)
         if sigma > sigma_max[b]:
             sigma_max[b] = sigma
         if tau > tau_max[b]:
             tau_max[b] = tau
-        if sigma > sigma_c[b] or tau > tau_c[b]:
+        if sigma > bd[b, C_SC] or tau > bd[b, C_TC]:
             intact[b] = False
             break_step[b] = step
             broken += 1
             continue
-        # relative velocity of the contact points (dashpots)
-        wix, wiy, wiz = omega[i, 0], omega[i, 1], omega[i, 2]
-        wjx, wjy, wjz = omega[j, 0], omega[j, 1], omega[j, 2]
-        vix = vel[i, 0] + (wiy * nz - wiz * ny) * ri
-        viy = vel[i, 1] + (wiz * nx - wix * nz) * ri
-        viz = vel[i, 2] + (wix * ny - wiy * nx) * ri
-        vjx = vel[j, 0] - (wjy * nz - wjz * ny) * rj
-        vjy = vel[j, 1] - (wjz * nx - wjx * nz) * rj
-        vjz = vel[j, 2] - (wjx * ny - wjy * nx) * rj
-        ux, uy, uz = vjx - vix, vjy - viy, vjz - viz
+        # relative velocity of the contact points (dashpots), the same form
+        ox = ri * st[i, S_OMEGA] + rj * st[j, S_OMEGA]
+        oy = ri * st[i, S_OMEGA + 1] + rj * st[j, S_OMEGA + 1]
+        oz = ri * st[i, S_OMEGA + 2] + rj * st[j, S_OMEGA + 2]
+        ux = st[j, S_VEL] - st[i, S_VEL] - (oy * nz - oz * ny)
+        uy = st[j, S_VEL + 1] - st[i, S_VEL + 1] - (oz * nx - ox * nz)
+        uz = st[j, S_VEL + 2] - st[i, S_VEL + 2] - (ox * ny - oy * nx)
         un = ux * nx + uy * ny + uz * nz
-        kA = kn[b] * area[b]
-        sA = ks[b] * area[b]
-        fn = kA * dn + damp_n[b] * un
-        fsx = sA * sx + damp_s[b] * (ux - un * nx)
-        fsy = sA * sy + damp_s[b] * (uy - un * ny)
-        fsz = sA * sz + damp_s[b] * (uz - un * nz)
+        kA = bd[b, C_KA]
+        sA = bd[b, C_SA]
+        dn_ = bd[b, C_DN]
+        ds_ = bd[b, C_DS]
+        fn = kA * dn + dn_ * un
+        fsx = sA * sx + ds_ * (ux - un * nx)
+        fsy = sA * sy + ds_ * (uy - un * ny)
+        fsz = sA * sz + ds_ * (uz - un * nz)
         fx = fn * nx + fsx
         fy = fn * ny + fsy
         fz = fn * nz + fsz
-        force[i, 0] += fx
-        force[i, 1] += fy
-        force[i, 2] += fz
-        force[j, 0] -= fx
-        force[j, 1] -= fy
-        force[j, 2] -= fz
+        fm[i, 0] += fx
+        fm[i, 1] += fy
+        fm[i, 2] += fz
+        fm[j, 0] -= fx
+        fm[j, 1] -= fy
+        fm[j, 2] -= fz
         # moments: bending and twisting, plus the shear force's lever (r n0 x F_s)
-        kI = kn[b] * inertia[b]
-        sJ = ks[b] * polar[b] * th_n
+        kI = bd[b, C_KI]
+        sJ = bd[b, C_SJ] * th_n
         mbx = kI * bx + sJ * nx
         mby = kI * by + sJ * ny
         mbz = kI * bz + sJ * nz
         cx = ny * fsz - nz * fsy
         cy = nz * fsx - nx * fsz
         cz = nx * fsy - ny * fsx
-        moment[i, 0] += mbx + ri * cx
-        moment[i, 1] += mby + ri * cy
-        moment[i, 2] += mbz + ri * cz
-        moment[j, 0] += -mbx + rj * cx
-        moment[j, 1] += -mby + rj * cy
-        moment[j, 2] += -mbz + rj * cz
+        fm[i, 3] += mbx + ri * cx
+        fm[i, 4] += mby + ri * cy
+        fm[i, 5] += mbz + ri * cz
+        fm[j, 3] += -mbx + rj * cx
+        fm[j, 4] += -mby + rj * cy
+        fm[j, 5] += -mbz + rj * cz
     return broken
 
 

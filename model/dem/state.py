@@ -14,7 +14,19 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-from groovewear.model.dem.bonds import Bonds, BondSpec, bond_pairs, make_bonds
+from groovewear.model.dem.bonds import (
+    S_OMEGA,
+    S_POS,
+    S_POS0,
+    S_R,
+    S_THETA,
+    S_VEL,
+    STATE_SIZE,
+    Bonds,
+    BondSpec,
+    bond_pairs,
+    make_bonds,
+)
 from groovewear.model.dem.contacts import (
     Contact,
     effective_modulus,
@@ -46,7 +58,10 @@ def new_stats() -> np.ndarray:
 class Particles(NamedTuple):
     """The particles' arrays, shape (N, 3) or (N,): centres [m], velocities [m/s], spins
     [rad/s], rotations since bonding [rad], centres at bonding [m], radii [m], masses [kg],
-    moments of inertia [kg m^2], and the force [N] and moment [N m] accumulators."""
+    moments of inertia [kg m^2], and the force [N] and moment [N m] accumulators; and the
+    packed rows these are views of: ``state`` (N, 16), columns ``bonds.S_*`` (centre, centre
+    at bonding, rotation, velocity, spin, radius), and ``fm`` (N, 6), force and moment, so the
+    bond kernel reads one row per particle."""
 
     pos: np.ndarray
     vel: np.ndarray
@@ -58,6 +73,8 @@ class Particles(NamedTuple):
     inertia: np.ndarray
     force: np.ndarray
     moment: np.ndarray
+    state: np.ndarray
+    fm: np.ndarray
 
 
 class PairList(NamedTuple):
@@ -182,18 +199,40 @@ class System:
     free: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     force: np.ndarray | None = None
     moment: np.ndarray | None = None
+    state: np.ndarray | None = None
+    fm: np.ndarray | None = None
     ball_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
     rebuilds: int = 0
 
     def __post_init__(self) -> None:
+        self._pack()
         self.free = np.flatnonzero(~self.fixed).astype(np.int64)
         if self.active_bonds is None:
             self.active_bonds = np.arange(self.bonds.count, dtype=np.int64)
         self.vel[self.fixed] = 0.0
         self.omega[self.fixed] = 0.0
         self.rebuild()
-        self.force = np.zeros_like(self.pos)
-        self.moment = np.zeros_like(self.pos)
+
+    def _pack(self) -> None:
+        """Copy the per-particle arrays into the packed rows ``state`` and ``fm`` and make the
+        attributes views of them (in-place writes to ``pos`` etc. land in ``state``)."""
+        n = self.pos.shape[0]
+        state = np.zeros((n, STATE_SIZE))
+        for column, name in (
+            (S_POS, "pos"),
+            (S_POS0, "pos0"),
+            (S_THETA, "theta"),
+            (S_VEL, "vel"),
+            (S_OMEGA, "omega"),
+        ):
+            state[:, column : column + 3] = getattr(self, name)
+            setattr(self, name, state[:, column : column + 3])
+        state[:, S_R] = self.radius
+        self.radius = state[:, S_R]
+        self.state = state
+        self.fm = np.zeros((n, 6))
+        self.force = self.fm[:, 0:3]
+        self.moment = self.fm[:, 3:6]
 
     @property
     def n(self) -> int:
@@ -314,6 +353,8 @@ def kernel_state(system: System) -> tuple[Particles, PairList, Active, BallState
         system.inertia,
         system.force,
         system.moment,
+        system.state,
+        system.fm,
     )
     pairs = PairList(system.pairs, system.pair_bond, system.xi)
     active = Active(system.free, system.active_bonds)
