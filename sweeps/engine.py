@@ -403,7 +403,8 @@ def _run_locked(
         if isinstance(exc, RunError):
             raise
         raise RunError(
-            f"{tmp}: writing the dataset failed ({one_line(exc)}); all {n_batches} batches "
+            f"{tmp}: writing the dataset failed ({one_line(exc, with_type=True)}); all "
+            f"{n_batches} batches "
             f"are kept in {parts}: fix the cause and rerun with --resume"
         ) from exc
     finally:

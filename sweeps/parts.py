@@ -106,8 +106,9 @@ def read_manifest(parts: Path) -> dict[str, Any]:
     try:
         return json.loads((parts / MANIFEST).read_text())
     except (OSError, ValueError) as exc:
+        reason = one_line(exc, with_type=True)
         raise ConfigError(
-            f"{parts}: no readable {MANIFEST} ({one_line(exc)}); its parts cannot be checked: "
+            f"{parts}: no readable {MANIFEST} ({reason}); its parts cannot be checked: "
             "rerun with --overwrite to start again"
         ) from None
 
@@ -127,7 +128,7 @@ def check_final(output: Path, sha256: str) -> None:
             theirs = nc.getncattr("config_sha256")
     except (OSError, AttributeError) as exc:
         raise ConfigError(
-            f"--resume {output}: not a groovewear dataset ({one_line(exc)})"
+            f"--resume {output}: not a groovewear dataset ({one_line(exc, with_type=True)})"
         ) from None
     if theirs != sha256:
         raise ConfigError(

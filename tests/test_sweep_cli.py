@@ -76,7 +76,8 @@ BAD_CONFIGS = {
     ),
     "unknown mode": (
         '[model]\nfidelity = "standin"\n[sweep]\nmode = "random"\n',
-        'sweep.mode: expected one of "grid", "sobol", "lhs", "points", "saltelli", "morris", got \'random\'',
+        'sweep.mode: expected one of "grid", "sobol", "lhs", "points", "saltelli", "morris", '
+        "got 'random'",
     ),
     "wrong type": (
         '[model]\nfidelity = "standin"\n[sweep.operating]\nspeed_rpm = ["fast", "slow"]\n',
