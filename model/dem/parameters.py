@@ -93,8 +93,14 @@ class DemParams:
         Critical damping ratio of the ball's axial and radial motion during the pass, standing
         for the damping of its inner-ring contact [-].
     active_length : float
-        Half-length along x of the window around the ball in which particles are integrated;
-        the particles beyond it are frozen at rest (inf: all move) [m].
+        Half-length along x of the window around the ball in which particles are integrated,
+        and its length ahead of the ball during the pass; the particles beyond it are frozen
+        at rest (inf: all move) [m].
+    active_length_behind : float or None
+        Length of the window behind the ball during the pass [m] (None: ``active_length``).
+        The unloaded lattice behind the ball barely moves: 0.25 mm changes the reduced
+        preset's damage by under 0.6 % against 0.4 mm, and saves a fifth of the work
+        (docs/dem.md, Speed); ahead of the ball the window must stay 0.4 mm.
     pass_bins : int
         Bins of the pass (by the ball's travel) for the broken-bond history [-].
     seed : int
@@ -128,6 +134,7 @@ class DemParams:
     settle_time: float = 10.0e-6
     ball_damping: float = 0.2
     active_length: float = 0.4e-3
+    active_length_behind: float | None = 0.25e-3
     pass_bins: int = 20
     seed: int = 0
     max_steps: int = 2_000_000
@@ -175,6 +182,10 @@ class DemParams:
             value = getattr(self, name)
             if value is not None and not 0 < value <= 1:
                 raise ValueError(f"dem.{name}: must be in (0, 1], got {value!r}")
+        if self.active_length_behind is not None and not self.active_length_behind > 0:
+            raise ValueError(
+                f"dem.active_length_behind: must be > 0, got {self.active_length_behind!r}"
+            )
         if self.bond_modulus is not None and not self.bond_modulus > 0:
             raise ValueError(f"dem.bond_modulus: must be > 0, got {self.bond_modulus!r}")
 

@@ -254,6 +254,8 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
     log_step, log_x = [system.step], [float(ball.pos[0])]
     done = 0
     x_active = float(ball.pos[0])
+    # the window during the pass: active_length ahead of the ball, less behind it
+    behind = dem.active_length if dem.active_length_behind is None else dem.active_length_behind
     while done < pass_steps and ball.pos[0] < path.x_end:
         n = min(CHUNK, pass_steps - done)
         # the ball accelerates to its speed (rolling, spin with it) over ramp_time
@@ -264,7 +266,7 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
         stats = new_stats()
         x_before = float(ball.pos[0])
         if abs(x_before - x_active) > 0.5 * dem.particle_diameter:
-            system.activate(x_before, dem.active_length)
+            system.activate(x_before, behind, dem.active_length)
             x_active = x_before
         advance(system, n, CHUNK, stats, ball_reach=system.skin + 2 * n * dt * path.speed_outside)
         region = _region_of(np.array([0.5 * (x_before + ball.pos[0])]), L_g, dem.end_length)[0]

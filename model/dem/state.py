@@ -272,10 +272,12 @@ class System:
         self.built_at = self.pos.copy()
         self.rebuilds += 1
 
-    def activate(self, x: float, half_length: float) -> None:
-        """Integrate only the free particles whose bonding-time x lies within ``half_length`` of
-        ``x`` (and the bonds touching them); the others are frozen at rest."""
-        near = np.abs(self.pos0[:, 0] - x) < half_length
+    def activate(self, x: float, behind: float, ahead: float | None = None) -> None:
+        """Integrate only the free particles whose bonding-time x lies within ``behind`` before
+        and ``ahead`` (None: ``behind``) after ``x`` (and the bonds touching them); the others
+        are frozen at rest."""
+        offset = self.pos0[:, 0] - x
+        near = (offset > -behind) & (offset < (behind if ahead is None else ahead))
         active = near & ~self.fixed
         frozen = ~active
         self.vel[frozen] = 0.0
