@@ -63,6 +63,17 @@ def test_row_holds_both_fidelities_on_the_same_footing(row_b2000):
     assert r["analytic_passes_per_particle_entry"] == pytest.approx(
         1.0 / a.removal_per_pass_entry, rel=1e-12
     )
+    # without the impact term the two end edges remove alike (both carry Q(psi_g -+ theta/2))
+    qs_exit = a.removal_per_pass_exit - a.removal_per_pass_impact_exit
+    qs_entry = a.removal_per_pass_entry - a.removal_per_pass_impact_entry
+    assert r["analytic_qs_exit_entry"] == pytest.approx(qs_exit / qs_entry, rel=1e-12)
+    assert r["analytic_qs_exit_entry"] == pytest.approx(1.0, rel=0.05)
+    # the most loaded column of the law: 1 / (a (F1 / F_b)^m) passes per layer (11.1)
+    n = Params().numerics
+    f1 = a.max_force_per_layer_N[0]
+    expected = 1.0 / (n.rate_coefficient * (f1 / a.bond_strength_N) ** n.rate_exponent)
+    assert r["analytic_passes_first_layer"] == pytest.approx(expected, rel=1e-12)
+    assert 1e6 < r["analytic_passes_first_layer"] < 1e8  # millions of passes at the defaults
     # the DEM side: damage positive where the ball touches the end edges, loaded side first
     assert r["damage_entry"] > 0 and r["damage_exit"] > 0
     assert r["damage_loaded"] > r["damage_other"]

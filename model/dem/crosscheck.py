@@ -101,6 +101,14 @@ def crosscheck_row(case: Case, base: Params, dem: DemParams | None = None) -> di
     a = evaluate(replace(params, dem=None))
     d: DemResult = evaluate_dem(params)
     ana = {k: float(getattr(a, k)) for k in ANALYTIC_KEYS}
+    # the quasi-static part of each end's removal (without the impact term b N E, 11.1)
+    qs_entry = ana["removal_per_pass_entry"] - float(a.removal_per_pass_impact_entry)
+    qs_exit = ana["removal_per_pass_exit"] - float(a.removal_per_pass_impact_exit)
+    # the law's most loaded column: n_c per pass = a (F1 / F_b)^m (docs/model.md 11.1)
+    rate, m = params.numerics.rate_coefficient, params.numerics.rate_exponent
+    f1 = float(a.max_force_per_layer_N[0]) if a.max_force_per_layer_N is not None else math.nan
+    column_rate = rate * (f1 / float(a.bond_strength_N)) ** m
+    d_max = max(d.damage_max_region[0], d.damage_max_region[2]) if d.status == "ok" else math.nan
     work = d.ball_friction_work_region_J
     imp = d.ball_impulse_region_N_s
 
@@ -120,6 +128,8 @@ def crosscheck_row(case: Case, base: Params, dem: DemParams | None = None) -> di
         "analytic_loaded_other": _ratio(
             ana["removal_per_pass_side_loaded"], ana["removal_per_pass_side_other"]
         ),
+        "analytic_qs_exit_entry": _ratio(qs_exit, qs_entry),
+        "analytic_passes_first_layer": _ratio(1.0, column_rate),
         "analytic_passes_per_particle_entry": _ratio(1.0, ana["removal_per_pass_entry"]),
         "analytic_passes_per_particle_exit": _ratio(1.0, ana["removal_per_pass_exit"]),
         "dem_status": d.status,
@@ -131,6 +141,8 @@ def crosscheck_row(case: Case, base: Params, dem: DemParams | None = None) -> di
         "dem_loaded_other": _ratio(d.damage_loaded, d.damage_other),
         "passes_to_break_entry": d.passes_to_break_entry,
         "passes_to_break_exit": d.passes_to_break_exit,
+        # the same law's rate coefficient on the DEM's largest end-edge damage: 1 / (a D)
+        "dem_passes_first_layer": _ratio(1.0, rate * d_max),
         "broken_bonds_entry": d.broken_bonds_entry,
         "broken_bonds_exit": d.broken_bonds_exit,
         "friction_work_entry_J": region(work, 0),
@@ -166,25 +178,27 @@ def format_table(rows: list[dict[str, Any]]) -> str:
     """The rows as two text tables: the ratios of both fidelities with the DEM's figures, and
     the end edges' loads, contact record and passes to the first break."""
     head = (
-        f"{'case':<24} {'exit:entry':>10} {'':>8} {'loaded:other':>12} {'':>8} "
+        f"{'case':<24} {'exit:entry':>10} {'':>11} {'':>8} {'loaded:other':>12} {'':>8} "
         f"{'particles':>9} {'steps':>7} {'CPU s':>6}\n"
-        f"{'':<24} {'analytic':>10} {'DEM':>8} {'analytic':>12} {'DEM':>8}"
+        f"{'':<24} {'analytic':>10} {'(no impact)':>11} {'DEM':>8} {'analytic':>12} {'DEM':>8}"
     )
     lines = [head]
     for r in rows:
         lines.append(
-            f"{r['case']:<24} {_g(r['analytic_exit_entry']):>10} {_g(r['dem_exit_entry']):>8} "
+            f"{r['case']:<24} {_g(r['analytic_exit_entry']):>10} "
+            f"{_g(r['analytic_qs_exit_entry']):>11} {_g(r['dem_exit_entry']):>8} "
             f"{_g(r['analytic_loaded_other']):>12} {_g(r['dem_loaded_other']):>8} "
             f"{r['particles']:>9.0f} {r['steps']:>7.0f} {r['cpu_time_s']:>6.0f}"
         )
     lines.append("")
     lines.append(
         f"{'case':<24} {'Q entry/exit N':>15} {'friction work':>14} {'impulse':>8} "
-        f"{'passes to 1st break':>20} {'analytic passes/particle':>25}"
+        f"{'passes to 1st break':>20} {'analytic passes/particle':>25} "
+        f"{'passes to 1st layer':>20}"
     )
     lines.append(
         f"{'':<24} {'':>15} {'exit:entry':>14} {'exit:ent':>8} "
-        f"{'entry / exit':>20} {'entry / exit':>25}"
+        f"{'DEM entry / exit':>20} {'entry / exit':>25} {'analytic / DEM':>20}"
     )
     for r in rows:
         q = f"{r['inner_ring_load_entry_N']:.0f}/{r['inner_ring_load_exit_N']:.0f}"
@@ -193,8 +207,9 @@ def format_table(rows: list[dict[str, Any]]) -> str:
             f"{_g(r['analytic_passes_per_particle_entry'])} / "
             f"{_g(r['analytic_passes_per_particle_exit'])}"
         )
+        layer = f"{_g(r['analytic_passes_first_layer'])} / {_g(r['dem_passes_first_layer'])}"
         lines.append(
             f"{r['case']:<24} {q:>15} {_g(r['friction_exit_entry']):>14} "
-            f"{_g(r['impulse_exit_entry']):>8} {dem:>20} {ana:>25}"
+            f"{_g(r['impulse_exit_entry']):>8} {dem:>20} {ana:>25} {layer:>20}"
         )
     return "\n".join(lines)
