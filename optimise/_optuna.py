@@ -19,6 +19,7 @@ __all__ = [
     "BaseJournalFileLock",
     "fail_trial",
     "frozen_trial",
+    "quiet_optuna",
     "rdb_engine",
     "set_constraint",
     "study_storage",
@@ -68,3 +69,26 @@ def set_constraint(trial: optuna.Trial, key: str, value: float) -> None:
 def rdb_engine(storage: optuna.storages.BaseStorage) -> Any:
     """The SQLAlchemy engine of an :class:`optuna.storages.RDBStorage`."""
     return storage.engine  # type: ignore[attr-defined]
+
+
+class _NoStorageFallbackWarning:
+    """Drops RDBStorage's "Caught an error from sqlalchemy ... Falling back to a slower
+    alternative" warning: Optuna logs it for any OperationalError while reading the trials (a
+    locked or vanished database too) and then retries; when the retry fails as well, groovewear
+    reports the failure in one line, and the warning would be a second, misleading line."""
+
+    def filter(self, record: Any) -> bool:
+        return not str(record.getMessage()).startswith("Caught an error from sqlalchemy")
+
+
+_FILTER = _NoStorageFallbackWarning()
+
+
+def quiet_optuna() -> None:
+    """Optuna's log at WARNING (no per-trial INFO lines), without its storage fallback warning."""
+    import logging
+
+    optuna.logging.set_verbosity(logging.WARNING)
+    logger = logging.getLogger("optuna.storages._rdb.storage")
+    if _FILTER not in logger.filters:
+        logger.addFilter(_FILTER)
