@@ -12,6 +12,7 @@ wear is within 7 % of f*, and |span - 20| <= 2.5 deg, |width - w*| <= 0.05 mm,
 
 from __future__ import annotations
 
+import importlib.util
 import shutil
 import tempfile
 from pathlib import Path
@@ -59,7 +60,18 @@ def test_trial_budgets_cover_every_sampler():
     assert set(TRIALS) == set(SAMPLERS)
 
 
-@pytest.mark.parametrize("sampler", SAMPLERS, ids=SAMPLERS)
+# optuna's GPSampler needs torch, which only the gp extra installs; .ci/run runs the gp case in
+# its own step with that extra, where a skip fails the run
+NEEDS_TORCH = pytest.mark.skipif(
+    importlib.util.find_spec("torch") is None, reason="needs torch: pip install -e '.[gp]'"
+)
+CASES = [
+    pytest.param(s, id=s, marks=[pytest.mark.gp, NEEDS_TORCH]) if s == "gp" else s
+    for s in SAMPLERS
+]
+
+
+@pytest.mark.parametrize("sampler", CASES)
 def test_sampler_finds_the_constrained_optimum(sampler, fast_dir):
     raw = Config.from_raw(_raw(sampler), "contract.toml")
     cfg = parse_optimise(raw)
