@@ -25,6 +25,9 @@ def _modules() -> dict[str, Path]:
             parts = path.relative_to(REPO / folder).with_suffix("").parts
             if parts[-1] == "__init__":
                 parts = parts[:-1]
+            if folder == "sweeps" and parts[:1] == ("_root",):  # the root package, groovewear
+                out[".".join(("groovewear", *parts[1:]))] = path
+                continue
             out[".".join((package, *parts))] = path
     return out
 
