@@ -18,7 +18,14 @@ from groovewear.optimise._objective import Evaluation, evaluate_design, evaluato
 from groovewear.optimise._space import MARGIN_OBJECTIVE, OptimiseConfig, scalar_outputs
 from groovewear.sweeps.config import Config
 from groovewear.sweeps.dataset import global_attributes
-from groovewear.sweeps.registry import units_of
+from groovewear.sweeps.registry import (
+    STATUS_ERROR,
+    STATUS_FLAG_MEANINGS,
+    STATUS_FLAG_VALUES,
+    STATUS_INFEASIBLE,
+    STATUS_OK,
+    units_of,
+)
 from optuna.trial import FrozenTrial, TrialState
 
 #: CF flag values of the ``state`` variable (optuna's TrialState numbering)
@@ -27,6 +34,26 @@ STATE_FLAGS = {s.name.lower(): int(s.value) for s in TrialState}
 
 def feasible(trial: FrozenTrial) -> bool:
     return trial.state == TrialState.COMPLETE and all(v <= 0.0 for v in trial.constraints.values())
+
+
+def trial_status(trial: FrozenTrial) -> int:
+    """The trial's ``status`` code (sweeps.registry): ok, infeasible or error."""
+    if feasible(trial):
+        return STATUS_OK
+    if trial.state == TrialState.COMPLETE:
+        return STATUS_INFEASIBLE
+    return STATUS_ERROR
+
+
+def trial_message(trial: FrozenTrial) -> str:
+    """Why a trial is not ok: the constraints it misses, its error, or its state."""
+    if feasible(trial):
+        return ""
+    if trial.state == TrialState.COMPLETE:
+        missed = [f"{k} = {v:.6g}" for k, v in sorted(trial.constraints.items()) if v > 0]
+        return "constraint not met: " + ", ".join(missed)
+    error = trial.user_attrs.get("evaluation", {}).get("error")
+    return str(error) if error else f"trial {trial.state.name.lower()}"
 
 
 def raw_objectives(trial: FrozenTrial, n: int) -> list[float]:
@@ -225,6 +252,23 @@ def build_dataset(
             "flag_meanings": " ".join(STATE_FLAGS),
         },
     )
+    # a groovewear dataset's status and message, one per trial (query and plot read them):
+    # ok (complete and feasible), infeasible (complete, a constraint not met), error (the rest)
+    ds["status"] = (
+        "trial",
+        np.array([trial_status(t) for t in trials], dtype=np.int8),
+        {
+            "long_name": "trial status: ok (complete and feasible), infeasible (a constraint "
+            "not met) or error (failed, pruned or not finished)",
+            "flag_values": STATUS_FLAG_VALUES,
+            "flag_meanings": STATUS_FLAG_MEANINGS,
+        },
+    )
+    ds["message"] = (
+        "trial",
+        np.array([trial_message(t) for t in trials], dtype=str).astype(object),
+        {"long_name": "why a trial is not ok (empty when ok)"},
+    )
     best_numbers = [t.number for t in best]
     ds["is_best"] = (
         "trial",
@@ -310,6 +354,7 @@ def write_csv(ds: Any, path: Path) -> None:
     constraints."""
     columns = [v for v in ds.data_vars if ds[v].dims == ("trial",)]
     states = {v: k for k, v in STATE_FLAGS.items()}
+    statuses = dict(zip(STATUS_FLAG_VALUES.tolist(), STATUS_FLAG_MEANINGS.split(), strict=True))
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["trial", *columns])
@@ -317,9 +362,12 @@ def write_csv(ds: Any, path: Path) -> None:
             row: list[Any] = [int(number)]
             for c in columns:
                 v = ds[c].values[i]
-                row.append(
-                    states[int(v)] if c == "state" else (v.item() if hasattr(v, "item") else v)
-                )
+                if c == "state":
+                    row.append(states[int(v)])
+                elif c == "status":
+                    row.append(statuses[int(v)])
+                else:
+                    row.append(v.item() if hasattr(v, "item") else v)
             w.writerow(row)
 
 

@@ -41,6 +41,7 @@ from groovewear.optimise._optuna import (
     set_constraint,
     trial_id,
 )
+from groovewear.optimise._results import best_trials, raw_objectives
 from groovewear.optimise._space import OptimiseConfig, suggest
 from groovewear.optimise._url import display_storage, is_url, mask_text
 from groovewear.sweeps.config import DESIGN_TABLES, Config, to_toml
@@ -65,6 +66,8 @@ DELAY_ENV = "GROOVEWEAR_OPTIMISE_TRIAL_DELAY_S"
 COUNTED_STATES = (TrialState.COMPLETE, TrialState.PRUNED, TrialState.FAIL)
 #: samplers that read the trials' constraints; the others get a penalised value
 CONSTRAINT_AWARE = ("tpe", "nsga2", "gp")
+#: samplers that never read the values of an infeasible trial (only its constraints' sum)
+RANK_INFEASIBLE_BY_CONSTRAINTS = ("tpe", "nsga2")
 
 
 def storage_url(cfg: OptimiseConfig, cli_storage: str | None, output: Path) -> str:
@@ -363,10 +366,16 @@ class WorkerSpec:
 
 def _objective_values(ev: Any, cfg: OptimiseConfig, study: optuna.Study) -> list[float]:
     """The values told to Optuna. Feasible designs: the objectives. Infeasible geometry (no
-    objective): 10x the largest magnitude seen so far, in the bad direction. Samplers that ignore
-    constraints (cmaes, random) get the objective plus a penalty growing with the violation."""
+    objective), and any infeasible design under tpe or nsga2: 10x the largest magnitude seen so
+    far, in the bad direction (those two samplers rank an infeasible trial by its constraints
+    alone, and optuna-dashboard, which picks its "best trial" by the values told, then shows a
+    feasible one). gp models the objective of every trial and gets the objective; samplers that
+    ignore constraints (cmaes, random) get the objective plus a penalty growing with the
+    violation."""
     signs = [1.0 if d == "minimize" else -1.0 for d in cfg.directions]
-    if ev.geometry_violation > 0:
+    if ev.geometry_violation > 0 or (
+        ev.unloaded_violation > 0 and cfg.sampler in RANK_INFEASIBLE_BY_CONSTRAINTS
+    ):
         worst = [1.0] * len(signs)
         for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
             raw = t.user_attrs.get("evaluation", {}).get("objectives")
@@ -400,23 +409,47 @@ def run_trial(
         trial.set_user_attr("evaluation", record)
         for key, value in twin.constraints.items():
             set_constraint(trial, key, value)
+        set_flat_attrs(trial, flat_attrs(cfg, record, twin.constraints))
         return list(twin.values)
     ev = evaluate_design(spec.config, values, cfg, evaluator)
     # one attribute, one journal write
-    trial.set_user_attr(
-        "evaluation",
-        {
-            "objectives": ev.objectives,
-            "per_condition": ev.per_condition,
-            "margins_um": ev.margins_um,
-            "min_margin_um": min(ev.margins_um),
-            "status": ev.status,
-            "feasible": ev.feasible,
-        },
-    )
+    record = {
+        "objectives": ev.objectives,
+        "per_condition": ev.per_condition,
+        "margins_um": ev.margins_um,
+        "min_margin_um": min(ev.margins_um),
+        "status": ev.status,
+        "feasible": ev.feasible,
+    }
+    trial.set_user_attr("evaluation", record)
     for key, value in ev.constraints.items():
         set_constraint(trial, key, value)
+    set_flat_attrs(trial, flat_attrs(cfg, record, ev.constraints))
     return _objective_values(ev, cfg, study)
+
+
+def flat_attrs(
+    cfg: OptimiseConfig, record: dict[str, Any], constraints: dict[str, float]
+) -> dict[str, float | int]:
+    """The trial's flat, numeric user attributes, for optuna-dashboard's trial table (it sorts
+    and filters numbers only; a bool or a dict is shown as text): ``feasible`` (1 or 0), each
+    objective's raw value under its name (the value told to Optuna may carry a penalty), the
+    smallest margin and the margin at each operating point ``margin_um_<k>`` [um], and each
+    constraint ``constraint_<key>`` (<= 0 met). Non-finite values are left out."""
+    out: dict[str, float | int] = {"feasible": int(bool(record.get("feasible")))}
+    for name, value in zip(cfg.objectives, record.get("objectives") or (), strict=False):
+        out[name] = float(value)
+    out["min_margin_um"] = float(record.get("min_margin_um", math.nan))
+    for k, value in enumerate(record.get("margins_um") or ()):
+        out[f"margin_um_{k}"] = float(value)
+    for key, value in constraints.items():
+        out[f"constraint_{key}"] = float(value)
+    return {k: v for k, v in out.items() if math.isfinite(v)}
+
+
+def set_flat_attrs(trial: optuna.Trial, attrs: dict[str, float | int]) -> None:
+    for key, value in attrs.items():
+        trial.set_user_attr(key, value)
 
 
 def _same_design(study: optuna.Study, trial: optuna.Trial) -> FrozenTrial | None:
@@ -465,6 +498,7 @@ def work(spec: WorkerSpec) -> int:
                 values = run_trial(trial, study, spec, cfg)
             except EvaluationError as exc:
                 trial.set_user_attr("evaluation", {"error": str(exc)})
+                trial.set_user_attr("feasible", 0)
                 study.tell(trial, state=TrialState.FAIL)
             except BaseException:  # interrupted or a bug: fail it, and retry it next time
                 study.tell(trial, state=TrialState.FAIL)
@@ -474,8 +508,27 @@ def work(spec: WorkerSpec) -> int:
                 raise
             else:
                 study.tell(trial, values)
+        with lock():
+            record_best(study, cfg)
         finished += 1
     return finished
+
+
+def record_best(study: optuna.Study, cfg: OptimiseConfig) -> list[int]:
+    """Write the numbers of the best feasible trial(s) (:func:`optimise._results.best_trials`:
+    by the raw objectives, never an infeasible trial) as the study's user attribute
+    ``best_feasible_trials``, and with one objective its value as ``best_feasible_<objective>``:
+    optuna-dashboard picks its own "best trial" by the values told, ignoring constraints
+    (docs/clusters.md, "optuna-dashboard"), and shows these attributes beside it. Call under
+    the study's lock. Returns the numbers."""
+    best = best_trials(study, cfg)
+    numbers = [t.number for t in best]
+    if study.user_attrs.get("best_feasible_trials") != numbers:
+        study.set_user_attr("best_feasible_trials", numbers)
+        if len(cfg.objectives) == 1 and best:
+            value = raw_objectives(best[0], 1)[0]
+            study.set_user_attr(f"best_feasible_{cfg.objectives[0]}", value)
+    return numbers
 
 
 # ------------------------------------------------------------------------------------------
@@ -553,5 +606,7 @@ def open_study(
                 f"{source}: study {study!r} has directions {directions}, the config "
                 f"{list(cfg.directions)}"
             )
+        if s.metric_names != list(cfg.objectives):  # optuna-dashboard's objective names
+            s.set_metric_names(list(cfg.objectives))
         failed = recover_stale(s)
     return s, failed
