@@ -87,7 +87,7 @@ def _call(system: System, nsteps: int, stats: np.ndarray) -> None:
         stats[7] += _forces(
             particles,
             system.bonds,
-            active.bonds,
+            active,
             pairs,
             system.contact,
             ball,

@@ -33,7 +33,7 @@ from groovewear.model.dem.state import (
 
 
 @nb.njit(cache=True, fastmath=True)
-def _pair_contacts(p, pl, intact, c, dt):
+def _pair_contacts(p, pl, active, intact, c, dt):
     """Hertz-Mindlin contacts of the listed pairs (docs/dem.md); returns the largest normal
     force [N]."""
     pos, vel, omega, radius, mass, inertia = p.pos, p.vel, p.omega, p.radius, p.mass, p.inertia
@@ -41,7 +41,8 @@ def _pair_contacts(p, pl, intact, c, dt):
     pairs, pair_bond, xi = pl.pairs, pl.pair_bond, pl.xi
     mu_r = c.mu_r
     fmax = 0.0
-    for q in range(pairs.shape[0]):
+    for kq in range(active.size):
+        q = active[kq]
         b = pair_bond[q]
         if b >= 0 and intact[b]:
             continue  # the intact parallel bond carries the pair (docs/dem.md)
@@ -270,15 +271,24 @@ def _ball_load(ball, out):
 
 
 @nb.njit(cache=True, fastmath=True)
-def _forces(p, bonds, bidx, pl, c, ball, step, dt, stats):
-    """All forces of the current state: bonds, particle pairs, the ball's contacts. Updates
-    stats[0] (largest pair normal force) and stats[1] (largest ball-particle normal force);
-    returns the bonds broken."""
-    p.force[:, :] = 0.0
-    p.moment[:, :] = 0.0
+def _forces(p, bonds, active, pl, c, ball, step, dt, stats):
+    """All forces of the current state in the active window (``active``): bonds, particle
+    pairs, the ball's contacts. Updates stats[0] (largest pair normal force) and stats[1]
+    (largest ball-particle normal force); returns the bonds broken."""
+    fm = p.fm
+    touched = active.touched
+    for k in range(touched.size):
+        i = touched[k]
+        for d in range(6):
+            fm[i, d] = 0.0
+    cand = ball.cand
+    for k in range(cand.size):
+        i = cand[k]
+        for d in range(6):
+            fm[i, d] = 0.0
     ball.force[:] = 0.0
-    broken = bond_forces(p, bonds, bidx, step)
-    fpp = _pair_contacts(p, pl, bonds.intact, c, dt)
+    broken = bond_forces(p, bonds, active.bonds, step)
+    fpp = _pair_contacts(p, pl, active.pairs, bonds.intact, c, dt)
     fb = 0.0
     if ball.present:
         fb = _ball_contacts(p, ball, dt)
@@ -328,7 +338,7 @@ def run_chunk(nsteps, step0, dt, active, p, bonds, pl, c, ball, stats):
             else:
                 bvel[0] = 0.0
             load[L_T] += dt
-        stats[7] += _forces(p, bonds, active.bonds, pl, c, ball, step, dt, stats)
+        stats[7] += _forces(p, bonds, active, pl, c, ball, step, dt, stats)
         # second kick
         for k in range(free.size):
             i = free[k]

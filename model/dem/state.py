@@ -87,10 +87,16 @@ class PairList(NamedTuple):
 
 
 class Active(NamedTuple):
-    """The integrated particles and the bonds evaluated (indices; docs/dem.md, active window)."""
+    """The active window (docs/dem.md, Simplifications 8), as indices: the integrated
+    particles, the bonds evaluated (those touching an integrated particle), the Verlet pairs
+    evaluated (likewise) and the particles whose force is rebuilt each step (the integrated
+    ones and every particle of an evaluated bond or pair; a frozen particle beyond them keeps
+    its last force, which nothing reads until the window reaches it, one bond later)."""
 
     free: np.ndarray
     bonds: np.ndarray
+    pairs: np.ndarray
+    touched: np.ndarray
 
 
 class BallState(NamedTuple):
@@ -195,6 +201,8 @@ class System:
     xi: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     pair_bond: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     active_bonds: np.ndarray | None = None
+    active_pairs: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    touched: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     built_at: np.ndarray | None = None
     free: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     force: np.ndarray | None = None
@@ -209,6 +217,7 @@ class System:
         self.free = np.flatnonzero(~self.fixed).astype(np.int64)
         if self.active_bonds is None:
             self.active_bonds = np.arange(self.bonds.count, dtype=np.int64)
+        self._active = ~self.fixed
         self.vel[self.fixed] = 0.0
         self.omega[self.fixed] = 0.0
         self.rebuild()
@@ -271,6 +280,20 @@ class System:
         self.pair_bond = pair_bond
         self.built_at = self.pos.copy()
         self.rebuilds += 1
+        self._window()
+
+    def _window(self) -> None:
+        """The pairs and touched particles of the active window (after a rebuild or a move)."""
+        active = self._active
+        p = self.pairs
+        self.active_pairs = np.flatnonzero(active[p[:, 0]] | active[p[:, 1]]).astype(np.int64)
+        b = self.bonds
+        touched = np.zeros(self.n, dtype=bool)
+        touched[self.free] = True
+        touched[b.i[self.active_bonds]] = True
+        touched[b.j[self.active_bonds]] = True
+        touched[p[self.active_pairs].ravel()] = True
+        self.touched = np.flatnonzero(touched).astype(np.int64)
 
     def activate(self, x: float, behind: float, ahead: float | None = None) -> None:
         """Integrate only the free particles whose bonding-time x lies within ``behind`` before
@@ -285,6 +308,8 @@ class System:
         self.free = np.flatnonzero(active).astype(np.int64)
         b = self.bonds
         self.active_bonds = np.flatnonzero(active[b.i] | active[b.j]).astype(np.int64)
+        self._active = active
+        self._window()
 
     def refresh_ball(self, reach: float) -> None:
         """Candidate particles of the ball contact: centres within R + r_max + reach."""
@@ -359,7 +384,7 @@ def kernel_state(system: System) -> tuple[Particles, PairList, Active, BallState
         system.fm,
     )
     pairs = PairList(system.pairs, system.pair_bond, system.xi)
-    active = Active(system.free, system.active_bonds)
+    active = Active(system.free, system.active_bonds, system.active_pairs, system.touched)
     return particles, pairs, active, ball_state(system)
 
 
