@@ -39,7 +39,7 @@ def output_path(config: Config, study: str, cli_output: str | None) -> Path:
 
 
 def run_optimisation(
-    config: str | Path | None,
+    config: str | Path | Config | None,
     *,
     overrides: Sequence[str] = (),
     storage: str | None = None,
@@ -48,14 +48,16 @@ def run_optimisation(
     timeout: float | None = None,
     workers: int | None = None,
     scheduler: str | None = None,
-    output: str | None = None,
+    output: str | Path | None = None,
     echo: Callable[[str], None] = print,
+    client: Any = None,
 ) -> Report:
     """Run (or resume, or report) the study of a config.
 
     Parameters
     ----------
-    config : path of the TOML config
+    config : path of the TOML config, or a loaded :class:`~groovewear.sweeps.config.Config`
+        (from :func:`~groovewear.sweeps.config.load_config`)
     overrides : ``--set PATH=VALUE`` texts
     storage : database URL or journal path (default: [optimise] storage, else
         ``<output stem>.journal``)
@@ -66,12 +68,15 @@ def run_optimisation(
     scheduler : address of a running Dask scheduler
     output : netCDF path of the results (CSV and PNG files beside it)
     echo : where progress and the best design are printed
+    client : an open ``dask.distributed.Client`` (a LocalCluster's, a dask-jobqueue cluster's,
+        any scheduler's) whose workers run the trials, one worker loop per Dask worker (or
+        ``workers`` of them); it is used as it is and left open. Not with ``scheduler``.
 
     Returns
     -------
     Report
     """
-    raw = load_config(config, list(overrides))
+    raw = _loaded(config, overrides)
     source = raw.source
     cfg = parse_optimise(raw)
     evaluator_for(raw)  # an unsupported fidelity fails before any trial
@@ -82,7 +87,9 @@ def run_optimisation(
     if timeout is not None and timeout <= 0:
         raise ConfigError(f"--timeout {timeout}: must be > 0 seconds")
     # [execution] workers / scheduler, when the config sets them, stand in for the options
-    if workers is None and scheduler is None:
+    if client is not None and scheduler is not None:
+        raise ConfigError("client and scheduler: give one (the client is already connected)")
+    if workers is None and scheduler is None and client is None:
         # (as given: a config that leaves them out runs in this process)
         workers = raw.get_path("execution.workers")
         scheduler = raw.get_path("execution.scheduler")
@@ -102,7 +109,25 @@ def run_optimisation(
         _check_file_path(Path(url), label)
     out.parent.mkdir(parents=True, exist_ok=True)
     with _results_lock(out), _database_errors(url, label):
-        return _optimise(raw, source, cfg, url, label, out, timeout, workers, scheduler, echo)
+        return _optimise(
+            raw, source, cfg, url, label, out, timeout, workers, scheduler, echo, client
+        )
+
+
+def _loaded(config: str | Path | Config | None, overrides: Sequence[str]) -> Config:
+    """The config: a path read (:func:`load_config`), or a loaded Config with ``overrides``
+    set on its raw tables and validated again."""
+    if not isinstance(config, Config):
+        return load_config(config, list(overrides))
+    if not overrides:
+        return config
+    from groovewear.sweeps.config import parse_override, set_path
+
+    raw: dict[str, Any] = dict(config)  # a Mapping: deep copies of its tables
+    for text in overrides:
+        key, value = parse_override(text)
+        raw = set_path(raw, key, value)
+    return Config.from_raw(raw, config.source)
 
 
 @contextlib.contextmanager
@@ -161,6 +186,7 @@ def _optimise(
     workers: int | None,
     scheduler: str | None,
     echo: Callable[[str], None],
+    client: Any = None,
 ) -> Report:
     shown = display_storage(url)
     s, failed = open_study(raw, source, cfg, url, cfg.study, label=label)
@@ -188,7 +214,7 @@ def _optimise(
             n_trials=cfg.n_trials,
             deadline=None if timeout is None else time.time() + timeout,
         )
-        _run_workers(spec, workers, scheduler)
+        _run_workers(spec, workers, scheduler, client)
         _wait_for_running(s, echo)
     return _finish(raw, source, cfg, url, out, echo)
 
@@ -215,18 +241,28 @@ def _wait_for_running(study: Any, echo: Callable[[str], None], limit_s: float = 
         time.sleep(0.2)
 
 
-def _run_workers(spec: WorkerSpec, workers: int | None, scheduler: str | None) -> int:
+def _run_workers(
+    spec: WorkerSpec, workers: int | None, scheduler: str | None, client: Any = None
+) -> int:
+    if client is not None:
+        return _submit_workers(client, spec, workers)
     if scheduler is None and (workers is None or workers == 1):
         return work(spec)
     from groovewear.sweeps.cluster import open_client
 
-    with open_client(scheduler, workers or 1) as client:
-        n = workers or len(client.scheduler_info()["workers"]) or 1  # type: ignore[attr-defined]
-        futures = [
-            client.submit(work, spec, pure=False, key=f"optimise-{spec.study}-{i}-{time.time_ns()}")  # type: ignore[attr-defined]
-            for i in range(n)
-        ]
-        return sum(client.gather(futures))  # type: ignore[attr-defined]
+    with open_client(scheduler, workers or 1) as opened:
+        return _submit_workers(opened, spec, workers)
+
+
+def _submit_workers(client: Any, spec: WorkerSpec, workers: int | None) -> int:
+    """One worker loop (:func:`work`) per Dask worker of ``client`` (or ``workers`` of them);
+    the trials they finished."""
+    n = workers or len(client.scheduler_info()["workers"]) or 1
+    futures = [
+        client.submit(work, spec, pure=False, key=f"optimise-{spec.study}-{i}-{time.time_ns()}")
+        for i in range(n)
+    ]
+    return sum(client.gather(futures))
 
 
 def _finish(

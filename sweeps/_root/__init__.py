@@ -13,10 +13,27 @@ This file is installed as ``groovewear/__init__.py``: pyproject.toml maps the pa
 from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
+from typing import Any
 
 try:
     __version__: str = version("groovewear")
 except PackageNotFoundError:  # imported from a source tree that was never installed
     __version__ = "0+unknown"
 
-__all__ = ["__version__"]
+#: the notebook API (groovewear.sweeps.api, docs/api.md), imported on first use: ``import
+#: groovewear`` stays light for the command
+API = ("argmin", "open_many", "open_results", "run_optimisation", "run_sweep", "select")
+
+__all__ = ["__version__", *API]
+
+
+def __getattr__(name: str) -> Any:
+    if name in API:
+        from groovewear.sweeps import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'groovewear' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *API])
