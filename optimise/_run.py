@@ -39,7 +39,7 @@ def output_path(config: Config, study: str, cli_output: str | None) -> Path:
 
 
 def run_optimisation(
-    config: str | Path | Config | None,
+    config: str | Path | Config | dict[str, Any] | None,
     *,
     overrides: Sequence[str] = (),
     storage: str | None = None,
@@ -56,8 +56,8 @@ def run_optimisation(
 
     Parameters
     ----------
-    config : path of the TOML config, or a loaded :class:`~groovewear.sweeps.config.Config`
-        (from :func:`~groovewear.sweeps.config.load_config`)
+    config : path of the TOML config, a loaded :class:`~groovewear.sweeps.config.Config`
+        (from :func:`~groovewear.sweeps.config.load_config`) or a dict of its tables
     overrides : ``--set PATH=VALUE`` texts
     storage : database URL or journal path (default: [optimise] storage, else
         ``<output stem>.journal``)
@@ -114,20 +114,22 @@ def run_optimisation(
         )
 
 
-def _loaded(config: str | Path | Config | None, overrides: Sequence[str]) -> Config:
-    """The config: a path read (:func:`load_config`), or a loaded Config with ``overrides``
-    set on its raw tables and validated again."""
-    if not isinstance(config, Config):
+def _loaded(
+    config: str | Path | Config | dict[str, Any] | None, overrides: Sequence[str]
+) -> Config:
+    """The config: a path read (:func:`load_config`), or a loaded Config (or a dict of
+    tables) with ``overrides`` set on its tables and validated again."""
+    if not isinstance(config, (Config, dict)):
         return load_config(config, list(overrides))
-    if not overrides:
+    if isinstance(config, Config) and not overrides:
         return config
     from groovewear.sweeps.config import parse_override, set_path
 
-    raw: dict[str, Any] = dict(config)  # a Mapping: deep copies of its tables
+    raw: dict[str, Any] = dict(config)  # a Config is a Mapping: deep copies of its tables
     for text in overrides:
         key, value = parse_override(text)
         raw = set_path(raw, key, value)
-    return Config.from_raw(raw, config.source)
+    return Config.from_raw(raw, config.source if isinstance(config, Config) else "<config>")
 
 
 @contextlib.contextmanager
