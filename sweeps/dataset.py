@@ -19,7 +19,7 @@ import hashlib
 import io
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -35,6 +35,7 @@ from groovewear.sweeps.registry import (
     dim_attrs,
     output_specs,
 )
+from groovewear.sweeps.stores import LABEL_SUFFIX
 
 if TYPE_CHECKING:
     from groovewear.sweeps.config import Config
@@ -359,19 +360,35 @@ def done_batches(parts_dir: Path) -> set[int]:
 # the final file
 
 
-def global_attributes(config: Config, title: str) -> dict[str, str]:
+def global_attributes(
+    config: Config, title: str, history: Sequence[str] | str | None = None
+) -> dict[str, str]:
     """The provenance attributes of a sweep's or a study's dataset: conventions, title,
-    source, version, creation time, the resolved config (:attr:`Config.toml`) and its hash
+    source, version, creation time, the CF ``history`` (lines ``"timestamp: command"``, oldest
+    first, when given), the resolved config (:attr:`Config.toml`) and its hash
     (:attr:`Config.sha256`)."""
-    return {
+    attrs = {
         "Conventions": "CF-1.10",
         "title": title,
         "source": "groovewear",
         "groovewear_version": groovewear_version(),
-        "created": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
-        "config": config.toml,
-        "config_sha256": config.sha256,
+        "created": utc_now(),
     }
+    if history:
+        attrs["history"] = history if isinstance(history, str) else "\n".join(history)
+    attrs["config"] = config.toml
+    attrs["config_sha256"] = config.sha256
+    return attrs
+
+
+def utc_now() -> str:
+    """The time now, as CF and ISO 8601 write it in UTC: ``2026-12-15T17:30:00Z``."""
+    return _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def history_line(command: str) -> str:
+    """One line of the CF ``history`` attribute: ``"<UTC time>: <command>"``."""
+    return f"{utc_now()}: {' '.join(command.split())}"
 
 
 def groovewear_version() -> str:
@@ -391,19 +408,194 @@ def groovewear_version() -> str:
             return "unknown"
 
 
-def _write_coord(nc: Any, name: str, dims: tuple[str, ...], values: np.ndarray, attrs: dict):
-    values = np.asarray(values)
-    if values.dtype.kind in "US":
-        var = nc.createVariable(name, str, dims)
-        var[:] = values.astype(object)
+@dataclass(frozen=True)
+class CoordVar:
+    """A coordinate variable of the dataset: a dimension's (``dims == (name,)``) or an
+    auxiliary one (a sampled parameter along ``sample``, a dimension's labels)."""
+
+    name: str
+    dims: tuple[str, ...]
+    values: np.ndarray
+    attrs: dict[str, Any]
+
+    @property
+    def is_text(self) -> bool:
+        return self.values.dtype.kind in "USO"
+
+
+def coordinate_variables(sweep: Sweep, layout: Layout, sizes: dict[str, int]) -> list[CoordVar]:
+    """The coordinates of a sweep's dataset, in file order: the sweep axes (or the ``sample``
+    / ``point`` index and the parameters along it), then the outputs' own dimensions.
+
+    An output dimension whose values are words (``side``: loaded, other; ``region``) is a
+    numeric index 0..n-1 (``units = "1"``) with the words in the auxiliary label variable
+    ``<dim>_label`` (CF 1.10 section 6.1.1, string-valued coordinates): CF checkers test a
+    dimension's coordinate for monotonic numbers, which words are not. groovewear's readers put
+    the words back as the dimension's coordinate (:func:`sweeps.stores.with_labels`)."""
+    out: list[CoordVar] = []
+    if sweep.mode == "grid":
+        for axis in sweep.axes:
+            out.append(CoordVar(axis.name, (axis.name,), np.asarray(axis.values), axis.attrs))
     else:
-        dtype = "i8" if values.dtype.kind in "iub" else "f8"
-        var = nc.createVariable(name, dtype, dims)
-        var[:] = values.astype(dtype)
-    for key, value in attrs.items():
-        if key == "units" and values.dtype.kind in "USO":
-            continue
+        dim = sweep.dims[0]
+        out.append(CoordVar(dim, (dim,), np.arange(sweep.n_points), dim_attrs(dim)))
+        for name, values in sweep.coords().items():
+            axis = next(a for a in sweep.axes if a.name == name)
+            out.append(CoordVar(name, (dim,), np.asarray(values), axis.attrs))
+    for dim in extra_dims(layout):
+        values = dim_coord(dim, sizes[dim])
+        attrs = dim_attrs(dim)
+        if values.dtype.kind in "USO":
+            index_attrs = {
+                "units": "1",
+                "long_name": f"{attrs.get('long_name', dim)} (index of {dim}{LABEL_SUFFIX})",
+            }
+            out.append(CoordVar(dim, (dim,), np.arange(values.size), index_attrs))
+            labels = np.asarray([str(v) for v in values], dtype=object)
+            label_attrs = {k: v for k, v in attrs.items() if k != "units"}
+            out.append(CoordVar(dim + LABEL_SUFFIX, (dim,), labels, label_attrs))
+        else:
+            out.append(CoordVar(dim, (dim,), values, attrs))
+    return out
+
+
+def extra_dims(layout: Layout) -> list[str]:
+    """The outputs' own dimensions (``layer``, ``side``, ...), in the order the outputs use
+    them."""
+    return list(dict.fromkeys(d for s in layout.specs for d in s.dims))
+
+
+def auxiliary_coordinates(coords: Sequence[CoordVar], dims: Sequence[str]) -> str:
+    """The CF ``coordinates`` attribute of a variable over ``dims``: the auxiliary coordinates
+    (not a dimension's own) whose dimensions it has; "" when none."""
+    return " ".join(c.name for c in coords if c.dims != (c.name,) and set(c.dims) <= set(dims))
+
+
+def output_attrs(spec: OutputSpec) -> dict[str, Any]:
+    """CF attributes of an output's variable (a bool output is a 0/1 flag)."""
+    attrs: dict[str, Any] = {}
+    if spec.dtype == "bool":
+        attrs["flag_values"] = np.array([0, 1], dtype=np.int8)
+        attrs["flag_meanings"] = "false true"
+    attrs["units"] = spec.units
+    attrs["long_name"] = spec.long_name
+    return attrs
+
+
+STATUS_ATTRS: dict[str, Any] = {
+    "long_name": "evaluation status",
+    "flag_values": STATUS_FLAG_VALUES,
+    "flag_meanings": STATUS_FLAG_MEANINGS,
+}
+MESSAGE_ATTRS: dict[str, Any] = {
+    "long_name": "reason for an infeasible or failed point (empty when ok)",
+}
+
+
+@dataclass
+class PartsIndex:
+    """What the first pass over the part files gives: every point's ``status`` and
+    ``message`` (flat, in point order) and the length of every output dimension."""
+
+    status: np.ndarray
+    message: np.ndarray
+    sizes: dict[str, int]
+    parts: list[Path]
+
+
+def read_parts_index(
+    parts_dir: Path, sweep: Sweep, layout: Layout, n_batches: int, batch_size: int
+) -> PartsIndex:
+    """Status, message and the dims' lengths from the part files (:func:`assemble`'s and
+    :func:`sweeps.stores.assemble_zarr`'s first pass).
+
+    Raises
+    ------
+    RuntimeError
+        A part file is missing.
+    """
+    n = sweep.n_points
+    parts = [parts_dir / part_name(b) for b in range(n_batches)]
+    missing = [p.name for p in parts if not p.is_file()]
+    if missing:
+        raise RuntimeError(f"{parts_dir}: missing part files {missing[:3]}")
+    sizes = dict(layout.dim_sizes)
+    status = np.empty(n, dtype=np.int8)
+    message = np.empty(n, dtype=object)
+    for b, path in enumerate(parts):
+        with np.load(path) as part:
+            lo = b * batch_size
+            k = len(part["status"])
+            status[lo : lo + k] = part["status"]
+            message[lo : lo + k] = part["message"].tolist()
+            names, lengths = part["dim_names"].tolist(), part["dim_sizes"].tolist()
+            for dim, length in zip(names, lengths, strict=True):
+                if dim not in layout.dim_sizes:
+                    sizes[dim] = max(sizes.get(dim, 0), length)
+    for dim in extra_dims(layout):
+        sizes.setdefault(dim, 0)
+    return PartsIndex(status, message, sizes, parts)
+
+
+def output_groups(
+    index: PartsIndex, layout: Layout, batch_size: int
+) -> Iterator[dict[str, np.ndarray]]:
+    """The outputs' full arrays (points first, flat), a group at a time: each group's arrays
+    take at most :data:`ASSEMBLY_BUDGET` bytes (one output more than that goes alone)."""
+    n, sizes = index.status.size, index.sizes
+    for group in _groups(layout.specs, n, sizes):
+        full = {
+            s.name: np.full(
+                (n, *(sizes[d] for d in s.dims)),
+                0 if s.dtype == "bool" else np.nan,
+                dtype=np.int8 if s.dtype == "bool" else float,
+            )
+            for s in group
+        }
+        for b, path in enumerate(index.parts):
+            with np.load(path) as part:
+                lo = b * batch_size
+                for s in group:
+                    arr = part[s.name]
+                    full[s.name][
+                        (slice(lo, lo + arr.shape[0]), *(slice(0, m) for m in arr.shape[1:]))
+                    ] = arr
+        yield full
+        del full
+
+
+def _write_coord(nc: Any, coord: CoordVar) -> None:
+    if coord.is_text:
+        _write_text(nc, coord.name, coord.dims, coord.values, coord.attrs)
+        return
+    values = np.asarray(coord.values)
+    dtype = "i8" if values.dtype.kind in "iub" else "f8"
+    var = nc.createVariable(coord.name, dtype, coord.dims)
+    var[:] = values.astype(dtype)
+    for key, value in coord.attrs.items():
         var.setncattr(key, value)
+
+
+def _write_text(
+    nc: Any, name: str, dims: tuple[str, ...], values: np.ndarray, attrs: dict, **kwargs: Any
+) -> Any:
+    """A text variable as a CF char array (its UTF-8 bytes over the last dimension
+    ``<name>_strlen``, ``_Encoding = "utf-8"``): what CF 1.0 to 1.10 and every checker read;
+    xarray reads it back as strings. Returns the variable."""
+    import netCDF4
+
+    encoded = [str(v).encode("utf-8") for v in np.asarray(values, dtype=object).ravel()]
+    width = max([1, *(len(e) for e in encoded)])
+    strlen = f"{name}_strlen"
+    nc.createDimension(strlen, width)
+    var = nc.createVariable(name, "S1", (*dims, strlen), **kwargs)
+    var.set_auto_chartostring(False)
+    chars = netCDF4.stringtochar(np.array(encoded, dtype=f"S{width}"))
+    var[...] = chars.reshape((*np.shape(values), width))
+    var.setncattr("_Encoding", "utf-8")
+    for key, value in attrs.items():
+        var.setncattr(key, value)
+    return var
 
 
 def assemble(
@@ -418,104 +610,61 @@ def assemble(
     """Assemble the part files into ``target`` (compressed netCDF4); returns the status array.
 
     Memory: full arrays of at most :data:`ASSEMBLY_BUDGET` bytes are held at once (outputs are
-    read from the parts group by group).
+    read from the parts group by group, :func:`output_groups`).
     """
     import netCDF4
 
-    n = sweep.n_points
-    parts = [parts_dir / part_name(b) for b in range(n_batches)]
-    missing = [p.name for p in parts if not p.is_file()]
-    if missing:
-        raise RuntimeError(f"{parts_dir}: missing part files {missing[:3]}")
-    # pass 1: status, message, and the lengths of dims without a fixed size
-    sizes = dict(layout.dim_sizes)
-    status = np.empty(n, dtype=np.int8)
-    message = np.empty(n, dtype=object)
-    for b, path in enumerate(parts):
-        with np.load(path) as part:
-            lo = b * batch_size
-            k = len(part["status"])
-            status[lo : lo + k] = part["status"]
-            message[lo : lo + k] = part["message"].tolist()
-            names, lengths = part["dim_names"].tolist(), part["dim_sizes"].tolist()
-            for dim, length in zip(names, lengths, strict=True):
-                if dim not in layout.dim_sizes:
-                    sizes[dim] = max(sizes.get(dim, 0), length)
-
+    index = read_parts_index(parts_dir, sweep, layout, n_batches, batch_size)
+    sizes = index.sizes
     sweep_dims = sweep.dims
     grid_shape = sweep.shape
-    coords_attr = " ".join(a.name for a in sweep.axes) if sweep.mode != "grid" else ""
+    coords = coordinate_variables(sweep, layout, sizes)
+    specs = {s.name: s for s in layout.specs}
 
     with netCDF4.Dataset(target, "w", format="NETCDF4") as nc:
         for key, value in attrs.items():
             nc.setncattr(key, value)
         for dim, size in zip(sweep_dims, grid_shape, strict=True):
             nc.createDimension(dim, size)
-        extra_dims = [d for d in dict.fromkeys(d for s in layout.specs for d in s.dims)]
-        for dim in extra_dims:
-            nc.createDimension(dim, sizes.get(dim, 0))
-        # coordinates
-        if sweep.mode == "grid":
-            for axis in sweep.axes:
-                _write_coord(nc, axis.name, (axis.name,), np.asarray(axis.values), axis.attrs)
-        else:
-            dim = sweep_dims[0]
-            _write_coord(nc, dim, (dim,), np.arange(n, dtype=np.int64), dim_attrs(dim))
-            for name, values in sweep.coords().items():
-                axis = next(a for a in sweep.axes if a.name == name)
-                _write_coord(nc, name, (dim,), values, axis.attrs)
-        for dim in extra_dims:
-            _write_coord(nc, dim, (dim,), dim_coord(dim, sizes[dim]), dim_attrs(dim))
+        for dim in extra_dims(layout):
+            nc.createDimension(dim, sizes[dim])
+        for coord in coords:
+            _write_coord(nc, coord)
 
         # status and message
+        point_coords = auxiliary_coordinates(coords, sweep_dims)
         var = nc.createVariable("status", "i1", sweep_dims, **COMPRESSION)
-        var.setncattr("long_name", "evaluation status")
-        var.setncattr("flag_values", STATUS_FLAG_VALUES)
-        var.setncattr("flag_meanings", STATUS_FLAG_MEANINGS)
-        if coords_attr:
-            var.setncattr("coordinates", coords_attr)
-        var[...] = status.reshape(grid_shape)
-        var = nc.createVariable("message", str, sweep_dims)
-        var.setncattr("long_name", "reason for an infeasible or failed point (empty when ok)")
-        if coords_attr:
-            var.setncattr("coordinates", coords_attr)
-        var[...] = message.reshape(grid_shape)
+        for key, value in STATUS_ATTRS.items():
+            var.setncattr(key, value)
+        if point_coords:
+            var.setncattr("coordinates", point_coords)
+        var[...] = index.status.reshape(grid_shape)
+        var = _write_text(
+            nc, "message", sweep_dims, index.message.reshape(grid_shape), {}, **COMPRESSION
+        )
+        for key, value in MESSAGE_ATTRS.items():
+            var.setncattr(key, value)
+        if point_coords:
+            var.setncattr("coordinates", point_coords)
 
         # outputs, in groups that fit the memory budget
-        for group in _groups(layout.specs, n, sizes):
-            full = {
-                s.name: np.full(
-                    (n, *(sizes[d] for d in s.dims)),
-                    0 if s.dtype == "bool" else np.nan,
-                    dtype=np.int8 if s.dtype == "bool" else float,
-                )
-                for s in group
-            }
-            for b, path in enumerate(parts):
-                with np.load(path) as part:
-                    lo = b * batch_size
-                    for s in group:
-                        arr = part[s.name]
-                        full[s.name][
-                            (slice(lo, lo + arr.shape[0]), *(slice(0, m) for m in arr.shape[1:]))
-                        ] = arr
-            for s in group:
+        for full in output_groups(index, layout, batch_size):
+            for name, values in full.items():
+                s = specs[name]
                 dims = (*sweep_dims, *s.dims)
                 if s.dtype == "bool":
                     var = nc.createVariable(s.name, "i1", dims, **COMPRESSION)
-                    var.setncattr("flag_values", np.array([0, 1], dtype=np.int8))
-                    var.setncattr("flag_meanings", "false true")
                 else:
                     var = nc.createVariable(s.name, "f8", dims, fill_value=np.nan, **COMPRESSION)
-                var.setncattr("units", s.units)
-                var.setncattr("long_name", s.long_name)
-                if coords_attr:
-                    var.setncattr("coordinates", coords_attr)
-                var[...] = full[s.name].reshape((*grid_shape, *full[s.name].shape[1:]))
-            del full
+                for key, value in output_attrs(s).items():
+                    var.setncattr(key, value)
+                aux = auxiliary_coordinates(coords, dims)
+                if aux:
+                    var.setncattr("coordinates", aux)
+                var[...] = values.reshape((*grid_shape, *values.shape[1:]))
     with open(target, "rb") as fh:
         os.fsync(fh.fileno())
-    return status
+    return index.status
 
 
 def _groups(specs: Sequence[OutputSpec], n: int, sizes: dict[str, int]) -> list[list[OutputSpec]]:
@@ -535,9 +684,14 @@ def _groups(specs: Sequence[OutputSpec], n: int, sizes: dict[str, int]) -> list[
 # comparing datasets
 
 
-def assert_datasets_equal(a: Any, b: Any, ignore_attrs: Sequence[str] = ("created",)) -> None:
-    """Assert two results datasets (paths or xarray Datasets) are identical in every variable,
-    coordinate and attribute, NaN equal to NaN, except the global attributes ``ignore_attrs``.
+def assert_datasets_equal(
+    a: Any, b: Any, ignore_attrs: Sequence[str] = ("created", "history")
+) -> None:
+    """Assert two results datasets (paths, netCDF or Zarr, or xarray Datasets) are identical
+    in every variable, coordinate and attribute, NaN equal to NaN, except the global attributes
+    ``ignore_attrs`` (by default the two that say when and how a file was written: ``created``
+    and ``history``). Values are compared, not their storage (a netCDF char array and a Zarr
+    string array holding the same text are equal; attributes' numbers are compared as numbers).
 
     Raises
     ------
@@ -545,15 +699,44 @@ def assert_datasets_equal(a: Any, b: Any, ignore_attrs: Sequence[str] = ("create
         With xarray's description of the first difference.
     """
     import xarray as xr
+    from groovewear.sweeps.stores import open_raw
 
     def load(x: Any) -> xr.Dataset:
         if isinstance(x, str | os.PathLike):
-            with xr.open_dataset(x) as ds:
+            with open_raw(Path(x)) as ds:
                 return ds.load()
         return x
 
-    da, db = load(a).copy(), load(b).copy()
+    da, db = _plain(load(a)), _plain(load(b))
     for key in ignore_attrs:
         da.attrs.pop(key, None)
         db.attrs.pop(key, None)
     xr.testing.assert_identical(da, db)
+
+
+def _plain(ds: Any) -> Any:
+    """A copy whose text arrays are numpy object arrays of str and whose attributes' arrays and
+    lists are tuples of Python numbers, so that storage types do not count in comparisons."""
+
+    def attrs(mapping: dict) -> dict:
+        out = {}
+        for key, value in mapping.items():
+            if isinstance(value, np.ndarray | list | tuple):
+                value = tuple(np.asarray(value).tolist())
+            elif isinstance(value, np.generic):
+                value = value.item()
+            out[key] = value
+        return out
+
+    ds = ds.copy()
+    for name in list(ds.variables):
+        var = ds.variables[name]
+        if var.dtype.kind in "USOT":
+            var = var.copy(data=np.asarray(var.values, dtype=object))
+            if name in ds.dims:  # an index: replace it as a coordinate
+                ds = ds.assign_coords({name: var})
+            else:
+                ds[name] = var
+        ds.variables[name].attrs = attrs(dict(var.attrs))
+    ds.attrs = attrs(dict(ds.attrs))
+    return ds

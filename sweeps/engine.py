@@ -47,6 +47,7 @@ from groovewear.sweeps.dataset import (
     assemble,
     done_batches,
     global_attributes,
+    history_line,
     make_layout,
     pack_results,
     write_part,
@@ -62,6 +63,7 @@ from groovewear.sweeps.evaluators import (  # noqa: F401  (re-exported: the engi
 from groovewear.sweeps.grid import Sweep, parse_sweep, validate_points
 from groovewear.sweeps.locks import output_lock
 from groovewear.sweeps.parts import (  # noqa: F401  (check_output: re-exported)
+    add_history,
     check_final,
     check_output,
     check_output_path,
@@ -71,6 +73,7 @@ from groovewear.sweeps.parts import (  # noqa: F401  (check_output: re-exported)
     start_parts,
 )
 from groovewear.sweeps.registry import STATUS_ERROR, STATUS_INFEASIBLE, STATUS_OK
+from groovewear.sweeps.stores import assemble_zarr, is_zarr, remove_output, replace_output
 
 #: largest automatic batch [points]; at ~50 ms per analytic point a batch takes a few seconds
 MAX_AUTO_BATCH = 64
@@ -260,6 +263,7 @@ def run_sweep(
     title: str | None = None,
     progress: bool | None = None,
     output_label: str = "--output",
+    command: str | None = None,
 ) -> SweepReport:
     """Run a planned sweep and write its dataset to ``output``, holding its lock
     (:func:`sweeps.locks.output_lock`) from before the first check to the end.
@@ -269,7 +273,8 @@ def run_sweep(
     plan
         From :func:`plan_sweep`.
     output
-        The netCDF file to write; its folder must exist.
+        The netCDF file to write, or the Zarr store when its name ends in ``.zarr``
+        (:mod:`sweeps.stores`); its folder must exist.
     workers
         Local worker processes [-] (ignored with ``scheduler`` or ``client``).
     scheduler
@@ -287,6 +292,10 @@ def run_sweep(
         Show a progress bar (None: only when stderr is a terminal).
     output_label
         Where ``output`` came from, for messages: "--output" or "<config>: output.path =".
+    command
+        This run's line of the dataset's CF ``history`` attribute (after the time); default
+        the command line when run as ``groovewear``, else this call
+        (:func:`history_command`). A ``--resume`` appends its line to the interrupted run's.
 
     Raises
     ------
@@ -314,7 +323,21 @@ def run_sweep(
             client=client,
             title=title,
             progress=progress,
+            command=command or history_command(plan, output, resume, overwrite),
         )
+
+
+def history_command(plan: Plan, output: Path, resume: bool, overwrite: bool) -> str:
+    """The command of this run for the ``history`` attribute: the command line when the
+    process is ``groovewear`` (or ``python -m groovewear``), else the Python call."""
+    import shlex
+
+    program = Path(sys.argv[0]).name if sys.argv and sys.argv[0] else ""
+    parent = Path(sys.argv[0]).parent.name if sys.argv and sys.argv[0] else ""
+    if program == "groovewear" or (program == "__main__.py" and parent in ("groovewear", "cli")):
+        return shlex.join(["groovewear", *sys.argv[1:]])
+    flags = ", resume=True" if resume else ", overwrite=True" if overwrite else ""
+    return f"groovewear.sweeps.engine.run_sweep({plan.source!r}, output={str(output)!r}{flags})"
 
 
 def _run_locked(
@@ -329,6 +352,7 @@ def _run_locked(
     client: Any,
     title: str | None,
     progress: bool | None,
+    command: str,
 ) -> SweepReport:
     from groovewear.sweeps.cluster import open_client
 
@@ -369,6 +393,7 @@ def _run_locked(
                     "fidelity": plan.evaluator.name,
                 },
             )
+        history = add_history(parts, history_line(command))
         if todo:
             try:
                 _compute(plan, client, todo, size, parts, progress, n - _points_in(todo, size, n))
@@ -387,13 +412,17 @@ def _run_locked(
                 ) from exc
     report.computed_batches = len(todo)
 
-    attrs = global_attributes(plan.config, title or "groovewear sweep")
+    attrs = global_attributes(plan.config, title or "groovewear sweep", history)
     for stale in output.parent.glob(f".{output.name}.*.tmp"):  # a run killed while assembling
-        stale.unlink(missing_ok=True)
+        remove_output(stale)
+    for stale in output.parent.glob(f".{output.name}.*.old"):  # ... while replacing a store
+        if output.exists():
+            remove_output(stale)
     tmp = output.with_name(f".{output.name}.{os.getpid()}.tmp")
+    write = assemble_zarr if is_zarr(output) else assemble
     try:
-        status = assemble(parts, tmp, sweep, plan.layout, n_batches, size, attrs)
-        os.replace(tmp, output)
+        status = write(parts, tmp, sweep, plan.layout, n_batches, size, attrs)
+        replace_output(tmp, output)
     except OSError as exc:
         raise RunError(
             f"{describe_os_error(exc)}; all {n_batches} batches are kept in {parts}: fix the "
@@ -408,7 +437,7 @@ def _run_locked(
             f"are kept in {parts}: fix the cause and rerun with --resume"
         ) from exc
     finally:
-        tmp.unlink(missing_ok=True)
+        remove_output(tmp)
     shutil.rmtree(parts)
     report.ok = int(np.sum(status == STATUS_OK))
     report.infeasible = int(np.sum(status == STATUS_INFEASIBLE))

@@ -20,9 +20,11 @@ from typing import Any
 
 from groovewear.sweeps.dataset import PART_RECORDS, verify_parts
 from groovewear.sweeps.errors import ConfigError, one_line
+from groovewear.sweeps.stores import check_zarr_output, is_zarr, read_global_attrs
 
 __all__ = [
     "MANIFEST",
+    "add_history",
     "check_final",
     "check_output",
     "check_output_path",
@@ -62,7 +64,9 @@ def check_output_path(output: Path, resume: bool, overwrite: bool, label: str = 
         raise ConfigError(
             f"{label} {output}: folder {folder} is not writable ({exc.strerror})"
         ) from None
-    if output.is_dir():
+    if is_zarr(output):
+        check_zarr_output(output, label)
+    elif output.is_dir():
         raise ConfigError(f"{label} {output}: is a folder, expected a file name")
 
 
@@ -85,7 +89,8 @@ def check_output_state(
             shutil.rmtree(parts)
     if output.exists() and not (resume or overwrite):
         raise ConfigError(
-            f"{label} {output}: file exists; pass --overwrite to replace it "
+            f"{label} {output}: {'store' if is_zarr(output) else 'file'} exists; pass "
+            "--overwrite to replace it "
             "(or --resume to finish an interrupted sweep)"
         )
     if parts.exists() and not (resume or overwrite):
@@ -120,19 +125,18 @@ def write_json(path: Path, data: dict[str, Any]) -> None:
 
 
 def check_final(output: Path, sha256: str) -> None:
-    """Refuse to resume into a finished dataset written from another config."""
-    import netCDF4
-
+    """Refuse to resume into a finished dataset (a netCDF file or a Zarr store) written from
+    another config."""
     try:
-        with netCDF4.Dataset(output) as nc:
-            theirs = nc.getncattr("config_sha256")
-    except (OSError, AttributeError) as exc:
+        theirs = str(read_global_attrs(output)["config_sha256"])
+    except (OSError, AttributeError, KeyError, ValueError) as exc:
         raise ConfigError(
             f"--resume {output}: not a groovewear dataset ({one_line(exc, with_type=True)})"
         ) from None
     if theirs != sha256:
         raise ConfigError(
-            f"--resume {output}: the file was written from another config "
+            f"--resume {output}: the {'store' if is_zarr(output) else 'file'} was written "
+            "from another config "
             f"(config_sha256 {theirs[:12]}... vs {sha256[:12]}...); pass --overwrite to replace it"
         )
 
@@ -174,3 +178,15 @@ def start_parts(parts: Path, manifest: dict[str, Any]) -> None:
     parts.mkdir()
     (parts / PART_RECORDS).touch()
     write_json(parts / MANIFEST, manifest)
+
+
+def add_history(parts: Path, line: str) -> list[str]:
+    """Append a run's line to the ``history`` of the manifest (the runs of the sweep: the
+    first, then each ``--resume``) and return the lines, oldest first: the dataset's CF
+    ``history`` attribute. A manifest of an older groovewear, without history, starts one."""
+    manifest = read_manifest(parts)
+    history = [str(h) for h in manifest.get("history", []) if isinstance(h, str)]
+    history.append(line)
+    manifest["history"] = history
+    write_json(parts / MANIFEST, manifest)
+    return history

@@ -23,6 +23,7 @@ import numpy as np
 import xarray as xr
 from groovewear.sweeps.errors import DatasetError
 from groovewear.sweeps.registry import EXTRA_DIMS, STATUS_OK
+from groovewear.sweeps.stores import is_zarr_store, open_raw, with_labels
 
 __all__ = [
     "parse_selections",
@@ -83,7 +84,9 @@ def open_results(path: str | Path, chunks: Mapping[str, int] | None = None) -> x
     Parameters
     ----------
     path : str or Path
-        A netCDF file written by ``groovewear sweep``.
+        A netCDF file or a Zarr store (``*.zarr``) written by ``groovewear sweep``. A dimension
+        stored as an index with labels (``side`` and ``side_label``) comes with the labels as
+        its coordinate (:func:`sweeps.stores.with_labels`).
     chunks : mapping, optional
         Dask chunks (``{}`` for one chunk per variable); None reads with xarray's lazy
         indexing, without Dask.
@@ -98,23 +101,27 @@ def open_results(path: str | Path, chunks: Mapping[str, int] | None = None) -> x
         The file does not exist, is not netCDF, or is not a groovewear dataset.
     """
     path = Path(path)
-    if path.is_dir():
+    store = is_zarr_store(path)  # a Zarr store (sweeps.stores) is a folder
+    if path.is_dir() and not store:
         what = (
             "the parts of a sweep that is running or was stopped; query its output once the "
             "sweep (or its --resume) has finished"
             if path.name.endswith(".parts")
-            else "expected a results file"
+            else "expected a results file or a Zarr store"
         )
         raise DatasetError(f"{path}: is a folder, {what}")
-    if not path.is_file():
+    if not store and not path.is_file():
         raise DatasetError(f"{path}: no such file")
     try:
-        ds = xr.open_dataset(path, chunks=chunks)
-    except Exception as exc:  # netCDF4/h5py/scipy each raise their own types
+        ds = open_raw(path, chunks=chunks)
+    except Exception as exc:  # netCDF4/h5py/scipy/zarr each raise their own types
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise DatasetError(f"{path}: not a readable netCDF file ({first})") from None
+        kind = "Zarr store" if store else "netCDF file"
+        raise DatasetError(f"{path}: not a readable {kind} ({first})") from None
     try:
-        return check_results(ds, str(path))
+        # side / region: the file's index with its side_label words -> the words (old files
+        # hold the words themselves), so --sel side=loaded and plots' tick labels work
+        return with_labels(check_results(ds, str(path)))
     except DatasetError:
         ds.close()
         raise

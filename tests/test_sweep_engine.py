@@ -104,7 +104,8 @@ def test_file_layout_read_with_the_netcdf4_library(tmp_path, dask_client):
         assert tomllib.loads(attrs["config"]) == tomllib.loads(to_toml(resolved_config(raw)))
         assert attrs["created"].endswith("Z") and attrs["title"]
         assert attrs["groovewear_version"]
-        dims = {k: len(v) for k, v in nc.dimensions.items()}
+        # text (message, side_label) is CF char arrays over a <name>_strlen dimension
+        dims = {k: len(v) for k, v in nc.dimensions.items() if not k.endswith("_strlen")}
         assert dims == {
             "speed_rpm": 2,
             "radial_load_N": 3,
@@ -126,13 +127,17 @@ def test_file_layout_read_with_the_netcdf4_library(tmp_path, dask_client):
         flag = nc["ball_unloaded_in_groove"]
         assert flag.dtype == np.int8 and flag.flag_meanings == "false true"
         assert flag.flag_values.tolist() == [0, 1]
-        assert nc["message"].dtype is str
+        assert nc["message"].dtype == "S1" and nc["message"].dimensions[-1] == "message_strlen"
+        assert nc["message"]._Encoding == "utf-8"
         for spec in output_specs(profiles=False):
             var = nc[spec.name]
             assert var.units == spec.units and var.long_name == spec.long_name
             assert var.filters()["zlib"] is True
         assert nc["layer"][:].tolist() == list(range(1, 13))
-        assert nc["side"][:].tolist() == ["loaded", "other"]
+        # side: a numeric index with the words in its label variable (CF string-valued coords)
+        assert nc["side"][:].tolist() == [0, 1] and nc["side"].units == "1"
+        assert nc["side_label"][:].tolist() == ["loaded", "other"]  # _Encoding: decoded
+        assert nc["edge_force_N"].coordinates == "side_label"
 
 
 def test_a_point_that_raises_is_an_error_and_the_sweep_goes_on(tmp_path, dask_client):
@@ -364,7 +369,9 @@ speed_rpm = [3000, 4000, 6000]
     raw, plan, out, report = _sweep(tmp_path, text, dask_client, evaluator=dem, batch_size=1)
     assert (report.ok, report.infeasible) == (2, 1)
     ds = xr.open_dataset(out)
-    assert ds["region"].values.tolist() == ["entry", "middle", "exit"]
+    # a word-valued dim is an index with a label variable (sweeps.dataset.coordinate_variables)
+    assert ds["region"].values.tolist() == [0, 1, 2]
+    assert ds["region_label"].values.tolist() == ["entry", "middle", "exit"]
     # the infeasible point's NaN row has the default pass_bins; ok points give 5
     bins = max(5, DemParams().pass_bins)
     assert ds.sizes["pass_bin"] == bins
