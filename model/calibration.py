@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from groovewear.model.bonds import fatigue_threshold
@@ -394,6 +395,8 @@ class LawFit:
     starts: list[tuple[np.ndarray, float]]
     bond_strength: float
     held: tuple[str, ...] = ()
+    covariance: np.ndarray | None = None
+    dof: int = 0
 
     @property
     def relative_errors(self) -> np.ndarray:
@@ -403,14 +406,26 @@ class LawFit:
     def loo_errors(self) -> np.ndarray:
         return self.loo_predicted / self.measured - 1.0
 
-    def model_table(self) -> dict[str, float | str]:
-        """The fit as ``[model]`` keys: the law, F_b and the fitted values (5 digits)."""
-        table: dict[str, float | str] = {
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        """Names of the fit's coordinates, the axes of :attr:`covariance`
+        (:func:`fit_coordinates`)."""
+        return fit_coordinates(self.law)
+
+    def model_table(self) -> dict[str, Any]:
+        """The fit as ``[model]`` keys: the law, F_b and the fitted values (5 digits), and for
+        the surface laws the covariance in the fit's coordinates with its degrees of freedom
+        (docs/model.md 13: what ``uncertainty_samples`` draws from)."""
+        table: dict[str, Any] = {
             "damage_law": self.law,
             "bond_strength_N": round(self.bond_strength, 6),
         }
         for name, value in zip(self.names, self.values, strict=True):
             table[name] = float(f"{value:.5g}")
+        if self.covariance is not None:
+            table["covariance_coordinates"] = list(self.coordinates)
+            table["covariance"] = [[float(f"{v:.6g}") for v in row] for row in self.covariance]
+            table["covariance_dof"] = int(self.dof)
         return table
 
 
@@ -420,6 +435,29 @@ _LOG = {
     "rate-impact": (True, False, True),
     "weibull": (True, False, False, True),
 }
+#: names of the surface laws' fit coordinates: ``ln_<key>`` where the fit works on the log
+_COORDINATES = {
+    law: tuple(
+        f"ln_{name}" if log else name for name, log in zip(LAW_PARAMETERS[law], logs, strict=True)
+    )
+    for law, logs in _LOG.items()
+}
+
+
+def fit_coordinates(law: str) -> tuple[str, ...]:
+    """The coordinates a surface law is fitted in (and its covariance given in), e.g.
+    ``("ln_rate_coefficient", "rate_exponent", "ln_impact_coefficient")`` for rate-impact."""
+    if law not in _COORDINATES:
+        raise ValueError(f"law {law!r}: no fit covariance (not a surface law)")
+    return _COORDINATES[law]
+
+
+def fit_bounds(law: str) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds of the fit coordinates (:func:`fit_coordinates`)."""
+    lo, hi = _BOUNDS[law]
+    return np.asarray(lo, float), np.asarray(hi, float)
+
+
 _BOUNDS = {  # in fit coordinates
     "rate-impact": ([-80.0, 0.05, -40.0], [10.0, 30.0, 20.0]),
     # beta >= 1: a wear-out life (rising hazard), as fatigue is; beta = 1 is rate-impact's
@@ -578,6 +616,22 @@ def fit_law(
     fixed: dict[int, float] = {}
     if law == "weibull" and len({t.duration for t in tests}) == 1:
         fixed[names.index("weibull_beta")] = base.numerics.weibull_beta
+    return fit_surface_tests(law, data, measured, F_b, fixed, leave_one_out)
+
+
+def fit_surface_tests(
+    law: str,
+    data: Sequence[SurfaceTest],
+    measured: np.ndarray,
+    F_b: float,
+    fixed: dict[int, float] | None = None,
+    leave_one_out: bool = True,
+) -> LawFit:
+    """:func:`fit_law` of a surface law on precomputed :func:`surface_tests` (``measured``
+    their wear masses [kg]; ``fixed``: fit coordinates held at the given values): repeated
+    fits without recomputing a force field (tests/test_uncertainty.py)."""
+    names = LAW_PARAMETERS[law]
+    fixed = dict(fixed or {})
     theta, optima = _fit_surface(law, data, measured, held=fixed)
     values = _to_values(law, theta)
     b = names.index("impact_coefficient")
@@ -591,12 +645,15 @@ def fit_law(
         fixed[b] = theta[b]
     held = tuple(names[i] for i in sorted(fixed))
     held_index = tuple(sorted(fixed))
-    std, corr = _spread(law, values, _covariance(law, theta, data, measured, held_index))
+    cov = _covariance(law, theta, data, measured, held_index)
+    for index in held_index:  # a held coordinate has no variance, nor any covariance
+        cov[index, :] = cov[:, index] = 0.0
+    std, corr = _spread(law, values, cov)
     predicted = np.array([predict(law, values, t) for t in data])
-    loo = np.full(len(tests), np.nan)
+    loo = np.full(len(data), np.nan)
     if leave_one_out:
-        for j in range(len(tests)):
-            rest = [i for i in range(len(tests)) if i != j]
+        for j in range(len(data)):
+            rest = [i for i in range(len(data)) if i != j]
             theta_j, _ = _fit_surface(law, [data[i] for i in rest], measured[rest], [theta], fixed)
             loo[j] = predict(law, _to_values(law, theta_j), data[j])
     rms = rms_log_error(predicted, measured)
@@ -614,6 +671,8 @@ def fit_law(
         starts=[(_to_values(law, x), f) for x, f in optima],
         bond_strength=F_b,
         held=held,
+        covariance=cov,
+        dof=len(data) - (len(names) - len(held)),
     )
 
 

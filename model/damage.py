@@ -171,6 +171,62 @@ def rate_impact(field: Any, cycles: float, numerics: Numerics) -> Removal:
     )
 
 
+@dataclass(frozen=True)
+class DrawnRemoval:
+    """The removal of K parameter draws of a surface law (docs/model.md 13): the parts of
+    :class:`Removal` the wear outputs need, with the draws as first axis.
+
+    Attributes
+    ----------
+    parts : (K, len(PARTS)) particles removed by the quasi-static contacts of each part
+    impact : (K, 2) particles removed by the impacts at the entry and the exit
+    deepest : (K,) largest number of layers removed from one column
+    mean_depth : (K,) mean layers removed over the worn columns
+    """
+
+    parts: np.ndarray
+    impact: np.ndarray
+    deepest: np.ndarray
+    mean_depth: np.ndarray
+
+    @property
+    def total(self) -> np.ndarray:
+        return self.parts.sum(axis=1) + self.impact.sum(axis=1)
+
+
+def rate_impact_draws(
+    field: Any, cycles: float, a: np.ndarray, m: np.ndarray, b: np.ndarray
+) -> DrawnRemoval:
+    """:func:`rate_impact` for K parameter sets (a_k, m_k, b_k) at once, on one force field
+    (the arithmetic of :func:`rate_impact` over a (K, columns) array, equal to it to rounding;
+    the per-layer removal and the bonds are not computed)."""
+    a, m, b = (np.asarray(v, float) for v in (a, m, b))
+    cols: SurfaceColumns = field.surface
+    K = a.size
+    if cycles < 1.0:
+        zero = np.zeros(K)
+        return DrawnRemoval(np.zeros((K, len(PARTS))), np.zeros((K, 2)), zero, zero)
+    key = ("draws", field.F_b)
+    if key not in cols._cache:  # ln(F1 / F_b) and each part's weights, once per field
+        with np.errstate(divide="ignore"):
+            log_g = np.log(cols.force / field.F_b)
+        by_part = np.zeros((cols.force.size, len(PARTS)))
+        by_part[np.arange(cols.force.size), cols.part] = cols.weight
+        cols._cache[key] = (log_g, by_part, float(log_g.max(initial=-np.inf)))
+    log_g, by_part, log_g_max = cols._cache[key]
+    g = np.exp(m[:, None] * log_g[None, :])  # (K, columns): (F1 / F_b)^m_k
+    A = a * cycles  # n_c = A g_c
+    parts = A[:, None] * (g @ by_part)
+    worn = g >= (WORN_LAYERS / A)[:, None]
+    worn_w = worn @ cols.weight
+    worn_wg = np.einsum("kc,kc,c->k", worn, g, cols.weight)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_depth = np.where(worn_w > 0, A * worn_wg / worn_w, 0.0)
+    deepest = A * np.exp(m * log_g_max) if cols.force.size else np.zeros(K)
+    impact = (b * cycles)[:, None] * cols.impact_energy[None, :]
+    return DrawnRemoval(parts, impact, deepest, mean_depth)
+
+
 # ---------------------------------------------------------------------------------------------
 # weibull (docs/model.md 11.2)
 
@@ -458,10 +514,12 @@ def removal(field: Any, cycles: float, numerics: Numerics) -> Removal:
 __all__ = [
     "LAWS",
     "PARTS",
+    "DrawnRemoval",
     "Removal",
     "RenewalTable",
     "SurfaceColumns",
     "rate_impact",
+    "rate_impact_draws",
     "removal",
     "Renewal",
     "renewal",

@@ -27,6 +27,26 @@ PSI_DEG: np.ndarray = np.arange(-180.0, 180.0, 0.5)
 #: Regions of the groove pass (paper B's DEM split).
 REGIONS: tuple[str, str, str] = ("entry", "middle", "exit")
 
+#: Probabilities of the uncertainty bands' ``quantile`` dimension: the 5 %, 50 % and 95 % values
+#: of a wear output over the damage law's parameter draws (``[model] uncertainty_samples``).
+QUANTILES: tuple[float, float, float] = (0.05, 0.5, 0.95)
+
+#: The outputs that have an uncertainty band ``<name>_band`` (over ``quantile``, after their own
+#: dims) when ``[model] uncertainty_samples`` > 0: the wear outputs, which the damage law's
+#: parameters set (the force field's outputs do not depend on them).
+BAND_OUTPUTS: tuple[str, ...] = (
+    "wear_mass_mg",
+    "wear_mass_raceway_mg",
+    "wear_mass_groove_mg",
+    "wear_mass_entry_mg",
+    "wear_mass_exit_mg",
+    "wear_mass_impact_mg",
+    "wear_mass_side_mg",
+    "wear_rate",
+    "wear_depth_mm",
+    "wear_depth_mean_um",
+)
+
 #: Coordinate values of the outputs' extra dimensions; None means 1..n (n the array length).
 #: A result class with other dims registers them here.
 DIM_COORDS: dict[str, Any] = {
@@ -35,6 +55,7 @@ DIM_COORDS: dict[str, Any] = {
     "psi_deg": PSI_DEG,
     "region": np.array(REGIONS),
     "pass_bin": None,  # the DEM's bins of the ball's travel (model.dem.outputs)
+    "quantile": np.array(QUANTILES),  # the uncertainty bands' (docs/model.md 13)
 }
 
 
@@ -46,6 +67,10 @@ DIM_ATTRS: dict[str, dict[str, str]] = {
     "psi_deg": {"units": "degree", "long_name": "azimuth around the raceway"},
     "region": {"long_name": "region of the groove pass"},
     "pass_bin": {"units": "1", "long_name": "bin of the ball's travel through the pass"},
+    "quantile": {
+        "units": "1",
+        "long_name": "probability of the quantile over the damage law's parameter draws",
+    },
 }
 
 
@@ -75,6 +100,11 @@ class OutputSpec:
         return self.dims[0] if self.dims else None
 
     @property
+    def band(self) -> bool:
+        """An uncertainty band (over ``quantile``, only with ``uncertainty_samples`` > 0)."""
+        return "quantile" in self.dims
+
+    @property
     def profile(self) -> bool:
         """An optional profile around the raceway (over ``psi_deg``, only with ``profiles``)."""
         return self.dims == ("psi_deg",)
@@ -92,6 +122,13 @@ class OutputSpec:
         if self.dtype == "bool":
             out.update(flag_values=np.array([0, 1], dtype=np.int8), flag_meanings="false true")
         return out
+
+
+def _band_field(units: str, long_name: str, dims: tuple[str, ...] = ()) -> Any:
+    """The uncertainty band of an output: its 5, 50 and 95 % values over ``quantile``."""
+    return output_field(
+        units, f"{long_name}: quantile over the calibration's parameter draws", (*dims, "quantile")
+    )
 
 
 def output_field(units: str, long_name: str, dims: tuple[str, ...] = (), dtype: str = "f8") -> Any:
@@ -208,6 +245,21 @@ class WearResult:
     contact_p0_GPa: Any = output_field(
         "GPa", "Hertz peak pressure around the raceway", ("psi_deg",)
     )
+    # uncertainty bands of the wear outputs (BAND_OUTPUTS), only with uncertainty_samples > 0
+    wear_mass_mg_band: Any = _band_field("mg", "wear mass")
+    wear_mass_raceway_mg_band: Any = _band_field("mg", "wear mass shed by raceway contacts")
+    wear_mass_groove_mg_band: Any = _band_field("mg", "wear mass shed at the groove")
+    wear_mass_entry_mg_band: Any = _band_field("mg", "wear mass of the groove entry end edge")
+    wear_mass_exit_mg_band: Any = _band_field("mg", "wear mass of the groove exit end edge")
+    wear_mass_impact_mg_band: Any = _band_field("mg", "wear mass removed by the impacts")
+    wear_mass_side_mg_band: Any = _band_field("mg", "wear mass of the groove side edges", ("side",))
+    wear_rate_band: Any = _band_field("1", "wear mass over outer ring mass")
+    wear_depth_mm_band: Any = _band_field("mm", "deepest quasi-static removal")
+    wear_depth_mean_um_band: Any = _band_field("um", "mean quasi-static removal depth")
+    #: not an output: each BAND_OUTPUTS output's value for each of the K parameter draws, (K,)
+    #: or (K, 2) for the side edges, for statistics of sums over points (the optimiser's
+    #: ``statistic``); None without uncertainty_samples
+    draws: Any = field(default=None, repr=False, compare=False)
 
     @classmethod
     def failed(cls, status: str, message: str, layers: int, profiles: bool = False) -> WearResult:
@@ -216,11 +268,14 @@ class WearResult:
         return cls(status=status, message=message, **missing_arrays(cls, sizes, profiles))
 
     def to_dict(self, profiles: bool | None = None) -> dict[str, Any]:
-        """Outputs by name (status and message included); profiles left out when absent."""
+        """Outputs by name (status and message included); profiles left out when absent, and
+        the uncertainty bands (``<name>_band``, over :data:`QUANTILES`) when absent."""
         out: dict[str, Any] = {"status": self.status, "message": self.message}
-        for spec in output_specs(profiles=True):
+        for spec in output_specs(profiles=True, bands=True):
             value = getattr(self, spec.name)
             if spec.profile and (value is None or profiles is False):
+                continue
+            if spec.band and value is None:
                 continue
             out[spec.name] = value
         return out
@@ -230,20 +285,26 @@ def missing_arrays(result_type: type, sizes: dict[str, int], profiles: bool = Tr
     """NaN arrays for every output of ``result_type`` with a dimension, sized by ``sizes``
     (scalars keep their NaN defaults): the outputs of an infeasible or failed point."""
     return {
-        spec.name: np.full(sizes[spec.dims[0]], np.nan)
+        spec.name: np.full(tuple(sizes[d] for d in spec.dims), np.nan)
         for spec in output_specs(profiles=profiles, result_type=result_type)
         if spec.dims
     }
 
 
-def output_specs(profiles: bool = True, result_type: type = WearResult) -> list[OutputSpec]:
+def output_specs(
+    profiles: bool = True, result_type: type = WearResult, bands: bool = False
+) -> list[OutputSpec]:
     """Units, long names, dims and dtype of every output field of ``result_type`` (a dataclass
-    whose outputs are declared with :func:`output_field`), in declaration order."""
+    whose outputs are declared with :func:`output_field`), in declaration order; the profiles
+    (over ``psi_deg``) only with ``profiles``, the uncertainty bands (over ``quantile``) only
+    with ``bands``."""
     specs = []
     for f in fields(result_type):
         if "units" not in f.metadata:
             continue
         if not profiles and tuple(f.metadata["dims"]) == ("psi_deg",):
+            continue
+        if not bands and "quantile" in f.metadata["dims"]:
             continue
         specs.append(
             OutputSpec(

@@ -19,6 +19,8 @@ the tests show. The uncertainties are those of the least-squares fit on log wear
 
 from __future__ import annotations
 
+from typing import Any
+
 from groovewear.model.constants import BOND_STRENGTH_REF
 
 #: Damage laws of docs/model.md section 11, by their ``[model] damage_law`` name.
@@ -44,6 +46,24 @@ PAPER_A_RATE_IMPACT: dict[str, float | str] = {
     "source": "groovewear calibrate --law rate-impact on paper A Tables 1 and 3",
 }
 
+#: The covariance of the ``rate-impact`` fit above in its coordinates (ln a, m, ln b):
+#: s^2 (J^T J)^-1, J the Jacobian of the log residuals, s^2 the residual variance on 6 - 3 = 3
+#: degrees of freedom (docs/model.md 13). Source: ``groovewear calibrate --law rate-impact
+#: --out fit.toml`` on paper A's six tests with the numerics above; its standard errors are
+#: the ``_std`` values of :data:`PAPER_A_RATE_IMPACT` (sqrt 2.96436 = 1.72 for m), the
+#: correlations 0.96 (ln a, m), 0.19 (ln a, ln b), 0.42 (m, ln b). ``[model]
+#: uncertainty_samples`` draws from the multivariate t with these degrees of freedom.
+PAPER_A_RATE_IMPACT_COVARIANCE: dict[str, Any] = {
+    "coordinates": ("ln_rate_coefficient", "rate_exponent", "ln_impact_coefficient"),
+    "covariance": (
+        (0.655206, 1.33915, 0.0272106),
+        (1.33915, 2.96436, 0.132528),
+        (0.0272106, 0.132528, 0.0328773),
+    ),
+    "dof": 3,
+    "source": "groovewear calibrate --law rate-impact --out on paper A Tables 1 and 3",
+}
+
 #: ``weibull`` (docs/model.md 11.2): renewal of Weibull particle lives, fitted by ``groovewear
 #: calibrate --law weibull`` to the same six tests with the same numerics. The shape beta is
 #: held at 2.5: tests at one duration cannot tell it from the force exponent. The fit drives
@@ -58,6 +78,28 @@ PAPER_A_WEIBULL: dict[str, float | str] = {
     "weibull_exponent_std": 0.756,
     "rms_log_error": 0.089,
     "source": "groovewear calibrate --law weibull on paper A Tables 1 and 3",
+}
+
+#: The covariance of the ``weibull`` fit above in its coordinates (ln N_0, beta, m_w, ln b),
+#: as :data:`PAPER_A_RATE_IMPACT_COVARIANCE`: beta (held) and b (at its bound) have no
+#: variance and are not drawn; 6 - 2 = 4 degrees of freedom; corr(ln N_0, m_w) = -0.997.
+#: Source: ``groovewear calibrate --law weibull --out fit.toml``.
+PAPER_A_WEIBULL_COVARIANCE: dict[str, Any] = {
+    "coordinates": ("ln_weibull_n0", "weibull_beta", "weibull_exponent", "ln_impact_coefficient"),
+    "covariance": (
+        (0.0578233, 0.0, -0.181143, 0.0),
+        (0.0, 0.0, 0.0, 0.0),
+        (-0.181143, 0.0, 0.570897, 0.0),
+        (0.0, 0.0, 0.0, 0.0),
+    ),
+    "dof": 4,
+    "source": "groovewear calibrate --law weibull --out on paper A Tables 1 and 3",
+}
+
+#: The shipped covariance of each law that has one (the surface laws), by law name.
+SHIPPED_COVARIANCE: dict[str, dict[str, Any]] = {
+    "rate-impact": PAPER_A_RATE_IMPACT_COVARIANCE,
+    "weibull": PAPER_A_WEIBULL_COVARIANCE,
 }
 
 PAPER_A_FATIGUE: dict[str, float | str] = {

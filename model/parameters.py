@@ -223,6 +223,18 @@ class Numerics:
         m_w: force exponent of the life, law "weibull" [-].
     profiles : bool
         Return the load profile around the raceway.
+    uncertainty_samples : int
+        K: parameter sets of the damage law drawn from the calibration's distribution; every
+        wear output gains its 5 %, 50 % and 95 % values over them (0: none, docs/model.md 13) [-].
+    uncertainty_seed : int
+        Seed of the K draws (the same draws for every point with the same law and values).
+    covariance : tuple of tuples or None
+        Covariance of the law's parameters in its fit coordinates
+        (``model.calibration.fit_coordinates``); None: the shipped fit's
+        (``model.parameter_sets.SHIPPED_COVARIANCE``).
+    covariance_dof : int or None
+        Degrees of freedom of the fit's residual variance (n tests - fitted parameters), of the
+        multivariate t the draws come from; None: the shipped fit's.
     """
 
     particle_diameter: float = D_REF
@@ -245,6 +257,10 @@ class Numerics:
     weibull_beta: float = float(PAPER_A_WEIBULL["weibull_beta"])
     weibull_exponent: float = float(PAPER_A_WEIBULL["weibull_exponent"])
     profiles: bool = False
+    uncertainty_samples: int = 0
+    uncertainty_seed: int = 0
+    covariance: tuple[tuple[float, ...], ...] | None = None
+    covariance_dof: int | None = None
 
     @property
     def impact_coefficient_used(self) -> float:

@@ -30,7 +30,7 @@ from groovewear.model.groove import edge_forces, groove_geometry, side_edge_shap
 from groovewear.model.kinematics import kinematics
 from groovewear.model.lattice import HcpGeometry, bonds_touching
 from groovewear.model.loads import ball_set_loads, wrap_angle
-from groovewear.model.outputs import PSI_DEG, WearResult
+from groovewear.model.outputs import BAND_OUTPUTS, PSI_DEG, WearResult
 from groovewear.model.parameters import Params
 
 # the model's temporary arrays reuse freed memory instead of fresh pages (model/_alloc.py)
@@ -83,24 +83,15 @@ class ForceField:
         parts = dict(zip(damage.PARTS, removed.parts, strict=True))
         impact_entry, impact_exit = (float(v) for v in removed.impact)
         total = removed.total
-        m_p_mg = self.particle_mass * 1e6
-        h_mm = self.layer_spacing * 1e3
         # per ball pass over the groove: every ball passes the (fixed) groove once per pass of
         # the raceway point, N = f_p t (docs/model.md 2, 11.1); undefined without a pass
         per_pass = 1.0 / cycles if cycles > 0 else math.nan
+        bands = self._bands(cycles) if num.uncertainty_samples > 0 else {}
         return WearResult(
             **self.base,
-            wear_mass_mg=total * m_p_mg,
-            wear_mass_raceway_mg=parts["raceway"] * m_p_mg,
-            wear_mass_groove_mg=(total - parts["raceway"]) * m_p_mg,
-            wear_mass_entry_mg=(parts["entry"] + impact_entry) * m_p_mg,
-            wear_mass_exit_mg=(parts["exit"] + impact_exit) * m_p_mg,
-            wear_mass_impact_mg=(impact_entry + impact_exit) * m_p_mg,
-            wear_mass_side_mg=np.array([parts["side-loaded"], parts["side-other"]]) * m_p_mg,
-            wear_rate=total * self.particle_mass / self.params.bearing.outer_ring_mass,
+            **self._wear_values(removed),
+            **bands,
             broken_bond_fraction=removed.broken_bonds / self.total_bonds,
-            wear_depth_mm=removed.deepest * h_mm,
-            wear_depth_mean_um=removed.mean_depth * h_mm * 1e3,
             shed_particles=total,
             shed_per_layer=removed.per_layer,
             removal_per_pass_entry=(parts["entry"] + impact_entry) * per_pass,
@@ -114,6 +105,76 @@ class ForceField:
             bond_strength_N=self.F_b,
             threshold_N=removed.reference_force,
             cycles=cycles,
+        )
+
+    def _wear_values(self, removed: damage.Removal) -> dict:
+        """The outputs of :data:`model.outputs.BAND_OUTPUTS` from a law's removal."""
+        parts = dict(zip(damage.PARTS, removed.parts, strict=True))
+        impact_entry, impact_exit = (float(v) for v in removed.impact)
+        total = removed.total
+        m_p_mg = self.particle_mass * 1e6
+        h_mm = self.layer_spacing * 1e3
+        return dict(
+            wear_mass_mg=total * m_p_mg,
+            wear_mass_raceway_mg=parts["raceway"] * m_p_mg,
+            wear_mass_groove_mg=(total - parts["raceway"]) * m_p_mg,
+            wear_mass_entry_mg=(parts["entry"] + impact_entry) * m_p_mg,
+            wear_mass_exit_mg=(parts["exit"] + impact_exit) * m_p_mg,
+            wear_mass_impact_mg=(impact_entry + impact_exit) * m_p_mg,
+            wear_mass_side_mg=np.array([parts["side-loaded"], parts["side-other"]]) * m_p_mg,
+            wear_rate=total * self.particle_mass / self.params.bearing.outer_ring_mass,
+            wear_depth_mm=removed.deepest * h_mm,
+            wear_depth_mean_um=removed.mean_depth * h_mm * 1e3,
+        )
+
+    def _bands(self, cycles: float) -> dict:
+        """The uncertainty bands (docs/model.md 13): the law alone applied with each of the
+        K parameter draws (``model.uncertainty.parameter_draws``) on this force field, and the
+        quantiles of every wear output over them; the per-draw values as ``draws``."""
+        from groovewear.model import uncertainty
+
+        draws = uncertainty.parameter_draws(self.params.numerics)
+        if self.params.numerics.damage_law == "rate-impact":  # all draws at once
+            drawn = damage.rate_impact_draws(
+                self,
+                cycles,
+                np.array([d.rate_coefficient for d in draws]),
+                np.array([d.rate_exponent for d in draws]),
+                np.array([d.impact_coefficient_used for d in draws]),
+            )
+            values = self._drawn_values(drawn)
+        else:  # one law evaluation per draw, each draw's powered columns not kept
+            surface = None if self.surface is None else replace(self.surface, _cache={})
+            field = replace(self, surface=surface)
+            rows = []
+            for numerics in draws:
+                rows.append(field._wear_values(damage.removal(field, cycles, numerics)))
+                if surface is not None:
+                    surface._cache.clear()
+            values = {name: np.array([r[name] for r in rows], float) for name in BAND_OUTPUTS}
+        out: dict = {f"{name}_band": uncertainty.band(v) for name, v in values.items()}
+        out["draws"] = values
+        return out
+
+    def _drawn_values(self, drawn: damage.DrawnRemoval) -> dict:
+        """:meth:`_wear_values` of K draws at once: (K,) arrays, (K, 2) for the sides."""
+        parts = dict(zip(damage.PARTS, drawn.parts.T, strict=True))
+        impact_entry, impact_exit = drawn.impact.T
+        total = drawn.total
+        m_p_mg = self.particle_mass * 1e6
+        h_mm = self.layer_spacing * 1e3
+        return dict(
+            wear_mass_mg=total * m_p_mg,
+            wear_mass_raceway_mg=parts["raceway"] * m_p_mg,
+            wear_mass_groove_mg=(total - parts["raceway"]) * m_p_mg,
+            wear_mass_entry_mg=(parts["entry"] + impact_entry) * m_p_mg,
+            wear_mass_exit_mg=(parts["exit"] + impact_exit) * m_p_mg,
+            wear_mass_impact_mg=(impact_entry + impact_exit) * m_p_mg,
+            wear_mass_side_mg=np.stack([parts["side-loaded"], parts["side-other"]], axis=1)
+            * m_p_mg,
+            wear_rate=total * self.particle_mass / self.params.bearing.outer_ring_mass,
+            wear_depth_mm=drawn.deepest * h_mm,
+            wear_depth_mean_um=drawn.mean_depth * h_mm * 1e3,
         )
 
 

@@ -409,6 +409,12 @@ def to_params(design: DesignConfig) -> Params:
             weibull_beta=m.weibull_beta,
             weibull_exponent=m.weibull_exponent,
             profiles=m.profiles,
+            uncertainty_samples=m.uncertainty_samples,
+            uncertainty_seed=m.uncertainty_seed,
+            covariance=None
+            if m.covariance is None
+            else tuple(tuple(float(v) for v in row) for row in m.covariance),
+            covariance_dof=m.covariance_dof,
         ),
         dem=None if m.dem is None else to_dem_params(m.dem),
     )

@@ -273,6 +273,14 @@ class ModelTable(_Table):
     weibull_beta: float = Field(_N.weibull_beta, gt=0, le=20)
     weibull_exponent: float = Field(_N.weibull_exponent, gt=0, le=50)
     profiles: bool = _N.profiles
+    # the calibration's uncertainty (docs/model.md 13): K draws of the damage law's parameters
+    # from the multivariate t of the fit; covariance in the law's fit coordinates (None: the
+    # shipped fit's, model.parameter_sets.SHIPPED_COVARIANCE)
+    uncertainty_samples: int = Field(_N.uncertainty_samples, ge=0, le=4096)
+    uncertainty_seed: int = Field(_N.uncertainty_seed, ge=0)
+    covariance_coordinates: list[str] | None = None
+    covariance: list[list[float]] | None = None
+    covariance_dof: int | None = Field(None, ge=1, le=10000)
     # "standin": the closed-form stand-in of model.standin, for testing sweeps and studies;
     # the evaluators are sweeps.evaluators' registry
     fidelity: Literal["analytic", "dem", "standin"] = "analytic"
@@ -283,6 +291,59 @@ class ModelTable(_Table):
     @classmethod
     def _defaults(cls, data: Any) -> Any:
         return fill_model_defaults(data)
+
+    @model_validator(mode="after")
+    def _uncertainty(self) -> ModelTable:
+        check_uncertainty(self)
+        return self
+
+
+def check_uncertainty(m: ModelTable) -> None:
+    """``[model]``'s uncertainty keys (docs/model.md 13): draws only of a law with a covariance
+    and of the analytic model; a covariance named by the law's fit coordinates, square,
+    symmetric and positive semi-definite. Raises ValueError naming the key."""
+    from groovewear.model.parameter_sets import SHIPPED_COVARIANCE
+
+    law = m.damage_law
+    if m.uncertainty_samples > 0:
+        if law not in SHIPPED_COVARIANCE:
+            raise ValueError(
+                f"model.uncertainty_samples: the {law} law has no calibrated covariance to draw "
+                f"from; use damage_law {' or '.join(repr(k) for k in SHIPPED_COVARIANCE)}, or 0"
+            )
+        if m.fidelity != "analytic":
+            raise ValueError(
+                "model.uncertainty_samples: the draws are of the analytic model's damage law; "
+                f"fidelity {m.fidelity!r} needs uncertainty_samples = 0"
+            )
+    if m.covariance is None and m.covariance_coordinates is None:
+        return
+    if m.covariance is None or m.covariance_coordinates is None:
+        given, missing = (
+            ("covariance", "covariance_coordinates")
+            if m.covariance is not None
+            else ("covariance_coordinates", "covariance")
+        )
+        raise ValueError(f"model.{missing}: required with model.{given}")
+    if law not in SHIPPED_COVARIANCE:
+        raise ValueError(f"model.covariance: the {law} law has no fit covariance")
+    expected = list(SHIPPED_COVARIANCE[law]["coordinates"])
+    if list(m.covariance_coordinates) != expected:
+        raise ValueError(
+            f"model.covariance_coordinates: must be {expected} for the {law} law "
+            f"(in this order), got {list(m.covariance_coordinates)}"
+        )
+    p = len(expected)
+    if len(m.covariance) != p or any(len(row) != p for row in m.covariance):
+        raise ValueError(f"model.covariance: must be {p} rows of {p} numbers for the {law} law")
+    import numpy as np
+
+    cov = np.array(m.covariance, float)
+    scale = max(float(np.abs(cov).max()), 1e-300)
+    if not np.allclose(cov, cov.T, rtol=1e-6, atol=1e-9 * scale):
+        raise ValueError("model.covariance: must be symmetric")
+    if float(np.linalg.eigvalsh(cov).min()) < -1e-9 * scale:
+        raise ValueError("model.covariance: must be positive semi-definite")
 
 
 class DesignConfig(_Table):

@@ -105,4 +105,18 @@ def fragment(result: LawFit, data: Path) -> str:
         f"{np.abs(result.relative_errors).max() * 100:.1f} %, worst leave-one-out error "
         f"{np.abs(result.loo_errors).max() * 100:.1f} %\n"
     )
-    return header + to_toml({"model": result.model_table()})
+    if result.covariance is not None:
+        header += (
+            "# covariance: of the fit coordinates, s^2 (J^T J)^-1 with the residual variance on\n"
+            f"# {result.dof} degrees of freedom; uncertainty_samples draws from the multivariate\n"
+            "# t with those degrees of freedom (docs/model.md 13)\n"
+        )
+    table = result.model_table()
+    # the covariance one row a line (to_toml would put every number on a line of its own)
+    matrix = table.pop("covariance", None)
+    text = header + to_toml({"model": table})
+    if matrix is not None:
+        rows = ",\n".join("    [" + ", ".join(f"{v:.6g}" for v in row) + "]" for row in matrix)
+        note = "# in the coordinates above (docs/model.md 13)"
+        text = text.rstrip("\n") + f"\n{note}\ncovariance = [\n{rows},\n]\n"
+    return text
