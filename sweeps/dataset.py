@@ -55,7 +55,7 @@ class Layout:
     dim_sizes: dict[str, int]
 
 
-def make_layout(result_type: type, profiles: bool, max_layers: int) -> Layout:
+def make_layout(result_type: type, profiles: bool, max_layers: int, bands: bool = False) -> Layout:
     """The layout of a result class's outputs (``model.outputs.output_specs``, ``DIM_COORDS``).
 
     Parameters
@@ -67,10 +67,13 @@ def make_layout(result_type: type, profiles: bool, max_layers: int) -> Layout:
     max_layers
         Largest lattice layer count of the sweep's points [-]; per-layer outputs are padded with
         NaN to it.
+    bands
+        Include the uncertainty bands (``<output>_band`` over ``quantile``: some point has
+        ``[model] uncertainty_samples`` > 0).
     """
     from groovewear.model.outputs import DIM_COORDS
 
-    specs = tuple(output_specs(profiles, result_type))
+    specs = tuple(output_specs(profiles, result_type, bands=bands))
     sizes: dict[str, int] = {}
     for spec in specs:
         for dim in spec.dims:

@@ -238,7 +238,9 @@ def plan_sweep(
     summary = validate_points(sweep, source)
     if evaluator is None:
         evaluator = get_evaluator(summary.fidelity)
-    layout = make_layout(evaluator.result_type, summary.profiles, summary.max_layers)
+    layout = make_layout(
+        evaluator.result_type, summary.profiles, summary.max_layers, bands=summary.bands
+    )
     sweep = sweep.avoiding({s.name for s in layout.specs} | {"status", "message"})
     return Plan(
         config=config,

@@ -565,6 +565,7 @@ class PointsSummary:
     max_layers: int
     profiles: bool
     fidelity: str
+    bands: bool = False  # some point draws the damage law's parameters (uncertainty_samples)
 
 
 def validate_points(sweep: Sweep, source: str | None = None) -> PointsSummary:
@@ -576,7 +577,7 @@ def validate_points(sweep: Sweep, source: str | None = None) -> PointsSummary:
     ConfigError
         The first invalid point.
     """
-    max_layers, profiles, fidelity = 0, False, sweep.base.fidelity
+    max_layers, profiles, fidelity, bands = 0, False, sweep.base.fidelity, False
     for i in range(sweep.n_points):
         try:
             design = sweep.point_config(i).design
@@ -587,5 +588,6 @@ def validate_points(sweep: Sweep, source: str | None = None) -> PointsSummary:
             raise ConfigError(f"{exc} (sweep point {i}: {values})") from None
         max_layers = max(max_layers, design.model.layers)
         profiles = profiles or design.model.profiles
+        bands = bands or design.model.uncertainty_samples > 0
         fidelity = design.model.fidelity
-    return PointsSummary(sweep.n_points, max_layers, profiles, fidelity)
+    return PointsSummary(sweep.n_points, max_layers, profiles, fidelity, bands)

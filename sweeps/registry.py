@@ -71,8 +71,12 @@ DIM_ATTRS: dict[str, dict[str, str]] = {
 
 def dim_attrs(dim: str) -> dict[str, str]:
     """CF attributes of a dimension's coordinate (a dimension of a new result class that is
-    not listed gets units "1" and its name as long name)."""
-    return dict(DIM_ATTRS.get(dim, {"units": "1", "long_name": dim.replace("_", " ")}))
+    not listed here nor in ``model.outputs.DIM_ATTRS`` gets units "1" and its name as long
+    name)."""
+    from groovewear.model.outputs import DIM_ATTRS as MODEL_DIM_ATTRS
+
+    default = MODEL_DIM_ATTRS.get(dim, {"units": "1", "long_name": dim.replace("_", " ")})
+    return dict(DIM_ATTRS.get(dim, default))
 
 
 # --------------------------------------------------------------------------------------------
