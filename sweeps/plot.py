@@ -190,13 +190,28 @@ def plot_line(
     else:
         positions, ticks = _positions(ds[x])
         style = "o-" if positions.size <= 40 else "-"  # markers hide dense profiles
+        # the uncertainty band (docs/analysis.md 2): 5-95 % over the parameter draws, shaded
+        # around the line, which stays the point value (the fitted parameters)
+        band = _band(ds, y, keep)
+        if band is not None:
+            notes.append("band: 5 % to 95 % over the damage law's parameter draws")
         if hue is None:
             ax.plot(positions, da.transpose(x_dim).values, style, markersize=4)
+            if band is not None:
+                lo, hi = (band.sel(quantile=q).transpose(x_dim).values for q in (0.05, 0.95))
+                ax.fill_between(positions, lo, hi, alpha=0.25, label="5-95 %")
+                ax.legend(fontsize="small")
             lines = 1
         else:
             hue_values = ds[hue].values
             colours = _colours(len(hue_values))
             for i in range(len(hue_values)):
+                if band is not None:
+                    lo, hi = (
+                        band.isel({hue: i}).sel(quantile=q).transpose(x_dim).values
+                        for q in (0.05, 0.95)
+                    )
+                    ax.fill_between(positions, lo, hi, color=colours[i], alpha=0.2)
                 line = da.isel({hue: i}).transpose(x_dim).values
                 ax.plot(
                     positions,
@@ -232,6 +247,16 @@ def plot_line(
         title,
         fig,
     )
+
+
+def _band(ds: xr.Dataset, y: str, keep: list[str]) -> xr.DataArray | None:
+    """``<y>_band`` (over ``quantile``) reduced like ``y`` and masked where not ok; None when
+    the dataset has no band for ``y`` (``[model] uncertainty_samples`` = 0)."""
+    name = f"{y}_band"
+    if name not in ds.data_vars or "quantile" not in ds[name].dims:
+        return None
+    band, _ = _masked(ds, name)
+    return _reduce_to(band, [*keep, "quantile"], "")
 
 
 def _points(n: int) -> str:
@@ -402,5 +427,9 @@ def plot_point(result: WearResult, path: str, params: Params | None = None) -> N
     right.legend(fontsize="small")
     right.grid(True, alpha=0.3)
     if math.isfinite(result.wear_mass_mg):
-        fig.suptitle(f"wear mass {result.wear_mass_mg:.4g} mg", fontsize="medium")
+        text = f"wear mass {result.wear_mass_mg:.4g} mg"
+        band = getattr(result, "wear_mass_mg_band", None)
+        if band is not None:  # uncertainty_samples > 0 (docs/analysis.md 2)
+            text += f" (5-95 % over the parameter draws: {band[0]:.4g} to {band[2]:.4g} mg)"
+        fig.suptitle(text, fontsize="medium")
     fig.savefig(out, dpi=110)
