@@ -57,7 +57,8 @@ def run(args: argparse.Namespace) -> int:
             f"({one_line(exc, with_type=True)})"
         ) from exc
     values = result.to_dict()
-    specs = output_specs(profiles=params.numerics.profiles, result_type=type(result))
+    specs = output_specs(profiles=params.numerics.profiles, result_type=type(result), bands=True)
+    values, specs = band_columns(values, specs)
     if args.json:
         print(json.dumps(_as_json(values, specs), indent=2))
     else:
@@ -68,6 +69,42 @@ def run(args: argparse.Namespace) -> int:
         plot_point(result, args.plot, params=params)
         print(f"plot written to {args.plot}", file=sys.stderr)
     return 0
+
+
+#: the suffixes of an uncertainty band's values, by the quantile (model.outputs.QUANTILES)
+BAND_SUFFIXES: dict[float, str] = {0.05: "_p05", 0.5: "_p50", 0.95: "_p95"}
+
+
+def band_columns(values: dict, specs: list) -> tuple[dict, list]:
+    """Each uncertainty band ``<name>_band`` (over ``quantile``, docs/model.md 13) as three
+    outputs ``<name>_p05``, ``<name>_p50``, ``<name>_p95``, listed after the point value's
+    output; bands absent from ``values`` are left out."""
+    from dataclasses import replace
+
+    from groovewear.model.outputs import QUANTILES
+
+    out_values = {k: v for k, v in values.items() if not k.endswith("_band")}
+    bands = {s.name: s for s in specs if s.band and s.name in values}
+    out_specs = []
+    for spec in specs:
+        if spec.band:
+            continue
+        out_specs.append(spec)
+        band = bands.get(f"{spec.name}_band")
+        if band is None:
+            continue
+        data = np.asarray(values[band.name], float)
+        for k, q in enumerate(QUANTILES):
+            name = spec.name + BAND_SUFFIXES[q]
+            out_values[name] = data[..., k] if data.ndim > 1 else float(data[k])
+            out_specs.append(
+                replace(
+                    spec,
+                    name=name,
+                    long_name=f"{q:.0%} quantile of {spec.name} over the parameter draws",
+                )
+            )
+    return out_values, out_specs
 
 
 def evaluate_fidelity(params: Any, fidelity: str) -> Any:
