@@ -64,9 +64,9 @@ def check_results(ds: xr.Dataset, source: str) -> xr.Dataset:
         stem = Path(source).with_suffix("")
         raise DatasetError(
             f"{source}: the trials file of the optimisation study "
-            f"{ds.attrs['study_name']!r} (one row per trial, written by groovewear optimise), "
-            "not a sweep's results; read it with xarray.open_dataset or as the table "
-            f"{stem}.csv, or run groovewear sweep to get a file for query and plot"
+            f"{ds.attrs['study_name']!r} written by a groovewear optimise before trials files "
+            "had a status variable; rerun the same groovewear optimise command to rewrite it "
+            f"(it runs no trial twice), or read it with xarray.open_dataset or as {stem}.csv"
         )
     missing = []
     if ds.attrs.get("source") != "groovewear" and "groovewear_version" not in ds.attrs:

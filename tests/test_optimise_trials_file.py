@@ -101,3 +101,18 @@ def test_query_names_a_trial_variable_it_lacks(trials_file) -> None:
     assert proc.returncode == 2
     assert proc.stderr.startswith("groovewear query: --var speed_rpm: unknown variable; valid: ")
     assert proc.stderr.count("\n") == 1
+
+
+def test_an_older_trials_file_is_refused_with_what_to_do(trials_file, tmp_path) -> None:
+    folder, path, _ = trials_file
+    old = tmp_path / "old.nc"
+    with xr.open_dataset(path) as ds:
+        ds.drop_vars(["status", "message"]).to_netcdf(old)
+    proc = run_cli("query", str(old), cwd=folder)
+    assert proc.returncode == 2
+    assert proc.stderr == (
+        f"groovewear query: {old}: the trials file of the optimisation study 'study' written "
+        "by a groovewear optimise before trials files had a status variable; rerun the same "
+        "groovewear optimise command to rewrite it (it runs no trial twice), or read it with "
+        f"xarray.open_dataset or as {old.with_suffix('')}.csv\n"
+    )
