@@ -92,6 +92,20 @@ class Evaluation:
         return {"geometry": self.geometry_violation, "unloaded": self.unloaded_violation}
 
 
+def drawn_statistic(statistic: str, weights: np.ndarray, draws: Sequence[np.ndarray]) -> float:
+    """``[optimise] statistic`` of the duty-cycle sum over the parameter draws: each draw's
+    weighted sum over the conditions (the same K draws at every condition), then its median,
+    mean or 95 % quantile (docs/analysis.md 3; a quantile of a sum is not a sum of quantiles)."""
+    sums = weights @ np.array(draws, dtype=float)  # (K,)
+    if statistic == "median":
+        return float(np.median(sums))
+    if statistic == "mean":
+        return float(np.mean(sums))
+    if statistic == "p95":
+        return float(np.quantile(sums, 0.95))
+    raise ValueError(f"statistic {statistic!r}: not a statistic over the draws")
+
+
 def condition_params(
     config: Config, values: dict[str, Any], conditions: Sequence[Condition]
 ) -> list[Params]:
@@ -161,6 +175,8 @@ def evaluate_design(
         objectives = [
             min(per_condition[n])
             if n == MARGIN_OBJECTIVE
+            else drawn_statistic(cfg.statistic, weights, [r.draws[n] for r in results])
+            if cfg.statistic != "point"
             else float(weights @ np.array(per_condition[n]))
             for n in cfg.objectives
         ]

@@ -41,8 +41,14 @@ OPTIMISE_KEYS: tuple[str, ...] = (
     "drop_margin_um",
     "space",
     "conditions",
+    "statistic",
 )
 SPACE_KEYS: tuple[str, ...] = ("low", "high", "log", "step", "choices")
+#: [optimise] statistic: the objective's point value (the fitted parameters), or a statistic
+#: of its duty-cycle sum over the damage law's parameter draws (docs/analysis.md 3)
+STATISTICS: tuple[str, ...] = ("point", "median", "mean", "p95")
+#: the fewest draws ([model] uncertainty_samples) a statistic other than "point" needs
+MIN_STATISTIC_SAMPLES = 16
 
 
 #: an objective computed by optimise itself rather than by the model: the smallest groove
@@ -138,6 +144,8 @@ class OptimiseConfig:
     drop_margin_um : the groove drop must exceed the ball's approach by this much [um]
     space : the design variables
     conditions : the duty cycle
+    statistic : one of :data:`STATISTICS`: the objective is the point value's duty-cycle sum,
+        or that statistic of the sum over the parameter draws
     """
 
     objectives: tuple[str, ...]
@@ -150,6 +158,7 @@ class OptimiseConfig:
     drop_margin_um: float
     space: tuple[SpaceParam, ...]
     conditions: tuple[Condition, ...]
+    statistic: str = "point"
 
     @property
     def multi_objective(self) -> bool:
@@ -229,6 +238,7 @@ def parse_optimise(config: Config | dict[str, Any], source: str | None = None) -
 
     conditions = _parse_conditions(table.get("conditions"), raw, source)
     space = _parse_space(table.get("space"), raw, source)
+    statistic = _parse_statistic(table.get("statistic", "point"), objectives, raw, source)
     return OptimiseConfig(
         objectives=objectives,
         directions=directions,
@@ -240,7 +250,38 @@ def parse_optimise(config: Config | dict[str, Any], source: str | None = None) -
         drop_margin_um=float(margin),
         space=space,
         conditions=conditions,
+        statistic=statistic,
     )
+
+
+def _parse_statistic(value: Any, objectives: tuple[str, ...], raw: Config, source: str) -> str:
+    """``[optimise] statistic``: a statistic over the parameter draws needs ``[model]
+    uncertainty_samples`` >= :data:`MIN_STATISTIC_SAMPLES` and objectives that have draws."""
+    from groovewear.model.outputs import BAND_OUTPUTS
+
+    key = "optimise.statistic"
+    if value not in STATISTICS:
+        raise _fail(source, key, f"unknown statistic {value!r}; allowed: {', '.join(STATISTICS)}")
+    if value == "point":
+        return value
+    samples = raw.design.model.uncertainty_samples
+    if samples < MIN_STATISTIC_SAMPLES:
+        raise _fail(
+            source,
+            key,
+            f"{value!r} is over the parameter draws and needs [model] uncertainty_samples >= "
+            f"{MIN_STATISTIC_SAMPLES} (got {samples})",
+        )
+    drawn = [n for n in scalar_outputs() if n in BAND_OUTPUTS]
+    for name in objectives:
+        if name not in drawn and name != MARGIN_OBJECTIVE:
+            raise _fail(
+                source,
+                key,
+                f"objective {name!r} has no parameter draws; with {value!r} use one of "
+                f"{', '.join(drawn)}",
+            )
+    return value
 
 
 def _parse_objectives(
