@@ -1,0 +1,257 @@
+"""CF conformance of the results file (issue 15): the IOOS compliance-checker (cf:1.10) and
+cfchecker run on stand-in sweeps' files, a grid with per-layer, per-side and profile outputs
+and a sampled design along ``sample``; the ``history`` attribute; ``side`` as a numeric index
+with labels, and the files of an older groovewear (``side`` holding the words) still read.
+
+The checkers are test dependencies (the ``test`` extra) and need the system's udunits2, which
+.ci/run installs: when they are missing these tests fail, they do not skip. cfchecker cannot
+fetch its tables here (no network): it gets the CF standard name table that compliance-checker
+ships and empty area-type and region tables (the files use no ``area_type`` nor ``region``
+standard name).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+from conftest import run_cli
+from groovewear.sweeps.dataset import assert_datasets_equal
+from groovewear.sweeps.engine import plan_sweep, run_sweep
+from groovewear.sweeps.query import open_results, select
+
+pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+
+GRID = """
+[model]
+fidelity = "standin"
+profiles = true
+layers = 3
+[sweep.operating]
+speed_rpm = [3000, 4000, 5000]
+[sweep.groove]
+span_deg = [16, 24]
+"""
+SAMPLED = """
+[model]
+fidelity = "standin"
+[sweep]
+mode = "sobol"
+samples = 8
+[sweep.operating]
+speed_rpm = {start = 3000, stop = 6000}
+[sweep.groove]
+span_deg = {start = 12, stop = 36}
+"""
+#: cfchecker 4.1.0 knows CF up to 1.8: on a CF-1.10 file its one error is that it does not know
+#: the version; anything else it reports fails the test
+CFCHECKER_UNKNOWN_VERSION = (
+    "(2.6.1): This netCDF file does not appear to contain CF Convention data."
+)
+
+
+def _sweep(folder: Path, text: str, client, name: str) -> Path:
+    config = tomllib.loads(text)
+    out = folder / name
+    run_sweep(plan_sweep(config, name), out, client=client, command=f"groovewear sweep {name}")
+    return out
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory, dask_client) -> dict[str, Path]:
+    folder = tmp_path_factory.mktemp("cf")
+    return {
+        "grid": _sweep(folder, GRID, dask_client, "grid.nc"),
+        "sampled": _sweep(folder, SAMPLED, dask_client, "sampled.nc"),
+    }
+
+
+def _compliance(path: Path, out: Path) -> tuple[bool, bool, dict]:
+    """(all passed, exceptions in the checks, the cf:1.10 JSON report) of compliance-checker."""
+    try:
+        from compliance_checker.runner import CheckSuite, ComplianceChecker
+    except ImportError as exc:  # the test extra brings it; udunits2 from .ci/run
+        pytest.fail(f"compliance-checker is not importable ({exc}): pip install -e '.[test]'")
+    CheckSuite.load_all_available_checkers()
+    report = out.with_suffix(".cc.json")
+    passed, errors = ComplianceChecker.run_checker(
+        str(path), ["cf:1.10"], 0, "normal", output_filename=str(report), output_format="json"
+    )
+    return passed, errors, json.loads(report.read_text())["cf:1.10"]
+
+
+def _area_and_region_tables(folder: Path) -> tuple[Path, Path]:
+    area, region = folder / "area-type-table.xml", folder / "standardized-region-list.xml"
+    area.write_text(
+        '<?xml version="1.0"?><area_type_table><version_number>0</version_number>'
+        "<date>2026-01-01</date></area_type_table>"
+    )
+    region.write_text(
+        '<?xml version="1.0"?><standardized_region_list><version_number>0</version_number>'
+        "<date>2026-01-01</date></standardized_region_list>"
+    )
+    return area, region
+
+
+def _cfchecker(path: Path, folder: Path) -> tuple[list[str], list[str]]:
+    """(errors, warnings) of cfchecker, global and per variable (``name: message``)."""
+    try:
+        import compliance_checker
+        from cfchecker.cfchecks import CFChecker
+    except ImportError as exc:
+        pytest.fail(f"cfchecker is not importable ({exc}): pip install -e '.[test]'")
+    names = Path(compliance_checker.__file__).parent / "data" / "cf-standard-name-table.xml"
+    area, region = _area_and_region_tables(folder)
+    checker = CFChecker(
+        cfStandardNamesXML=str(names),
+        cfAreaTypesXML=str(area),
+        cfRegionNamesXML=str(region),
+        silent=True,
+    )
+    results = checker.checker(str(path))
+    errors = [f"global: {m}" for m in results["global"]["FATAL"] + results["global"]["ERROR"]]
+    warnings = [f"global: {m}" for m in results["global"]["WARN"]]
+    for name, res in results["variables"].items():
+        errors += [f"{name}: {m}" for m in res["FATAL"] + res["ERROR"]]
+        warnings += [f"{name}: {m}" for m in res["WARN"]]
+    return errors, warnings
+
+
+@pytest.mark.parametrize("which", ["grid", "sampled"])
+def test_compliance_checker_cf_1_10_passes_every_check(files, which, tmp_path):
+    passed, exceptions, report = _compliance(files[which], tmp_path / which)
+    problems = [p for p in report["all_priorities"] if p["value"][0] != p["value"][1]]
+    assert (passed, exceptions) == (True, False), problems
+    assert (report["high_count"], report["medium_count"], report["low_count"]) == (0, 0, 0)
+    assert report["scored_points"] == report["possible_points"] > 600
+
+
+@pytest.mark.parametrize("which", ["grid", "sampled"])
+def test_cfchecker_finds_no_error_and_no_warning(files, which, tmp_path):
+    errors, warnings = _cfchecker(files[which], tmp_path)
+    assert errors == [f"global: {CFCHECKER_UNKNOWN_VERSION}"]
+    assert warnings == []
+
+
+def test_the_checkers_catch_the_old_string_side(files, tmp_path):
+    """The tests above can fail: the layout before issue 15 (``side`` holding the words, text
+    as netCDF strings, no history) crashes compliance-checker's monotonicity test and gives
+    cfchecker errors."""
+    old = _old_layout(files["grid"], tmp_path / "old.nc")
+    passed, exceptions, report = _compliance(old, tmp_path / "old")
+    assert exceptions is True and passed is False
+    with pytest.raises(TypeError, match="unsupported operand"):  # cfchecker's crash
+        _cfchecker(old, tmp_path)
+
+
+def _old_layout(path: Path, out: Path) -> Path:
+    """A file as groovewear 0.2.0 wrote it: ``side`` a string coordinate, ``message`` a netCDF
+    string variable, no ``history``."""
+    with xr.open_dataset(path) as ds:
+        old = ds.load()
+    old = old.drop_vars("side_label").assign_coords(
+        side=(
+            "side",
+            np.array(["loaded", "other"], dtype=object),
+            {"long_name": "groove side edge"},
+        )
+    )
+    del old.attrs["history"]
+    encoding = {name: {"_FillValue": None} for name in old.coords}
+    encoding["message"] = {"dtype": str}
+    old.to_netcdf(out, encoding=encoding)
+    return out
+
+
+def test_side_is_an_index_with_labels_and_query_selects_by_label(files):
+    with xr.open_dataset(files["grid"]) as plain:  # plain xarray: the CF layout
+        assert plain["side"].values.tolist() == [0, 1]
+        assert plain["side"].attrs == {
+            "units": "1",
+            "long_name": "groove side edge (index of side_label)",
+        }
+        assert plain["side_label"].values.tolist() == ["loaded", "other"]
+        assert plain["side_label"].attrs == {"long_name": "groove side edge"}
+        other = plain["edge_force_N"].isel(side=1).values
+    with open_results(files["grid"]) as ds:  # groovewear: the words are the coordinate
+        assert ds["side"].values.tolist() == ["loaded", "other"]
+        assert "side_label" not in ds.variables
+        picked, notes = select(ds, {"side": "other"})
+        assert notes == []
+        np.testing.assert_array_equal(picked["edge_force_N"].values, other)
+
+
+def test_a_file_of_an_older_groovewear_with_string_side_still_queries(files, tmp_path):
+    old = _old_layout(files["grid"], tmp_path / "old.nc")
+    with open_results(old) as before, open_results(files["grid"]) as now:
+        assert before["side"].values.tolist() == ["loaded", "other"]
+        xr.testing.assert_equal(before["edge_force_N"], now["edge_force_N"])
+        assert select(before, {"side": "loaded"})[0]["edge_force_N"].shape == (3, 2)
+    result = run_cli("query", str(old), "--sel", "side=other", "--var", "edge_force_N")
+    assert result.returncode == 0, result.stderr
+    fresh = run_cli("query", str(files["grid"]), "--sel", "side=other", "--var", "edge_force_N")
+    assert fresh.returncode == 0, fresh.stderr
+    assert result.stdout == fresh.stdout and "edge_force_N" in result.stdout
+
+
+HISTORY_LINE = re.compile(r"^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ: (.*)$")
+
+
+def test_history_is_a_line_of_time_and_command(files):
+    with xr.open_dataset(files["sampled"]) as ds:
+        lines = ds.attrs["history"].split("\n")
+    assert [HISTORY_LINE.match(line).group(1) for line in lines] == ["groovewear sweep sampled.nc"]
+
+
+def test_a_resume_appends_its_line_and_equals_an_uninterrupted_run(tmp_path, write_config):
+    """The command line goes into history; a resume appends its own, and the resumed file is
+    the uninterrupted one but for created and history."""
+    config = write_config(GRID.replace("[model]", "[execution]\nbatch_size = 2\n[model]"))
+    whole, cut = tmp_path / "whole.nc", tmp_path / "cut.nc"
+    assert run_cli("sweep", str(config), "--output", str(whole), "--workers", "1").returncode == 0
+    _interrupted_parts(config, cut, cut.with_name(cut.name + ".parts"))
+    resumed = run_cli("sweep", str(config), "--output", str(cut), "--resume", "--workers", "1")
+    assert resumed.returncode == 0, resumed.stderr
+    assert "(2 reused)" in resumed.stdout
+    with xr.open_dataset(cut) as ds:
+        lines = ds.attrs["history"].split("\n")
+    commands = [HISTORY_LINE.match(line).group(1) for line in lines]
+    assert commands == [
+        f"groovewear sweep {config} --output {cut} --workers 1 (interrupted)",
+        f"groovewear sweep {config} --output {cut} --resume --workers 1",
+    ]
+    assert_datasets_equal(whole, cut)
+
+
+def _interrupted_parts(config: Path, out: Path, parts: Path) -> None:
+    """The parts folder of a run of ``config`` to ``out`` stopped after 2 of its 3 batches:
+    the sweep's own parts writer, in process, with the last batch left out."""
+    from groovewear.sweeps import engine
+    from groovewear.sweeps.parts import add_history, start_parts
+
+    plan = plan_sweep(tomllib.loads(config.read_text()), str(config))
+    start_parts(
+        parts,
+        {
+            "config_sha256": plan.sha256,
+            "n_points": plan.sweep.n_points,
+            "batch_size": 2,
+            "n_batches": 3,
+            "fidelity": plan.evaluator.name,
+        },
+    )
+    add_history(
+        parts,
+        engine.history_line(f"groovewear sweep {config} --output {out} --workers 1 (interrupted)"),
+    )
+    for batch in (0, 1):
+        lo, hi = 2 * batch, 2 * batch + 2
+        arrays = engine.run_sweep_batch(
+            plan.evaluator.evaluate_batch, *engine.batch_of(plan.sweep, lo, hi), plan.layout
+        )
+        engine.append_record(parts, engine.write_part(parts, batch, lo, arrays, plan.layout))
