@@ -229,7 +229,7 @@ def test_a_resume_appends_its_line_and_equals_an_uninterrupted_run(tmp_path, wri
 
 
 def _interrupted_parts(config: Path, out: Path, parts: Path) -> None:
-    """The parts folder of a run of ``config`` to ``out`` stopped after 2 of its 3 batches:
+    """The parts folder of a run of ``config`` to ``out`` stopped after 2 batches of 2 points:
     the sweep's own parts writer, in process, with the last batch left out."""
     from groovewear.sweeps import engine
     from groovewear.sweeps.parts import add_history, start_parts
@@ -241,7 +241,7 @@ def _interrupted_parts(config: Path, out: Path, parts: Path) -> None:
             "config_sha256": plan.sha256,
             "n_points": plan.sweep.n_points,
             "batch_size": 2,
-            "n_batches": 3,
+            "n_batches": -(-plan.sweep.n_points // 2),
             "fidelity": plan.evaluator.name,
         },
     )
