@@ -5,7 +5,9 @@
 Prints the wall and CPU time of: the default point (d = 0.1 mm, 12 layers, no fluctuation,
 the default damage law rate-impact), the same point under the threshold law (the law of every
 figure before the damage laws) and its ratio, the default with fluctuation (sigma 0.05, 16
-samples) and its ratio to the deterministic time, and d = 0.05 mm; then the time of each damage
+samples) and its ratio to the deterministic time, d = 0.05 mm, and the default with the
+calibration's uncertainty (``uncertainty_samples = 64``: the law repeated for 64 parameter draws
+on the one force field, docs/model.md 13) and its ratio to the default (issue 16: at most 2x); then the time of each damage
 law applied to a stored force field (``ForceField.wear`` for a new duration: the law alone, the
 force field kept); plus the machine's core count. Times are the median and the minimum of the
 repeats; the ratios use the minima, which the other tenants of a shared machine disturb least.
@@ -50,6 +52,7 @@ def main() -> None:
             numerics={"fluctuation_sigma": 0.05, "samples": 16}
         ),
         "d 0.05 mm": base.with_(numerics={"particle_diameter": 0.05e-3}),
+        "uncertainty_samples 64": base.with_(numerics={"uncertainty_samples": 64}),
     }
     print(f"cores: {os.cpu_count()}, repeats: {args.repeats}")
     results = {}
@@ -67,6 +70,10 @@ def main() -> None:
         f"{results['fluctuation sigma 0.05, 16 samples'] / det:.1f}x"
     )
     print(f"d 0.05 mm / d 0.1 mm (min cpu): {results['d 0.05 mm'] / det:.1f}x")
+    print(
+        f"uncertainty_samples 64 / default (min cpu): "
+        f"{results['uncertainty_samples 64'] / det:.2f}x (issue 16: at most 2x)"
+    )
     print(
         f"rate-impact / threshold law (min cpu): "
         f"{det / results['default point, threshold law']:.2f}x"
