@@ -3,6 +3,7 @@
     python benchmarks/bench_dem.py            # reduced region, 2000 steps after warm-up
     python benchmarks/bench_dem.py --full     # paper B's region (d = 0.02 mm), 500 steps
     python benchmarks/bench_dem.py --pass     # a whole groove pass of the reduced region
+    python benchmarks/bench_dem.py --full --window   # steps with the pass's active window
 
 Numba compiles on the first call (cached on disk afterwards); the warm-up steps are not timed.
 Rates are per CPU second of this process (one core), so a busy machine does not distort them.
@@ -26,6 +27,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--full", action="store_true", help="paper B's region instead")
     parser.add_argument("--pass", dest="whole", action="store_true", help="time a whole pass")
+    parser.add_argument(
+        "--window",
+        action="store_true",
+        help="integrate only the pass's active window around the ball (as a pass does)",
+    )
     parser.add_argument("--steps", type=int, default=None)
     args = parser.parse_args()
     dem = DemParams() if args.full else reduced()
@@ -42,6 +48,9 @@ def main() -> None:
     t0 = time.perf_counter()
     setup = build(params, dem)
     system = setup.system
+    if args.window:
+        behind = dem.active_length_behind or dem.active_length
+        system.activate(float(system.ball.pos[0]), behind, dem.active_length)
     compute_forces(system)
     advance(system, 100)  # warm-up (compiles or loads the cache)
     t_build = time.perf_counter() - t0
@@ -50,13 +59,17 @@ def main() -> None:
     advance(system, steps)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     rate = system.n * steps / cpu
+    moving = "in the active window" if args.window else "all particles moving"
     load_steps, pass_steps = planned_steps(setup)
     print(
         f"{'paper B' if args.full else 'reduced'} region: particles {system.n} "
         f"(free {system.free.size}), bonds {system.bonds.count}, dt {system.dt:.3g} s"
     )
     print(f"build + warm-up {t_build:.1f} s; {steps} steps in {cpu:.2f} s CPU ({wall:.2f} s wall)")
-    print(f"particle-steps per second per core (all particles moving): {rate:.3g}")
+    print(f"particle-steps per second per core ({moving}): {rate:.3g}")
+    print(
+        f"CPU per step {cpu / steps * 1e3:.3f} ms (free particles integrated: {system.free.size})"
+    )
     total = load_steps + pass_steps
     print(
         f"a pass needs {total} steps: at most {total * system.n / rate:.0f} s CPU at this rate "
