@@ -37,6 +37,7 @@ from groovewear.optimise._objective import EvaluationError, evaluate_design, eva
 from groovewear.optimise._optuna import (
     fail_trial,
     frozen_trial,
+    quiet_optuna,
     rdb_engine,
     set_constraint,
     trial_id,
@@ -468,9 +469,7 @@ def work(spec: WorkerSpec) -> int:
     -------
     int : trials this worker finished
     """
-    import logging
-
-    optuna.logging.set_verbosity(logging.WARNING)
+    quiet_optuna()
     # the ask/tell loop records heartbeats itself (see _heartbeat)
     warnings.filterwarnings("ignore", message="Heartbeat of storage is supposed to be used")
     cfg = spec.cfg
@@ -578,9 +577,7 @@ def open_study(
         The study exists with another search (design tables, space, objectives, conditions)
         or other directions.
     """
-    import logging
-
-    optuna.logging.set_verbosity(logging.WARNING)
+    quiet_optuna()
     backend = open_storage(storage, label)
     lock = StudyLock(storage, study, backend)
     fingerprint = config_fingerprint(config, cfg)

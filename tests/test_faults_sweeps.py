@@ -825,26 +825,24 @@ def study(work) -> Path:
     return work / "study.nc"
 
 
-TRIALS = (
-    r"groovewear {cmd}: study\.nc: the trials file of the optimisation study 'study' \(one row "
-    r"per trial, written by groovewear optimise\), not a sweep's results; read it with "
-    r"xarray\.open_dataset or as the table study\.csv, or run groovewear sweep to get a file for "
-    r"query and plot"
-)
-
-
 def test_query_of_the_optimiser_trials_file(study, work):
-    proc = run("query", "study.nc", cwd=work)
-    assert_fails(proc, 2, TRIALS.format(cmd="query"))
+    """The trials file is a groovewear dataset along ``trial`` (docs/api.md): query reads it."""
+    proc = run("query", "study.nc", "--var", "wear_mass_mg", "--format", "csv", cwd=work)
+    assert proc.returncode == 0, proc.stderr
+    header, *rows = proc.stdout.strip().splitlines()
+    assert header.split(",")[0] == "trial" and "wear_mass_mg" in header
+    with xr.open_dataset(study) as ds:
+        expected = ds["wear_mass_mg"].values
+    column = header.split(",").index("wear_mass_mg")
+    assert [float(r.split(",")[column]) for r in rows] == expected.tolist()
 
 
 def test_plot_of_the_optimiser_trials_file(study, work):
     proc = run(
         "plot", "study.nc", "--x", "trial", "--y", "wear_mass_mg", "--out", "t.png", cwd=work
     )
-    assert_fails(proc, 2, TRIALS.format(cmd="plot"))
-    assert not (work / "t.png").exists()
-    assert (work / "study.csv").is_file()  # the table the message points to is there
+    assert proc.returncode == 0, proc.stderr
+    assert (work / "t.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_clean_run_is_complete(work):
