@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 
 from groovewear.model.parameter_sets import DAMAGE_LAWS
 from groovewear.model.parameters import Params
 from groovewear.sweeps.testdata import test_design
 
 __all__ = [
+    "add_command",
     "add_cluster_options",
     "add_law_option",
     "add_results_options",
@@ -16,6 +18,20 @@ __all__ = [
     "add_test_data_options",
     "design_for",
 ]
+
+
+def add_command(
+    subparsers: argparse._SubParsersAction,
+    name: str,
+    run: Callable[[argparse.Namespace], int],
+    help: str,
+    description: str,
+) -> argparse.ArgumentParser:
+    """The subcommand ``name``'s parser, which calls ``run(args)`` (returning the exit status);
+    ``help`` is its line in ``groovewear --help``, ``description`` its ``--help`` text."""
+    parser = subparsers.add_parser(name, help=help, description=" ".join(description.split()))
+    parser.set_defaults(func=run)
+    return parser
 
 
 def add_set_option(parser: argparse.ArgumentParser, example: str = "groove.span_deg=30") -> None:

@@ -9,24 +9,23 @@ from pathlib import Path
 
 import numpy as np
 from groovewear.model.calibration import LawFit, WearTest, fit_law
-from groovewear.sweeps.cli._options import add_test_data_options, design_for
+from groovewear.sweeps.cli._options import add_command, add_test_data_options, design_for
 from groovewear.sweeps.config import to_toml
 from groovewear.sweeps.errors import ConfigError
 from groovewear.sweeps.testdata import check_enough_tests, default_data, read_tests
 
+HELP = "fit a damage law to wear tests"
+DESCRIPTION = """\
+Fit the chosen damage law's parameters (bond strength held) by least squares on log wear mass
+from several starting points, with standard errors, correlations and the leave-one-out error of
+every test; default data: paper A's six tests.
+"""
+
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "calibrate",
-        help="fit a damage law to wear tests",
-        description="Fit the chosen damage law's parameters (bond strength held) by least "
-        "squares on log wear mass from several starting points, with standard errors, "
-        "correlations and the leave-one-out error of every test; default data: paper A's "
-        "six tests.",
-    )
+    p = add_command(subparsers, "calibrate", run, HELP, DESCRIPTION)
     add_test_data_options(p)
     p.add_argument("--out", help="write the fitted values as a TOML [model] fragment")
-    p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:

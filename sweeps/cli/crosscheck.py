@@ -13,22 +13,23 @@ import json
 import math
 
 from groovewear.model.dem.crosscheck import CASES, OFF_LOAD_LINE, crosscheck_rows, format_table
-from groovewear.sweeps.cli._options import add_set_option
+from groovewear.sweeps.cli._options import add_command, add_set_option
 from groovewear.sweeps.config import load_config
 
 _ALL = CASES + OFF_LOAD_LINE
 
 
+HELP = "the analytic model and the DEM side by side (exit:entry, loaded:other)"
+DESCRIPTION = """\
+Run the analytic model and one DEM pass at paper A's test 4, paper B's 1000 / 1500 / 2000 N at
+6000 rpm and the groove off the load line, and print the exit:entry and loaded:other ratios of
+both fidelities with the DEM's particles, steps and CPU time, the end edges' friction work and
+impulse, and the passes to the first bond break (docs/dem.md).
+"""
+
+
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "crosscheck",
-        help="the analytic model and the DEM side by side (exit:entry, loaded:other)",
-        description="Run the analytic model and one DEM pass at paper A's test 4, paper B's "
-        "1000 / 1500 / 2000 N at 6000 rpm and the groove off the load line, and print the "
-        "exit:entry and loaded:other ratios of both fidelities with the DEM's particles, "
-        "steps and CPU time, the end edges' friction work and impulse, and the passes to the "
-        "first bond break (docs/dem.md).",
-    )
+    p = add_command(subparsers, "crosscheck", run, HELP, DESCRIPTION)
     p.add_argument(
         "config", nargs="?", help="TOML config of the design (default: the papers' defaults)"
     )
@@ -40,7 +41,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="run only this case (repeatable; default: all)",
     )
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
-    p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:

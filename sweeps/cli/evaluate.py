@@ -14,18 +14,19 @@ from typing import Any
 
 import numpy as np
 from groovewear.model.outputs import output_specs
-from groovewear.sweeps.cli._options import add_set_option
+from groovewear.sweeps.cli._options import add_command, add_set_option
 from groovewear.sweeps.config import load_config
 from groovewear.sweeps.errors import ConfigError, GroovewearError, RunError, one_line
 
+HELP = "one design at one operating point"
+DESCRIPTION = """\
+Evaluate the wear model for one design at one operating point and print every output with its
+unit.
+"""
+
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "evaluate",
-        help="one design at one operating point",
-        description="Evaluate the wear model for one design at one operating point and print "
-        "every output with its unit.",
-    )
+    p = add_command(subparsers, "evaluate", run, HELP, DESCRIPTION)
     p.add_argument("config", help="TOML config (an empty file is the papers' test point)")
     add_set_option(p)
     p.add_argument("--json", action="store_true", help="print the outputs as JSON")
@@ -35,7 +36,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="also plot the contact load around the raceway and the largest particle "
         "force per layer (turns profiles on)",
     )
-    p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:

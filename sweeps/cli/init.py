@@ -13,6 +13,7 @@ import shlex
 from importlib.resources import files
 from pathlib import Path
 
+from groovewear.sweeps.cli._options import add_command
 from groovewear.sweeps.errors import ConfigError
 
 __all__ = ["add_parser", "example_configs", "run", "write_examples"]
@@ -21,19 +22,20 @@ __all__ = ["add_parser", "example_configs", "run", "write_examples"]
 QUICK = "quick.toml"
 
 
+HELP = "write the example configs to DIR/configs/"
+DESCRIPTION = """\
+Write the example configs shipped with groovewear (quick.toml, paper-a-tests.toml,
+overnight.toml, optimise-groove.toml, ...) to DIR/configs/ and make DIR/results/, where the
+configs write. An existing file is left alone unless --force.
+"""
+
+
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "init",
-        help="write the example configs to DIR/configs/",
-        description="Write the example configs shipped with groovewear (quick.toml, "
-        "paper-a-tests.toml, overnight.toml, optimise-groove.toml, ...) to DIR/configs/ and make "
-        "DIR/results/, where the configs write. An existing file is left alone unless --force.",
-    )
+    p = add_command(subparsers, "init", run, HELP, DESCRIPTION)
     p.add_argument(
         "dir", nargs="?", default=".", metavar="DIR", help="folder to write to (default: here)"
     )
     p.add_argument("--force", action="store_true", help="overwrite configs that already exist")
-    p.set_defaults(func=run)
 
 
 def example_configs() -> dict[str, str]:

@@ -5,17 +5,18 @@ from __future__ import annotations
 import argparse
 
 from groovewear.optimise._run import run_optimisation
-from groovewear.sweeps.cli._options import add_cluster_options, add_set_option
+from groovewear.sweeps.cli._options import add_cluster_options, add_command, add_set_option
+
+HELP = "Optuna search of the groove geometry over a duty cycle"
+DESCRIPTION = """\
+Search the groove geometry of CONFIG's [optimise] space that minimises the duty-cycle objective
+with the ball unloaded in the groove. Rerunning resumes the study.
+"""
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Register the ``optimise`` subcommand."""
-    p = subparsers.add_parser(
-        "optimise",
-        help="Optuna search of the groove geometry over a duty cycle",
-        description="Search the groove geometry of CONFIG's [optimise] space that minimises the "
-        "duty-cycle objective with the ball unloaded in the groove. Rerunning resumes the study.",
-    )
+    p = add_command(subparsers, "optimise", run, HELP, DESCRIPTION)
     p.add_argument("config", help="TOML config with an [optimise] table")
     p.add_argument(
         "--storage",
@@ -33,7 +34,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "--output and the same --storage",
     )
     add_set_option(p, "groove.depth_mm=0.6")
-    p.set_defaults(func=run)
     return p
 
 

@@ -11,7 +11,7 @@ import argparse
 import sys
 from typing import Any
 
-from groovewear.sweeps.cli._options import add_results_options
+from groovewear.sweeps.cli._options import add_command, add_results_options
 from groovewear.sweeps.errors import PlotError
 from groovewear.sweeps.plot import plot_heatmap, plot_line
 from groovewear.sweeps.query import combine_notes, open_many, parse_selections
@@ -39,16 +39,16 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+HELP = "line plot or heat map of a results file"
+DESCRIPTION = """\
+Line plot of --y VAR over --x DIM (one line per --hue DIM value), or with --z VAR a heat map
+over the dimensions --x and --y. Every other dimension must be fixed with --sel or have one
+value. Points whose status is not ok are not drawn.
+"""
+
+
 def add_parser(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
-        "plot",
-        help="line plot or heat map of a results file",
-        description=(
-            "Line plot of --y VAR over --x DIM (one line per --hue DIM value), or with --z VAR "
-            "a heat map over the dimensions --x and --y. Every other dimension must be fixed "
-            "with --sel or have one value. Points whose status is not ok are not drawn."
-        ),
-    )
+    parser = add_command(subparsers, "plot", run, HELP, DESCRIPTION)
     add_results_options(parser)
     parser.add_argument("--x", required=True, metavar="DIM", help="horizontal axis")
     parser.add_argument(
@@ -57,4 +57,3 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--z", metavar="VAR", help="heat map of VAR over --x and --y")
     parser.add_argument("--hue", metavar="DIM", help="one line per value of DIM")
     parser.add_argument("--out", required=True, metavar="FILE.png", help="image to write")
-    parser.set_defaults(func=run)

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
-from groovewear.sweeps.cli._options import add_results_options
+from groovewear.sweeps.cli._options import add_command, add_results_options
 from groovewear.sweeps.errors import DatasetError
 from groovewear.sweeps.query import (
     argmin,
@@ -200,16 +200,16 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+HELP = "select from a results file; --argmin finds the best value over a dimension"
+DESCRIPTION = """\
+Select from one or more results files (several are combined along their coordinates). --argmin
+VAR --over DIM gives, for every combination of the other coordinates, the DIM value minimising
+VAR among the points whose status is ok.
+"""
+
+
 def add_parser(subparsers: Any) -> None:
-    parser = subparsers.add_parser(
-        "query",
-        help="select from a results file; --argmin finds the best value over a dimension",
-        description=(
-            "Select from one or more results files (several are combined along their "
-            "coordinates). --argmin VAR --over DIM gives, for every combination of the other "
-            "coordinates, the DIM value minimising VAR among the points whose status is ok."
-        ),
-    )
+    parser = add_command(subparsers, "query", run, HELP, DESCRIPTION)
     add_results_options(parser)
     parser.add_argument(
         "--var",
@@ -221,4 +221,3 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--argmin", metavar="VAR", help="variable to minimise")
     parser.add_argument("--over", metavar="DIM", help="dimension to minimise over")
     parser.add_argument("--format", choices=FORMATS, default="table", help="output format")
-    parser.set_defaults(func=run)

@@ -11,20 +11,22 @@ import argparse
 import sys
 from pathlib import Path
 
+from groovewear.sweeps.cli._options import add_command
 from groovewear.sweeps.cli.query import FORMATS, columns_of, render
 from groovewear.sweeps.errors import ConfigError
 from groovewear.sweeps.query import open_results
 from groovewear.sweeps.sensitivity import plot_indices, sensitivity
 
+HELP = "Sobol' indices (saltelli sweep) or Morris screening (morris sweep) of outputs"
+DESCRIPTION = """\
+Global sensitivity of the outputs to the swept inputs, from a sweep run with [sweep] mode =
+"saltelli" (first-order and total Sobol' indices) or "morris" (mu*, mu, sigma of the elementary
+effects), with bootstrap confidence intervals.
+"""
+
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "sensitivity",
-        help="Sobol' indices (saltelli sweep) or Morris screening (morris sweep) of outputs",
-        description="Global sensitivity of the outputs to the swept inputs, from a sweep run "
-        'with [sweep] mode = "saltelli" (first-order and total Sobol\' indices) or "morris" '
-        "(mu*, mu, sigma of the elementary effects), with bootstrap confidence intervals.",
-    )
+    p = add_command(subparsers, "sensitivity", run, HELP, DESCRIPTION)
     p.add_argument("dataset", help="results file of a saltelli or morris sweep")
     p.add_argument(
         "--var", action="append", default=[], metavar="NAME", help="output to analyse; repeatable"
@@ -37,7 +39,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (0)")
     p.add_argument("--netcdf", metavar="FILE.nc", help="also write the indices to FILE.nc")
     p.add_argument("--plot", metavar="FILE.png", help="also draw the indices as a bar chart")
-    p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -17,7 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from groovewear.sweeps.cli._options import add_cluster_options, add_set_option
+from groovewear.sweeps.cli._options import add_cluster_options, add_command, add_set_option
 from groovewear.sweeps.config import get_path, load_config
 from groovewear.sweeps.errors import ConfigError
 
@@ -26,15 +26,17 @@ DEFAULT_WORKERS = 2
 MAX_WORKERS = 512
 
 
+HELP = "run a config's [sweep] grid and write one netCDF file"
+DESCRIPTION = """\
+Run the grid (or samples, or points) of CONFIG's [sweep] table on Dask and write the results to
+one CF netCDF file. One run at a time writes an output (it holds OUTPUT.lock); more points than
+[execution] max_points (default 1,000,000) are refused.
+"""
+
+
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Register the ``sweep`` subcommand."""
-    p = subparsers.add_parser(
-        "sweep",
-        help="run a config's [sweep] grid and write one netCDF file",
-        description="Run the grid (or samples, or points) of CONFIG's [sweep] table on Dask and "
-        "write the results to one CF netCDF file. One run at a time writes an output (it holds "
-        "OUTPUT.lock); more points than [execution] max_points (default 1,000,000) are refused.",
-    )
+    p = add_command(subparsers, "sweep", run, HELP, DESCRIPTION)
     p.add_argument("config", help="TOML config with a [sweep] table")
     p.add_argument(
         "--output",
@@ -57,7 +59,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     )
     add_set_option(p)
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
-    p.set_defaults(func=run)
     return p
 
 

@@ -5,21 +5,21 @@ from __future__ import annotations
 
 import argparse
 
-from groovewear.sweeps.cli._options import add_test_data_options, design_for
+from groovewear.sweeps.cli._options import add_command, add_test_data_options, design_for
 from groovewear.sweeps.testdata import check_enough_tests, default_data, read_tests
 from groovewear.sweeps.validation import test_table, trends
 
+HELP = "model vs paper A's measured wear, and the papers' trends"
+DESCRIPTION = """\
+Print measured vs predicted wear mass and wear rate for paper A's tests with the error and the
+leave-one-out error (each test predicted by the law fitted to the others), and whether the
+trends the papers report hold.
+"""
+
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "validate",
-        help="model vs paper A's measured wear, and the papers' trends",
-        description="Print measured vs predicted wear mass and wear rate for paper A's tests "
-        "with the error and the leave-one-out error (each test predicted by the law fitted to "
-        "the others), and whether the trends the papers report hold.",
-    )
+    p = add_command(subparsers, "validate", run, HELP, DESCRIPTION)
     add_test_data_options(p)
-    p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
