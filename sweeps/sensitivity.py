@@ -221,6 +221,67 @@ def _indices_dataset(
     return out
 
 
+#: per method: its design's mode, its indices with their long names, and their units (None:
+#: the output's units per unit of the scaled input)
+_INDICES = {
+    "sobol": (
+        "saltelli",
+        {
+            "S1": "first-order Sobol' index",
+            "S1_conf": "half-width of the S1 confidence interval",
+            "ST": "total Sobol' index",
+            "ST_conf": "half-width of the ST confidence interval",
+        },
+        "1",
+    ),
+    "morris": (
+        "morris",
+        {
+            "mu": "mean elementary effect",
+            "mu_star": "mean absolute elementary effect",
+            "sigma": "standard deviation of the elementary effects",
+            "mu_star_conf": "half-width of the mu_star confidence interval",
+        },
+        None,
+    ),
+}
+
+
+def _analyse(
+    method: str, ds: xr.Dataset, names: Sequence[str], options: dict[str, Any], source: str
+) -> xr.Dataset:
+    from SALib.analyze import morris, sobol
+
+    mode, long, units = _INDICES[method]
+    d, points = stored_design(ds, source)
+    if d.mode != mode:
+        what = "Sobol' indices need" if method == "sobol" else "Morris screening needs"
+        raise DatasetError(f"{source}: {what} a {mode} design, this is {d.mode}")
+    salib = {
+        "num_resamples": options["resamples"],
+        "conf_level": options["confidence"],
+        "seed": options["seed"],
+    }
+    columns = {}
+    for name, y in _outputs(ds, names, source).items():
+        if method == "sobol":
+            s = sobol.analyze(d.problem, y, calc_second_order=False, **salib)
+        else:
+            s = morris.analyze(d.problem, points, y, num_levels=d.levels, **salib)
+        columns[name] = {k: np.asarray(s[k], dtype=float) for k in long}
+    attrs = {
+        "bootstrap_resamples": options["resamples"],
+        "confidence_level": options["confidence"],
+        "bootstrap_seed": options["seed"],
+    }
+    out = _indices_dataset(d, columns, attrs, ds)
+    for key, text in long.items():
+        out[key].attrs["long_name"] = text
+        if units:
+            out[key].attrs["units"] = units
+    return out
+
+
 def sobol_indices(
     ds: xr.Dataset,
     names: Sequence[str],
@@ -232,37 +293,8 @@ def sobol_indices(
 ) -> xr.Dataset:
     """First-order and total Sobol' indices of each output in ``names`` with their bootstrap
     confidence intervals (half-widths at ``confidence``, ``resamples`` resamples)."""
-    from SALib.analyze import sobol
-
-    d, _ = stored_design(ds, source)
-    if d.mode != "saltelli":
-        raise DatasetError(f"{source}: Sobol' indices need a saltelli design, this is {d.mode}")
-    columns = {}
-    for name, y in _outputs(ds, names, source).items():
-        s = sobol.analyze(
-            d.problem,
-            y,
-            calc_second_order=False,
-            num_resamples=resamples,
-            conf_level=confidence,
-            seed=seed,
-        )
-        columns[name] = {k: np.asarray(s[k]) for k in ("S1", "S1_conf", "ST", "ST_conf")}
-    out = _indices_dataset(
-        d,
-        columns,
-        {"bootstrap_resamples": resamples, "confidence_level": confidence, "bootstrap_seed": seed},
-        ds,
-    )
-    long = {
-        "S1": "first-order Sobol' index",
-        "S1_conf": "half-width of the S1 confidence interval",
-        "ST": "total Sobol' index",
-        "ST_conf": "half-width of the ST confidence interval",
-    }
-    for key, text in long.items():
-        out[key].attrs.update({"long_name": text, "units": "1"})
-    return out
+    options = {"resamples": resamples, "confidence": confidence, "seed": seed}
+    return _analyse("sobol", ds, names, options, source)
 
 
 def morris_indices(
@@ -275,41 +307,9 @@ def morris_indices(
     source: str = "dataset",
 ) -> xr.Dataset:
     """Morris screening of each output in ``names``: ``mu_star`` with its bootstrap interval,
-    ``mu`` and ``sigma`` of the elementary effects, in the output's units per input unit."""
-    from SALib.analyze import morris
-
-    d, points = stored_design(ds, source)
-    if d.mode != "morris":
-        raise DatasetError(f"{source}: Morris screening needs a morris design, this is {d.mode}")
-    columns = {}
-    for name, y in _outputs(ds, names, source).items():
-        s = morris.analyze(
-            d.problem,
-            points,
-            y,
-            num_resamples=resamples,
-            conf_level=confidence,
-            num_levels=d.levels,
-            seed=seed,
-        )
-        columns[name] = {
-            k: np.asarray(s[k], dtype=float) for k in ("mu", "mu_star", "sigma", "mu_star_conf")
-        }
-    out = _indices_dataset(
-        d,
-        columns,
-        {"bootstrap_resamples": resamples, "confidence_level": confidence, "bootstrap_seed": seed},
-        ds,
-    )
-    long = {
-        "mu": "mean elementary effect",
-        "mu_star": "mean absolute elementary effect",
-        "sigma": "standard deviation of the elementary effects",
-        "mu_star_conf": "half-width of the mu_star confidence interval",
-    }
-    for key, text in long.items():
-        out[key].attrs["long_name"] = text
-    return out
+    ``mu`` and ``sigma`` of the elementary effects, per unit of the input scaled to [0, 1]."""
+    options = {"resamples": resamples, "confidence": confidence, "seed": seed}
+    return _analyse("morris", ds, names, options, source)
 
 
 def sensitivity(
