@@ -289,7 +289,10 @@ def test_calibrate_command_writes_a_config_fragment(tmp_path: Path, capsys, law:
     fragment = tomllib.loads(out.read_text())
     model = fragment["model"]
     assert set(fragment) == {"model"}
-    assert set(model) == {"damage_law", "bond_strength_N", *LAW_PARAMETERS[law]}
+    # the surface laws' fragments carry the fit's covariance (docs/model.md 13)
+    covariance = ("covariance_coordinates", "covariance", "covariance_dof")
+    extra = covariance if law != "threshold" else ()
+    assert set(model) == {"damage_law", "bond_strength_N", *LAW_PARAMETERS[law], *extra}
     assert model["damage_law"] == law
     assert model["bond_strength_N"] == pytest.approx(36.8858)
     for name in LAW_PARAMETERS[law]:

@@ -17,7 +17,13 @@ from groovewear.model.bonds import bond_strength, fatigue_threshold
 from groovewear.model.hertz import effective_modulus, hertz_impact
 from groovewear.model.kinematics import kinematics
 from groovewear.model.lattice import HcpGeometry
-from groovewear.model.outputs import DIM_ATTRS, DIM_COORDS, WearResult, output_specs
+from groovewear.model.outputs import (
+    BAND_OUTPUTS,
+    DIM_ATTRS,
+    DIM_COORDS,
+    WearResult,
+    output_specs,
+)
 from groovewear.model.parameters import Params
 
 FAST = {"layers": 6, "cage_steps": 6}
@@ -301,6 +307,9 @@ def test_wear_result_failed_has_every_output_missing() -> None:
         if "units" not in f.metadata:
             continue
         value = getattr(r, f.name)
+        if "quantile" in f.metadata["dims"]:  # uncertainty bands: absent, as without draws
+            assert value is None, f.name
+            continue
         if isinstance(value, np.ndarray):
             assert np.all(np.isnan(value)), f.name
         elif f.metadata["dtype"] == "f8":
@@ -328,7 +337,18 @@ def test_output_specs_carry_what_a_dataset_writer_needs() -> None:
     specs = output_specs(profiles=True)
     names = [s.name for s in specs]
     assert len(names) == len(set(names))
-    assert set(names) == {f.name for f in fields(WearResult)} - {"status", "message"}
+    bands = {f"{name}_band" for name in BAND_OUTPUTS}
+    assert (
+        set(names) == {f.name for f in fields(WearResult)} - {"status", "message", "draws"} - bands
+    )
+    # the uncertainty bands (docs/model.md 13) only when asked for: the output's dims + quantile
+    by_band = {s.name: s for s in output_specs(profiles=True, bands=True) if s.band}
+    assert set(by_band) == bands
+    for name in BAND_OUTPUTS:
+        band = by_band[f"{name}_band"]
+        own = next(s for s in specs if s.name == name)
+        assert band.dims == (*own.dims, "quantile") and band.units == own.units, name
+    assert list(DIM_COORDS["quantile"]) == [0.05, 0.5, 0.95] and "quantile" in DIM_ATTRS
     for s in specs:
         assert s.units and s.long_name, s.name
         assert s.dtype in ("f8", "bool"), s.name
