@@ -34,7 +34,7 @@ from groovewear.model.parameters import (
     Params,
 )
 from groovewear.sweeps.dem_config import to_dem_params
-from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.errors import ConfigError, existing_file
 from groovewear.sweeps.tables import (
     ALL_TABLES,
     DEFAULT_MAX_POINTS,
@@ -272,11 +272,7 @@ def as_config(config: Config | Mapping[str, Any], source: str = "<config>") -> C
 
 def read_toml(path: str | Path) -> dict[str, Any]:
     """Read a TOML file; missing or unparsable files raise ConfigError."""
-    p = Path(path)
-    if p.is_dir():
-        raise ConfigError(f"{p}: is a folder, expected a TOML config file")
-    if not p.is_file():
-        raise ConfigError(f"{p}: no such config file")
+    p = existing_file(path, "config file", "TOML config file")
     try:
         return tomllib.loads(p.read_text(encoding="utf-8"))
     except OSError as exc:

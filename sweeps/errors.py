@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import errno
 import os
+from pathlib import Path
 
 __all__ = [
     "ConfigError",
@@ -28,6 +29,7 @@ __all__ = [
     "PlotError",
     "RunError",
     "describe_os_error",
+    "existing_file",
     "exit_status",
     "one_line",
 ]
@@ -78,6 +80,17 @@ def describe_os_error(exc: OSError) -> str:
     if not paths:
         return reason
     return f"{' -> '.join(paths)}: {reason}"
+
+
+def existing_file(path: str | os.PathLike[str], noun: str, expected: str | None = None) -> Path:
+    """``path`` as a Path if it is a file; else ConfigError "<path>: no such <noun>" or
+    "<path>: is a folder, expected a <expected or noun>"."""
+    p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"{p}: is a folder, expected a {expected or noun}")
+    if not p.is_file():
+        raise ConfigError(f"{p}: no such {noun}")
+    return p
 
 
 def one_line(exc: BaseException, *, with_type: bool = False) -> str:

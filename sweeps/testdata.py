@@ -17,7 +17,7 @@ from pathlib import Path
 from groovewear.model.calibration import LAW_PARAMETERS, WearTest
 from groovewear.model.parameters import Params
 from groovewear.sweeps.config import load_config, params_from_raw
-from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.errors import ConfigError, existing_file
 
 __all__ = [
     "PAPER_A_DESIGN",
@@ -48,11 +48,7 @@ def default_data() -> Path:
 
 def read_tests(path: str | Path) -> list[WearTest]:
     """Read a wear-test CSV; bad files raise ConfigError naming the row and column."""
-    p = Path(path)
-    if p.is_dir():
-        raise ConfigError(f"{p}: is a folder, not a test data file")
-    if not p.is_file():
-        raise ConfigError(f"{p}: no such test data file")
+    p = existing_file(path, "test data file")
     try:
         text = p.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as exc:

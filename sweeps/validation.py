@@ -66,27 +66,18 @@ def trends(base: Params) -> list[Trend]:
         p = base.with_(operating={"radial_load": load, "speed": speed}, **changes)
         return evaluate(p)
 
-    out = []
-    speeds = [3000.0, 4000.0, 5000.0, 6000.0]
-    w_speed = [at(2000.0, n).wear_mass_mg for n in speeds]
-    out.append(
-        Trend(
-            "wear rises with speed",
-            "paper A",
-            bool(np.all(np.diff(w_speed) > 0)),
-            "2000 N, 3000..6000 rpm: " + ", ".join(f"{w:.3g}" for w in w_speed) + " mg",
+    def rises(what: str, where: str, wear: list[float]) -> Trend:
+        evidence = f"{where}: " + ", ".join(f"{w:.3g}" for w in wear) + " mg"
+        return Trend(
+            f"wear rises with {what}", "paper A", bool(np.all(np.diff(wear) > 0)), evidence
         )
-    )
-    loads = [2000.0, 2500.0, 3000.0]
-    w_load = [at(F, 4000.0).wear_mass_mg for F in loads]
-    out.append(
-        Trend(
-            "wear rises with load",
-            "paper A",
-            bool(np.all(np.diff(w_load) > 0)),
-            "4000 rpm, 2000..3000 N: " + ", ".join(f"{w:.3g}" for w in w_load) + " mg",
-        )
-    )
+
+    w_speed = [at(2000.0, n).wear_mass_mg for n in (3000.0, 4000.0, 5000.0, 6000.0)]
+    w_load = [at(F, 4000.0).wear_mass_mg for F in (2000.0, 2500.0, 3000.0)]
+    out = [
+        rises("speed", "2000 N, 3000..6000 rpm", w_speed),
+        rises("load", "4000 rpm, 2000..3000 N", w_load),
+    ]
     # the same relative change (x1.5) of speed and of load, from 2000 N and 4000 rpm
     ratio_speed = at(2000.0, 6000.0).wear_mass_mg / w_load[0]
     ratio_load = w_load[2] / w_load[0]
