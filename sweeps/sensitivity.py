@@ -248,7 +248,14 @@ _INDICES = {
 
 
 def _analyse(
-    method: str, ds: xr.Dataset, names: Sequence[str], options: dict[str, Any], source: str
+    method: str,
+    ds: xr.Dataset,
+    names: Sequence[str],
+    *,
+    resamples: int = 1000,
+    confidence: float = 0.95,
+    seed: int = 0,
+    source: str = "dataset",
 ) -> xr.Dataset:
     from SALib.analyze import morris, sobol
 
@@ -257,11 +264,7 @@ def _analyse(
     if d.mode != mode:
         what = "Sobol' indices need" if method == "sobol" else "Morris screening needs"
         raise DatasetError(f"{source}: {what} a {mode} design, this is {d.mode}")
-    salib = {
-        "num_resamples": options["resamples"],
-        "conf_level": options["confidence"],
-        "seed": options["seed"],
-    }
+    salib = {"num_resamples": resamples, "conf_level": confidence, "seed": seed}
     columns = {}
     for name, y in _outputs(ds, names, source).items():
         if method == "sobol":
@@ -270,9 +273,9 @@ def _analyse(
             s = morris.analyze(d.problem, points, y, num_levels=d.levels, **salib)
         columns[name] = {k: np.asarray(s[k], dtype=float) for k in long}
     attrs = {
-        "bootstrap_resamples": options["resamples"],
-        "confidence_level": options["confidence"],
-        "bootstrap_seed": options["seed"],
+        "bootstrap_resamples": resamples,
+        "confidence_level": confidence,
+        "bootstrap_seed": seed,
     }
     out = _indices_dataset(d, columns, attrs, ds)
     for key, text in long.items():
@@ -282,34 +285,18 @@ def _analyse(
     return out
 
 
-def sobol_indices(
-    ds: xr.Dataset,
-    names: Sequence[str],
-    *,
-    resamples: int = 1000,
-    confidence: float = 0.95,
-    seed: int = 0,
-    source: str = "dataset",
-) -> xr.Dataset:
+def sobol_indices(ds: xr.Dataset, names: Sequence[str], **options: Any) -> xr.Dataset:
     """First-order and total Sobol' indices of each output in ``names`` with their bootstrap
-    confidence intervals (half-widths at ``confidence``, ``resamples`` resamples)."""
-    options = {"resamples": resamples, "confidence": confidence, "seed": seed}
-    return _analyse("sobol", ds, names, options, source)
+    confidence intervals; ``options``: ``resamples`` (1000), ``confidence`` (0.95) for the
+    intervals' half-widths, ``seed`` (0) of the bootstrap, ``source`` (the file, for messages)."""
+    return _analyse("sobol", ds, names, **options)
 
 
-def morris_indices(
-    ds: xr.Dataset,
-    names: Sequence[str],
-    *,
-    resamples: int = 1000,
-    confidence: float = 0.95,
-    seed: int = 0,
-    source: str = "dataset",
-) -> xr.Dataset:
+def morris_indices(ds: xr.Dataset, names: Sequence[str], **options: Any) -> xr.Dataset:
     """Morris screening of each output in ``names``: ``mu_star`` with its bootstrap interval,
-    ``mu`` and ``sigma`` of the elementary effects, per unit of the input scaled to [0, 1]."""
-    options = {"resamples": resamples, "confidence": confidence, "seed": seed}
-    return _analyse("morris", ds, names, options, source)
+    ``mu`` and ``sigma`` of the elementary effects, per unit of the input scaled to [0, 1];
+    ``options`` as :func:`sobol_indices`'."""
+    return _analyse("morris", ds, names, **options)
 
 
 def sensitivity(
