@@ -452,12 +452,6 @@ def fit_coordinates(law: str) -> tuple[str, ...]:
     return _COORDINATES[law]
 
 
-def fit_bounds(law: str) -> tuple[np.ndarray, np.ndarray]:
-    """Lower and upper bounds of the fit coordinates (:func:`fit_coordinates`)."""
-    lo, hi = _BOUNDS[law]
-    return np.asarray(lo, float), np.asarray(hi, float)
-
-
 _BOUNDS = {  # in fit coordinates
     "rate-impact": ([-80.0, 0.05, -40.0], [10.0, 30.0, 20.0]),
     # beta >= 1: a wear-out life (rising hazard), as fatigue is; beta = 1 is rate-impact's

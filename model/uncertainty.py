@@ -96,7 +96,7 @@ def law_distribution(numerics: Numerics) -> LawDistribution:
     ValueError
         The law has no covariance (``threshold``), or the covariance is not p x p.
     """
-    from groovewear.model.calibration import _LOG, LAW_PARAMETERS, fit_bounds
+    from groovewear.model.calibration import _BOUNDS, _LOG, LAW_PARAMETERS
     from groovewear.model.parameter_sets import SHIPPED_COVARIANCE
 
     law = numerics.damage_law
@@ -119,7 +119,7 @@ def law_distribution(numerics: Numerics) -> LawDistribution:
     with np.errstate(divide="ignore"):
         centre = np.array([math.log(v) if lg and v > 0 else (-math.inf if lg else v)
                            for v, lg in zip(values, log, strict=True)])  # fmt: skip
-    lower, upper = fit_bounds(law)
+    lower, upper = (np.asarray(b, float) for b in _BOUNDS[law])  # the fit's bounds
     return LawDistribution(law, LAW_PARAMETERS[law], log, centre, cov, int(dof), lower, upper)
 
 

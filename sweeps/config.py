@@ -405,8 +405,8 @@ def to_params(design: DesignConfig) -> Params:
             weibull_beta=m.weibull_beta,
             weibull_exponent=m.weibull_exponent,
             profiles=m.profiles,
-            uncertainty_samples=m.uncertainty_samples,
-            uncertainty_seed=m.uncertainty_seed,
+            uncertainty_samples=m.draws,
+            uncertainty_seed=m.uncertainty_seed or 0,
             covariance=None
             if m.covariance is None
             else tuple(tuple(float(v) for v in row) for row in m.covariance),

@@ -275,9 +275,10 @@ class ModelTable(_Table):
     profiles: bool = _N.profiles
     # the calibration's uncertainty (docs/model.md 13): K draws of the damage law's parameters
     # from the multivariate t of the fit; covariance in the law's fit coordinates (None: the
-    # shipped fit's, model.parameter_sets.SHIPPED_COVARIANCE)
-    uncertainty_samples: int = Field(_N.uncertainty_samples, ge=0, le=4096)
-    uncertainty_seed: int = Field(_N.uncertainty_seed, ge=0)
+    # shipped fit's, model.parameter_sets.SHIPPED_COVARIANCE). Left out (None): 0 draws, seed 0,
+    # and absent from the resolved config, so that the hash of every config before them stays
+    uncertainty_samples: int | None = Field(None, ge=0, le=4096)
+    uncertainty_seed: int | None = Field(None, ge=0)
     covariance_coordinates: list[str] | None = None
     covariance: list[list[float]] | None = None
     covariance_dof: int | None = Field(None, ge=1, le=10000)
@@ -297,6 +298,12 @@ class ModelTable(_Table):
         check_uncertainty(self)
         return self
 
+    @property
+    def draws(self) -> int:
+        """The parameter draws K of the calibration's uncertainty (``uncertainty_samples``,
+        0 when left out)."""
+        return self.uncertainty_samples or _N.uncertainty_samples
+
 
 def check_uncertainty(m: ModelTable) -> None:
     """``[model]``'s uncertainty keys (docs/model.md 13): draws only of a law with a covariance
@@ -305,7 +312,7 @@ def check_uncertainty(m: ModelTable) -> None:
     from groovewear.model.parameter_sets import SHIPPED_COVARIANCE
 
     law = m.damage_law
-    if m.uncertainty_samples > 0:
+    if m.draws > 0:
         if law not in SHIPPED_COVARIANCE:
             raise ValueError(
                 f"model.uncertainty_samples: the {law} law has no calibrated covariance to draw "
