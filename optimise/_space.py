@@ -264,7 +264,7 @@ def _parse_statistic(value: Any, objectives: tuple[str, ...], raw: Config, sourc
         raise _fail(source, key, f"unknown statistic {value!r}; allowed: {', '.join(STATISTICS)}")
     if value == "point":
         return value
-    samples = raw.design.model.uncertainty_samples
+    samples = raw.design.model.draws
     if samples < MIN_STATISTIC_SAMPLES:
         raise _fail(
             source,

@@ -588,6 +588,6 @@ def validate_points(sweep: Sweep, source: str | None = None) -> PointsSummary:
             raise ConfigError(f"{exc} (sweep point {i}: {values})") from None
         max_layers = max(max_layers, design.model.layers)
         profiles = profiles or design.model.profiles
-        bands = bands or design.model.uncertainty_samples > 0
+        bands = bands or design.model.draws > 0
         fidelity = design.model.fidelity
     return PointsSummary(sweep.n_points, max_layers, profiles, fidelity, bands)
