@@ -6,27 +6,23 @@ import pytest
 from groovewear.optimise import SAMPLERS, parse_optimise, scalar_outputs
 from groovewear.sweeps.cli import main
 from groovewear.sweeps.config import ConfigError
+from helpers import standin_study, toml_text
 from optuna.distributions import CategoricalDistribution, FloatDistribution, IntDistribution
 
-GOOD = """
-[model]
-fidelity = "standin"
-[optimise]
-n_trials = 5
-[optimise.space.groove]
-span_deg = {low = 12, high = 36}
-width_mm = {low = 2.0, high = 3.5, step = 0.1}
-edge_radius_mm = {low = 0.1, high = 0.5, log = true}
-[[optimise.conditions]]
-speed_rpm = 6000
-radial_load_N = 2000
-weight = 0.6
-[[optimise.conditions]]
-speed_rpm = 3000
-radial_load_N = 3000
-duration_h = 1.5
-weight = 0.4
-"""
+GOOD = toml_text(
+    standin_study(
+        {
+            "span_deg": (12, 36),
+            "width_mm": {"low": 2.0, "high": 3.5, "step": 0.1},
+            "edge_radius_mm": {"low": 0.1, "high": 0.5, "log": True},
+        },
+        [
+            {"speed_rpm": 6000, "radial_load_N": 2000, "weight": 0.6},
+            {"speed_rpm": 3000, "radial_load_N": 3000, "duration_h": 1.5, "weight": 0.4},
+        ],
+        n_trials=5,
+    )
+)
 
 
 def test_good_table_parses_with_defaults(write_config):

@@ -22,22 +22,17 @@ import optuna
 import pytest
 from conftest import REPO, cli_env, groovewear_cmd
 from groovewear.optimise._study import open_storage
+from helpers import standin_study, toml_text
 from optuna.trial import TrialState
 
-CONFIG = """
-[model]
-fidelity = "standin"
-[optimise]
-sampler = "tpe"
-seed = 1
-[optimise.space.groove]
-span_deg = {low = 12, high = 28}
-width_mm = {low = 2.2, high = 3.4}
-[[optimise.conditions]]
-speed_rpm = 6000
-radial_load_N = 2000
-weight = 1.0
-"""
+CONFIG = toml_text(
+    standin_study(
+        {"span_deg": (12, 28), "width_mm": (2.2, 3.4)},
+        [{"speed_rpm": 6000, "radial_load_N": 2000, "weight": 1.0}],
+        sampler="tpe",
+        seed=1,
+    )
+)
 
 
 def _pg_bin(name: str) -> str:

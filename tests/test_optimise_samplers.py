@@ -19,9 +19,9 @@ from pathlib import Path
 
 import pytest
 from groovewear.model.standin import constrained_optimum, standin_wear_mg
-from groovewear.optimise import SAMPLERS, best_trials, open_study, parse_optimise, work
-from groovewear.optimise._study import WorkerSpec
+from groovewear.optimise import SAMPLERS, best_trials, parse_optimise
 from groovewear.sweeps.config import Config
+from helpers import run_study, standin_study
 
 TRIALS = {"tpe": 120, "nsga2": 200, "cmaes": 150, "random": 600, "gp": 14}
 
@@ -37,23 +37,14 @@ def fast_dir():
 
 
 def _raw(sampler: str) -> dict:
-    return {
-        "model": {"fidelity": "standin"},
-        "optimise": {
-            "sampler": sampler,
-            "n_trials": TRIALS[sampler],
-            "seed": 0,
-            "drop_margin_um": 0.0,
-            "space": {
-                "groove": {
-                    "span_deg": {"low": 12, "high": 28},
-                    "width_mm": {"low": 2.2, "high": 3.2},
-                    "edge_radius_mm": {"low": 0.15, "high": 0.45},
-                }
-            },
-            "conditions": [{"speed_rpm": 6000, "radial_load_N": 2000, "weight": 1.0}],
-        },
-    }
+    return standin_study(
+        {"span_deg": (12, 28), "width_mm": (2.2, 3.2), "edge_radius_mm": (0.15, 0.45)},
+        [{"speed_rpm": 6000, "radial_load_N": 2000, "weight": 1.0}],
+        sampler=sampler,
+        n_trials=TRIALS[sampler],
+        seed=0,
+        drop_margin_um=0.0,
+    )
 
 
 def test_trial_budgets_cover_every_sampler():
@@ -66,18 +57,13 @@ NEEDS_TORCH = pytest.mark.skipif(
     importlib.util.find_spec("torch") is None, reason="needs torch: pip install -e '.[gp]'"
 )
 CASES = [
-    pytest.param(s, id=s, marks=[pytest.mark.gp, NEEDS_TORCH]) if s == "gp" else s
-    for s in SAMPLERS
+    pytest.param(s, id=s, marks=[pytest.mark.gp, NEEDS_TORCH]) if s == "gp" else s for s in SAMPLERS
 ]
 
 
 @pytest.mark.parametrize("sampler", CASES)
 def test_sampler_finds_the_constrained_optimum(sampler, fast_dir):
-    raw = Config.from_raw(_raw(sampler), "contract.toml")
-    cfg = parse_optimise(raw)
-    storage = str(fast_dir / "study.journal")
-    study, _ = open_study(raw, "contract.toml", cfg, storage, "contract")
-    work(WorkerSpec(raw, cfg, storage, "contract", cfg.n_trials, None))
+    study, cfg = run_study(_raw(sampler), "contract", str(fast_dir / "study.journal"))
 
     trials = study.get_trials()
     assert len(trials) == cfg.n_trials

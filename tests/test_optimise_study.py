@@ -12,34 +12,26 @@ import xarray as xr
 from conftest import REPO, cli_env, groovewear_cmd
 from groovewear.optimise import run_optimisation
 from groovewear.optimise._study import CRASH_ENV, DELAY_ENV, open_storage
+from helpers import standin_study, toml_text
 from optuna.trial import TrialState
 
-CONFIG = """
-[model]
-fidelity = "standin"
-[optimise]
-n_trials = 10
-sampler = "{sampler}"
-seed = 3
-drop_margin_um = 1.0
-{extra}
-[optimise.space.groove]
-span_deg = {{low = 12, high = 28}}
-width_mm = {{low = 2.2, high = 3.4}}
-edge_radius_mm = {{low = 0.15, high = 0.45}}
-[[optimise.conditions]]
-speed_rpm = 6000
-radial_load_N = 2000
-weight = 0.5
-[[optimise.conditions]]
-speed_rpm = 4000
-radial_load_N = 2500
-weight = 0.5
-"""
+SPACE = {"span_deg": (12, 28), "width_mm": (2.2, 3.4), "edge_radius_mm": (0.15, 0.45)}
+CONDITIONS = [
+    {"speed_rpm": 6000, "radial_load_N": 2000, "weight": 0.5},
+    {"speed_rpm": 4000, "radial_load_N": 2500, "weight": 0.5},
+]
 
 
-def _config(write_config, sampler="tpe", extra="", name="study.toml"):
-    return write_config(CONFIG.format(sampler=sampler, extra=extra), name)
+def _text(sampler="tpe", **optimise) -> str:
+    """The study's config (``optimise``: more [optimise] keys)."""
+    study = standin_study(
+        SPACE, CONDITIONS, n_trials=10, sampler=sampler, seed=3, drop_margin_um=1.0, **optimise
+    )
+    return toml_text(study)
+
+
+def _config(write_config, sampler="tpe", name="study.toml", **optimise):
+    return write_config(_text(sampler, **optimise), name)
 
 
 def _trials(journal, study="study"):
@@ -149,9 +141,7 @@ def test_resume_with_a_different_search_is_refused(write_config, tmp_path, capsy
     path = _config(write_config)
     assert main(["optimise", str(path), "--n-trials", "2", "--output", str(out)]) == 0
     capsys.readouterr()
-    changed = write_config(
-        CONFIG.format(sampler="tpe", extra="").replace("high = 28", "high = 30"), "study.toml"
-    )
+    changed = write_config(_text("tpe").replace("high = 28", "high = 30"), "study.toml")
     assert main(["optimise", str(changed), "--n-trials", "4", "--output", str(out)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
@@ -198,8 +188,12 @@ def test_outputs_netcdf_csv_and_plots(write_config, tmp_path):
 
 
 def test_pareto_front_of_two_objectives(write_config, tmp_path):
-    extra = 'objectives = ["wear_mass_mg", "groove_drop_um"]\ndirections = ["minimize", "maximize"]'
-    path = _config(write_config, sampler="nsga2", extra=extra)
+    path = _config(
+        write_config,
+        "nsga2",
+        objectives=["wear_mass_mg", "groove_drop_um"],
+        directions=["minimize", "maximize"],
+    )
     out = tmp_path / "pareto.nc"
     report = run_optimisation(path, n_trials=30, output=str(out), echo=lambda s: None)
     study = optuna.load_study(

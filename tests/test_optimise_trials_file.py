@@ -13,22 +13,18 @@ import xarray as xr
 from conftest import run_cli
 from groovewear.optimise import run_optimisation
 from groovewear.sweeps.query import open_results
+from helpers import standin_study, toml_text
 
-CONFIG = """\
-[model]
-fidelity = "standin"
-[optimise]
-sampler = "tpe"
-n_trials = 20
-seed = 0
-drop_margin_um = 0.0
-[optimise.space.groove]
-span_deg = {low = 12, high = 28}
-width_mm = {low = 2.2, high = 3.2}
-[[optimise.conditions]]
-speed_rpm = 6000
-radial_load_N = 2000
-"""
+CONFIG = toml_text(
+    standin_study(
+        {"span_deg": (12, 28), "width_mm": (2.2, 3.2)},
+        [{"speed_rpm": 6000, "radial_load_N": 2000}],
+        sampler="tpe",
+        n_trials=20,
+        seed=0,
+        drop_margin_um=0.0,
+    )
+)
 
 
 @pytest.fixture(scope="module")

@@ -14,43 +14,31 @@ import json
 import wsgiref.util
 
 import pytest
-from groovewear.optimise import best_trials, open_study, parse_optimise, work
+from groovewear.optimise import best_trials
 from groovewear.optimise._results import feasible
-from groovewear.optimise._study import WorkerSpec, open_storage
-from groovewear.sweeps.config import Config
+from groovewear.optimise._study import open_storage
+from helpers import run_study, standin_study
 
 optuna_dashboard = pytest.importorskip("optuna_dashboard")  # the test extra installs it
 
 
-def _raw(sampler: str, n_trials: int) -> dict:
-    return {
-        "model": {"fidelity": "standin"},
-        "optimise": {
-            "sampler": sampler,
-            "n_trials": n_trials,
-            "seed": 0,
-            "drop_margin_um": 0.0,
-            "space": {
-                "groove": {
-                    "span_deg": {"low": 12, "high": 28},
-                    "width_mm": {"low": 2.2, "high": 3.2},
-                    "edge_radius_mm": {"low": 0.15, "high": 0.45},
-                }
-            },
-            "conditions": [
-                {"speed_rpm": 6000, "radial_load_N": 2000, "weight": 0.5},
-                {"speed_rpm": 4000, "radial_load_N": 2500, "weight": 0.5},
-            ],
-        },
-    }
-
-
-def _study(tmp_path, sampler: str = "tpe", n_trials: int = 30):
-    raw = Config.from_raw(_raw(sampler, n_trials), "dash.toml")
-    cfg = parse_optimise(raw)
+def _study(tmp_path, sampler: str = "tpe", n_trials: int = 30, **optimise):
+    """The study ``dash`` (``optimise``: more [optimise] keys), run: (study, its config, its
+    storage)."""
+    raw = standin_study(
+        {"span_deg": (12, 28), "width_mm": (2.2, 3.2), "edge_radius_mm": (0.15, 0.45)},
+        [
+            {"speed_rpm": 6000, "radial_load_N": 2000, "weight": 0.5},
+            {"speed_rpm": 4000, "radial_load_N": 2500, "weight": 0.5},
+        ],
+        sampler=sampler,
+        n_trials=n_trials,
+        seed=0,
+        drop_margin_um=0.0,
+        **optimise,
+    )
     storage = str(tmp_path / "dash.journal")
-    study, _ = open_study(raw, "dash.toml", cfg, storage, "dash")
-    work(WorkerSpec(raw, cfg, storage, "dash", cfg.n_trials, None))
+    study, cfg = run_study(raw, "dash", storage)
     return study, cfg, storage
 
 
@@ -125,14 +113,13 @@ def test_the_dashboard_shows_names_attributes_and_a_feasible_best(tmp_path) -> N
 
 
 def test_a_pareto_study_shows_names_and_a_feasible_front(tmp_path) -> None:
-    raw = _raw("nsga2", 40)
-    raw["optimise"]["objectives"] = ["wear_mass_mg", "groove_drop_um"]
-    raw["optimise"]["directions"] = ["minimize", "maximize"]
-    config = Config.from_raw(raw, "dash.toml")
-    cfg = parse_optimise(config)
-    storage = str(tmp_path / "dash.journal")
-    study, _ = open_study(config, "dash.toml", cfg, storage, "dash")
-    work(WorkerSpec(config, cfg, storage, "dash", cfg.n_trials, None))
+    study, cfg, storage = _study(
+        tmp_path,
+        "nsga2",
+        40,
+        objectives=["wear_mass_mg", "groove_drop_um"],
+        directions=["minimize", "maximize"],
+    )
     detail = _detail(storage)
     assert detail["objective_names"] == ["wear_mass_mg", "groove_drop_um"]
     front = {t["number"] for t in detail["best_trials"]}

@@ -11,6 +11,7 @@ from groovewear.sweeps import config as config_mod
 from groovewear.sweeps.config import Config, load_config
 from groovewear.sweeps.errors import ConfigError
 from groovewear.sweeps.tables import DesignConfig, construct_checked
+from helpers import standin_study, toml_text
 
 
 @pytest.fixture
@@ -52,28 +53,17 @@ def test_a_sweep_validates_its_base_once_and_each_point_once(validations, tmp_pa
 def test_an_optimise_study_validates_each_trial_once(validations, write_config, tmp_path):
     from groovewear.optimise import run_optimisation
 
-    path = write_config(
-        """
-[model]
-fidelity = "standin"
-layers = 3
-[optimise]
-n_trials = 5
-sampler = "random"
-[optimise.space.groove]
-span_deg = {low = 12, high = 36}
-width_mm = {low = 2.0, high = 3.5}
-[[optimise.conditions]]
-speed_rpm = 6000
-radial_load_N = 2000
-weight = 0.5
-[[optimise.conditions]]
-speed_rpm = 3000
-radial_load_N = 3000
-weight = 0.5
-""",
-        "opt.toml",
+    study = standin_study(
+        {"span_deg": (12, 36), "width_mm": (2.0, 3.5)},
+        [
+            {"speed_rpm": 6000, "radial_load_N": 2000, "weight": 0.5},
+            {"speed_rpm": 3000, "radial_load_N": 3000, "weight": 0.5},
+        ],
+        model={"layers": 3},
+        n_trials=5,
+        sampler="random",
     )
+    path = write_config(toml_text(study), "opt.toml")
     report = run_optimisation(path, output=str(tmp_path / "o.nc"), echo=lambda s: None)
     # the base; each condition and each bound of the space once (the [optimise] table's
     # checks); each trial's design once (not once per condition); each best design once again

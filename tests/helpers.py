@@ -1,0 +1,83 @@
+"""Helpers shared by test modules (import them as ``from helpers import ...``): a stand-in study's
+raw tables and the TOML text of raw tables."""
+
+from __future__ import annotations
+
+import json
+
+
+def standin_study(space: dict, conditions: list[dict], *, model: dict | None = None, **optimise):
+    """The raw tables of an optimisation study of the stand-in model: [model] (fidelity
+    "standin", then ``model``'s keys) and [optimise] (``optimise``'s keys, then the search
+    space over the ``[groove]`` keys of ``space`` and the ``conditions``). A bound in ``space``
+    is a table, or a ``(low, high)`` pair."""
+    groove = {
+        key: {"low": bound[0], "high": bound[1]} if isinstance(bound, tuple) else bound
+        for key, bound in space.items()
+    }
+    return {
+        "model": {"fidelity": "standin", **(model or {})},
+        "optimise": {**optimise, "space": {"groove": groove}, "conditions": conditions},
+    }
+
+
+def toml_text(raw: dict) -> str:
+    """The TOML text of ``raw``, a table of tables, written as by hand: a ``[table]`` for each
+    top-level table and for each table that holds tables (its plain keys first), a
+    ``[[table]]`` for each table in a list of tables, every other table inline
+    (``span_deg = {low = 12, high = 28}``)."""
+    lines: list[str] = []
+    for name, table in raw.items():
+        _table(name, table, lines)
+    return "\n".join(lines) + "\n"
+
+
+def _table(path: str, table: dict, lines: list[str]) -> None:
+    plain = {k: v for k, v in table.items() if not _holds_tables(v) and not _table_list(v)}
+    if plain:
+        lines.append(f"[{path}]")
+        lines.extend(f"{key} = {_value(value)}" for key, value in plain.items())
+    for key, value in table.items():
+        if _holds_tables(value):
+            _table(f"{path}.{key}", value, lines)
+        elif _table_list(value):
+            for item in value:
+                lines.append(f"[[{path}.{key}]]")
+                lines.extend(f"{k} = {_value(v)}" for k, v in item.items())
+
+
+def _holds_tables(value) -> bool:
+    return isinstance(value, dict) and any(
+        isinstance(v, dict) or _table_list(v) for v in value.values()
+    )
+
+
+def _table_list(value) -> bool:
+    return isinstance(value, list) and bool(value) and all(isinstance(v, dict) for v in value)
+
+
+def _value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {_value(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_value(v) for v in value) + "]"
+    return repr(value)
+
+
+def run_study(raw: dict, name: str, storage: str):
+    """Run the study ``name`` of the raw tables ``raw`` (a config ``<name>.toml``) in this process
+    to its n_trials, on ``storage``: (the Optuna study, its OptimiseConfig)."""
+    from groovewear.optimise import open_study, parse_optimise, work
+    from groovewear.optimise._study import WorkerSpec
+    from groovewear.sweeps.config import Config
+
+    source = f"{name}.toml"
+    config = Config.from_raw(raw, source)
+    cfg = parse_optimise(config)
+    study, _ = open_study(config, source, cfg, storage, name)
+    work(WorkerSpec(config, cfg, storage, name, cfg.n_trials, None))
+    return study, cfg
