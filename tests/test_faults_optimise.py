@@ -27,27 +27,14 @@ import xarray as xr
 from conftest import REPO, cli_env, groovewear_cmd, run_cli, wait_for
 from groovewear.optimise._journal import write_locked
 from groovewear.optimise._study import DELAY_ENV
+from helpers import standin_study, toml_text
 from optuna.storages.journal import JournalFileBackend
 from optuna.trial import TrialState
 
-CONFIG = """
-[model]
-fidelity = "standin"
-[optimise]
-n_trials = 5
-sampler = "random"
-seed = 7
-drop_margin_um = 1.0
-{extra}
-[optimise.space.groove]
-span_deg = {{low = 12, high = 28}}
-width_mm = {{low = 2.2, high = 3.4}}
-edge_radius_mm = {{low = 0.15, high = 0.45}}
-[[optimise.conditions]]
-speed_rpm = 6000
-radial_load_N = 2000
-weight = 1.0
-"""
+#: the study's [optimise] keys (more in each case), its search space and its one condition
+OPTIMISE = {"n_trials": 5, "sampler": "random", "seed": 7, "drop_margin_um": 1.0}
+SPACE = {"span_deg": (12, 28), "width_mm": (2.2, 3.4), "edge_radius_mm": (0.15, 0.45)}
+CONDITIONS = [{"speed_rpm": 6000, "radial_load_N": 2000, "weight": 1.0}]
 
 SECRET = "S3cretPw"
 #: in every form: as written, percent-encoded (S3cret%50w), decoded
@@ -60,9 +47,10 @@ FRAGMENT = b'{"op_code":5,"worker_id":"dead-worker","trial_id":5,"state":1,"val'
 # helpers
 
 
-def _config(tmp_path: Path, extra: str = "") -> Path:
+def _config(tmp_path: Path, **optimise) -> Path:
+    """The study's config (``optimise``: more [optimise] keys) as ``fault.toml``."""
     path = tmp_path / "fault.toml"
-    path.write_text(CONFIG.format(extra=extra))
+    path.write_text(toml_text(standin_study(SPACE, CONDITIONS, **OPTIMISE, **optimise)))
     return path
 
 
@@ -104,6 +92,33 @@ def _records(data: bytes) -> list[dict]:
     """Every line of a journal is a complete JSON record (raises otherwise)."""
     assert data.endswith(b"\n")
     return [json.loads(line) for line in data.splitlines()]
+
+
+def _start(*args: str, delay: float, output: int) -> subprocess.Popen:
+    """Start ``groovewear optimise args``, each trial taking ``delay`` seconds more, its stdout
+    and stderr ``output`` (subprocess.PIPE, as text, or subprocess.DEVNULL)."""
+    return subprocess.Popen(
+        groovewear_cmd("optimise", *args),
+        cwd=REPO,
+        env=cli_env(**{DELAY_ENV: str(delay)}),
+        stdout=output,
+        stderr=output,
+        text=True,
+    )
+
+
+def _study_command(tmp_path: Path, *args: str) -> str:
+    """The shell command running the study (:func:`_config`) with ``args``."""
+    return " ".join(groovewear_cmd("optimise", str(_config(tmp_path)), *args))
+
+
+def _run_on_a_full_disk(tmp_path: Path, script: str) -> subprocess.CompletedProcess:
+    """Run ``script`` in a private mount namespace: it ran to its end, and its run of the study
+    on the full disk exited 1 (the status it wrote to ``full.rc``)."""
+    proc = _in_private_mounts(script)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "full.rc").read_text().strip() == "1"
+    return proc
 
 
 def _in_private_mounts(script: str) -> subprocess.CompletedProcess:
@@ -270,13 +285,7 @@ def test_kill_9_during_a_study_loses_no_complete_trial(tmp_path):
     out = tmp_path / "fault.nc"
     journal = out.with_suffix(".journal")
     args = (str(cfg), "--output", str(out), "--n-trials", "40")
-    proc = subprocess.Popen(
-        groovewear_cmd("optimise", *args),
-        cwd=REPO,
-        env=cli_env(**{DELAY_ENV: "0.3"}),
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
+    proc = _start(*args, delay=0.3, output=subprocess.DEVNULL)
     wait_for(lambda: _complete_count(journal) >= 3, "three complete trials")
     proc.send_signal(signal.SIGKILL)
     assert proc.wait(timeout=30) == -signal.SIGKILL
@@ -300,13 +309,8 @@ def test_torn_record_of_a_dead_worker_is_healed_by_a_running_one(tmp_path):
     cfg = _config(tmp_path)
     out = tmp_path / "fault.nc"
     journal = out.with_suffix(".journal")
-    proc = subprocess.Popen(
-        groovewear_cmd("optimise", str(cfg), "--output", str(out), "--n-trials", "6"),
-        cwd=REPO,
-        env=cli_env(**{DELAY_ENV: "0.5"}),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
+    proc = _start(
+        str(cfg), "--output", str(out), "--n-trials", "6", delay=0.5, output=subprocess.PIPE
     )
     wait_for(lambda: _complete_count(journal) >= 1, "a complete trial")
     with write_locked(str(journal)):  # a second worker that died in the middle of its write
@@ -322,13 +326,17 @@ def test_torn_record_of_a_dead_worker_is_healed_by_a_running_one(tmp_path):
 
 
 def test_full_disk_during_a_study_resumes_after_space_is_freed(tmp_path):
-    cfg = _config(tmp_path)
     disk = tmp_path / "disk"
     disk.mkdir()
     copy = tmp_path / "after-full.journal"
-    cmd = " ".join(
-        groovewear_cmd("optimise", str(cfg), "--output", str(tmp_path / "fault.nc"))
-        + ["--n-trials", "8", "--storage", f"{disk}/fault.journal"]
+    cmd = _study_command(
+        tmp_path,
+        "--output",
+        str(tmp_path / "fault.nc"),
+        "--n-trials",
+        "8",
+        "--storage",
+        f"{disk}/fault.journal",
     )
     # a 32 KiB file system, 20 KiB of it taken: the journal fills it after a few trials
     script = (
@@ -338,11 +346,9 @@ def test_full_disk_during_a_study_resumes_after_space_is_freed(tmp_path):
         f'cp "{disk}/fault.journal" "{tmp_path}/full.journal" && '
         f'rm "{disk}/filler" && {cmd} && cp "{disk}/fault.journal" "{copy}"'
     )
-    proc = _in_private_mounts(script)
-    assert proc.returncode == 0, proc.stderr
+    proc = _run_on_a_full_disk(tmp_path, script)
     assert "Traceback" not in proc.stderr and "Warning" not in proc.stderr  # the rerun
     full_err = (tmp_path / "full.err").read_text()
-    assert (tmp_path / "full.rc").read_text().strip() == "1"
     assert full_err.strip().splitlines() == [
         f"groovewear optimise: {disk}/fault.journal: No space left on device (ENOSPC)"
     ]
@@ -357,14 +363,10 @@ def test_full_disk_during_a_study_resumes_after_space_is_freed(tmp_path):
 
 
 def test_full_disk_while_writing_the_results_keeps_the_earlier_ones(tmp_path):
-    cfg = _config(tmp_path)
     disk = tmp_path / "disk"
     disk.mkdir()
     journal = tmp_path / "fault.journal"
-    cmd = " ".join(
-        groovewear_cmd("optimise", str(cfg), "--output", f"{disk}/fault.nc")
-        + ["--storage", str(journal)]
-    )
+    cmd = _study_command(tmp_path, "--output", f"{disk}/fault.nc", "--storage", str(journal))
     # a 256 KiB file system: the first run's results fit, then a filler leaves 8 KiB
     script = (
         f'mount -t tmpfs -o size=256k tmpfs "{disk}" && {cmd} > /dev/null && '
@@ -376,9 +378,7 @@ def test_full_disk_while_writing_the_results_keeps_the_earlier_ones(tmp_path):
         f'cp "{disk}/fault.nc" "{tmp_path}/kept.nc" && ls -a "{disk}" > "{tmp_path}/files" && '
         f'rm "{disk}/filler" && {cmd} --n-trials 8 && cp "{disk}/fault.nc" "{tmp_path}/last.nc"'
     )
-    proc = _in_private_mounts(script)
-    assert proc.returncode == 0, proc.stderr
-    assert (tmp_path / "full.rc").read_text().strip() == "1"
+    proc = _run_on_a_full_disk(tmp_path, script)
     (line,) = (tmp_path / "full.err").read_text().strip().splitlines()
     assert re.fullmatch(
         rf"groovewear optimise: {disk}/fault\.nc: writing the results failed \(NetCDF: HDF "
@@ -404,14 +404,7 @@ def test_second_writer_of_one_results_file_exits_2_naming_the_holder(tmp_path):
     cfg = _config(tmp_path)
     out = tmp_path / "fault.nc"
     args = (str(cfg), "--output", str(out))
-    first = subprocess.Popen(
-        groovewear_cmd("optimise", *args),
-        cwd=REPO,
-        env=cli_env(**{DELAY_ENV: "0.4"}),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    first = _start(*args, delay=0.4, output=subprocess.PIPE)
     lock = Path(f"{out}.lock")
     wait_for(lambda: lock.exists() and lock.read_text().strip() == str(first.pid), "the lock")
     line = _error_line(_run(*args), 2)
@@ -491,7 +484,7 @@ def test_malformed_storage_url_exits_2_naming_its_option(tmp_path, where, url, p
         proc = _run(str(cfg), "--output", str(tmp_path / "res/fault.nc"), "--storage", url)
         label = "--storage "
     else:
-        cfg = _config(tmp_path, extra=f'storage = "{url}"')
+        cfg = _config(tmp_path, storage=url)
         proc = _run(str(cfg), "--output", str(tmp_path / "res/fault.nc"))
         label = f"{cfg}: optimise.storage "
     line = _error_line(proc, 2)
@@ -541,7 +534,7 @@ def test_credentials_in_a_working_storage_url_are_masked_everywhere(tmp_path, wh
     if where == "--storage":
         proc = _run(str(_config(tmp_path)), "--output", str(out), "--storage", url)
     else:
-        proc = _run(str(_config(tmp_path, extra=f'storage = "{url}"')), "--output", str(out))
+        proc = _run(str(_config(tmp_path, storage=url)), "--output", str(out))
     _complete(proc)
     assert f"study 'fault' ({shown}): 0 of 5 trials done" in proc.stdout
     with xr.open_dataset(out) as ds:
@@ -566,14 +559,7 @@ def test_database_locked_by_another_program_during_a_study_exits_1(tmp_path):
     db = tmp_path / "study.db"
     url = f"sqlite:///{db}?timeout=1"  # SQLite waits 1 s for a lock (default 5 s)
     args = (str(cfg), "--output", str(tmp_path / "fault.nc"), "--storage", url)
-    proc = subprocess.Popen(
-        groovewear_cmd("optimise", *args, "--n-trials", "40"),
-        cwd=REPO,
-        env=cli_env(**{DELAY_ENV: "0.3"}),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    proc = _start(*args, "--n-trials", "40", delay=0.3, output=subprocess.PIPE)
 
     def completed() -> list:
         try:

@@ -35,37 +35,47 @@ def job_script(cluster_class: str, capsys: pytest.CaptureFixture[str]) -> list[s
     return script.splitlines()
 
 
-def test_the_slurm_recipe_writes_its_resource_lines(capsys) -> None:
-    lines = job_script("SLURMCluster", capsys)
-    directives = [line for line in lines if line.startswith("#SBATCH")]
-    assert directives == [
-        "#SBATCH -J dask-worker",
-        "#SBATCH -p normal",
-        "#SBATCH -A groove",
-        "#SBATCH -n 1",
-        "#SBATCH --cpus-per-task=8",
-        "#SBATCH --mem=30G",  # 32 GB as GiB, rounded down
-        "#SBATCH -t 02:00:00",
-    ]
-    assert "source ~/groovewear-venv/bin/activate" in lines
+def directives_and_worker(
+    cluster_class: str, prefix: str, capsys: pytest.CaptureFixture[str]
+) -> tuple[list[str], list[str], str]:
+    """The recipe's batch script: its lines, its ``prefix`` directive lines and its worker line,
+    which starts 8 single-threaded worker processes."""
+    lines = job_script(cluster_class, capsys)
     (worker,) = [line for line in lines if "distributed.cli.dask_worker" in line]
-    # 8 single-threaded worker processes, each 1/8 of the 30 GiB
     assert "--nworkers 8" in worker and "--nthreads 1" in worker
+    return lines, [line for line in lines if line.startswith(prefix)], worker
+
+
+#: the resource lines each recipe's batch script starts with
+SLURM_DIRECTIVES = [
+    "#SBATCH -J dask-worker",
+    "#SBATCH -p normal",
+    "#SBATCH -A groove",
+    "#SBATCH -n 1",
+    "#SBATCH --cpus-per-task=8",
+    "#SBATCH --mem=30G",  # 32 GB as GiB, rounded down
+    "#SBATCH -t 02:00:00",
+]
+PBS_DIRECTIVES = [
+    "#PBS -N dask-worker",
+    "#PBS -q workq",
+    "#PBS -l select=1:ncpus=8:mem=30GB",
+    "#PBS -l walltime=02:00:00",
+]
+
+
+def test_the_slurm_recipe_writes_its_resource_lines(capsys) -> None:
+    lines, directives, worker = directives_and_worker("SLURMCluster", "#SBATCH", capsys)
+    assert directives == SLURM_DIRECTIVES
+    assert "source ~/groovewear-venv/bin/activate" in lines
+    # each worker process 1/8 of the 30 GiB
     assert re.search(r"--memory-limit 3\.73GiB", worker)
     assert re.search(r"dask_worker tcp://[\d.]+:\d+ ", worker)  # back to this scheduler
 
 
 def test_the_pbs_recipe_writes_its_resource_lines(capsys) -> None:
-    lines = job_script("PBSCluster", capsys)
-    directives = [line for line in lines if line.startswith("#PBS")]
-    assert directives == [
-        "#PBS -N dask-worker",
-        "#PBS -q workq",
-        "#PBS -l select=1:ncpus=8:mem=30GB",
-        "#PBS -l walltime=02:00:00",
-    ]
-    (worker,) = [line for line in lines if "distributed.cli.dask_worker" in line]
-    assert "--nworkers 8" in worker and "--nthreads 1" in worker
+    _, directives, _ = directives_and_worker("PBSCluster", "#PBS", capsys)
+    assert directives == PBS_DIRECTIVES
 
 
 def test_the_jobqueue_extra_is_declared() -> None:
