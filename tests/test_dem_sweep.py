@@ -39,7 +39,11 @@ def test_sweep_writes_four_ok_dem_points(tmp_path: Path, capsys):
         assert (ds["status"].values == 0).all()
         assert ds["broken_bonds_pass"].dims == ("speed_rpm", "pass_bin")
         assert list(ds["pass_bin"].values) == [1, 2, 3, 4, 5]
-        assert list(ds["region"].values) == ["entry", "middle", "exit"]
+        # region is stored as an index with its words in region_label (CF string coordinates)
+        assert list(ds["region"].values) == [0, 1, 2]
+        labels = ds["region_label"].values
+        words = [w.decode() if isinstance(w, bytes) else str(w) for w in labels]
+        assert [w.strip() for w in words] == ["entry", "middle", "exit"]
         assert ds["broken_bonds"].attrs["units"] == "1"
         assert (ds["mass_scaling"].values == 1000.0).all()
         np.testing.assert_array_equal(

@@ -84,6 +84,9 @@ class DemParams:
         Time step over the critical one (Gershgorin bound of the bonded lattice) [-].
     mass_scaling : float
         Density scaling of the particles (1: none) [-]; raises the time step by its square root.
+        3000: the scaled lattice's wave speed (about 90 m/s) stays 16 times the ball's speed at
+        6000 rpm; against 1000, every output of a default pass moves by under 1.1 % and the
+        pass takes 42 % fewer steps (docs/dem.md, Speed).
     ramp_time : float
         Time over which the ball's load is raised before it moves, and over which it then
         accelerates to its speed [s].
@@ -129,7 +132,7 @@ class DemParams:
     restitution_ball: float | None = None
     restitution_particles: float | None = None
     time_step_fraction: float = 0.35
-    mass_scaling: float = 1000.0
+    mass_scaling: float = 3000.0
     ramp_time: float = 20.0e-6
     settle_time: float = 10.0e-6
     ball_damping: float = 0.2
