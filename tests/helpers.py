@@ -81,3 +81,11 @@ def run_study(raw: dict, name: str, storage: str):
     study, _ = open_study(config, source, cfg, storage, name)
     work(WorkerSpec(config, cfg, storage, name, cfg.n_trials, None))
     return study, cfg
+
+
+def plot_cli(path, options: str, out) -> int:
+    """The exit status of ``groovewear plot path OPTIONS --out out`` run in this process,
+    ``options`` split at white space."""
+    from groovewear.sweeps.cli import main
+
+    return main(["plot", str(path), *options.split(), "--out", str(out)])

@@ -17,6 +17,7 @@ from groovewear.model.parameters import Numerics, Params  # noqa: E402
 from groovewear.model.standin import evaluate_standin  # noqa: E402
 from groovewear.sweeps.cli import main  # noqa: E402
 from groovewear.sweeps.plot import PlotError, plot_heatmap, plot_line, plot_point  # noqa: E402
+from helpers import plot_cli  # noqa: E402
 from test_query_data import FAILED, GRID, standin_dataset, write_standin_dataset  # noqa: E402
 
 
@@ -141,21 +142,8 @@ def test_plot_point_of_the_standin(tmp_path):
 
 def test_plot_command_writes_png(grid_file, tmp_path, capsys):
     out = tmp_path / "cli.png"
-    code = main(
-        [
-            "plot",
-            str(grid_file),
-            "--x",
-            "span_deg",
-            "--y",
-            "wear_mass_mg",
-            "--hue",
-            "radial_load_N",
-            "--sel",
-            "speed_rpm=5000",
-            "--out",
-            str(out),
-        ]
+    code = plot_cli(
+        grid_file, "--x span_deg --y wear_mass_mg --hue radial_load_N --sel speed_rpm=5000", out
     )
     captured = capsys.readouterr()
     assert code == 0 and captured.err == ""
@@ -165,21 +153,8 @@ def test_plot_command_writes_png(grid_file, tmp_path, capsys):
     )
     decoded(out, 770, 495)
     heat = tmp_path / "cli_heat.png"
-    code = main(
-        [
-            "plot",
-            str(grid_file),
-            "--x",
-            "speed_rpm",
-            "--y",
-            "radial_load_N",
-            "--z",
-            "wear_mass_mg",
-            "--sel",
-            "span_deg=23",
-            "--out",
-            str(heat),
-        ]
+    code = plot_cli(
+        grid_file, "--x speed_rpm --y radial_load_N --z wear_mass_mg --sel span_deg=23", heat
     )
     captured = capsys.readouterr()
     assert (
@@ -190,65 +165,47 @@ def test_plot_command_writes_png(grid_file, tmp_path, capsys):
 
 
 @pytest.mark.parametrize(
-    ("argv", "message"),
+    ("options", "message"),
     [
         (
-            ["--x", "speed_rpm", "--y", "wear_mass_mg"],
+            "--x speed_rpm --y wear_mass_mg",
             r"wear_mass_mg: dimensions radial_load_N \(2 values\), span_deg \(7 values\) are not fixed; add --sel radial_load_N=VALUE --sel span_deg=VALUE or plot them with --hue$",
         ),
         (
-            ["--x", "speed", "--y", "wear_mass_mg"],
+            "--x speed --y wear_mass_mg",
             r"--x speed: not a dimension of wear_mass_mg; valid: speed_rpm, radial_load_N, span_deg$",
         ),
-        (["--x", "speed_rpm", "--y", "wear"], r"--y wear: unknown variable; valid: wear_mass_mg,"),
+        ("--x speed_rpm --y wear", r"--y wear: unknown variable; valid: wear_mass_mg,"),
         (
-            ["--x", "speed_rpm", "--y", "wear_mass_mg", "--hue", "layer"],
+            "--x speed_rpm --y wear_mass_mg --hue layer",
             r"--hue layer: not a dimension of wear_mass_mg; valid: radial_load_N, span_deg$",
         ),
         (
-            [
-                "--x",
-                "speed_rpm",
-                "--y",
-                "span_deg",
-                "--z",
-                "wear_mass_mg",
-                "--sel",
-                "radial_load_N=9e9",
-            ],
+            "--x speed_rpm --y span_deg --z wear_mass_mg --sel radial_load_N=9e9",
             r"--sel radial_load_N=9e\+09: out of range; radial_load_N ranges 1000 to 2000 N",
         ),
         (
-            ["--x", "speed_rpm", "--y", "speed_rpm", "--z", "wear_mass_mg"],
+            "--x speed_rpm --y speed_rpm --z wear_mass_mg",
             r"--x and --y are both speed_rpm",
         ),
         (
-            [
-                "--x",
-                "speed_rpm",
-                "--y",
-                "span_deg",
-                "--z",
-                "wear_mass_mg",
-                "--hue",
-                "radial_load_N",
-            ],
+            "--x speed_rpm --y span_deg --z wear_mass_mg --hue radial_load_N",
             r"--hue and --z cannot be combined",
         ),
         (
-            ["--x", "speed_rpm", "--y", "span_deg", "--z", "message"],
+            "--x speed_rpm --y span_deg --z message",
             r"message: not a numeric variable",
         ),
         (
-            ["--x", "speed_rpm", "--y", "layer", "--z", "wear_mass_mg"],
+            "--x speed_rpm --y layer --z wear_mass_mg",
             r"--y layer: not a dimension of wear_mass_mg; valid: speed_rpm, radial_load_N, span_deg$",
         ),
     ],
     ids=["unfixed", "x", "y", "hue", "range", "same-xy", "hue-z", "string-z", "heat-y"],
 )
-def test_plot_bad_input_exits_2(grid_file, tmp_path, capsys, argv, message):
+def test_plot_bad_input_exits_2(grid_file, tmp_path, capsys, options, message):
     out = tmp_path / "bad.png"
-    code = main(["plot", str(grid_file), *argv, "--out", str(out)])
+    code = plot_cli(grid_file, options, out)
     captured = capsys.readouterr()
     assert code == 2 and captured.out == "" and captured.err.count("\n") == 1
     assert captured.err.startswith("groovewear plot: ")
@@ -257,18 +214,7 @@ def test_plot_bad_input_exits_2(grid_file, tmp_path, capsys, argv, message):
 
 
 def test_plot_refuses_bad_out_and_foreign_files(grid_file, tmp_path, capsys):
-    code = main(
-        [
-            "plot",
-            str(grid_file),
-            "--x",
-            "speed_rpm",
-            "--y",
-            "wear_mass_mg",
-            "--out",
-            str(tmp_path / "no" / "p.png"),
-        ]
-    )
+    code = plot_cli(grid_file, "--x speed_rpm --y wear_mass_mg", tmp_path / "no" / "p.png")
     assert code == 2 and re.search(
         r"directory .*no does not exist$", capsys.readouterr().err.strip()
     )

@@ -247,14 +247,7 @@ def test_query_several_files_on_the_command_line(tmp_path, capsys):
         capsys,
         str(a),
         str(b),
-        "--sel",
-        "radial_load_N=2000",
-        "--argmin",
-        "wear_mass_mg",
-        "--over",
-        "span_deg",
-        "--format",
-        "csv",
+        *"--sel radial_load_N=2000 --argmin wear_mass_mg --over span_deg --format csv".split(),
     )
     assert code == 0 and err == ""
     rows = list(csv.DictReader(io.StringIO(out)))
@@ -288,14 +281,7 @@ def test_table_has_units_and_notes_go_to_stderr(grid_file, capsys):
     code, out, err = run_cli(
         capsys,
         str(grid_file),
-        "--sel",
-        "speed_rpm=6000",
-        "--sel",
-        "span_deg=24.3",
-        "--var",
-        "wear_mass_mg",
-        "--var",
-        "status",
+        *"--sel speed_rpm=6000 --sel span_deg=24.3 --var wear_mass_mg --var status".split(),
     )
     assert code == 0 and err == "note: span_deg=24.3 -> nearest 24\n"
     lines = out.splitlines()
@@ -325,14 +311,7 @@ def test_argmin_json_equals_the_api(grid_file, capsys, opened):
     code, out, err = run_cli(
         capsys,
         str(grid_file),
-        "--argmin",
-        "wear_mass_mg",
-        "--over",
-        "span_deg",
-        "--var",
-        "groove_drop_um",
-        "--format",
-        "json",
+        *"--argmin wear_mass_mg --over span_deg --var groove_drop_um --format json".split(),
     )
     assert code == 0 and err == "note: 3 points not ok were left out\n"
     doc = json.loads(out)
@@ -351,16 +330,8 @@ def test_per_layer_variable_gives_one_row_per_layer(grid_file, capsys):
     code, out, _ = run_cli(
         capsys,
         str(grid_file),
-        "--sel",
-        "speed_rpm=4000",
-        "--sel",
-        "radial_load_N=2000",
-        "--sel",
-        "span_deg=20",
-        "--var",
-        "max_force_per_layer_N",
-        "--format",
-        "csv",
+        *"--sel speed_rpm=4000 --sel radial_load_N=2000 --sel span_deg=20".split(),
+        *"--var max_force_per_layer_N --format csv".split(),
     )
     rows = list(csv.DictReader(io.StringIO(out)))
     assert [int(r["layer"]) for r in rows] == [1, 2, 3, 4]
@@ -455,15 +426,7 @@ def test_sampled_files_are_appended_and_renumbered(tmp_path, capsys):
         ]
         np.testing.assert_allclose(ds["wear_mass_mg"].values, expected, rtol=1e-15)
     code, out, err = run_cli(
-        capsys,
-        str(a),
-        str(b),
-        "--sel",
-        "speed_rpm=6000",
-        "--var",
-        "wear_mass_mg",
-        "--format",
-        "csv",
+        capsys, str(a), str(b), *"--sel speed_rpm=6000 --var wear_mass_mg --format csv".split()
     )
     assert code == 0
     assert (

@@ -14,6 +14,7 @@ from groovewear.model.parameters import Params
 from groovewear.model.standin import standin_wear_mg
 from groovewear.sweeps.cli import main
 from groovewear.sweeps.query import open_many, open_results
+from helpers import plot_cli
 
 # width 3.0 mm drops the ball 25.6 um: deeper than the 20 um recess, so infeasible everywhere
 CONFIG = """
@@ -72,14 +73,7 @@ def test_query_a_real_sweep_file(swept, capsys):
         [
             "query",
             str(swept),
-            "--sel",
-            "span_deg=21",
-            "--sel",
-            "width_mm=2",
-            "--var",
-            "max_force_per_layer_N",
-            "--format",
-            "json",
+            *"--sel span_deg=21 --sel width_mm=2 --var max_force_per_layer_N --format json".split(),
         ]
     )
     captured = capsys.readouterr()
@@ -89,22 +83,7 @@ def test_query_a_real_sweep_file(swept, capsys):
 
 def test_plot_a_real_sweep_file(swept, tmp_path, capsys):
     out = tmp_path / "wear.png"
-    code = main(
-        [
-            "plot",
-            str(swept),
-            "--x",
-            "span_deg",
-            "--y",
-            "wear_mass_mg",
-            "--hue",
-            "speed_rpm",
-            "--sel",
-            "width_mm=2",
-            "--out",
-            str(out),
-        ]
-    )
+    code = plot_cli(swept, "--x span_deg --y wear_mass_mg --hue speed_rpm --sel width_mm=2", out)
     assert code == 0
     assert (
         capsys.readouterr().out

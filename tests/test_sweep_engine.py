@@ -58,6 +58,12 @@ def _sweep(tmp_path, text, dask_client, name="out.nc", evaluator=None, **kw):
     return raw, plan, out, report
 
 
+def _model_axis_sweep(tmp_path, dask_client, axis: str) -> xr.Dataset:
+    """The results of a stand-in sweep over one [sweep.model] ``axis`` (its TOML line)."""
+    text = f'[model]\nfidelity = "standin"\n[sweep.model]\n{axis}\n'
+    return xr.open_dataset(_sweep(tmp_path, text, dask_client)[2])
+
+
 def test_every_value_equals_the_standin_at_that_point(tmp_path, dask_client):
     raw, plan, out, report = _sweep(tmp_path, STANDIN_GRID, dask_client, batch_size=5)
     assert (report.n_points, report.n_batches) == (36, 8)
@@ -156,14 +162,7 @@ def test_a_point_that_raises_is_an_error_and_the_sweep_goes_on(tmp_path, dask_cl
 
 
 def test_layers_axis_pads_per_layer_outputs_with_nan(tmp_path, dask_client):
-    text = """
-[model]
-fidelity = "standin"
-[sweep.model]
-layers = [4, 8]
-"""
-    raw, plan, out, report = _sweep(tmp_path, text, dask_client)
-    ds = xr.open_dataset(out)
+    ds = _model_axis_sweep(tmp_path, dask_client, "layers = [4, 8]")
     assert ds.sizes["layer"] == 8
     four = ds["shed_per_layer"].sel(layers=4).values
     assert np.isfinite(four[:4]).all() and np.isnan(four[4:]).all()
@@ -314,14 +313,7 @@ radial_load_N = [1500, 2500]
 
 
 def test_axis_named_like_an_output_is_renamed_table_key(tmp_path, dask_client):
-    text = """
-[model]
-fidelity = "standin"
-[sweep.model]
-bond_strength_N = [30.0, 40.0]
-"""
-    raw, plan, out, report = _sweep(tmp_path, text, dask_client)
-    ds = xr.open_dataset(out)
+    ds = _model_axis_sweep(tmp_path, dask_client, "bond_strength_N = [30.0, 40.0]")
     assert ds["wear_mass_mg"].dims == ("model_bond_strength_N",)
     assert ds["model_bond_strength_N"].attrs["config_path"] == "model.bond_strength_N"
     # the output keeps its name: the stand-in reports the bond strength it was given
