@@ -89,3 +89,10 @@ def plot_cli(path, options: str, out) -> int:
     from groovewear.sweeps.cli import main
 
     return main(["plot", str(path), *options.split(), "--out", str(out)])
+
+
+def sampled_sweep(mode: str, samples: int, seed: int, table: str, **ranges: tuple) -> dict:
+    """A [sweep] table drawing ``samples`` points by ``mode`` ("sobol", "lhs", "morris"),
+    seeded, over keys of ``[table]``, each in its ``(start, stop)`` range."""
+    axes = {key: {"start": start, "stop": stop} for key, (start, stop) in ranges.items()}
+    return {"mode": mode, "samples": samples, "seed": seed, table: axes}

@@ -259,16 +259,11 @@ def test_sensitivity_modes_are_checked_before_any_point(sweep: dict, message: st
 def test_a_morris_sweep_stores_floats_on_the_levels_grid() -> None:
     from groovewear.sweeps.config import Config
     from groovewear.sweeps.engine import plan_sweep
+    from helpers import sampled_sweep
 
-    sweep = {
-        "mode": "morris",
-        "samples": 6,
-        "seed": 1,
-        "operating": {
-            "speed_rpm": {"start": 3000, "stop": 6000},
-            "radial_load_N": {"start": 1000, "stop": 2500},
-        },
-    }
+    sweep = sampled_sweep(
+        "morris", 6, 1, "operating", speed_rpm=(3000, 6000), radial_load_N=(1000, 2500)
+    )
     plan = plan_sweep(Config.from_raw({"model": {"fidelity": "standin"}, "sweep": sweep}, "m"))
     assert plan.sweep.shape == (6 * 3,)
     speeds = np.array(plan.sweep.axes[0].values)

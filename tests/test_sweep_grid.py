@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from groovewear.sweeps.config import ConfigError
 from groovewear.sweeps.grid import long_name_of, parse_sweep, units_of, validate_points
+from helpers import sampled_sweep
 
 
 def sweep_of(table: dict, **base):
@@ -68,15 +69,7 @@ def test_num_range_is_linspace_and_integer_ranges_stay_integers():
 
 
 def test_sobol_and_lhs_are_seeded_scaled_and_stratified():
-    table = {
-        "mode": "sobol",
-        "samples": 16,
-        "seed": 3,
-        "groove": {
-            "span_deg": {"start": 10, "stop": 30.0},
-            "width_mm": {"start": 1.0, "stop": 3.0},
-        },
-    }
+    table = sampled_sweep("sobol", 16, 3, "groove", span_deg=(10, 30.0), width_mm=(1.0, 3.0))
     a, b = sweep_of(table), sweep_of(table)
     assert a.dims == ("sample",) and a.shape == (16,)
     np.testing.assert_array_equal(a.coords()["span_deg"], b.coords()["span_deg"])
