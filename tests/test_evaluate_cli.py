@@ -138,70 +138,61 @@ def test_infeasible_design_exits_0_with_the_reason(tmp_path, capsys) -> None:
     assert "floor" in out.splitlines()[0]
 
 
-BAD_INPUTS = {
-    "unknown table": ("[spam]\nx = 1\n", [], r"unknown table \[spam\]"),
+#: a config file's text that evaluate refuses, and its message (a pattern)
+BAD_CONFIGS = {
+    "unknown table": ("[spam]\nx = 1\n", r"unknown table \[spam\]"),
     "unknown key": (
         "[groove]\nspam_deg = 3\n",
-        [],
         r"groove\.spam_deg: unknown key; allowed: span_deg",
     ),
-    "wrong type": ('[operating]\nspeed_rpm = "fast"\n', [], r"operating\.speed_rpm: .*number"),
+    "wrong type": ('[operating]\nspeed_rpm = "fast"\n', r"operating\.speed_rpm: .*number"),
     "negative load": (
         "[operating]\nradial_load_N = -100\n",
-        [],
         r"operating\.radial_load_N = -100: must be a finite number between 0 and 1e6 \(0 excluded\)",
     ),
     "width >= ball diameter": (
         "[groove]\nwidth_mm = 6.35\n",
-        [],
         r"groove\.width_mm: must be less than bearing\.ball_diameter_mm",
     ),
     "bad material name": (
         '[materials]\nring = "steel-99"\n',
-        [],
         r"materials\.ring: expected one of .*steel-45",
     ),
     "material table missing a key": (
         "[materials]\nring = {E_GPa = 200, nu = 0.3}\n",
-        [],
         r"materials\.ring\.density_kg_m3: required key missing",
     ),
-    "layers not integer": ("[model]\nlayers = 2.5\n", [], r"model\.layers: .*integer"),
-    "profiles not bool": ("[model]\nprofiles = 1\n", [], r"model\.profiles: .*boolean"),
-    "set without =": (
-        "",
-        ["--set", "groove.span_deg"],
-        r"--set groove\.span_deg: expected PATH=VALUE",
-    ),
-    "set unknown key": ("", ["--set", "groove.spam=1"], r"groove\.spam: unknown key"),
-    "set wrong type": (
-        "",
-        ["--set", "operating.speed_rpm=fast"],
-        r"operating\.speed_rpm: .*number",
-    ),
-    "table as a value": ("groove = 3\n", [], r"'groove' must be a table"),
+    "layers not integer": ("[model]\nlayers = 2.5\n", r"model\.layers: .*integer"),
+    "profiles not bool": ("[model]\nprofiles = 1\n", r"model\.profiles: .*boolean"),
+    "table as a value": ("groove = 3\n", "'groove' must be a table"),
     "contact angle out of range": (
         "[bearing]\ncontact_angle_deg = 75\n",
-        [],
         r"bearing\.contact_angle_deg = 75: must be a finite number between 0 and 60 \(60 excluded\)",
     ),
     "curvature below ball radius": (
         "[bearing]\nouter_curvature_mm = 3.0\n",
-        [],
         r"bearing\.outer_curvature_mm: must exceed the ball radius",
     ),
-    "bad fidelity": ('[model]\nfidelity = "exact"\n', [], r"model\.fidelity: .*analytic"),
+    "bad fidelity": ('[model]\nfidelity = "exact"\n', r"model\.fidelity: .*analytic"),
     "negative duration": (
         "[operating]\nduration_h = -1\n",
-        [],
         r"operating\.duration_h = -1: must be a finite number between 0 and 1e6",
     ),
-    "invalid TOML": ("[groove\nwidth_mm = 3\n", [], r"not valid TOML"),
-    "plot not png": (
-        "",
-        ["--plot", "out.pdf"],
-        r"--plot out\.pdf: the plot file must end in \.png",
-    ),
+    "invalid TOML": ("[groove\nwidth_mm = 3\n", "not valid TOML"),
+}
+
+#: options that evaluate refuses (with an empty config), and their message
+BAD_OPTIONS = {
+    "set without =": ("--set groove.span_deg", r"--set groove\.span_deg: expected PATH=VALUE"),
+    "set unknown key": ("--set groove.spam=1", r"groove\.spam: unknown key"),
+    "set wrong type": ("--set operating.speed_rpm=fast", r"operating\.speed_rpm: .*number"),
+    "plot not png": ("--plot out.pdf", r"--plot out\.pdf: the plot file must end in \.png"),
+}
+
+#: each case: (the config's text, the options, the message)
+BAD_INPUTS = {
+    **{case: (text, [], pattern) for case, (text, pattern) in BAD_CONFIGS.items()},
+    **{case: ("", options.split(), pattern) for case, (options, pattern) in BAD_OPTIONS.items()},
 }
 
 
