@@ -47,6 +47,27 @@ def run_cli(
     )
 
 
+def start_cli(
+    *args: str,
+    env: dict | None = None,
+    cwd: Path = REPO,
+    output: int = subprocess.PIPE,
+    new_session: bool = False,
+) -> subprocess.Popen:
+    """Start the groovewear command in a subprocess, its stdout and stderr ``output``
+    (``subprocess.PIPE``, as text, or ``subprocess.DEVNULL``); with ``new_session``, in a
+    process group of its own (:func:`kill_9_when`)."""
+    return subprocess.Popen(
+        groovewear_cmd(*args),
+        cwd=cwd,
+        env=env or cli_env(),
+        stdout=output,
+        stderr=output,
+        text=True,
+        start_new_session=new_session,
+    )
+
+
 def wait_for(predicate, what: str, timeout: float = 90) -> None:
     """Poll until ``predicate()`` holds (a guard against a hung child, not a measurement)."""
     end = time.monotonic() + timeout

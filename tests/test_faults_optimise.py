@@ -24,7 +24,7 @@ from pathlib import Path
 import optuna
 import pytest
 import xarray as xr
-from conftest import REPO, cli_env, groovewear_cmd, run_cli, wait_for
+from conftest import REPO, cli_env, groovewear_cmd, run_cli, start_cli, wait_for
 from groovewear.optimise._journal import write_locked
 from groovewear.optimise._study import DELAY_ENV
 from helpers import standin_study, toml_text
@@ -97,14 +97,7 @@ def _records(data: bytes) -> list[dict]:
 def _start(*args: str, delay: float, output: int) -> subprocess.Popen:
     """Start ``groovewear optimise args``, each trial taking ``delay`` seconds more, its stdout
     and stderr ``output`` (subprocess.PIPE, as text, or subprocess.DEVNULL)."""
-    return subprocess.Popen(
-        groovewear_cmd("optimise", *args),
-        cwd=REPO,
-        env=cli_env(**{DELAY_ENV: str(delay)}),
-        stdout=output,
-        stderr=output,
-        text=True,
-    )
+    return start_cli("optimise", *args, env=cli_env(**{DELAY_ENV: str(delay)}), output=output)
 
 
 def _study_command(tmp_path: Path, *args: str) -> str:

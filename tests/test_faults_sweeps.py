@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
-from conftest import cli_env, groovewear_cmd, kill_9_when, part_files, run_cli, wait_for
+from conftest import cli_env, kill_9_when, part_files, run_cli, start_cli, wait_for
 from groovewear.sweeps.dataset import PART_RECORDS, assert_datasets_equal
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -175,6 +175,13 @@ def sweep_args(work: Path, out: Path, *extra: str) -> list[str]:
     return ["sweep", str(work / "sweep.toml"), "-o", str(out), "--workers", "1", "-q", *extra]
 
 
+def start_sweep(work: Path, out: Path, delay: float, output: int) -> subprocess.Popen:
+    """Start the sweep of :func:`sweep_args` in a process group of its own, each point taking
+    ``delay`` seconds more, its stdout and stderr ``output``."""
+    env = cli_env(GROOVEWEAR_STANDIN_DELAY=str(delay))
+    return start_cli(*sweep_args(work, out), env=env, cwd=work, output=output, new_session=True)
+
+
 def assert_equals_clean(work: Path, out: Path) -> None:
     assert_datasets_equal(out, work / "clean.nc")  # every variable and attribute but `created`
     assert not parts_of(out).exists() and not out.with_name(out.name + ".lock").exists()
@@ -189,15 +196,7 @@ def live(work):
     """A slow sweep (0.25 s per point, ~20 s) writing ``live.nc``, running while the tests
     below attack its output; the last of them checks what it wrote."""
     out = work / "live.nc"
-    proc = subprocess.Popen(
-        groovewear_cmd(*sweep_args(work, out)),
-        env=cli_env(GROOVEWEAR_STANDIN_DELAY="0.25"),
-        cwd=work,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-    )
+    proc = start_sweep(work, out, 0.25, subprocess.PIPE)
     try:
         wait_for(lambda: part_files(out) >= 1 or proc.poll() is not None, "the first part")
         assert proc.poll() is None, proc.communicate()
@@ -247,14 +246,7 @@ def test_live_sweep_finishes_unharmed(live, work):
 
 def test_kill_9_leaves_no_stale_lock_and_resume_equals_a_clean_run(work, tmp_path):
     out = tmp_path / "killed.nc"
-    proc = subprocess.Popen(
-        groovewear_cmd(*sweep_args(work, out)),
-        env=cli_env(GROOVEWEAR_STANDIN_DELAY="0.05"),
-        cwd=work,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-        start_new_session=True,
-    )
+    proc = start_sweep(work, out, 0.05, subprocess.DEVNULL)
     kill_9_when(proc, lambda: part_files(out) >= 3, "three parts")
     done = part_files(out)
     lock = out.with_name("killed.nc.lock")
@@ -510,57 +502,60 @@ def test_every_part_is_recorded_with_its_size_and_sha256(interrupted):
 # size guard
 
 
+def refused_by_the_size_guard(tmp_path, text: str, points: str, limit: str, needed: str, *args):
+    """``groovewear sweep`` (with ``args``) of the config ``text``, in tmp_path/sweep.toml,
+    exits 2 before writing anything: its ``points`` (a pattern) exceed execution.max_points =
+    ``limit``, which ``needed`` would raise enough. The config's path."""
+    cfg = tmp_path / "sweep.toml"
+    cfg.write_text(text)
+    proc = run("sweep", str(cfg), "-o", str(tmp_path / "sweep.nc"), *args, cwd=tmp_path)
+    assert_fails(
+        proc,
+        2,
+        rf"groovewear sweep: {re.escape(str(cfg))}: sweep: {points} exceed "
+        rf"execution\.max_points = {limit}; raise it in \[execution\] "
+        rf"\(or --set execution\.max_points={needed}\) to run it",
+    )
+    assert list(tmp_path.iterdir()) == [cfg]
+    return cfg
+
+
 def test_size_guard_refuses_a_billion_point_grid(tmp_path):
-    cfg = tmp_path / "huge.toml"
-    cfg.write_text(
+    refused_by_the_size_guard(
+        tmp_path,
         '[model]\nfidelity = "standin"\n[sweep.operating]\n'
         "speed_rpm = {start = 1000, stop = 6000, num = 1000}\n"
         "radial_load_N = {start = 1000, stop = 3000, num = 1000}\n"
-        "[sweep.groove]\nspan_deg = {start = 10, stop = 40, num = 1000}\n"
+        "[sweep.groove]\nspan_deg = {start = 10, stop = 40, num = 1000}\n",
+        r"1,000,000,000 points \(1000 x 1000 x 1000\)",
+        "1,000,000",
+        "1000000000",
     )
-    proc = run("sweep", str(cfg), "-o", str(tmp_path / "huge.nc"), cwd=tmp_path)
-    assert_fails(
-        proc,
-        2,
-        rf"groovewear sweep: {re.escape(str(cfg))}: sweep: 1,000,000,000 points "
-        r"\(1000 x 1000 x 1000\) exceed execution\.max_points = 1,000,000; raise it in "
-        r"\[execution\] \(or --set execution\.max_points=1000000000\) to run it",
-    )
-    assert list(tmp_path.iterdir()) == [cfg]
 
 
 def test_size_guard_refuses_a_billion_sobol_samples(tmp_path):
-    cfg = tmp_path / "sobol.toml"
-    cfg.write_text(
+    refused_by_the_size_guard(
+        tmp_path,
         '[model]\nfidelity = "standin"\n[sweep]\nmode = "sobol"\nsamples = 1e9\n'
-        "[sweep.operating]\nspeed_rpm = {start = 1000, stop = 6000}\n"
+        "[sweep.operating]\nspeed_rpm = {start = 1000, stop = 6000}\n",
+        "1,000,000,000 points",
+        "1,000,000",
+        "1000000000",
     )
-    proc = run("sweep", str(cfg), "-o", str(tmp_path / "s.nc"), cwd=tmp_path)
-    assert_fails(
-        proc,
-        2,
-        rf"groovewear sweep: {re.escape(str(cfg))}: sweep: 1,000,000,000 points exceed "
-        r"execution\.max_points = 1,000,000; raise it in \[execution\] "
-        r"\(or --set execution\.max_points=1000000000\) to run it",
-    )
-    assert list(tmp_path.iterdir()) == [cfg]
 
 
 def test_max_points_is_the_key_that_raises_the_guard(tmp_path):
-    cfg = tmp_path / "small.toml"
-    cfg.write_text(
+    cfg = refused_by_the_size_guard(
+        tmp_path,
         '[model]\nfidelity = "standin"\n[execution]\nmax_points = 4\n'
-        "[sweep.operating]\nspeed_rpm = [3000, 4000, 5000]\nradial_load_N = [1000, 2000]\n"
+        "[sweep.operating]\nspeed_rpm = [3000, 4000, 5000]\nradial_load_N = [1000, 2000]\n",
+        r"6 points \(3 x 2\)",
+        "4",
+        "6",
+        "--workers",
+        "1",
     )
-    out = tmp_path / "small.nc"
-    refused = run("sweep", str(cfg), "-o", str(out), "--workers", "1", cwd=tmp_path)
-    assert_fails(
-        refused,
-        2,
-        rf"groovewear sweep: {re.escape(str(cfg))}: sweep: 6 points \(3 x 2\) exceed "
-        r"execution\.max_points = 4; raise it in \[execution\] "
-        r"\(or --set execution\.max_points=6\) to run it",
-    )
+    out = tmp_path / "sweep.nc"
     raised = run(
         "sweep", str(cfg), "-o", str(out), "--workers", "1", "-q",
         "--set", "execution.max_points=6", cwd=tmp_path,
