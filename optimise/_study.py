@@ -128,20 +128,29 @@ def _schema_lock(url: str) -> Iterator[None]:
     if not url.startswith(("postgresql", "postgres")):
         yield
         return
-    from sqlalchemy import create_engine, text
+    from sqlalchemy import create_engine
 
     engine = create_engine(url, poolclass=None)
     try:
-        with engine.connect() as conn:
-            conn.execute(text("SELECT pg_advisory_lock(:k)"), {"k": _SCHEMA_LOCK_KEY})
-            conn.commit()
-            try:
-                yield
-            finally:
-                conn.execute(text("SELECT pg_advisory_unlock(:k)"), {"k": _SCHEMA_LOCK_KEY})
-                conn.commit()
+        with _advisory_lock(engine, _SCHEMA_LOCK_KEY):
+            yield
     finally:
         engine.dispose()
+
+
+@contextlib.contextmanager
+def _advisory_lock(engine: Any, key: int) -> Iterator[None]:
+    """Hold PostgreSQL's session advisory lock ``key`` on a connection of ``engine``."""
+    from sqlalchemy import text
+
+    with engine.connect() as conn:
+        conn.execute(text("SELECT pg_advisory_lock(:k)"), {"k": key})
+        conn.commit()
+        try:
+            yield
+        finally:
+            conn.execute(text("SELECT pg_advisory_unlock(:k)"), {"k": key})
+            conn.commit()
 
 
 def _with_driver(url: str) -> str:
@@ -213,18 +222,9 @@ class StudyLock:
         if not self.exact:  # other databases: no lock (a few trials over n_trials possible)
             yield
             return
-        from sqlalchemy import text
-
         key = int.from_bytes(hashlib.sha256(self._study.encode()).digest()[:8], "big", signed=True)
-        engine = rdb_engine(self._backend)
-        with engine.connect() as conn:
-            conn.execute(text("SELECT pg_advisory_lock(:k)"), {"k": key})
-            conn.commit()
-            try:
-                yield
-            finally:
-                conn.execute(text("SELECT pg_advisory_unlock(:k)"), {"k": key})
-                conn.commit()
+        with _advisory_lock(rdb_engine(self._backend), key):
+            yield
 
 
 # ------------------------------------------------------------------------------------------

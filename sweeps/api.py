@@ -131,20 +131,17 @@ def run_sweep(
     out = sweep_output(cfg, output)
     if output is None and not get_path(cfg, "output.path") and not out.parent.exists():
         out.parent.mkdir(parents=True)  # the default results/ folder, as the command's
-    if workers is None:
-        workers = get_path(cfg, "execution.workers", DEFAULT_WORKERS)
     if batch_size is None:
         batch_size = get_path(cfg, "execution.batch_size", 0)
     if batch_size < 0:
         raise ConfigError(f"batch_size {batch_size}: must be >= 0 (0: chosen)")
-    scheduler = None if client is not None else get_path(cfg, "execution.scheduler")
     label = "output" if output is not None else f"{cfg.source}: output.path ="
     plan = plan_sweep(cfg, cfg.source)
     report = run_plan(
         plan,
         out,
-        workers=workers,
-        scheduler=scheduler,
+        workers=get_path(cfg, "execution.workers", DEFAULT_WORKERS) if workers is None else workers,
+        scheduler=None if client is not None else get_path(cfg, "execution.scheduler"),
         resume=resume,
         overwrite=overwrite,
         batch_size=batch_size,
