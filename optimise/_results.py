@@ -266,7 +266,7 @@ def build_dataset(
     )
     ds["message"] = (
         "trial",
-        np.array([trial_message(t) for t in trials], dtype=str).astype(object),
+        np.array([trial_message(t) for t in trials], dtype=str),
         {"long_name": "why a trial is not ok (empty when ok)"},
     )
     best_numbers = [t.number for t in best]
