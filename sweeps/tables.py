@@ -149,6 +149,7 @@ DEM_FIELDS: dict[str, tuple[str, float]] = {
     "ramp_time_us": ("ramp_time", 1e-6),
     "settle_time_us": ("settle_time", 1e-6),
     "active_length_mm": ("active_length", 1e-3),
+    "active_length_behind_mm": ("active_length_behind", 1e-3),
     "pass_bins": ("pass_bins", 1),
     "seed": ("seed", 1),
     "max_steps": ("max_steps", 1),
@@ -204,6 +205,8 @@ class DemTable(_Table):
     ramp_time_us: float = Field(ge=0)
     settle_time_us: float = Field(ge=0)
     active_length_mm: float = Field(gt=0, allow_inf_nan=True)  # inf: all move
+    # behind the ball during the pass (docs/dem.md); None: active_length_mm
+    active_length_behind_mm: float | None = Field(gt=0, allow_inf_nan=True)
     pass_bins: int = Field(ge=1, le=1000)
     seed: int = Field(ge=0)
     max_steps: int = Field(ge=1)

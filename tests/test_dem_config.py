@@ -78,3 +78,16 @@ def test_round_trip_of_every_default_key():
 def test_bad_keys_are_rejected_with_the_full_key(data, message):
     with pytest.raises(ConfigError, match=message):
         validate_dem_table(data, "f.toml")
+
+
+def test_the_window_behind_the_ball_is_a_config_key() -> None:
+    from groovewear.sweeps.config import Config
+
+    raw = {
+        "model": {"fidelity": "dem", "dem": {"preset": "reduced", "active_length_behind_mm": 0.3}}
+    }
+    assert Config.from_raw(raw, "t").params.dem.active_length_behind == pytest.approx(
+        3e-4, rel=1e-15
+    )
+    default = Config.from_raw({"model": {"fidelity": "dem"}}, "t").params.dem
+    assert default.active_length_behind == 0.25e-3  # the preset's, exactly
