@@ -8,23 +8,9 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from groovewear.model.dem import state as st
 from groovewear.model.dem.bonds import Bonds, BondSpec, bond_pairs, make_bonds
 from groovewear.model.dem.integrate import (
-    L_BODY,
-    L_CBALL,
-    L_DIR,
-    L_KI,
-    L_MODE,
-    L_MOVE,
-    L_Q0,
-    L_SIZE,
-    L_TRAMP,
-    L_VIN,
-    L_VOUT,
-    L_XG0,
-    L_XG1,
-    MODE_RAMP,
-    MODE_RING,
     Ball,
     ContactSpec,
     System,
@@ -111,15 +97,15 @@ def build(params: Params, dem: DemParams) -> Setup:
     t = first_touch(centre, path.direction, R, pack.pos[near], radius[near])
     if math.isfinite(t):
         centre = centre + t * path.direction
-    load = np.zeros(L_SIZE)
-    load[L_MODE] = MODE_RAMP
-    load[L_DIR : L_DIR + 3] = path.direction
-    load[L_BODY : L_BODY + 3] = path.body_force
-    load[L_KI] = path.K_inner
-    load[L_VOUT] = path.speed_outside
-    load[L_VIN] = path.speed_inside
-    load[L_XG0] = 0.0
-    load[L_XG1] = L_g
+    load = np.zeros(st.L_SIZE)
+    load[st.L_MODE] = st.MODE_RAMP
+    load[st.L_DIR : st.L_DIR + 3] = path.direction
+    load[st.L_BODY : st.L_BODY + 3] = path.body_force
+    load[st.L_KI] = path.K_inner
+    load[st.L_VOUT] = path.speed_outside
+    load[st.L_VIN] = path.speed_inside
+    load[st.L_XG0] = 0.0
+    load[st.L_XG1] = L_g
     ball = Ball(
         pos=centre,
         vel=np.zeros(3),
@@ -226,12 +212,12 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
     dt = system.dt
     # 1. load the resting ball: ramp its inner-ring load to Q(psi_entry), damped
     Q0 = path.load_entry
-    ball.load[L_Q0] = Q0
-    ball.load[L_TRAMP] = dem.ramp_time
+    ball.load[st.L_Q0] = Q0
+    ball.load[st.L_TRAMP] = dem.ramp_time
     # linear stiffness of the ball on its outer contact at Q0: dQ/ddelta = 1.5 K^(2/3) Q^(1/3)
     k_eff = 1.5 * path.K_outer ** (2.0 / 3.0) * max(Q0, 1.0) ** (1.0 / 3.0)
     c_crit = 2.0 * math.sqrt(ball.mass * k_eff)
-    ball.load[L_CBALL] = c_crit
+    ball.load[st.L_CBALL] = c_crit
     system.activate(float(ball.pos[0]), dem.active_length)
     compute_forces(system)
     advance(system, load_steps, CHUNK)
@@ -239,9 +225,9 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
     # 2. switch to the inner ring as a spring calibrated at the settled position, and roll
     s0 = float(ball.pos @ path.direction)
     ball.ring_s = s0 + (Q0 / path.K_inner) ** (2.0 / 3.0) + path.table_delta
-    ball.load[L_MODE] = MODE_RING
-    ball.load[L_CBALL] = dem.ball_damping * c_crit
-    ball.load[L_MOVE] = 1.0
+    ball.load[st.L_MODE] = st.MODE_RING
+    ball.load[st.L_CBALL] = dem.ball_damping * c_crit
+    ball.load[st.L_MOVE] = 1.0
     ball.vel[:] = 0.0
     # the pass's stress history and contact record start here (docs/dem.md, Damage)
     system.bonds.sigma_max[:] = 0.0
@@ -260,8 +246,8 @@ def _run(setup: Setup, load_steps: int, pass_steps: int) -> dict | None:
         n = min(CHUNK, pass_steps - done)
         # the ball accelerates to its speed (rolling, spin with it) over ramp_time
         f = min(1.0, (done + 0.5 * n) * dt / dem.ramp_time) if dem.ramp_time > 0 else 1.0
-        ball.load[L_VOUT] = f * path.speed_outside
-        ball.load[L_VIN] = f * path.speed_inside
+        ball.load[st.L_VOUT] = f * path.speed_outside
+        ball.load[st.L_VIN] = f * path.speed_inside
         ball.omega[:] = f * path.spin
         stats = new_stats()
         x_before = float(ball.pos[0])
