@@ -107,13 +107,16 @@ class ForceField:
             cycles=cycles,
         )
 
-    def _wear_values(self, removed: damage.Removal) -> dict:
-        """The outputs of :data:`model.outputs.BAND_OUTPUTS` from a law's removal."""
-        parts = dict(zip(damage.PARTS, removed.parts, strict=True))
-        impact_entry, impact_exit = (float(v) for v in removed.impact)
+    def _wear_values(self, removed: damage.Removal | damage.DrawnRemoval) -> dict:
+        """The outputs of :data:`model.outputs.BAND_OUTPUTS` from a law's removal, or from K
+        draws at once (:class:`damage.DrawnRemoval`: (K,) arrays, (K, 2) for the sides)."""
+        by_part = np.moveaxis(np.asarray(removed.parts, dtype=float), -1, 0)
+        parts = dict(zip(damage.PARTS, by_part, strict=True))
+        impact_entry, impact_exit = np.moveaxis(np.asarray(removed.impact, dtype=float), -1, 0)
         total = removed.total
         m_p_mg = self.particle_mass * 1e6
         h_mm = self.layer_spacing * 1e3
+        sides = np.stack([parts["side-loaded"], parts["side-other"]], axis=-1)
         return dict(
             wear_mass_mg=total * m_p_mg,
             wear_mass_raceway_mg=parts["raceway"] * m_p_mg,
@@ -121,7 +124,7 @@ class ForceField:
             wear_mass_entry_mg=(parts["entry"] + impact_entry) * m_p_mg,
             wear_mass_exit_mg=(parts["exit"] + impact_exit) * m_p_mg,
             wear_mass_impact_mg=(impact_entry + impact_exit) * m_p_mg,
-            wear_mass_side_mg=np.array([parts["side-loaded"], parts["side-other"]]) * m_p_mg,
+            wear_mass_side_mg=sides * m_p_mg,
             wear_rate=total * self.particle_mass / self.params.bearing.outer_ring_mass,
             wear_depth_mm=removed.deepest * h_mm,
             wear_depth_mean_um=removed.mean_depth * h_mm * 1e3,
@@ -142,7 +145,7 @@ class ForceField:
                 np.array([d.rate_exponent for d in draws]),
                 np.array([d.impact_coefficient_used for d in draws]),
             )
-            values = self._drawn_values(drawn)
+            values = self._wear_values(drawn)
         else:  # one law evaluation per draw, each draw's powered columns not kept
             surface = None if self.surface is None else replace(self.surface, _cache={})
             field = replace(self, surface=surface)
@@ -155,27 +158,6 @@ class ForceField:
         out: dict = {f"{name}_band": uncertainty.band(v) for name, v in values.items()}
         out["draws"] = values
         return out
-
-    def _drawn_values(self, drawn: damage.DrawnRemoval) -> dict:
-        """:meth:`_wear_values` of K draws at once: (K,) arrays, (K, 2) for the sides."""
-        parts = dict(zip(damage.PARTS, drawn.parts.T, strict=True))
-        impact_entry, impact_exit = drawn.impact.T
-        total = drawn.total
-        m_p_mg = self.particle_mass * 1e6
-        h_mm = self.layer_spacing * 1e3
-        return dict(
-            wear_mass_mg=total * m_p_mg,
-            wear_mass_raceway_mg=parts["raceway"] * m_p_mg,
-            wear_mass_groove_mg=(total - parts["raceway"]) * m_p_mg,
-            wear_mass_entry_mg=(parts["entry"] + impact_entry) * m_p_mg,
-            wear_mass_exit_mg=(parts["exit"] + impact_exit) * m_p_mg,
-            wear_mass_impact_mg=(impact_entry + impact_exit) * m_p_mg,
-            wear_mass_side_mg=np.stack([parts["side-loaded"], parts["side-other"]], axis=1)
-            * m_p_mg,
-            wear_rate=total * self.particle_mass / self.params.bearing.outer_ring_mass,
-            wear_depth_mm=drawn.deepest * h_mm,
-            wear_depth_mean_um=drawn.mean_depth * h_mm * 1e3,
-        )
 
 
 # ---------------------------------------------------------------------------------------------
