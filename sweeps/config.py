@@ -37,36 +37,20 @@ from groovewear.sweeps.dem_config import to_dem_params
 from groovewear.sweeps.errors import ConfigError, existing_file
 from groovewear.sweeps.tables import (
     ALL_TABLES,
-    DEFAULT_MAX_POINTS,
     DESIGN_TABLES,
-    BearingTable,
     DesignConfig,
     ExecutionTable,
-    GrooveTable,
-    MaterialsTable,
     MaterialTable,
-    ModelTable,
-    OperatingTable,
     OutputTable,
     construct_checked,
     validate_table,
 )
 
-__all__ = [
-    "ALL_TABLES",
-    "DEFAULT_MAX_POINTS",
+__all__ = [  # the tables themselves: sweeps.tables
     "DESIGN_TABLES",
-    "BearingTable",
     "Config",
     "ConfigError",
     "DesignConfig",
-    "ExecutionTable",
-    "GrooveTable",
-    "MaterialTable",
-    "MaterialsTable",
-    "ModelTable",
-    "OperatingTable",
-    "OutputTable",
     "config_sha256",
     "get_path",
     "load_config",

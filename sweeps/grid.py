@@ -30,7 +30,7 @@ along a dimension ``point``. Every point is validated (``Config.apply``, once) b
 computation.
 
 Size guard: a sweep of more points than ``[execution] max_points`` (default
-:data:`sweeps.config.DEFAULT_MAX_POINTS`) is refused from the axes' lengths or ``samples`` alone,
+:data:`sweeps.tables.DEFAULT_MAX_POINTS`) is refused from the axes' lengths or ``samples`` alone,
 before any value, sample or point is made (:func:`check_size`).
 """
 

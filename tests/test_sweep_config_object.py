@@ -129,8 +129,13 @@ def test_a_dem_config_stores_the_dem_defaults_and_reads_back_the_same():
 
     config = load_config(None, ["model.fidelity=dem", 'model.dem.preset="reduced"'])
     stored = tomllib.loads(config.toml)["model"]["dem"]
-    # every key but the three whose default is None ("the material's"): TOML has no null
-    assert stored["depth_mm"] == 0.1 and stored["pass_bins"] == 8 and len(stored) == 28 - 3
+    from groovewear.sweeps.tables import DEM_FIELDS
+
+    # the preset and every key but the three whose default is None ("the material's"): TOML
+    # has no null
+    assert len(DEM_FIELDS) == 28
+    assert stored["depth_mm"] == 0.1 and stored["pass_bins"] == 8
+    assert len(stored) == 1 + 28 - 3
     assert config.params.dem == reduced()
     again = Config.from_raw(tomllib.loads(config.toml))
     assert again.params == config.params and again.sha256 == config.sha256
