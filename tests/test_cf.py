@@ -38,15 +38,12 @@ speed_rpm = [3000, 4000, 5000]
 span_deg = [16, 24]
 """
 SAMPLED = """
-[model]
-fidelity = "standin"
+model = {fidelity = "standin"}
 [sweep]
 mode = "sobol"
 samples = 8
-[sweep.operating]
-speed_rpm = {start = 3000, stop = 6000}
-[sweep.groove]
-span_deg = {start = 12, stop = 36}
+operating = {speed_rpm = {start = 3000, stop = 6000}}
+groove = {span_deg = {start = 12, stop = 36}}
 """
 #: cfchecker 4.1.0 knows CF up to 1.8: on a CF-1.10 file its one error is that it does not know
 #: the version; anything else it reports fails the test

@@ -17,7 +17,7 @@ from groovewear.model.calibration import WearTest, predict, surface_tests
 from groovewear.model.damage import rate_impact, renewal_expected, renewal_table, weibull
 from groovewear.model.envelopes import contact_envelopes, loaded_window, surface_rows
 from groovewear.model.kinematics import kinematics
-from groovewear.model.outputs import PSI_DEG, SIDES, output_specs
+from groovewear.model.outputs import BAND_OUTPUTS, PSI_DEG, SIDES, output_specs
 from groovewear.model.parameters import MATERIALS
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -30,16 +30,9 @@ LIGHT = {"layers": 6, "cage_steps": 12}
 HOUR = 3600.0
 #: the wear outputs (scalars, mg or counts) that a duration scales
 WEAR_SCALARS = (
-    "wear_mass_mg",
-    "wear_mass_raceway_mg",
-    "wear_mass_groove_mg",
-    "wear_mass_entry_mg",
-    "wear_mass_exit_mg",
-    "wear_mass_impact_mg",
-    "wear_rate",
+    *(n for n in BAND_OUTPUTS if n not in ("wear_mass_side_mg", "wear_depth_mean_um")),
     "broken_bond_fraction",
     "shed_particles",
-    "wear_depth_mm",
 )
 
 
