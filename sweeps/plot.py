@@ -292,19 +292,11 @@ def plot_heatmap(
         Dimensions on the horizontal and vertical axes.
     z : str
         Variable coloured.
-    path : str or Path
-        Output image.
-    sel : mapping, optional
-        Fixed dimensions, as for :func:`sweeps.query.select`.
+    path, sel
+        As for :func:`plot_line`.
 
-    Returns
-    -------
-    PlotSummary
-
-    Raises
-    ------
-    PlotError
-        Unknown names, ``x == y``, or dimensions of ``z`` left neither plotted nor fixed.
+    Returns a :class:`PlotSummary`; raises :class:`PlotError` for unknown names, ``x == y``, or
+    dimensions of ``z`` left neither plotted nor fixed.
     """
     out = _check_out(path)
     ds, notes = select(ds, dict(sel or {}))
