@@ -119,6 +119,25 @@ def _positions(coord: xr.DataArray) -> tuple[np.ndarray, list[str] | None]:
     return values.astype(float), None
 
 
+def _summary(
+    out: Path, kind: str, counts: tuple[int, int, int], notes: Any, ax: Any, title: str, fig: Any
+) -> PlotSummary:
+    """The plot's summary: ``counts`` are (lines, points drawn, points left out)."""
+    lines, points, excluded = counts
+    return PlotSummary(
+        out,
+        kind,
+        lines,
+        points,
+        excluded,
+        tuple(notes),
+        ax.get_xlabel(),
+        ax.get_ylabel(),
+        title,
+        fig,
+    )
+
+
 def plot_line(
     ds: xr.Dataset,
     x: str,
@@ -235,18 +254,8 @@ def plot_line(
         notes.append(f"note: {_points(excluded)} not ok {_be(excluded)} not drawn")
     fig.savefig(out, dpi=110)
     points = int(da.notnull().sum())
-    return PlotSummary(
-        out,
-        "scatter" if sampled else "line",
-        lines,
-        points,
-        excluded,
-        tuple(notes),
-        ax.get_xlabel(),
-        ax.get_ylabel(),
-        title,
-        fig,
-    )
+    kind = "scatter" if sampled else "line"
+    return _summary(out, kind, (lines, points, excluded), notes, ax, title, fig)
 
 
 def _band(ds: xr.Dataset, y: str, keep: list[str]) -> xr.DataArray | None:
@@ -336,18 +345,7 @@ def plot_heatmap(
         notes.append(f"note: {_points(excluded)} not ok {_be(excluded)} shown grey")
     fig.savefig(out, dpi=110)
     points = int(np.isfinite(grid).sum())
-    return PlotSummary(
-        out,
-        "heatmap",
-        1,
-        points,
-        excluded,
-        tuple(notes),
-        ax.get_xlabel(),
-        ax.get_ylabel(),
-        title,
-        fig,
-    )
+    return _summary(out, "heatmap", (1, points, excluded), notes, ax, title, fig)
 
 
 def _spec_label(name: str) -> str:
