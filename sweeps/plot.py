@@ -119,23 +119,29 @@ def _positions(coord: xr.DataArray) -> tuple[np.ndarray, list[str] | None]:
     return values.astype(float), None
 
 
-def _summary(
-    out: Path, kind: str, counts: tuple[int, int, int], notes: Any, ax: Any, title: str, fig: Any
+def _finish(
+    out: Path,
+    kind: str,
+    counts: tuple[int, int, int],
+    notes: list[str],
+    figure: tuple[Any, Any],
+    da: Any,
+    ds: Any,
+    left_out: str,
 ) -> PlotSummary:
-    """The plot's summary: ``counts`` are (lines, points drawn, points left out)."""
+    """Title the plot with its fixed coordinates, note the points not ok (``left_out``: how they
+    are drawn), save it and return its summary; ``counts`` are (lines, points drawn, points not
+    ok)."""
+    fig, ax = figure
     lines, points, excluded = counts
-    return PlotSummary(
-        out,
-        kind,
-        lines,
-        points,
-        excluded,
-        tuple(notes),
-        ax.get_xlabel(),
-        ax.get_ylabel(),
-        title,
-        fig,
-    )
+    title = _fixed_title(da, ds.attrs.get("title", ""))
+    if title:
+        ax.set_title(title, fontsize="medium")
+    if excluded:
+        notes.append(f"note: {_points(excluded)} not ok {_be(excluded)} {left_out}")
+    fig.savefig(out, dpi=110)
+    xlabel, ylabel = ax.get_xlabel(), ax.get_ylabel()
+    return PlotSummary(out, kind, lines, points, excluded, tuple(notes), xlabel, ylabel, title, fig)
 
 
 def plot_line(
@@ -247,15 +253,9 @@ def plot_line(
     ax.set_xlabel(axis_label(ds[x], x))
     ax.set_ylabel(axis_label(ds[y], y))
     ax.grid(True, alpha=0.3)
-    title = _fixed_title(da, ds.attrs.get("title", ""))
-    if title:
-        ax.set_title(title, fontsize="medium")
-    if excluded:
-        notes.append(f"note: {_points(excluded)} not ok {_be(excluded)} not drawn")
-    fig.savefig(out, dpi=110)
-    points = int(da.notnull().sum())
+    counts = (lines, int(da.notnull().sum()), excluded)
     kind = "scatter" if sampled else "line"
-    return _summary(out, kind, (lines, points, excluded), notes, ax, title, fig)
+    return _finish(out, kind, counts, notes, (fig, ax), da, ds, "not drawn")
 
 
 def _band(ds: xr.Dataset, y: str, keep: list[str]) -> xr.DataArray | None:
@@ -338,14 +338,8 @@ def plot_heatmap(
         ax.set_yticks(ys, yticks)
     ax.set_xlabel(axis_label(ds[x], x))
     ax.set_ylabel(axis_label(ds[y], y))
-    title = _fixed_title(da, ds.attrs.get("title", ""))
-    if title:
-        ax.set_title(title, fontsize="medium")
-    if excluded:
-        notes.append(f"note: {_points(excluded)} not ok {_be(excluded)} shown grey")
-    fig.savefig(out, dpi=110)
-    points = int(np.isfinite(grid).sum())
-    return _summary(out, "heatmap", (1, points, excluded), notes, ax, title, fig)
+    counts = (1, int(np.isfinite(grid).sum()), excluded)
+    return _finish(out, "heatmap", counts, notes, (fig, ax), da, ds, "shown grey")
 
 
 def _spec_label(name: str) -> str:
