@@ -110,13 +110,13 @@ class ForceField:
     def _wear_values(self, removed: damage.Removal | damage.DrawnRemoval) -> dict:
         """The outputs of :data:`model.outputs.BAND_OUTPUTS` from a law's removal, or from K
         draws at once (:class:`damage.DrawnRemoval`: (K,) arrays, (K, 2) for the sides)."""
-        by_part = np.moveaxis(np.asarray(removed.parts, dtype=float), -1, 0)
-        parts = dict(zip(damage.PARTS, by_part, strict=True))
-        impact_entry, impact_exit = np.moveaxis(np.asarray(removed.impact, dtype=float), -1, 0)
+        # (P,) or (K, P) -> by part; .T rather than moveaxis: this runs per duration and draw
+        parts = dict(zip(damage.PARTS, np.asarray(removed.parts, dtype=float).T, strict=True))
+        impact_entry, impact_exit = np.asarray(removed.impact, dtype=float).T
         total = removed.total
         m_p_mg = self.particle_mass * 1e6
         h_mm = self.layer_spacing * 1e3
-        sides = np.stack([parts["side-loaded"], parts["side-other"]], axis=-1)
+        sides = np.array([parts["side-loaded"], parts["side-other"]]).T
         return dict(
             wear_mass_mg=total * m_p_mg,
             wear_mass_raceway_mg=parts["raceway"] * m_p_mg,
