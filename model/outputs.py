@@ -124,11 +124,12 @@ class OutputSpec:
         return out
 
 
-def _band_field(units: str, long_name: str, dims: tuple[str, ...] = ()) -> Any:
-    """The uncertainty band of an output: its 5, 50 and 95 % values over ``quantile``."""
-    return output_field(
-        units, f"{long_name}: quantile over the calibration's parameter draws", (*dims, "quantile")
-    )
+def _band_field(of: Any) -> Any:
+    """The uncertainty band of the output field ``of`` (declared above it with
+    :func:`output_field`): its 5, 50 and 95 % values over ``quantile``, in its units."""
+    meta = of.metadata
+    long_name = f"{meta['long_name']}: quantile over the calibration's parameter draws"
+    return output_field(meta["units"], long_name, (*meta["dims"], "quantile"))
 
 
 def output_field(units: str, long_name: str, dims: tuple[str, ...] = (), dtype: str = "f8") -> Any:
@@ -246,16 +247,16 @@ class WearResult:
         "GPa", "Hertz peak pressure around the raceway", ("psi_deg",)
     )
     # uncertainty bands of the wear outputs (BAND_OUTPUTS), only with uncertainty_samples > 0
-    wear_mass_mg_band: Any = _band_field("mg", "wear mass")
-    wear_mass_raceway_mg_band: Any = _band_field("mg", "wear mass shed by raceway contacts")
-    wear_mass_groove_mg_band: Any = _band_field("mg", "wear mass shed at the groove")
-    wear_mass_entry_mg_band: Any = _band_field("mg", "wear mass of the groove entry end edge")
-    wear_mass_exit_mg_band: Any = _band_field("mg", "wear mass of the groove exit end edge")
-    wear_mass_impact_mg_band: Any = _band_field("mg", "wear mass removed by the impacts")
-    wear_mass_side_mg_band: Any = _band_field("mg", "wear mass of the groove side edges", ("side",))
-    wear_rate_band: Any = _band_field("1", "wear mass over outer ring mass")
-    wear_depth_mm_band: Any = _band_field("mm", "deepest quasi-static removal")
-    wear_depth_mean_um_band: Any = _band_field("um", "mean quasi-static removal depth")
+    wear_mass_mg_band: Any = _band_field(wear_mass_mg)
+    wear_mass_raceway_mg_band: Any = _band_field(wear_mass_raceway_mg)
+    wear_mass_groove_mg_band: Any = _band_field(wear_mass_groove_mg)
+    wear_mass_entry_mg_band: Any = _band_field(wear_mass_entry_mg)
+    wear_mass_exit_mg_band: Any = _band_field(wear_mass_exit_mg)
+    wear_mass_impact_mg_band: Any = _band_field(wear_mass_impact_mg)
+    wear_mass_side_mg_band: Any = _band_field(wear_mass_side_mg)
+    wear_rate_band: Any = _band_field(wear_rate)
+    wear_depth_mm_band: Any = _band_field(wear_depth_mm)
+    wear_depth_mean_um_band: Any = _band_field(wear_depth_mean_um)
     #: not an output: each BAND_OUTPUTS output's value for each of the K parameter draws, (K,)
     #: or (K, 2) for the side edges, for statistics of sums over points (the optimiser's
     #: ``statistic``); None without uncertainty_samples
