@@ -15,6 +15,7 @@ import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from groovewear.model import _alloc, damage
@@ -80,8 +81,7 @@ class ForceField:
         num = self.params.numerics
         cycles = self.pass_frequency * duration
         removed = damage.removal(self, cycles, num)
-        parts = dict(zip(damage.PARTS, removed.parts, strict=True))
-        impact_entry, impact_exit = (float(v) for v in removed.impact)
+        parts, impact_entry, impact_exit = _by_part(removed)
         total = removed.total
         # per ball pass over the groove: every ball passes the (fixed) groove once per pass of
         # the raceway point, N = f_p t (docs/model.md 2, 11.1); undefined without a pass
@@ -110,9 +110,7 @@ class ForceField:
     def _wear_values(self, removed: damage.Removal | damage.DrawnRemoval) -> dict:
         """The outputs of :data:`model.outputs.BAND_OUTPUTS` from a law's removal, or from K
         draws at once (:class:`damage.DrawnRemoval`: (K,) arrays, (K, 2) for the sides)."""
-        # (P,) or (K, P) -> by part; .T rather than moveaxis: this runs per duration and draw
-        parts = dict(zip(damage.PARTS, np.asarray(removed.parts, dtype=float).T, strict=True))
-        impact_entry, impact_exit = np.asarray(removed.impact, dtype=float).T
+        parts, impact_entry, impact_exit = _by_part(removed)
         total = removed.total
         m_p_mg = self.particle_mass * 1e6
         h_mm = self.layer_spacing * 1e3
@@ -158,6 +156,15 @@ class ForceField:
         out: dict = {f"{name}_band": uncertainty.band(v) for name, v in values.items()}
         out["draws"] = values
         return out
+
+
+def _by_part(removed: damage.Removal | damage.DrawnRemoval) -> tuple[dict, Any, Any]:
+    """A removal's particles by part (:data:`damage.PARTS`) and its impact particles at the
+    entry and the exit: floats, or (K,) arrays for K draws. ``.T`` turns (P,) or (K, P) into
+    by-part rows; it runs per duration and draw, where moveaxis cost a third of the law."""
+    parts = dict(zip(damage.PARTS, np.asarray(removed.parts, dtype=float).T, strict=True))
+    impact_entry, impact_exit = np.asarray(removed.impact, dtype=float).T
+    return parts, impact_entry, impact_exit
 
 
 # ---------------------------------------------------------------------------------------------
