@@ -419,9 +419,11 @@ def _sampled_sweep(
             )
         bounds.append((spec["start"], spec["stop"]))
     d = len(specs)
-    if mode in ("saltelli", "morris"):
-        return _sensitivity_sweep(mode, table, specs, bounds, base, source, max_points)
-    if mode == "sobol":
+    # a sensitivity design's values stay floats: the analysis reads the design exactly
+    rounded = mode not in ("saltelli", "morris")
+    if not rounded:
+        scaled = _sensitivity_points(mode, table, specs, bounds, seed, source, max_points)
+    elif mode == "sobol":
         sampler = qmc.Sobol(d, scramble=True, rng=np.random.default_rng(seed))
         import warnings
 
@@ -430,60 +432,54 @@ def _sampled_sweep(
             unit = sampler.random(samples)
     else:
         unit = qmc.LatinHypercube(d, rng=np.random.default_rng(seed)).random(samples)
-    lo = np.array([b[0] for b in bounds], dtype=float)
-    hi = np.array([b[1] for b in bounds], dtype=float)
-    scaled = qmc.scale(unit, lo, hi)
+    if rounded:
+        lo = np.array([b[0] for b in bounds], dtype=float)
+        hi = np.array([b[1] for b in bounds], dtype=float)
+        scaled = qmc.scale(unit, lo, hi)
     rows = []
     for sample in scaled:
         row = {}
         for (path, _), (start, stop), v in zip(specs, bounds, sample, strict=True):
-            integral = isinstance(start, int) and isinstance(stop, int)
+            integral = rounded and isinstance(start, int) and isinstance(stop, int)
             row[path] = int(round(v)) if integral else float(v)
         rows.append(row)
     axes = tuple(
         Axis(path, path.rsplit(".", 1)[-1], tuple(r[path] for r in rows)) for path, _ in specs
     )
     return Sweep(
-        mode=mode, axes=axes, dims=("sample",), shape=(samples,), base=base, table=tuple(rows)
+        mode=mode, axes=axes, dims=("sample",), shape=(len(rows),), base=base, table=tuple(rows)
     )
 
 
-def _sensitivity_sweep(
+def _sensitivity_points(
     mode: str,
     table: dict[str, Any],
     specs: list[tuple[str, Any]],
     bounds: list[tuple[Any, Any]],
-    base: Config,
+    seed: int,
     source: str,
     max_points: int,
-) -> Sweep:
-    """A Saltelli or Morris design (sweeps.sensitivity) along ``sample``; the values stay
-    floats (the analysis reads the design exactly), so an integer-only key cannot be an input."""
+) -> np.ndarray:
+    """The points of a Saltelli or Morris design (sweeps.sensitivity), (n_points, inputs),
+    checked (samples, levels, the design's size) before they are drawn."""
     from groovewear.sweeps.sensitivity import DEFAULT_LEVELS, Design, check_design, design
 
-    samples = _integral(table.get("samples"))
     levels = _integral(table.get("levels", DEFAULT_LEVELS))
     if levels is None:
         raise ConfigError(f"{source}: sweep.levels: expected an integer, got {table['levels']!r}")
+    samples = _integral(table.get("samples"))
     check_design(mode, samples, levels, source)
     plan = Design(
         mode=mode,
         samples=samples,
-        seed=table.get("seed", 0),
+        seed=seed,
         levels=levels,
         paths=tuple(p for p, _ in specs),
         names=tuple(p.rsplit(".", 1)[-1] for p, _ in specs),
         bounds=tuple((float(lo), float(hi)) for lo, hi in bounds),
     )
     check_size(plan.n_points, [], max_points, source)
-    values = design(plan)
-    rows = tuple(
-        {path: float(v) for path, v in zip(plan.paths, row, strict=True)} for row in values
-    )
-    axes = tuple(
-        Axis(path, path.rsplit(".", 1)[-1], tuple(r[path] for r in rows)) for path in plan.paths
-    )
-    return Sweep(mode=mode, axes=axes, dims=("sample",), shape=(len(rows),), base=base, table=rows)
+    return design(plan)
 
 
 def _flatten(point: dict[str, Any]) -> dict[str, Any]:

@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
             seed=args.seed,
             source=args.dataset,
         )
-    keys = [k for k in ("S1", "S1_conf", "ST", "ST_conf", "mu_star", "mu_star_conf", "mu", "sigma")]
+    keys = ("S1", "S1_conf", "ST", "ST_conf", "mu_star", "mu_star_conf", "mu", "sigma")
     names = [k for k in keys if k in indices]
     sys.stdout.write(render(columns_of(indices, names, ["output", "input"]), args.format))
     if args.netcdf:
