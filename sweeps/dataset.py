@@ -41,7 +41,7 @@ from groovewear.sweeps.registry import (
     OutputSpec,
     dim_attrs,
 )
-from groovewear.sweeps.stores import LABEL_SUFFIX
+from groovewear.sweeps.stores import LABEL_SUFFIX, netcdf_lock
 
 __all__ = [  # the layout and the part files re-exported: the dataset's API before the split
     "PART_RECORDS",
@@ -337,7 +337,8 @@ def assemble(
     coords = coordinate_variables(sweep, layout, sizes)
     specs = {s.name: s for s in layout.specs}
 
-    with netCDF4.Dataset(target, "w", format="NETCDF4") as nc:
+    # under xarray's netCDF lock: no other thread may be in HDF5 meanwhile (stores.netcdf_lock)
+    with netcdf_lock(), netCDF4.Dataset(target, "w", format="NETCDF4") as nc:
         for key, value in attrs.items():
             nc.setncattr(key, value)
         for dim, size in zip(sweep_dims, grid_shape, strict=True):

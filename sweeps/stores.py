@@ -41,6 +41,7 @@ __all__ = [
     "check_zarr_output",
     "is_zarr",
     "is_zarr_store",
+    "netcdf_lock",
     "open_raw",
     "read_global_attrs",
     "remove_output",
@@ -72,6 +73,23 @@ def is_zarr_store(path: Path) -> bool:
 # reading
 
 
+def netcdf_lock() -> Any:
+    """The lock xarray holds around every call of its netCDF4 backend into the netCDF-C and
+    HDF5 libraries (``xarray.backends.netCDF4_.NETCDF4_PYTHON_LOCK``); groovewear's own
+    netCDF4 calls (the assembly, :func:`read_global_attrs`) hold it too.
+
+    The HDF5 library in the netCDF4 wheels is not thread-safe and netCDF4 releases the GIL in
+    its calls, so no two threads of a process may be inside it at once. Without this lock a
+    dataset that was never closed, collected by the garbage collector on another thread (a Dask
+    client's event loop), closed its file while the assembly wrote, and the process crashed
+    (segmentation fault). xarray closes a collected file only when it can take this lock at
+    once, so while groovewear holds it the file stays open until a later, locked close.
+    """
+    from xarray.backends.netCDF4_ import NETCDF4_PYTHON_LOCK
+
+    return NETCDF4_PYTHON_LOCK
+
+
 def open_raw(path: Path, chunks: Mapping[str, int] | None = None) -> Any:
     """Open a netCDF file or a Zarr store as ``xarray.open_dataset`` does (lazily, CF
     decoding, no groovewear conventions applied)."""
@@ -96,7 +114,7 @@ def read_global_attrs(path: Path) -> dict[str, Any]:
         return dict(zarr.open_group(path, mode="r").attrs)
     import netCDF4
 
-    with netCDF4.Dataset(path) as nc:
+    with netcdf_lock(), netCDF4.Dataset(path) as nc:
         return {k: nc.getncattr(k) for k in nc.ncattrs()}
 
 

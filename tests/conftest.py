@@ -115,6 +115,25 @@ def part_files(out: Path) -> int:
     return len(list(folder.glob("batch-*.npz"))) if folder.exists() else 0
 
 
+@pytest.fixture(autouse=True)
+def no_netcdf_file_left_open():
+    """Fail a test that leaves a file open through xarray (``xr.open_dataset`` without ``with``
+    or ``.close()``; ``xr.load_dataset`` closes). A dataset caught in a reference cycle is
+    closed whenever the garbage collector runs, on whichever thread, and HDF5 crashes when a
+    second thread is inside it (sweeps.stores.netcdf_lock): the file must be closed here."""
+    yield
+    if "xarray" not in sys.modules:
+        return
+    from groovewear.sweeps.stores import netcdf_lock
+    from xarray.backends.file_manager import FILE_CACHE
+
+    with netcdf_lock():
+        left = [str(key[1][0]) for key in list(FILE_CACHE.keys())]  # (opener, (path,), ...)
+        for key in list(FILE_CACHE.keys()):
+            FILE_CACHE.pop(key).close()
+    assert not left, f"the test left {len(left)} file(s) open: {left}"
+
+
 @pytest.fixture(scope="session")
 def dask_client():
     """A Dask client on a LocalCluster of two single-threaded worker processes, shared by the

@@ -183,7 +183,7 @@ def test_study_on_postgresql_never_shows_the_password(postgres, tmp_path, capsys
 
     import xarray as xr
 
-    ds = xr.open_dataset(out)
+    ds = xr.load_dataset(out)
     assert ds.sizes["trial"] == 15
     assert ds.attrs["storage"] == f"postgresql://gwuser:***@127.0.0.1:{postgres['port']}/gwstudy"
     assert "postgresql" not in ds.attrs["config"] or "***" in ds.attrs["config"]

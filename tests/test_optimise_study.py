@@ -128,7 +128,7 @@ def test_crashed_study_resumes_and_retries_the_lost_trial(write_config, tmp_path
     run_optimisation(path, output=str(out), echo=lines.append)
     assert "already has 10 of 10 trials: reporting it, running none" in lines[0]
     assert len(_trials(journal)) == 11
-    ds = xr.open_dataset(out)
+    ds = xr.load_dataset(out)
     assert ds.sizes["trial"] == 11
     assert int(ds["retry_of"].sel(trial=retry.number)) == 5
     assert int(ds["state"].sel(trial=5)) == int(TrialState.FAIL.value)
@@ -161,7 +161,7 @@ def test_outputs_netcdf_csv_and_plots(write_config, tmp_path):
         r"\n\s+4000\s+2500\s+0\.5\s", text
     )
 
-    ds = xr.open_dataset(out)  # plain xarray, no groovewear import needed to read it
+    ds = xr.load_dataset(out)  # plain xarray, no groovewear import needed to read it
     assert ds.sizes == {"trial": 16, "condition": 2, "best": 1}
     assert ds.attrs["Conventions"] == "CF-1.10"  # the one convention of every groovewear file
     assert ds["span_deg"].attrs["units"] == "degree" and ds["width_mm"].attrs["units"] == "mm"
@@ -204,7 +204,7 @@ def test_pareto_front_of_two_objectives(write_config, tmp_path):
     assert ours == {tuple(sorted(t.params.items())) for t in study.best_trials}
     assert len(ours) == len(report.best)
     assert len(report.best) >= 2
-    ds = xr.open_dataset(out)
+    ds = xr.load_dataset(out)
     assert ds.sizes["best"] == len(report.best)
     assert ds["groove_drop_um"].attrs["direction"] == "maximize"
     assert (tmp_path / "pareto_pareto.png").read_bytes()[:4] == b"\x89PNG"

@@ -220,19 +220,59 @@ def test_argmin_errors(grid_file, opened):
 # open_many
 
 
+def _rewrite(path: Path) -> None:
+    """Open ``path`` for writing: HDF5 refuses (PermissionError) while this process still
+    holds the file open for reading."""
+    import netCDF4
+
+    netCDF4.Dataset(path, "w").close()
+
+
+def test_closing_a_dataset_lets_go_of_its_file(tmp_path):
+    """``with open_results(...)`` / ``open_many`` close the file (a notebook that overwrites a
+    results file it has read); before the fix the relabelled dataset had no closer and the
+    file stayed open until the garbage collector came by, on any thread."""
+
+    def write(name: str, speed: float) -> Path:
+        # the layout groovewear writes: ``side`` an index with its words in ``side_label``
+        ds = standin_dataset(axes=dict(GRID, speed_rpm=[speed]))
+        ds = ds.assign_coords(side=[0, 1], side_label=("side", ["loaded", "other"]))
+        ds.to_netcdf(tmp_path / name)
+        return tmp_path / name
+
+    low, high = write("low.nc", 3000.0), write("high.nc", 6000.0)
+    held = open_results(low)
+    with pytest.raises(PermissionError):  # the check itself: an open file is refused
+        _rewrite(low)
+    held.close()
+    _rewrite(low)
+    for chunks in (None, {}):
+        write("low.nc", 3000.0)
+        with open_results(low, chunks=chunks) as ds:
+            assert ds["side"].values.tolist() == ["loaded", "other"]  # relabelled
+            assert "side_label" not in ds.variables
+            float(ds["wear_mass_mg"].sum())
+        _rewrite(low)
+    write("low.nc", 3000.0)
+    with open_many([low, high]) as both:
+        assert both["speed_rpm"].values.tolist() == [3000.0, 6000.0]
+    _rewrite(low)
+    _rewrite(high)
+
+
 def test_two_sweeps_over_disjoint_speeds_combine(tmp_path):
     low = dict(GRID, speed_rpm=[3000.0, 4000.0])
     high = dict(GRID, speed_rpm=[5000.0, 6000.0])
     a = write_standin_dataset(tmp_path / "low.nc", axes=low, config_sha256="a" * 64)
     b = write_standin_dataset(tmp_path / "high.nc", axes=high, config_sha256="b" * 64)
     whole = standin_dataset(GRID)
-    combined = open_many([b, a])
-    assert combined["speed_rpm"].values.tolist() == GRID["speed_rpm"]
-    for name in ("wear_mass_mg", "max_force_per_layer_N", "edge_force_N", "status"):
-        np.testing.assert_array_equal(combined[name].values, whole[name].values)
-    assert combined.attrs["source_config_sha256"] == ["b" * 64, "a" * 64]
-    assert "config_sha256" not in combined.attrs  # they differ: kept per source only
-    assert combined.attrs["source_files"] == [str(b), str(a)]
+    with open_many([b, a]) as combined:
+        assert combined["speed_rpm"].values.tolist() == GRID["speed_rpm"]
+        for name in ("wear_mass_mg", "max_force_per_layer_N", "edge_force_N", "status"):
+            np.testing.assert_array_equal(combined[name].values, whole[name].values)
+        assert combined.attrs["source_config_sha256"] == ["b" * 64, "a" * 64]
+        assert "config_sha256" not in combined.attrs  # they differ: kept per source only
+        assert combined.attrs["source_files"] == [str(b), str(a)]
     overlap = write_standin_dataset(
         tmp_path / "mid.nc", axes=dict(GRID, speed_rpm=[4000.0, 5000.0])
     )

@@ -153,7 +153,7 @@ FAILED = (
 
 def test_fixture_values_are_the_standin_closed_form(tmp_path):
     path = write_standin_dataset(tmp_path / "grid.nc", axes=GRID, failed=FAILED)
-    ds = xr.open_dataset(path)  # plain xarray, no groovewear import needed to read it
+    ds = xr.load_dataset(path)  # plain xarray, no groovewear import needed to read it
     value = ds["wear_mass_mg"].sel(speed_rpm=5000.0, radial_load_N=2000.0, span_deg=28.0)
     width_mm, edge_mm = Params().groove.width * 1e3, Params().groove.edge_radius * 1e3
     assert float(value) == standin_wear_mg(5000.0, 2000.0, 28.0, width_mm, edge_mm)

@@ -61,7 +61,7 @@ def _sweep(tmp_path, text, dask_client, name="out.nc", evaluator=None, **kw):
 def _model_axis_sweep(tmp_path, dask_client, axis: str) -> xr.Dataset:
     """The results of a stand-in sweep over one [sweep.model] ``axis`` (its TOML line)."""
     text = f'[model]\nfidelity = "standin"\n[sweep.model]\n{axis}\n'
-    return xr.open_dataset(_sweep(tmp_path, text, dask_client)[2])
+    return xr.load_dataset(_sweep(tmp_path, text, dask_client)[2])
 
 
 def test_every_value_equals_the_standin_at_that_point(tmp_path, dask_client):
@@ -70,7 +70,7 @@ def test_every_value_equals_the_standin_at_that_point(tmp_path, dask_client):
     # width 5 mm: the ball reaches the recess floor (infeasible) at every speed, load, span
     assert (report.ok, report.infeasible, report.failed) == (24, 12, 0)
     assert not (tmp_path / "out.nc.parts").exists()
-    ds = xr.open_dataset(out)
+    ds = xr.load_dataset(out)
     assert ds["wear_mass_mg"].dims == ("speed_rpm", "radial_load_N", "span_deg", "width_mm")
     assert ds["shed_per_layer"].dims[-1] == "layer" and ds["edge_force_N"].dims[-1] == "side"
     assert ds["radial_load_N"].values.tolist() == [1500, 2000, 2500]
@@ -152,7 +152,7 @@ def test_a_point_that_raises_is_an_error_and_the_sweep_goes_on(tmp_path, dask_cl
     )
     # span 30: 18 points raise; of the others the 6 with width 5 mm are infeasible
     assert (report.ok, report.infeasible, report.failed) == (12, 6, 18)
-    ds = xr.open_dataset(out)
+    ds = xr.load_dataset(out)
     bad = ds.sel(span_deg=30)
     assert (bad["status"] == 2).all()
     assert set(np.unique(bad["message"].values)) == {"ValueError: span 30 is cursed"}
@@ -184,7 +184,7 @@ span_deg = {start = 12, stop = 36}
 width_mm = {start = 1.0, stop = 3.0}
 """
     raw, plan, out, report = _sweep(tmp_path, text, dask_client)
-    ds = xr.open_dataset(out)
+    ds = xr.load_dataset(out)
     assert ds["wear_mass_mg"].dims == ("sample",)
     assert ds["contact_load_N"].dims == ("sample", "psi_deg")
     np.testing.assert_array_equal(ds["psi_deg"].values, PSI_DEG)
@@ -206,7 +206,7 @@ def test_points_mode_paper_a_config_on_the_standin(tmp_path, dask_client):
     out = tmp_path / "pa.nc"
     report = run_sweep(plan, out, client=dask_client, progress=False)
     assert report.n_points == 6 and report.ok == 6
-    ds = xr.open_dataset(out)
+    ds = xr.load_dataset(out)
     assert ds["speed_rpm"].values.tolist() == [3000, 4000, 5000, 6000, 4000, 4000]
     assert ds["radial_load_N"].values.tolist() == [2000, 2000, 2000, 2000, 2500, 3000]
     assert "steel-45" in ds.attrs["config"]
@@ -226,7 +226,7 @@ def test_points_mode_paper_a_config_on_the_standin(tmp_path, dask_client):
 
 def test_overwrite_replaces_and_resume_of_a_complete_file_does_nothing(tmp_path, dask_client):
     raw, plan, out, report = _sweep(tmp_path, STANDIN_GRID, dask_client)
-    first = xr.open_dataset(out).load()
+    first = xr.load_dataset(out)
     again = run_sweep(plan, out, client=dask_client, overwrite=True, progress=False)
     assert again.computed_batches == again.n_batches
     assert_datasets_equal(first, out)
@@ -236,13 +236,38 @@ def test_overwrite_replaces_and_resume_of_a_complete_file_does_nothing(tmp_path,
 
 def test_datasets_equality_helper_sees_one_changed_value(tmp_path, dask_client):
     raw, plan, out, report = _sweep(tmp_path, STANDIN_GRID, dask_client)
-    a = xr.open_dataset(out).load()
+    a = xr.load_dataset(out)
     b = a.copy(deep=True)
     b.attrs["created"] = "another time"
     assert_datasets_equal(a, b)
     b["wear_mass_mg"][0, 0, 0, 0] += 1e-12
     with pytest.raises(AssertionError):
         assert_datasets_equal(a, b)
+
+
+def test_every_netcdf_file_is_opened_under_xarrays_lock(tmp_path, dask_client, monkeypatch):
+    """groovewear's own netCDF4 calls (the assembly, the attributes of ``--resume``) hold the
+    lock xarray holds around its own (sweeps.stores.netcdf_lock): the HDF5 library of the
+    wheels is not thread-safe, and a dataset the garbage collector closes on another thread
+    (a Dask client's event loop) must wait for the assembly, not write beside it."""
+    from groovewear.sweeps.stores import netcdf_lock, read_global_attrs
+
+    opened: list[tuple[str, bool]] = []
+
+    class Spy(netCDF4.Dataset):
+        def __init__(self, path, *args, **kwargs):
+            opened.append((str(path), netcdf_lock().locked()))
+            super().__init__(path, *args, **kwargs)
+
+    monkeypatch.setattr(netCDF4, "Dataset", Spy)
+    raw, plan, out, report = _sweep(tmp_path, STANDIN_GRID, dask_client)
+    assert read_global_attrs(out)["config_sha256"] == config_sha256(raw)
+    xr.load_dataset(out)  # xarray's own open, for comparison
+    # the assembly writes a temporary name beside the output and renames it at the end
+    names = [Path(path).name for path, _ in opened]
+    assert names[1:] == ["out.nc", "out.nc"] and names[0].startswith(".out.nc."), names
+    assert all(locked for _, locked in opened), opened
+    assert not netcdf_lock().locked()
 
 
 def test_run_batch_isolates_the_failing_point():
@@ -269,7 +294,7 @@ span_deg = [16, 32]
     raw, plan, out, report = _sweep(tmp_path, text, dask_client)
     assert plan.evaluator.name == "analytic"
     assert report.ok == 4
-    ds = xr.open_dataset(out)
+    ds = xr.load_dataset(out)
     for n in (3000, 6000):
         for span in (16, 32):
             expected = evaluate(
@@ -296,7 +321,7 @@ radial_load_N = [1500, 2500]
 """
     raw, plan, out, report = _sweep(tmp_path, text, dask_client)
     assert report.ok == 6
-    ds = xr.open_dataset(out)
+    ds = xr.load_dataset(out)
     assert list(ds["damage_law"].values) == ["rate-impact", "weibull", "threshold"]
     for law in ("rate-impact", "weibull", "threshold"):
         for load in (1500, 2500):
@@ -322,7 +347,7 @@ def test_axis_named_like_an_output_is_renamed_table_key(tmp_path, dask_client):
 
 def test_a_config_without_sweep_is_one_point(tmp_path, dask_client):
     raw, plan, out, report = _sweep(tmp_path, '[model]\nfidelity = "standin"\n', dask_client)
-    ds = xr.open_dataset(out)
+    ds = xr.load_dataset(out)
     assert report.n_points == 1 and ds["wear_mass_mg"].dims == ()
     assert float(ds["wear_mass_mg"]) == evaluate_standin(params_from_raw({})).wear_mass_mg
 
@@ -360,7 +385,7 @@ speed_rpm = [3000, 4000, 6000]
     dem = Evaluator("fake-dem", fake_dem_batch, DemResult)
     raw, plan, out, report = _sweep(tmp_path, text, dask_client, evaluator=dem, batch_size=1)
     assert (report.ok, report.infeasible) == (2, 1)
-    ds = xr.open_dataset(out)
+    ds = xr.load_dataset(out)
     # a word-valued dim is an index with a label variable (sweeps.dataset.coordinate_variables)
     assert ds["region"].values.tolist() == [0, 1, 2]
     assert ds["region_label"].values.tolist() == ["entry", "middle", "exit"]
@@ -399,7 +424,7 @@ def test_a_batch_that_keeps_killing_workers_is_recorded_as_error(tmp_path):
         with open_client(None, 1, quiet=True) as client:
             raw, plan, out, report = _sweep(tmp_path, text, client, evaluator=dying, batch_size=2)
     assert (report.n_batches, report.ok, report.failed) == (1, 0, 2)
-    ds = xr.open_dataset(out)
+    ds = xr.load_dataset(out)
     assert ds["status"].values.tolist() == [2, 2]
     for message in ds["message"].values:
         assert str(message).startswith("batch lost: KilledWorker: Attempted to run task")

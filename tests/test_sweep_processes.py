@@ -144,7 +144,7 @@ def test_distributed_sweep_survives_a_killed_worker(tmp_path):
         assert tuple(map(int, counts.groups()[:4])) == (80, 80, 0, 0)
         assert "dask dashboard: " in stderr
 
-        ds = xr.open_dataset(out)
+        ds = xr.load_dataset(out)
         assert (ds["status"] == 0).all()
         for n in ds["speed_rpm"].values:
             for span in ds["span_deg"].values:
