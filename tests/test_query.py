@@ -9,6 +9,7 @@ import math
 import sys
 from pathlib import Path
 
+import dask
 import numpy as np
 import pytest
 import xarray as xr
@@ -248,7 +249,9 @@ def test_closing_a_dataset_lets_go_of_its_file(tmp_path):
     _rewrite(low)
     for chunks in (None, {}):
         write("low.nc", 3000.0)
-        with open_results(low, chunks=chunks) as ds:
+        # computed here: a Dask client left as the default scheduler by another test would
+        # read the file in its workers, whose own handles this test does not see
+        with open_results(low, chunks=chunks) as ds, dask.config.set(scheduler="synchronous"):
             assert ds["side"].values.tolist() == ["loaded", "other"]  # relabelled
             assert "side_label" not in ds.variables
             float(ds["wear_mass_mg"].sum())
