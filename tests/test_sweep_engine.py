@@ -10,6 +10,7 @@ import netCDF4
 import numpy as np
 import pytest
 import xarray as xr
+from conftest import part_files, wait_for
 from groovewear.model.outputs import PSI_DEG, WearResult, output_specs
 from groovewear.model.standin import evaluate_standin
 from groovewear.sweeps.config import (
@@ -245,29 +246,46 @@ def test_datasets_equality_helper_sees_one_changed_value(tmp_path, dask_client):
         assert_datasets_equal(a, b)
 
 
-def test_every_netcdf_file_is_opened_under_xarrays_lock(tmp_path, dask_client, monkeypatch):
-    """groovewear's own netCDF4 calls (the assembly, the attributes of ``--resume``) hold the
-    lock xarray holds around its own (sweeps.stores.netcdf_lock): the HDF5 library of the
-    wheels is not thread-safe, and a dataset the garbage collector closes on another thread
-    (a Dask client's event loop) must wait for the assembly, not write beside it."""
+def test_the_assembly_waits_for_xarrays_netcdf_lock(tmp_path, dask_client):
+    """groovewear's own netCDF4 calls (the assembly, the attributes ``--resume`` reads) take
+    the lock xarray holds around its own (sweeps.stores.netcdf_lock): the HDF5 of the wheels is
+    not thread-safe, and a dataset the garbage collector closes on another thread (a Dask
+    client's event loop) must not be inside HDF5 while the assembly writes. Here the test holds
+    the lock: the sweep computes its batches, then waits before it writes a byte of netCDF."""
+    import threading
+
     from groovewear.sweeps.stores import netcdf_lock, read_global_attrs
 
-    opened: list[tuple[str, bool]] = []
+    cfg = tmp_path / "cfg.toml"
+    cfg.write_text(STANDIN_GRID)
+    plan = plan_sweep(load_config(cfg), str(cfg))
+    out = tmp_path / "out.nc"
+    outcome: list = []
 
-    class Spy(netCDF4.Dataset):
-        def __init__(self, path, *args, **kwargs):
-            opened.append((str(path), netcdf_lock().locked()))
-            super().__init__(path, *args, **kwargs)
+    def sweep() -> None:
+        try:
+            outcome.append(run_sweep(plan, out, client=dask_client, progress=False, batch_size=6))
+        except BaseException as exc:  # reported by the assertion below
+            outcome.append(exc)
 
-    monkeypatch.setattr(netCDF4, "Dataset", Spy)
-    raw, plan, out, report = _sweep(tmp_path, STANDIN_GRID, dask_client)
-    assert read_global_attrs(out)["config_sha256"] == config_sha256(raw)
-    xr.load_dataset(out)  # xarray's own open, for comparison
-    # the assembly writes a temporary name beside the output and renames it at the end
-    names = [Path(path).name for path, _ in opened]
-    assert names[1:] == ["out.nc", "out.nc"] and names[0].startswith(".out.nc."), names
-    assert all(locked for _, locked in opened), opened
-    assert not netcdf_lock().locked()
+    lock = netcdf_lock()
+    with lock:
+        thread = threading.Thread(target=sweep, daemon=True)
+        thread.start()
+        wait_for(lambda: part_files(out) == 6 or not thread.is_alive(), "the six batches")
+        thread.join(timeout=1.0)  # the assembly, unlocked, takes milliseconds
+        assert thread.is_alive() and not outcome, outcome
+        assert not list(tmp_path.glob("*out.nc*tmp")) and not out.exists()
+    thread.join(timeout=60)
+    assert not thread.is_alive() and outcome[0].n_points == 36 and out.is_file(), outcome
+    with lock:
+        reader = threading.Thread(target=lambda: outcome.append(read_global_attrs(out)))
+        reader.start()
+        reader.join(timeout=1.0)
+        assert reader.is_alive() and len(outcome) == 1
+    reader.join(timeout=60)
+    assert outcome[1]["config_sha256"] == plan.sha256
+    assert not lock.locked()
 
 
 def test_run_batch_isolates_the_failing_point():
