@@ -285,7 +285,8 @@ def test_the_assembly_waits_for_xarrays_netcdf_lock(tmp_path, dask_client):
         assert reader.is_alive() and len(outcome) == 1
     reader.join(timeout=60)
     assert outcome[1]["config_sha256"] == plan.sha256
-    assert not lock.locked()
+    assert lock.acquire(blocking=False)  # let go (xarray 2025.12's locked() is always True)
+    lock.release()
 
 
 def test_run_batch_isolates_the_failing_point():
