@@ -83,7 +83,9 @@ def netcdf_lock() -> Any:
     dataset that was never closed, collected by the garbage collector on another thread (a Dask
     client's event loop), closed its file while the assembly wrote, and the process crashed
     (segmentation fault). xarray closes a collected file only when it can take this lock at
-    once, so while groovewear holds it the file stays open until a later, locked close.
+    once; while groovewear holds it such a file stays open in xarray's file cache until the
+    cache evicts it (under the lock) or the process ends. Close datasets instead of leaving
+    them to the collector.
     """
     from xarray.backends.netCDF4_ import NETCDF4_PYTHON_LOCK
 
