@@ -121,15 +121,10 @@ def open_results(path: str | Path, chunks: Mapping[str, int] | None = None) -> x
     try:
         # side / region: the file's index with its side_label words -> the words (old files
         # hold the words themselves), so --sel side=loaded and plots' tick labels work
-        labelled = with_labels(check_results(ds, str(path)))
+        return with_labels(check_results(ds, str(path)))
     except DatasetError:
         ds.close()
         raise
-    # relabelling builds a new Dataset, which does not carry the file's closer: without this,
-    # ``with open_results(...)`` left the file open until the garbage collector came by
-    if labelled is not ds:
-        labelled.set_close(ds.close)
-    return labelled
 
 
 def open_many(paths: Sequence[str | Path]) -> xr.Dataset:

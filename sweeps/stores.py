@@ -124,15 +124,19 @@ def with_labels(ds: Any) -> Any:
     """``ds`` with every index dimension that has a label variable (``side`` with
     ``side_label``) labelled by its words: the words become the dimension's coordinate (with
     the label variable's attributes) and the label variable is dropped. A dataset without label
-    variables (an older groovewear's, whose ``side`` holds the words) is returned unchanged."""
+    variables (an older groovewear's, whose ``side`` holds the words) is returned unchanged.
+    Closing the labelled dataset closes ``ds``'s file (xarray's new Dataset would not)."""
+    labelled = ds
     for name in list(ds.coords):
         dim = str(name).removesuffix(LABEL_SUFFIX)
         if name == dim or dim not in ds.dims or ds[name].dims != (dim,):
             continue
         label = ds[name]
         words = np.asarray([str(v) for v in label.values], dtype=object)
-        ds = ds.drop_vars(name).assign_coords({dim: (dim, words, dict(label.attrs))})
-    return ds
+        labelled = labelled.drop_vars(name).assign_coords({dim: (dim, words, dict(label.attrs))})
+    if labelled is not ds:
+        labelled.set_close(ds.close)
+    return labelled
 
 
 # --------------------------------------------------------------------------------------------
