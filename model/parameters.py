@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Literal
 
-from groovewear.model.constants import D_REF, GRAVITY
+from groovewear.model.constants import D_REF, GRAVITY, HV_REF, HV_TO_PA
 from groovewear.model.parameter_sets import PAPER_A_FATIGUE, PAPER_A_RATE_IMPACT, PAPER_A_WEIBULL
 
 if TYPE_CHECKING:
@@ -49,7 +49,7 @@ RESTITUTION_CUSTOM: float = 0.5
 
 @dataclass(frozen=True)
 class Material:
-    """An isotropic elastic material.
+    """An isotropic elastic material with a hardness (docs/model.md 1, 16.1).
 
     Attributes
     ----------
@@ -63,6 +63,14 @@ class Material:
     restitution : float
         Coefficient of restitution used by the DEM [-] (default: paper B's ring,
         :data:`RESTITUTION_RING`).
+    hardness_HV : float
+        Vickers hardness HV [HV] (docs/model.md 16.1). It limits the ring's contact pressures
+        (16.2, 16.3) and scales the damage laws' bond strength and impact coefficient (16.4).
+        The presets carry typical handbook values, not measured on the papers' specimens.
+        Default: the calibration material's 200 HV (``constants.HV_REF``, paper A's 45 steel),
+        so that a material built in code without it keeps the calibrated laws unscaled; a
+        config's custom ring table must give it (``materials.ring.hardness_HV``). ``math.inf``:
+        a material that does not flow (a config's custom ball without ``hardness_HV``).
     """
 
     name: str
@@ -70,20 +78,48 @@ class Material:
     nu: float
     density: float
     restitution: float = RESTITUTION_RING
+    hardness_HV: float = HV_REF
+
+    @property
+    def hardness(self) -> float:
+        """Vickers hardness H = 9.807e6 HV [Pa] (docs/model.md 16.1)."""
+        return HV_TO_PA * self.hardness_HV
 
 
 #: Material presets with their sources (docs/model.md section 1).
+#: The hardnesses are typical handbook values (docs/model.md 16.1), not measured on the papers'
+#: specimens: neither paper gives one.
 MATERIALS: dict[str, Material] = {
-    # paper B, Table 2: GCr15 bearing steel rings
+    # paper B, Table 2: GCr15 bearing steel rings; 750 HV: through-hardened high-carbon
+    # chromium steel (GCr15 / 100Cr6 / 52100, 60-64 HRC), handbook value
     "bearing-steel": Material(
-        "bearing-steel", E=207e9, nu=0.30, density=7810.0, restitution=RESTITUTION_RING
+        "bearing-steel",
+        E=207e9,
+        nu=0.30,
+        density=7810.0,
+        restitution=RESTITUTION_RING,
+        hardness_HV=750.0,
     ),
-    # paper A: 45 steel test rings (paper A gives no restitution: paper B's ring value)
+    # paper A: 45 steel test rings (paper A gives no restitution: paper B's ring value);
+    # 200 HV: normalised medium-carbon steel, handbook value; the calibration material
     "steel-45": Material(
-        "steel-45", E=209e9, nu=0.269, density=7850.0, restitution=RESTITUTION_RING
+        "steel-45",
+        E=209e9,
+        nu=0.269,
+        density=7850.0,
+        restitution=RESTITUTION_RING,
+        hardness_HV=HV_REF,
     ),
-    # paper B, Table 2: silicon nitride balls
-    "si3n4": Material("si3n4", E=310e9, nu=0.29, density=3120.0, restitution=RESTITUTION_BALL),
+    # paper B, Table 2: silicon nitride balls; 1500 HV, handbook value (treated as elastic:
+    # it does not flow in these contacts)
+    "si3n4": Material(
+        "si3n4",
+        E=310e9,
+        nu=0.29,
+        density=3120.0,
+        restitution=RESTITUTION_BALL,
+        hardness_HV=1500.0,
+    ),
 }
 
 
