@@ -338,7 +338,10 @@ def validate_design(raw: Mapping[str, Any], source: str = "<config>") -> DesignC
 def _material(spec: str | MaterialTable, name: str) -> Material:
     if isinstance(spec, str):
         return MATERIALS[spec]
-    return Material(name, spec.E_GPa * 1e9, spec.nu, spec.density_kg_m3, spec.restitution)
+    # a table without hardness_HV is a ball (a ring must give it, MaterialsTable checks):
+    # treated as a material that does not flow (docs/model.md 16.1)
+    hardness = math.inf if spec.hardness_HV is None else spec.hardness_HV
+    return Material(name, spec.E_GPa * 1e9, spec.nu, spec.density_kg_m3, spec.restitution, hardness)
 
 
 def to_params(design: DesignConfig) -> Params:

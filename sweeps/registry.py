@@ -96,6 +96,7 @@ KEY_UNITS: dict[str, str] = {
     "_kg_m3": "kg m-3",
     "_J_m2": "J m-2",
     "_us": "us",
+    "_HV": "kgf mm-2",  # the Vickers hardness number is the load over the indent's area
 }
 #: readable names of config paths (others are made from the path: ``"model layers"``)
 KEY_LONG_NAMES: dict[str, str] = {
@@ -109,6 +110,8 @@ KEY_LONG_NAMES: dict[str, str] = {
     "bearing.outer_ring_mass_g": "outer ring mass",
     "materials.ring": "ring material",
     "materials.ball": "ball material",
+    "materials.ring.hardness_HV": "ring Vickers hardness",
+    "materials.ball.hardness_HV": "ball Vickers hardness",
     "groove.span_deg": "groove span angle",
     "groove.center_deg": "groove centre azimuth",
     "groove.width_mm": "groove width",

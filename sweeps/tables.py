@@ -93,11 +93,20 @@ class BearingTable(_Table):
 TABLE_MATERIAL_RESTITUTION = 0.5
 
 
+#: physical range of a material table's Vickers hardness [HV] (docs/model.md 16.1): from
+#: annealed low-carbon steels (about 100 HV) with room below, to engineering ceramics (Si3N4
+#: about 1500, alumina about 2000 HV) with room above
+HARDNESS_HV_RANGE: tuple[float, float] = (50.0, 3000.0)
+
+
 class MaterialTable(_Table):
     E_GPa: float = Field(gt=0, le=2000)
     nu: float = Field(gt=-1, lt=0.5)
     density_kg_m3: float = Field(gt=0, le=25000)
     restitution: float = Field(TABLE_MATERIAL_RESTITUTION, gt=0, le=1)
+    #: Vickers hardness (docs/model.md 16.1): required for a ring (MaterialsTable checks it);
+    #: a ball without it does not flow (Material.hardness_HV = inf)
+    hardness_HV: float | None = Field(None, ge=HARDNESS_HV_RANGE[0], le=HARDNESS_HV_RANGE[1])
 
 
 MaterialName = Literal["bearing-steel", "steel-45", "si3n4"]
@@ -106,6 +115,18 @@ MaterialName = Literal["bearing-steel", "steel-45", "si3n4"]
 class MaterialsTable(_Table):
     ring: MaterialName | MaterialTable = "bearing-steel"
     ball: MaterialName | MaterialTable = "si3n4"
+
+    @model_validator(mode="after")
+    def _ring_hardness(self) -> MaterialsTable:
+        # the ring's hardness limits its contact pressures and scales the damage laws
+        # (docs/model.md 16.2 to 16.4): a custom ring has no default for it
+        if isinstance(self.ring, MaterialTable) and self.ring.hardness_HV is None:
+            lo, hi = HARDNESS_HV_RANGE
+            raise ValueError(
+                "materials.ring.hardness_HV: required key missing (a custom ring needs its "
+                f"Vickers hardness, a number between {lo:g} and {hi:g} HV)"
+            )
+        return self
 
 
 class GrooveTable(_Table):
@@ -539,14 +560,20 @@ def _describe_material(exc: ValidationError, loc: tuple[str, ...]) -> str:
                 continue
             name = ".".join([*loc, *sub])
             if err["type"] == "missing":
-                return f"{name}: required key missing (a material table needs E_GPa, nu, density_kg_m3)"
+                return (
+                    f"{name}: required key missing (a material table needs E_GPa, nu, "
+                    "density_kg_m3, and hardness_HV for a ring)"
+                )
             if err["type"] == "extra_forbidden":
                 return f"{name}: unknown key; allowed: {', '.join(MaterialTable.model_fields)}"
             if err["type"] in _RANGE_ERRORS and sub and sub[0] in MaterialTable.model_fields:
                 return _describe_range(name, err.get("input"), MaterialTable.model_fields[sub[0]])
             return f"{name}: {err['msg'][:1].lower()}{err['msg'][1:]} (got {err.get('input')!r})"
     bad = exc.errors(include_url=False)[0].get("input")
-    return f"{key}: expected one of {names} or a table {{E_GPa, nu, density_kg_m3}} (got {bad!r})"
+    return (
+        f"{key}: expected one of {names} or a table {{E_GPa, nu, density_kg_m3, hardness_HV}} "
+        f"(got {bad!r})"
+    )
 
 
 def _allowed_keys(model: type[BaseModel], loc: tuple[str, ...]) -> list[str]:

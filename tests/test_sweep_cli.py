@@ -52,7 +52,7 @@ BAD_CONFIGS = {
         "sweep.groove.span_deg.step: must not be 0",
     ),
     "duplicate axis names": (
-        "[materials.ring]\nE_GPa = 200\nnu = 0.3\ndensity_kg_m3 = 7800\n"
+        "[materials.ring]\nE_GPa = 200\nnu = 0.3\ndensity_kg_m3 = 7800\nhardness_HV = 200\n"
         "[sweep.materials.ring]\nE_GPa = [200, 210]\n[sweep.materials.ball]\nE_GPa = [300, 310]\n",
         "duplicate axis name 'E_GPa'",
     ),

@@ -107,7 +107,7 @@ def test_apply_validates_and_names_the_key():
         {"operating.speed_rpm": 1000, "groove.span_deg": 8},
         {"model.damage_law": "weibull"},
         {"model.damage_law": "threshold", "model.layers": 3},
-        {"materials.ring": {"E_GPa": 200, "nu": 0.3, "density_kg_m3": 7800}},
+        {"materials.ring": {"E_GPa": 200, "nu": 0.3, "density_kg_m3": 7800, "hardness_HV": 200}},
         {"model.fidelity": "dem", "model.dem": {"preset": "reduced", "mass_scaling": 10}},
         {"bearing.balls": 9, "model.impact_coefficient": 3},
     ],
@@ -149,7 +149,9 @@ def test_a_dem_config_stores_the_dem_defaults_and_reads_back_the_same():
 def test_defaults_come_from_the_model_and_restitution_keeps_its_config_value():
     from groovewear.model.parameters import Material
 
-    config = load_config(None, ["materials.ring={E_GPa = 200, nu = 0.3, density_kg_m3 = 7800}"])
+    config = load_config(
+        None, ["materials.ring={E_GPa = 200, nu = 0.3, density_kg_m3 = 7800, hardness_HV = 200}"]
+    )
     assert config.params.bearing.pitch_diameter == 42.5e-3
     assert config.params.ring.restitution == 0.5  # what configs always gave, not Material's
     assert Material("x", 1.0, 0.3, 1.0).restitution == 0.56
