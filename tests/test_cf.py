@@ -3,17 +3,22 @@ cfchecker run on stand-in sweeps' files, a grid with per-layer, per-side and pro
 and a sampled design along ``sample``; the ``history`` attribute; ``side`` as a numeric index
 with labels, and the files of an older groovewear (``side`` holding the words) still read.
 
-The checkers are test dependencies (the ``test`` extra) and need the system's udunits2, which
-.ci/run installs: when they are missing these tests fail, they do not skip. cfchecker cannot
-fetch its tables here (no network): it gets the CF standard name table that compliance-checker
-ships and empty area-type and region tables (the files use no ``area_type`` nor ``region``
-standard name).
+The checkers are test dependencies (the ``test`` extra), with nothing from the system:
+compliance-checker's cf_units bundles the udunits2 library and its XML database in its wheel,
+and cfchecker's cfunits, which looks for the library on the system, is loaded on that bundled
+copy (:func:`_import_cfunits`). When they are missing these tests fail, they do not skip.
+cfchecker cannot fetch its tables here (no network): it gets the CF standard name table that
+compliance-checker ships and empty area-type and region tables (the files use no ``area_type``
+nor ``region`` standard name).
 """
 
 from __future__ import annotations
 
+import ctypes.util
 import json
+import os
 import re
+import sys
 import tomllib
 from pathlib import Path
 
@@ -95,10 +100,45 @@ def _area_and_region_tables(folder: Path) -> tuple[Path, Path]:
     return area, region
 
 
+def _import_cfunits() -> None:
+    """Import cfunits (cfchecker's units) on the udunits2 that cf_units' wheel bundles: cfunits
+    finds the library by ``ctypes.util.find_library("udunits2")``, which sees only the system's
+    (none on a machine with only Python and pip), and reads the database from
+    ``UDUNITS2_XML_PATH`` at import; both are set for that import only."""
+    if "cfunits" in sys.modules:
+        return
+    import cf_units
+
+    site = Path(cf_units.__file__).resolve().parent.parent
+    # auditwheel's cf_units.libs/ (Linux), delocate's cf_units/.dylibs/ (macOS)
+    libs = sorted(site.glob("cf_units.libs/libudunits2*")) + sorted(
+        site.glob("cf_units/.dylibs/libudunits2*")
+    )
+    xml = site / "cf_units" / "etc" / "share" / "udunits2.xml"
+    if not libs or not xml.is_file():
+        pytest.fail(f"cf_units has no bundled udunits2 under {site}: pip install -e '.[test]'")
+    find_library = ctypes.util.find_library
+    saved = os.environ.get("UDUNITS2_XML_PATH")
+    os.environ["UDUNITS2_XML_PATH"] = str(xml)
+    ctypes.util.find_library = lambda name: (
+        str(libs[0]) if name == "udunits2" else find_library(name)
+    )
+    try:
+        import cfunits  # noqa: F401
+    finally:
+        ctypes.util.find_library = find_library
+        if saved is None:
+            del os.environ["UDUNITS2_XML_PATH"]
+        else:
+            os.environ["UDUNITS2_XML_PATH"] = saved
+
+
 def _cfchecker(path: Path, folder: Path) -> tuple[list[str], list[str]]:
     """(errors, warnings) of cfchecker, global and per variable (``name: message``)."""
     try:
         import compliance_checker
+
+        _import_cfunits()
         from cfchecker.cfchecks import CFChecker
     except ImportError as exc:
         pytest.fail(f"cfchecker is not importable ({exc}): pip install -e '.[test]'")

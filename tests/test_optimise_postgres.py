@@ -2,13 +2,15 @@
 
 The server runs as an unprivileged user (PostgreSQL refuses root: the ``postgres`` system user,
 created with ``useradd`` when missing) on a free port of 127.0.0.1 with scram-sha-256 password
-authentication. Needs the PostgreSQL server binaries (``initdb``, ``pg_ctl`` on PATH or in
-/usr/lib/postgresql/*/bin). If the server cannot be started the test fails, it does not skip.
+authentication. The server binaries come from pip: the ``pgserver`` wheel of the test extra
+bundles PostgreSQL's (``initdb``, ``pg_ctl``, ``postgres`` with its lib/ and share/), copied
+into the test's own folder so that the server user can read them; without it (no wheel for the
+Python), the system's on PATH. If the server cannot be started the test fails, it does not skip.
 """
 
 from __future__ import annotations
 
-import glob
+import importlib.util
 import os
 import pwd
 import secrets
@@ -35,13 +37,23 @@ CONFIG = toml_text(
 )
 
 
-def _pg_bin(name: str) -> str:
-    found = shutil.which(name) or next(
-        iter(sorted(glob.glob(f"/usr/lib/postgresql/*/bin/{name}"))), None
-    )
-    if found is None:
-        pytest.fail(f"PostgreSQL server binary {name!r} not found (install postgresql)")
-    return found
+def _pg_bins(root: Path) -> tuple[str, str]:
+    """(initdb, pg_ctl): the pgserver wheel's, copied under ``root`` (its site-packages may sit
+    in a folder the server user cannot enter, e.g. /root), else the system's on PATH."""
+    spec = importlib.util.find_spec("pgserver")  # not imported: its import starts a lock file
+    if spec is not None and spec.origin is not None:
+        wheel = Path(spec.origin).parent
+        # the binaries find libpq in ../../../pgserver.libs and their share/ relative to bin/
+        shutil.copytree(wheel / "pginstall", root / "pgserver" / "pgserver" / "pginstall")
+        libs = wheel.parent / "pgserver.libs"
+        if libs.is_dir():
+            shutil.copytree(libs, root / "pgserver" / "pgserver.libs")
+        bin_ = root / "pgserver" / "pgserver" / "pginstall" / "bin"
+        return str(bin_ / "initdb"), str(bin_ / "pg_ctl")
+    found = [shutil.which(name) for name in ("initdb", "pg_ctl")]
+    if None in found:
+        pytest.fail("PostgreSQL server binaries not found: pip install -e '.[test]' (pgserver)")
+    return found[0], found[1]
 
 
 def _free_port() -> int:
@@ -62,7 +74,6 @@ def postgres():
     random); yields a dict with url, password, log path."""
     import psycopg2
 
-    initdb, pg_ctl = _pg_bin("initdb"), _pg_bin("pg_ctl")
     user = None
     if os.geteuid() == 0:
         try:
@@ -71,6 +82,7 @@ def postgres():
             subprocess.run(["useradd", "--system", "--no-create-home", "postgres"], check=True)
         user = "postgres"
     root = Path(tempfile.mkdtemp(prefix="gw-pg-"))
+    initdb, pg_ctl = _pg_bins(root)
     data, sock, log = root / "data", root / "sock", root / "server.log"
     sock.mkdir()
     admin_pw = secrets.token_hex(16)
