@@ -12,8 +12,9 @@
 ``output=`` > ``[output] path`` > ``results/<config stem>.nc``; the workers: ``workers=`` >
 ``[execution] workers`` > 2; the scheduler: ``client=`` > ``[execution] scheduler`` > a local
 cluster) and the same file, returned as a Dataset. :func:`run_optimisation`,
-:func:`open_results`, :func:`open_many`, :func:`select` and :func:`argmin` are re-exported from
-:mod:`groovewear.optimise` and :mod:`groovewear.sweeps.query`.
+:func:`open_results`, :func:`open_many`, :func:`select`, :func:`argmin` and :func:`report` (the
+HTML report, ``groovewear report``) are re-exported from :mod:`groovewear.optimise`,
+:mod:`groovewear.sweeps.query` and :mod:`groovewear.sweeps.report`.
 """
 
 from __future__ import annotations
@@ -27,12 +28,14 @@ from groovewear.optimise import Report, run_optimisation
 from groovewear.sweeps.config import Config, get_path, load_config, parse_override, set_path
 from groovewear.sweeps.errors import ConfigError
 from groovewear.sweeps.query import argmin, open_many, open_results, select
+from groovewear.sweeps.report import report
 
 __all__ = [
     "Report",
     "argmin",
     "open_many",
     "open_results",
+    "report",
     "run_optimisation",
     "run_sweep",
     "select",
@@ -89,6 +92,7 @@ def run_sweep(
     batch_size: int | None = None,
     load: bool = True,
     echo: Callable[[str], None] | None = print,
+    progress: bool = True,
 ) -> xr.Dataset:
     """Run a config's [sweep], write its results file, and return the dataset.
 
@@ -111,6 +115,8 @@ def run_sweep(
     load : return the values in memory, the file closed (default); False: opened lazily
         (:func:`open_results`), for a file larger than memory; close it when done
     echo : where the one-line summary is printed (None: nowhere)
+    progress : show the progress: ``tqdm.auto``'s bar in a notebook, a tqdm bar when stderr is
+        a terminal, else a line on stderr every 5 % or 60 s (:mod:`groovewear.sweeps.progress`)
 
     Returns
     -------
@@ -147,7 +153,7 @@ def run_sweep(
         batch_size=batch_size,
         client=client,
         title=f"groovewear sweep of {Path(cfg.source).name}",
-        progress=False,
+        progress=progress,
         output_label=label,
     )
     if echo is not None:

@@ -25,37 +25,57 @@ class Trend:
     evidence: str
 
 
-def test_table(base: Params, tests: list[WearTest]) -> str:
-    """Per test: measured and model wear mass with the error, the leave-one-out prediction
-    with its error, and the wear rates."""
+def test_rows(base: Params, tests: list[WearTest]) -> tuple[list[dict[str, float | str]], str]:
+    """Per test: measured and model wear mass [mg] with the relative error, the leave-one-out
+    prediction (the law fitted to the other tests) with its error, and the wear rates
+    (``meas_rate``, ``model_rate``: wear mass over the ring's mass); and the summary line."""
     loo = fit_law(base.numerics.damage_law, base, tests).loo_predicted * 1e6
-    lines = [
-        f"{'test':>5} {'load_N':>7} {'speed_rpm':>9} {'meas_mg':>8} {'model_mg':>9} "
-        f"{'error':>7} {'loo_mg':>8} {'loo_error':>9} {'meas_rate':>10} {'model_rate':>10}"
-    ]
-    errors, loo_errors = [], []
+    rows: list[dict[str, float | str]] = []
     for t, loo_mg in zip(tests, loo, strict=True):
         r = evaluate(test_params(base, t))
-        err = r.wear_mass_mg / (t.wear_mass * 1e6) - 1.0
-        loo_err = loo_mg / (t.wear_mass * 1e6) - 1.0
-        errors.append(err)
-        loo_errors.append(loo_err)
         meas_rate = t.wear_mass / t.ring_mass if np.isfinite(t.ring_mass) else np.nan
         # paper A's wear rate is wear mass over the ring's own mass before the test
         ring = t.ring_mass if np.isfinite(t.ring_mass) else base.bearing.outer_ring_mass
-        model_rate = r.wear_mass_mg * 1e-6 / ring
-        lines.append(
-            f"{t.name:>5} {t.radial_load:7.0f} {t.speed:9.0f} {t.wear_mass * 1e6:8.3f} "
-            f"{r.wear_mass_mg:9.3f} {err * 100:6.1f}% {loo_mg:8.3f} {loo_err * 100:8.1f}% "
-            f"{meas_rate:10.4e} {model_rate:10.4e}"
+        rows.append(
+            {
+                "test": t.name,
+                "load_N": float(t.radial_load),
+                "speed_rpm": float(t.speed),
+                "measured_mg": float(t.wear_mass * 1e6),
+                "model_mg": float(r.wear_mass_mg),
+                "error": float(r.wear_mass_mg / (t.wear_mass * 1e6) - 1.0),
+                "loo_mg": float(loo_mg),
+                "loo_error": float(loo_mg / (t.wear_mass * 1e6) - 1.0),
+                "meas_rate": float(meas_rate),
+                "model_rate": float(r.wear_mass_mg * 1e-6 / ring),
+            }
         )
-    errors, loo_errors = np.abs(errors), np.abs(loo_errors)
-    lines.append(
+    errors = np.abs([row["error"] for row in rows])
+    loo_errors = np.abs([row["loo_error"] for row in rows])
+    summary = (
         f"mean |error| {np.mean(errors) * 100:.1f} %, worst {np.max(errors) * 100:.1f} %, "
         f"within 15 %: {int(np.sum(errors <= 0.15))} of {errors.size}; leave-one-out worst "
         f"{np.max(loo_errors) * 100:.1f} %, within 25 %: {int(np.sum(loo_errors <= 0.25))} "
         f"of {errors.size}"
     )
+    return rows, summary
+
+
+def test_table(base: Params, tests: list[WearTest]) -> str:
+    """Per test: measured and model wear mass with the error, the leave-one-out prediction
+    with its error, and the wear rates (:func:`test_rows` as text)."""
+    rows, summary = test_rows(base, tests)
+    lines = [
+        f"{'test':>5} {'load_N':>7} {'speed_rpm':>9} {'meas_mg':>8} {'model_mg':>9} "
+        f"{'error':>7} {'loo_mg':>8} {'loo_error':>9} {'meas_rate':>10} {'model_rate':>10}"
+    ]
+    for r in rows:
+        lines.append(
+            f"{r['test']:>5} {r['load_N']:7.0f} {r['speed_rpm']:9.0f} {r['measured_mg']:8.3f} "
+            f"{r['model_mg']:9.3f} {r['error'] * 100:6.1f}% {r['loo_mg']:8.3f} "
+            f"{r['loo_error'] * 100:8.1f}% {r['meas_rate']:10.4e} {r['model_rate']:10.4e}"
+        )
+    lines.append(summary)
     return "\n".join(lines)
 
 

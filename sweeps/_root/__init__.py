@@ -22,7 +22,7 @@ except PackageNotFoundError:  # imported from a source tree that was never insta
 
 #: the notebook API (groovewear.sweeps.api, docs/api.md), imported on first use: ``import
 #: groovewear`` stays light for the command
-API = ("argmin", "open_many", "open_results", "run_optimisation", "run_sweep", "select")
+API = ("argmin", "open_many", "open_results", "report", "run_optimisation", "run_sweep", "select")
 
 __all__ = ["__version__", *API]
 

@@ -11,7 +11,9 @@ library logic the commands call lives outside this package. Every command goes t
 - a failure at run time the user can act on (:class:`RunError`, an :class:`OSError` such as a
   full disk, a read-only file system, a path that is a folder, no permission;
   :class:`MemoryError`): one line naming the path and the OS error, exit 1;
-- Ctrl-C: "interrupted", exit 130.
+- Ctrl-C (SIGINT) and SIGTERM (a batch scheduler's stop): the same clean stop
+  (:mod:`groovewear.sweeps.stops`), the command's own line saying how to resume it (a sweep, a
+  study) or "interrupted", exit 130 (SIGINT) or 143 (SIGTERM), no traceback.
 
 The traceback is printed only with the global option ``--debug`` (before or after the
 command: ``groovewear --debug sweep ...`` or ``groovewear sweep ... --debug``). Anything else
@@ -25,6 +27,8 @@ import importlib
 import sys
 
 from groovewear.sweeps.errors import GroovewearError, exit_status, one_line
+from groovewear.sweeps.stops import exit_status as stop_status
+from groovewear.sweeps.stops import signal_of, stop_signals, was_reported
 
 # subcommand -> module defining add_parser(subparsers)
 COMMANDS: dict[str, str] = {
@@ -38,6 +42,7 @@ COMMANDS: dict[str, str] = {
     "crosscheck": "groovewear.sweeps.cli.crosscheck",
     "sensitivity": "groovewear.sweeps.cli.sensitivity",
     "init": "groovewear.sweeps.cli.init",
+    "report": "groovewear.sweeps.cli.report",
 }
 
 
@@ -53,6 +58,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         prog="groovewear", description="Discrete groove wear of cageless ball bearings"
     )
     parser.add_argument("--debug", action="store_true", help=DEBUG_HELP)
+    parser.add_argument("--version", action="version", version=version_line())
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     if command in COMMANDS:
         modules = [COMMANDS[command]]
@@ -73,14 +79,35 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
-DEBUG_HELP = "on an error, also print the traceback"
+DEBUG_HELP = "on an error, also print the traceback (and Dask's log lines on stderr)"
+
+
+def version_line() -> str:
+    """``groovewear 0.2.0``: what ``groovewear --version`` prints."""
+    from groovewear import __version__
+
+    return f"groovewear {__version__}"
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run one ``groovewear`` command; returns the exit status (0 ok, 1 failed at run time,
-    2 bad input, 130 interrupted)."""
+    2 bad input, 130 stopped by SIGINT, 143 by SIGTERM)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     command = next((a for a in argv if not a.startswith("-")), None)
+    if command is None and "--version" in argv:  # without importing every command
+        print(version_line())
+        return 0
+    prefix = f"groovewear {command}" if command in COMMANDS else "groovewear"
+    with stop_signals():  # from the start: a signal while the command's modules import
+        try:
+            return _main(argv, command)
+        except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM as stops.Terminated
+            if not was_reported(exc):
+                print(f"{prefix}: interrupted ({signal_of(exc).name})", file=sys.stderr)
+            return stop_status(exc)
+
+
+def _main(argv: list[str], command: str | None) -> int:
     parser = build_parser(command)
     args = parser.parse_args(argv)
     debug = bool(getattr(args, "debug", False))
@@ -96,9 +123,6 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     except (OSError, MemoryError) as exc:
         return _fail(prefix, one_line(exc), 1, debug)
-    except KeyboardInterrupt:
-        print(f"{prefix}: interrupted", file=sys.stderr)
-        return 130
 
 
 def _fail(prefix: str, message: str, status: int, debug: bool) -> int:
