@@ -30,6 +30,23 @@ def _antiderivative(c2: float, c: float, t: float) -> float:
 
 
 @nb.njit(cache=True)
+def _truncated_antiderivative(c2: float, c: float, t: float, s: float) -> float:
+    """Antiderivative of min(sqrt(c^2 - t^2), s) with t clipped to [-c, c]: the chord of the
+    truncated Hertz field (docs/model.md 16.2), flat at s where sqrt(c^2 - t^2) > s, i.e. for
+    |t| < t_s = sqrt(c^2 - s^2). With s >= c (no truncation on this chord) it is G itself."""
+    if s >= c:
+        return _antiderivative(c2, c, t)
+    t = min(max(t, -c), c)
+    t_s = math.sqrt(c2 - s * s)
+    g_s = _antiderivative(c2, c, t_s)
+    if t <= -t_s:
+        return _antiderivative(c2, c, t)
+    if t < t_s:
+        return -g_s + s * (t + t_s)
+    return _antiderivative(c2, c, t) - 2.0 * g_s + 2.0 * s * t_s
+
+
+@nb.njit(cache=True)
 def _row_chord(sx: float, x: float, row_spacing: float) -> tuple[float, float]:
     """(mid, half) of the part v in [-1/2, 1/2] of a row at x, in row spacings, that lies
     within the contact's semi-axis sx across the rows (half = 0: the row is unloaded)."""
@@ -43,6 +60,7 @@ def cell_forces_into(
     semi_x: np.ndarray,
     semi_y: np.ndarray,
     p0: np.ndarray,
+    cap: np.ndarray,
     x_rows: np.ndarray,
     y_left: np.ndarray,
     row_factor: np.ndarray,
@@ -58,8 +76,10 @@ def cell_forces_into(
     """Cell forces of contacts on a window of a patch (see lattice.cell_forces_grid), written
     into ``out`` (n, positions, patch rows, patch cols) at row ``r_off`` and column ``c_off``.
 
-    semi_x, semi_y, p0 : (n,); x_rows : (window rows,); y_left : (1 or n, positions, window
-    rows), the y of each row's first cell; row_factor : (window rows,), a factor per row (the
+    semi_x, semi_y, p0 : (n,); cap : (n,), the truncation level s = H / p0 of each contact's
+    field p0 min(sqrt(1 - x^2/sx^2 - y^2/sy^2), s) (docs/model.md 16.2; >= 1: plain Hertz);
+    x_rows : (window rows,); y_left : (1 or n, positions, window rows), the y of each row's
+    first cell; row_factor : (window rows,), a factor per row (the
     cosine of the groove surface's inclination, or ones).
 
     Along y the cell integrals are differences of the antiderivative at the cells' common edges;
@@ -73,6 +93,7 @@ def cell_forces_into(
     for i in range(n):
         sx = semi_x[i]
         sy = semi_y[i]
+        s = cap[i]
         iy = i if y_left.shape[0] > 1 else 0
         for r in range(rows):
             x = x_rows[r]
@@ -91,8 +112,8 @@ def cell_forces_into(
                     if c2 == 0.0:
                         continue
                     c = math.sqrt(c2)
-                    g_lo = _antiderivative(c2, c, -c)
-                    g_hi = _antiderivative(c2, c, c)
+                    g_lo = _truncated_antiderivative(c2, c, -c, s)
+                    g_hi = _truncated_antiderivative(c2, c, c, s)
                     shift = v * d / 2.0
                     for e in range(cols + 1):
                         t = ((e0 + d * e) + shift) / sy
@@ -101,7 +122,7 @@ def cell_forces_into(
                         elif t >= c:
                             G[e] = g_hi
                         else:
-                            G[e] = _antiderivative(c2, c, t)
+                            G[e] = _truncated_antiderivative(c2, c, t, s)
                     coef = (w_k[k] * half) * sy
                     for e in range(cols):
                         row_out[e] += coef * (G[e + 1] - G[e])
@@ -113,6 +134,7 @@ def cell_forces_into(
 def _offset_cell_force(
     sx: float,
     sy: float,
+    s: float,
     x: float,
     mid: float,
     half: float,
@@ -122,7 +144,7 @@ def _offset_cell_force(
     t_k: np.ndarray,
     w_k: np.ndarray,
 ) -> float:
-    """The integral of sqrt(1 - x^2/sx^2 - y^2/sy^2) over the cell of :func:`cell_forces_into`
+    """The integral of min(sqrt(1 - x^2/sx^2 - y^2/sy^2), s) over the cell of :func:`cell_forces_into`
     in the row at x, centred at y = offset from the contact centre (times p0 and the row
     factor: the caller's)."""
     total = 0.0
@@ -134,8 +156,8 @@ def _offset_cell_force(
             continue
         c = math.sqrt(c2)
         e0 = offset - d / 2.0 + v * d / 2.0
-        g_hi = _antiderivative(c2, c, (e0 + d) / sy)
-        g_lo = _antiderivative(c2, c, e0 / sy)
+        g_hi = _truncated_antiderivative(c2, c, (e0 + d) / sy, s)
+        g_lo = _truncated_antiderivative(c2, c, e0 / sy, s)
         total += (w_k[k] * half) * sy * (g_hi - g_lo)
     return total * row_spacing
 
@@ -145,6 +167,7 @@ def row_peaks_into(
     semi_x: np.ndarray,
     semi_y: np.ndarray,
     p0: np.ndarray,
+    cap: np.ndarray,
     x_rows: np.ndarray,
     row_factor: np.ndarray,
     step: float,
@@ -179,7 +202,9 @@ def row_peaks_into(
             k_hi = math.ceil(-(mid - half) * d / 2.0 / step - 1e-9)
             best = 0.0
             for k in range(k_lo, k_hi + 1):
-                f = _offset_cell_force(sx, sy, x, mid, half, k * step, row_spacing, d, t_k, w_k)
+                f = _offset_cell_force(
+                    sx, sy, cap[i], x, mid, half, k * step, row_spacing, d, t_k, w_k
+                )
                 best = max(best, f)
             out[i, r] = (p0[i] * best) * row_factor[r]
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from groovewear.model import _kernels, damage
-from groovewear.model.ends import END_NAMES, EndEdge
+from groovewear.model.ends import EndEdge
 from groovewear.model.lattice import HcpGeometry, Patch, _gauss_legendre, patch_around, transfer_for
 
 
@@ -145,10 +145,20 @@ def _row_factor(x_rows: np.ndarray, incline_radius: float | None) -> np.ndarray:
     return np.cos(np.arcsin(np.clip(x_rows / incline_radius, -1.0, 1.0)))
 
 
-def _cell_forces(semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_in, c_in):
+def _caps(cap, n: int) -> np.ndarray:
+    """The truncation level s = H / p0 of each of n contacts (docs/model.md 16.2); None: none
+    (s = 1, the Hertz field)."""
+    if cap is None:
+        return np.ones(n)
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(cap, float).reshape(-1), (n,)))
+
+
+def _cell_forces(semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_in, c_in, cap=None):
     """First-layer cell forces (docs/model.md 8, A(24)-A(27)) of contacts centred at x = 0 and
     at y = each of ``positions``, over rows ``r_in`` and columns ``c_in`` of ``patch`` (both
-    contiguous ranges): (n, positions, patch rows, patch cols), zero outside the window."""
+    contiguous ranges): (n, positions, patch rows, patch cols), zero outside the window.
+    ``cap``: each contact's truncation level s (docs/model.md 16.2), the field p0 min(sqrt(1 -
+    x^2/sx^2 - y^2/sy^2), s) on the enlarged semi-axes; None: Hertz."""
     semi_x = np.ascontiguousarray(semi_x, dtype=float)
     n = semi_x.size
     x, y = patch.a_positions(geom)
@@ -164,6 +174,7 @@ def _cell_forces(semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_i
         semi_x,
         np.ascontiguousarray(semi_y, dtype=float),
         np.ascontiguousarray(p0, dtype=float),
+        _caps(cap, n),
         x_rows,
         y_left,
         factor,
@@ -179,7 +190,9 @@ def _cell_forces(semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_i
     return q
 
 
-def surface_rows(semi_x, semi_y, p0, positions, incline_radius, geom, frame) -> np.ndarray:
+def surface_rows(
+    semi_x, semi_y, p0, positions, incline_radius, geom, frame, cap=None
+) -> np.ndarray:
     """(n, rows of the window): the layer-1 peak force of each row of particles under contacts
     uniform along the rolling direction, over the ball ``positions`` (docs/model.md 8).
 
@@ -201,6 +214,7 @@ def surface_rows(semi_x, semi_y, p0, positions, incline_radius, geom, frame) -> 
         semi_x,
         np.ascontiguousarray(semi_y, dtype=float),
         np.ascontiguousarray(p0, dtype=float),
+        _caps(cap, semi_x.size),
         x_rows,
         factor,
         step,
@@ -232,6 +246,7 @@ def surface_columns(
                 uniform.args[1],
                 geom,
                 uniform.frame,
+                cap=uniform.cap[reps],
             )
             if first_other is None:
                 split = {"raceway": uniform.members()}
@@ -270,6 +285,7 @@ def contact_envelopes(
     fluctuation=None,
     out=None,
     frame=None,
+    cap=None,
 ):
     """Envelopes of contacts centred at x = 0 and at y = each of ``positions``, down to layer
     ``depth`` (default: all; deeper envelopes are left at zero), or for each sample down to
@@ -284,11 +300,12 @@ def contact_envelopes(
     ``out``: an array of that shape (not reduced) that receives the envelopes instead, each
     entry the larger of its value and the envelope. ``frame``: (half_x, half_y, patch) of a
     larger set of contacts to use instead of these contacts' own (:func:`patch_for`).
+    ``cap``: the contacts' truncation levels (docs/model.md 16.2), see :func:`_cell_forces`.
     """
     frame = frame or patch_for(semi_x, semi_y, positions, geom, layers)
     patch = frame[2]
     r_in, c_in = loaded_window(frame, geom)
-    q = _cell_forces(semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_in, c_in)
+    q = _cell_forces(semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_in, c_in, cap)
     transfer = transfer_for(patch, layers)
     shares = transfer.equal_shares() if fluctuation is None else fluctuation.shares(transfer)
     samples = shares.shape[0]
@@ -321,15 +338,29 @@ class UniformSet:
     """
 
     def __init__(
-        self, semi_x, semi_y, p0, positions, incline_radius, geom, layers, rngs, sigma, kind
+        self,
+        semi_x,
+        semi_y,
+        p0,
+        positions,
+        incline_radius,
+        geom,
+        layers,
+        rngs,
+        sigma,
+        kind,
+        cap=None,
     ):
         self.semi_x = np.asarray(semi_x, float)
         self.semi_y = np.asarray(semi_y, float)
         # contacts [0, loaded) belong to the groove's loaded side edge (side-edge sets)
         self.loaded = self.semi_x.size
         self.p0 = np.asarray(p0, float)
+        # truncation levels s = H / p0 (docs/model.md 16.2): semi-axes are the enlarged ones
+        self.cap = _caps(cap, self.semi_x.size)
         self.layers = layers
-        self.bound = self.p0 * geom.cell_area
+        # no cell carries more than the carried peak min(p0, H) over its area (16.2)
+        self.bound = self.p0 * np.minimum(self.cap, 1.0) * geom.cell_area
         self.random = sigma > 0
         n = self.semi_x.size
         # contacts equal to 1e-12 (the mirror images of a groove centred on the load line) have
@@ -385,6 +416,7 @@ class UniformSet:
             depth=depths if self.fluctuation is not None else depths[:1],
             fluctuation=self.fluctuation,
             frame=self.frame,
+            cap=self.cap[idx],
         )
         if env.shape[1] != self.rows.shape[1]:
             env = np.broadcast_to(env, (env.shape[0], self.rows.shape[1], *env.shape[2:]))
@@ -511,6 +543,28 @@ class EndFields:
     surface: list[tuple[str, np.ndarray]]
 
 
+def end_sites(ends: tuple[EndEdge, EndEdge]) -> list[tuple[str, list[tuple]]]:
+    """The local patches of the groove ends (docs/model.md 6, 16.3, 16.5) as (part, contacts),
+    each contact (semi_x, semi_y, p0, cap, quasi_static): the entry end edge's quasi-static
+    contact; the exit end edge's quasi-static contact and its impact, which load the same
+    particles; the entry's landing on each of the two side edges, near the entry (part
+    "entry": the entry's outputs are its end edge plus the landing, 16.5)."""
+    entry, exit_ = ends
+    sites = []
+    for end in (entry, exit_):
+        contacts = [(end.semi_x, end.semi_y, end.p0, end.cap, True)]
+        if end.impact_sites == 1:
+            imp = end.impact
+            contacts.append((imp.semi_x, imp.semi_y, imp.p0_elastic, imp.cap, False))
+        sites.append((end.name, contacts))
+    for end in (entry, exit_):
+        if end.impact_sites == 2:
+            imp = end.impact
+            contact = (imp.semi_x, imp.semi_y, imp.p0_elastic, imp.cap, False)
+            sites.extend((end.name, [contact]) for _ in range(2))
+    return sites
+
+
 def end_envelopes(
     ends: tuple[EndEdge, EndEdge],
     path: np.ndarray,
@@ -522,35 +576,33 @@ def end_envelopes(
     kind: str,
     surface_law: bool,
 ) -> EndFields:
-    """Lattice loading of the end edges (docs/model.md 6): each end's quasi-static contact at
-    the positions ``alignments[:, None] + path[None, :]`` and its impact at the path's start
-    (``alignments``), every contact and alignment on one patch centred on the contact. The two
-    contacts of one end load the same particles: one realisation of the lattice's fluctuation
-    (``sigma``, ``kind``, drawn from ``rngs`` after the uniform sets') per end, on a patch
-    holding both. ``surface_law``: keep layer 1 of the quasi-static contacts apart."""
+    """Lattice loading of the groove ends (docs/model.md 6, 16): on each local patch of
+    :func:`end_sites`, its quasi-static contact at the positions ``alignments[:, None] +
+    path[None, :]`` and its impact at the path's start (``alignments``), every contact and
+    alignment on one patch centred on the contact, each field truncated at the ring's hardness
+    (16.2). The contacts of one patch load the same particles: one realisation of the lattice's
+    fluctuation (``sigma``, ``kind``, drawn from ``rngs`` after the uniform sets') per patch, on
+    a patch holding all. ``surface_law``: keep layer 1 of the quasi-static contacts apart."""
     n_align = alignments.size
     n_samples = len(rngs)
-    jobs = []  # (end, semi-axes and peak pressure per alignment, positions, frame, quasi-static)
-    for end_index, end in enumerate(ends):
-        r_i = float(end.impact.radius)
-        contacts = (
-            (end.semi_x, end.semi_y, end.p0, alignments[:, None] + path[None, :]),
-            (r_i, r_i, float(end.impact.p0), alignments[:, None]),
-        )
-        for quasi_static, (sx, sy, p0, positions) in zip((True, False), contacts, strict=True):
+    sites = end_sites(ends)
+    jobs = []  # (site, semi-axes, peak pressure and cap per alignment, positions, frame, static)
+    for site_index, (_, contacts) in enumerate(sites):
+        for sx, sy, p0, cap, quasi_static in contacts:
+            positions = alignments[:, None] + path[None, :] if quasi_static else alignments[:, None]
             if p0 > 0:
-                one = tuple(np.full(n_align, v) for v in (sx, sy, p0))
+                one = tuple(np.full(n_align, v) for v in (sx, sy, p0, cap))
                 frame = patch_for(*one[:2], positions, geom, layers)
-                jobs.append((end_index, one, positions, frame, quasi_static))
+                jobs.append((site_index, one, positions, frame, quasi_static))
     loaded = sorted({job[0] for job in jobs})
     rows = max((job[3][2].rows for job in jobs), default=1)
     cols = max((job[3][2].cols for job in jobs), default=1)
-    # the quasi-static contact and the impact of one end load the same particles: one
-    # realisation of the lattice's fluctuation per end, on a patch holding both
+    # the contacts of one patch load the same particles: one realisation of the lattice's
+    # fluctuation per patch, on a patch holding them all
     fluctuations = {}
     if sigma > 0:
-        for end_index in loaded:
-            frames = [job[3] for job in jobs if job[0] == end_index]
+        for site_index in loaded:
+            frames = [job[3] for job in jobs if job[0] == site_index]
             master = _union_patch([frame[2] for frame in frames])
             boxes = []
             for frame in frames:
@@ -559,41 +611,42 @@ def end_envelopes(
                 boxes.append((r_in[0] + dr, r_in[-1] + 1 + dr, c_in[0] + dc, c_in[-1] + 1 + dc))
             box = np.array(boxes)
             window = (box[:, 0].min(), box[:, 1].max(), box[:, 2].min(), box[:, 3].max())
-            fluctuations[end_index] = Fluctuation(master, window, rngs, sigma, kind, layers)
-    # per end and alignment, every contact's patch centred on one shape; quasi-static and
-    # impact load the same edge, so each particle keeps its largest force
+            fluctuations[site_index] = Fluctuation(master, window, rngs, sigma, kind, layers)
+    # per patch and alignment, every contact's patch centred on one shape; each particle
+    # keeps its largest force
     local = np.zeros((len(loaded) * n_align, n_samples, layers, rows, cols))
     layer_max = np.zeros((n_samples, layers))
     q_max = np.zeros(n_samples)
-    surface = []  # (end, layer-1 field of its quasi-static contact) for the surface laws
-    for end_index, one, positions, frame, quasi_static in jobs:
+    surface = []  # (part, layer-1 field of its quasi-static contact) for the surface laws
+    for site_index, one, positions, frame, quasi_static in jobs:
         patch = frame[2]
-        k = loaded.index(end_index) * n_align
+        k = loaded.index(site_index) * n_align
         r0, c0 = (rows - patch.rows) // 2, (cols - patch.cols) // 2
         view = local[k : k + n_align, :, :, r0 : r0 + patch.rows, c0 : c0 + patch.cols]
         _, lm, qm = contact_envelopes(
-            *one,
+            *one[:3],
             positions,
             None,
             geom,
             layers,
             reduce_cols=False,
-            fluctuation=fluctuations.get(end_index),
+            fluctuation=fluctuations.get(site_index),
             out=view,
             frame=frame,
+            cap=one[3],
         )
         layer_max = np.maximum(layer_max, lm)
         q_max = np.maximum(q_max, qm)
         if surface_law and quasi_static:
-            # an end's quasi-static contact comes first into its zeroed block: layer 1 of the
+            # a patch's quasi-static contact comes first into its zeroed block: layer 1 of the
             # block is its field alone, the same for every sample
-            surface.append((END_NAMES[end_index], local[k : k + n_align, 0, 0].copy()))
+            surface.append((sites[site_index][0], local[k : k + n_align, 0, 0].copy()))
     return EndFields(
         local=local,
         layer_max=layer_max,
         q_max=q_max,
         weight=1.0 / n_align,
-        ends=tuple(END_NAMES[e] for e in loaded),
+        ends=tuple(sites[e][0] for e in loaded),
         surface=surface,
     )
 
@@ -605,6 +658,7 @@ __all__ = [
     "UniformSet",
     "contact_envelopes",
     "end_envelopes",
+    "end_sites",
     "loaded_window",
     "patch_for",
     "reach_boxes",

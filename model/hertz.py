@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -144,6 +145,40 @@ def inner_race_shape(
 ) -> ContactShape:
     """Ball on the inner raceway groove bottom (docs/model.md 4)."""
     return contact_shape(2 / Dw, 2 / Dw, (2 / Dw) * gamma / (1 - gamma), -1 / ri, ball, ring)
+
+
+def truncation(p0: float, hardness: float) -> tuple[float, float]:
+    """(s, lambda) of the truncated Hertz field p = min(p_H, H) (docs/model.md 16.2).
+
+    p_H is the Hertz ellipsoid of the same aspect ratio and the same elastic peak p0, enlarged
+    by lambda in both semi-axes so that the truncated field still carries the load:
+    lambda^2 = 2 / (3 s - s^3), s = H / p0 (Johnson 1985, 6.2: the fully plastic limit s -> 0
+    gives the area P / H). s >= 1 (p0 <= H): the Hertz field itself, lambda = 1.
+
+    Parameters
+    ----------
+    p0 : elastic Hertz peak pressure [Pa]
+    hardness : H, the limiting pressure [Pa]
+
+    Returns
+    -------
+    s : truncation level H / p0, as given (>= 1 means no truncation) [-]
+    lam : lambda [-]
+    """
+    if p0 <= hardness:
+        return (hardness / p0 if p0 > 0 else math.inf), 1.0
+    s = hardness / p0
+    return s, math.sqrt(2.0 / (3.0 * s - s**3))
+
+
+def truncations(p0: np.ndarray, hardness: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`truncation` of an array of peak pressures: (s, lambda), s capped at 1 where the
+    contact is elastic (the kernels treat s >= 1 alike) [-]."""
+    p0 = np.asarray(p0, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(p0 > hardness, hardness / np.where(p0 > 0, p0, 1.0), 1.0)
+    lam = np.sqrt(2.0 / (3.0 * s - s**3))
+    return s, lam
 
 
 def combined_stiffness(K_i: float, K_o: float) -> float:

@@ -79,9 +79,24 @@ def _antiderivative(c2: np.ndarray, t: np.ndarray) -> np.ndarray:
     return 0.5 * (t * np.sqrt(np.maximum(c2 - t * t, 0.0)) + c2 * np.arcsin(ratio))
 
 
-def _segment_integral(c2: np.ndarray, t1: np.ndarray, t2: np.ndarray) -> np.ndarray:
-    """Integral of sqrt(c^2 - t^2) over [t1, t2] clipped to [-c, c] (c2 = c^2 >= 0)."""
-    return _antiderivative(c2, t2) - _antiderivative(c2, t1)
+def _truncated_antiderivative(c2: np.ndarray, t: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Antiderivative of min(sqrt(c^2 - t^2), s) at t clipped to [-c, c]: the chord of the
+    truncated Hertz field (docs/model.md 16.2), flat at s for |t| < t_s = sqrt(c^2 - s^2)."""
+    c = np.sqrt(c2)
+    t = np.minimum(np.maximum(t, -c), c)
+    t_s = np.sqrt(np.maximum(c2 - s * s, 0.0))
+    g_s = _antiderivative(c2, t_s)
+    g = _antiderivative(c2, t)
+    return np.where(
+        t <= -t_s, g, np.where(t < t_s, -g_s + s * (t + t_s), g - 2.0 * g_s + 2.0 * s * t_s)
+    )
+
+
+def _segment_integral(
+    c2: np.ndarray, t1: np.ndarray, t2: np.ndarray, s: np.ndarray | float = 1.0
+) -> np.ndarray:
+    """Integral of min(sqrt(c^2 - t^2), s) over [t1, t2] clipped to [-c, c] (c2 = c^2 >= 0)."""
+    return _truncated_antiderivative(c2, t2, s) - _truncated_antiderivative(c2, t1, s)
 
 
 def cell_forces(
@@ -93,8 +108,12 @@ def cell_forces(
     row_spacing: float,
     d: float,
     nodes: int = 8,
+    cap: np.ndarray | float = 1.0,
 ) -> np.ndarray:
     """Integral of the Hertz pressure over each particle's surface cell, q_k (docs/model.md 8, A(26)).
+
+    With ``cap`` = s < 1 the field is the truncated Hertz field p0 min(sqrt(1 - x^2/sx^2 -
+    y^2/sy^2), s) of docs/model.md 16.2 (pass the enlarged semi-axes).
 
     The cell is the parallelogram spanned by e1 = (0, d) and e2 = (h_r, d/2) centred on the
     particle (same area as the hexagonal Voronoi cell, and it tiles the plane, so the cell forces
@@ -131,7 +150,7 @@ def cell_forces(
         t1 = (yc - d / 2.0) / semi_y
         t2 = (yc + d / 2.0) / semi_y
         # p = p0 sqrt(c^2 - t^2) with t = y / semi_y: integral dy = semi_y * integral dt
-        total = total + (w * half) * semi_y * _segment_integral(c2, t1, t2)
+        total = total + (w * half) * semi_y * _segment_integral(c2, t1, t2, cap)
     return p0 * total * row_spacing
 
 
@@ -150,6 +169,7 @@ def cell_forces_grid(
     row_spacing: float,
     d: float,
     nodes: int = 8,
+    cap: np.ndarray | float = 1.0,
 ) -> np.ndarray:
     """:func:`cell_forces` on a patch: rows of ``cols`` adjacent cells, so that the exact
     y-integrals share the antiderivative at the cells' common edges (compiled:
@@ -178,6 +198,7 @@ def cell_forces_grid(
         semi_x,
         np.ascontiguousarray(semi_y, dtype=float).reshape(-1),
         np.ascontiguousarray(p0, dtype=float).reshape(-1),
+        np.ascontiguousarray(np.broadcast_to(np.asarray(cap, float).reshape(-1), (n,))),
         x_rows,
         y_left,
         np.ones(rows),

@@ -205,7 +205,27 @@ class WearResult:
     )
     # contacts (sections 3, 4, 8)
     max_contact_load_N: float = output_field("N", "largest ball-raceway contact load")
-    max_p0_GPa: float = output_field("GPa", "largest Hertz peak pressure (raceway, edges, impacts)")
+    max_p0_GPa: float = output_field(
+        "GPa",
+        "largest carried peak contact pressure (raceway, edges, impacts), at most the ring's "
+        "hardness (truncated Hertz field)",
+    )
+    contact_p0_elastic_GPa: float = output_field(
+        "GPa", "largest elastic Hertz peak pressure (raceway, edges, impacts)"
+    )
+    plastic_ratio_raceway: float = output_field(
+        "1", "raceway elastic peak pressure over the onset of flow 1.6 Y (> 1: yields)"
+    )
+    plastic_ratio_side: float = output_field(
+        "1", "groove side-edge elastic peak pressure over the onset of flow 1.6 Y (> 1: yields)"
+    )
+    plastic_ratio_entry: float = output_field(
+        "1",
+        "groove entry elastic peak pressure (end edge, landing) over the onset of flow 1.6 Y",
+    )
+    plastic_ratio_exit: float = output_field(
+        "1", "groove exit elastic peak pressure (end edge, impact) over the onset of flow 1.6 Y"
+    )
     q_max_N: float = output_field("N", "largest first-layer particle force")
     # bonds and cycles (sections 10, 11)
     bond_strength_N: float = output_field("N", "initial bond strength F_b")
@@ -227,8 +247,39 @@ class WearResult:
     end_edge_load_exit_N: float = output_field(
         "N", "quasi-static load over the groove exit end edge"
     )
-    impact_force_entry_N: float = output_field("N", "Hertz impact peak force at groove entry")
-    impact_force_exit_N: float = output_field("N", "Hertz impact peak force at groove exit")
+    impact_force_entry_N: float = output_field(
+        "N", "peak impact force on each side edge as the ball lands after the groove entry"
+    )
+    impact_force_exit_N: float = output_field(
+        "N", "peak impact force on the exit end fillet as the ball climbs out of the groove"
+    )
+    impact_speed_entry_m_s: float = output_field(
+        "m s-1", "normal speed of the ball landing on the side edges after the groove entry"
+    )
+    impact_speed_exit_m_s: float = output_field(
+        "m s-1", "normal speed of the ball striking the exit end fillet"
+    )
+    impact_p0_entry_GPa: float = output_field(
+        "GPa", "carried peak pressure of the landing impact after the groove entry"
+    )
+    impact_p0_exit_GPa: float = output_field(
+        "GPa", "carried peak pressure of the impact at the groove exit"
+    )
+    restitution_entry: float = output_field(
+        "1", "coefficient of restitution of the landing after the groove entry (Thornton)"
+    )
+    restitution_exit: float = output_field(
+        "1", "coefficient of restitution of the impact at the groove exit (Thornton)"
+    )
+    impact_work_entry_uJ: float = output_field(
+        "uJ", "first-pass plastic work of the landing after the groove entry"
+    )
+    impact_work_exit_uJ: float = output_field(
+        "uJ", "first-pass plastic work of the impact at the groove exit"
+    )
+    entry_landing_mm: float = output_field(
+        "mm", "distance from the entry fillet's centre at which the ball lands on the side edges"
+    )
     groove_clearance_margin_um: float = output_field(
         "um", "groove drop minus the largest approach of a ball in the groove (> 0: unloaded)"
     )

@@ -18,7 +18,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from groovewear.model import _alloc, damage
+from groovewear.model import _alloc, damage, laws
 from groovewear.model.bonds import bond_strength
 from groovewear.model.ends import contact_path, end_edges
 from groovewear.model.envelopes import (
@@ -28,6 +28,7 @@ from groovewear.model.envelopes import (
     surface_columns,
 )
 from groovewear.model.groove import edge_forces, groove_geometry, side_edge_shape
+from groovewear.model.hertz import truncations
 from groovewear.model.kinematics import kinematics
 from groovewear.model.lattice import HcpGeometry, bonds_touching
 from groovewear.model.loads import ball_set_loads, wrap_angle
@@ -135,14 +136,10 @@ class ForceField:
         from groovewear.model import uncertainty
 
         draws = uncertainty.parameter_draws(self.params.numerics)
-        if self.params.numerics.damage_law == "rate-impact":  # all draws at once
-            drawn = damage.rate_impact_draws(
-                self,
-                cycles,
-                np.array([d.rate_coefficient for d in draws]),
-                np.array([d.rate_exponent for d in draws]),
-                np.array([d.impact_coefficient_used for d in draws]),
-            )
+        law = laws.get(self.params.numerics.damage_law)
+        if law.draws is not None:  # all draws at once (rate-impact: damage.rate_impact_draws)
+            columns = zip(*(law.values(d) for d in draws), strict=True)
+            drawn = law.resolve("draws")(self, cycles, *(np.array(c) for c in columns))
             values = self._wear_values(drawn)
         else:  # one law evaluation per draw, each draw's powered columns not kept
             surface = None if self.surface is None else replace(self.surface, _cache={})
@@ -187,7 +184,7 @@ def force_field(params: Params) -> ForceField:
     R = b.ball_diameter / 2.0
     g = params.groove
     loads = ball_set_loads(params, geo.drop)  # docs/model.md 3, 4
-    outer, K_n, dist = loads.outer, loads.K_n, loads.distribution
+    outer, dist = loads.outer, loads.distribution
     psi = dist.psi.ravel()
     Q = dist.Q.ravel()
     inside = dist.inside.ravel()
@@ -205,10 +202,12 @@ def force_field(params: Params) -> ForceField:
     step = geom.d / num.position_substeps
     rolling_positions = np.arange(num.position_substeps) * step
 
-    # raceway contacts outside the groove (docs/model.md 4)
+    H = params.ring.hardness
+    # raceway contacts outside the groove (docs/model.md 4), truncated at H (16.2)
     race = (~inside) & (P > 0)
     a_r, b_r = outer.semi_axes(P[race])
     p0_r = outer.peak_pressure(P[race])
+    cap_r, lam_r = truncations(p0_r, H)
     # groove side edges (docs/model.md 5): two contacts per ball position in the groove
     groove_pos = inside & (P > 0)
     N1, N2 = edge_forces(P[groove_pos], geo.edge_angle, b.contact_angle)
@@ -217,22 +216,43 @@ def force_field(params: Params) -> ForceField:
     keep = N_side > 0
     a_s, b_s = side.semi_axes(N_side[keep])
     p0_s = side.peak_pressure(N_side[keep])
+    cap_s, lam_s = truncations(p0_s, H)
     # the side-edge ellipse's major axis lies along the rolling direction
     sx_s, sy_s = (b_s, a_s) if side.major_along_rolling else (a_s, b_s)
-    # end edges and impacts (docs/model.md 6)
-    entry, exit_ = end_edges(params, kin, geo, dist, K_n)
+    # end edges and impacts (docs/model.md 6, 16.3, 16.5)
+    entry, exit_ = end_edges(params, kin, geo, loads)
 
     rngs = [np.random.default_rng([num.seed, sample]) for sample in range(num.samples)]
     fluct = (num.fluctuation_sigma, num.fluctuation_kind)
     raceway = UniformSet(
-        a_r, b_r, p0_r, rolling_positions, b.outer_curvature, geom, layers, rngs, *fluct
+        a_r * lam_r,
+        b_r * lam_r,
+        p0_r,
+        rolling_positions,
+        b.outer_curvature,
+        geom,
+        layers,
+        rngs,
+        *fluct,
+        cap=cap_r,
     )
-    side_set = UniformSet(sx_s, sy_s, p0_s, rolling_positions, None, geom, layers, rngs, *fluct)
+    side_set = UniformSet(
+        sx_s * lam_s,
+        sy_s * lam_s,
+        p0_s,
+        rolling_positions,
+        None,
+        geom,
+        layers,
+        rngs,
+        *fluct,
+        cap=cap_s,
+    )
     side_set.loaded = int(np.count_nonzero(keep[: N1.size]))  # contacts of the loaded edge first
     # the quasi-static contact moves over the fillet as the ball climbs (path along y); where
     # the lattice sits relative to that path is unknown, so the shed count is averaged over
     # the alignments u = 0, d/n, ..., (n - 1) d/n (the impact acts at the path's start)
-    surface_law = num.damage_law != "threshold"
+    surface_law = laws.get(num.damage_law).surface
     ends = end_envelopes(
         (entry, exit_),
         contact_path(params, geo.drop, step),
@@ -272,7 +292,9 @@ def force_field(params: Params) -> ForceField:
     # all bonds of the ring: the band reached by any contact plus M particles each side
     band_half = (
         max(
-            float(a_r.max(initial=0.0)), g.width / 2.0 + float(sx_s.max(initial=0.0)), g.width / 2.0
+            float((a_r * lam_r).max(initial=0.0)),
+            g.width / 2.0 + float((sx_s * lam_s).max(initial=0.0)),
+            g.width / 2.0,
         )
         + layers * geom.d
     )
@@ -280,14 +302,32 @@ def force_field(params: Params) -> ForceField:
     per_row_length = _bonds_per_row_length(layers, band_rows)
     total_bonds = per_row_length * (2.0 * math.pi * race_radius / geom.d)
 
-    p0_all = (
-        [p0_r.max(initial=0.0), p0_s.max(initial=0.0)]
-        + [entry.p0, exit_.p0]
-        + [float(entry.impact.p0), float(exit_.impact.p0)]
-    )
+    # elastic peaks by part, and their ratio to the onset of flow 1.6 Y = 1.6 H / 3 (16.1, 16.2)
+    p0_parts = {
+        "raceway": float(p0_r.max(initial=0.0)),
+        "side": float(p0_s.max(initial=0.0)),
+        "entry": max(entry.p0, entry.impact.p0_elastic),
+        "exit": max(exit_.p0, exit_.impact.p0_elastic),
+    }
+    p0_elastic = max(p0_parts.values())
+    onset = 1.6 * H / 3.0
     base = dict(
         max_contact_load_N=float(P[race].max(initial=0.0)),
-        max_p0_GPa=float(max(p0_all)) / 1e9,
+        max_p0_GPa=min(p0_elastic, H) / 1e9,
+        contact_p0_elastic_GPa=p0_elastic / 1e9,
+        plastic_ratio_raceway=p0_parts["raceway"] / onset,
+        plastic_ratio_side=p0_parts["side"] / onset,
+        plastic_ratio_entry=p0_parts["entry"] / onset,
+        plastic_ratio_exit=p0_parts["exit"] / onset,
+        restitution_entry=entry.impact.restitution,
+        restitution_exit=exit_.impact.restitution,
+        impact_work_entry_uJ=entry.plastic_work * 1e6,
+        impact_work_exit_uJ=exit_.plastic_work * 1e6,
+        impact_p0_entry_GPa=entry.impact.p0 / 1e9,
+        impact_p0_exit_GPa=exit_.impact.p0 / 1e9,
+        impact_speed_entry_m_s=entry.impact_speed,
+        impact_speed_exit_m_s=exit_.impact_speed,
+        entry_landing_mm=entry.landing * 1e3,
         groove_drop_um=geo.drop * 1e6,
         edge_angle_deg=math.degrees(geo.edge_angle),
         edge_force_N=np.array([N1.max(initial=0.0), N2.max(initial=0.0)]),

@@ -22,8 +22,8 @@ import json, os, numba
 import groovewear.model._kernels as k
 import numpy as np
 out = np.zeros((1, 1))
-k.row_peaks_into(np.array([1e-3]), np.array([1e-4]), np.array([1e9]), np.array([0.0]),
-                 np.array([1.0]), 2.5e-5, 8.66e-5, 1e-4, np.array([0.0]), np.array([2.0]), out)
+k.row_peaks_into(np.array([1e-3]), np.array([1e-4]), np.array([1e9]), np.array([1.0]),
+                 np.array([0.0]), np.array([1.0]), 2.5e-5, 8.66e-5, 1e-4, np.array([0.0]), np.array([2.0]), out)
 print(json.dumps({"env": os.environ["NUMBA_CACHE_DIR"], "config": numba.config.CACHE_DIR,
                   "force": out[0, 0]}))
 """

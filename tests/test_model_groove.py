@@ -189,7 +189,8 @@ def test_infeasible_points_do_not_stop_a_batch() -> None:
 
 def test_end_edge_ellipse_longer_than_the_edge_is_capped_at_half_the_width() -> None:
     # docs/model.md 6: a > w/2 at an end edge -> a = w/2, p0 scaled so the pressure still
-    # integrates to the load; at w = 1 mm this capped p0 is the largest of the point
+    # integrates to the load; at w = 1 mm this capped p0 is the largest elastic peak of the
+    # point, and the carried peak is the ring's hardness (16.2)
     width = 1.0e-3
     p = DEFAULT.with_(groove={"width": width}, numerics=FAST)
     result = evaluate(p)
@@ -199,5 +200,6 @@ def test_end_edge_ellipse_longer_than_the_edge_is_capped_at_half_the_width() -> 
     a, b = (float(v) for v in shape.semi_axes(P))
     assert a > width / 2
     capped_p0 = 3 * P / (2 * math.pi * (width / 2) * b)
-    assert result.max_p0_GPa == pytest.approx(capped_p0 / 1e9, rel=1e-9)
+    assert result.contact_p0_elastic_GPa == pytest.approx(capped_p0 / 1e9, rel=1e-9)
+    assert result.max_p0_GPa == pytest.approx(p.ring.hardness / 1e9, rel=1e-12)
     assert capped_p0 == pytest.approx(float(shape.peak_pressure(P)) * a / (width / 2), rel=1e-12)
