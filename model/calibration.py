@@ -19,11 +19,12 @@ reported per-test errors use the exact count.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from groovewear.model import laws
 from groovewear.model.bonds import fatigue_threshold
 from groovewear.model.parameters import Params
 from groovewear.model.wear import ForceField, force_field
@@ -294,12 +295,9 @@ def calibrate(
 # ---------------------------------------------------------------------------------------------
 # every damage law: least squares on log wear, standard errors, leave-one-out (docs/model.md 13)
 
-#: The ``[model]`` keys each law's calibration fits (F_b is held for every law).
-LAW_PARAMETERS: dict[str, tuple[str, ...]] = {
-    "rate-impact": ("rate_coefficient", "rate_exponent", "impact_coefficient"),
-    "weibull": ("weibull_n0", "weibull_beta", "weibull_exponent", "impact_coefficient"),
-    "threshold": ("fatigue_n0", "fatigue_exponent"),
-}
+#: The ``[model]`` keys each law's calibration fits (F_b is held for every law): the registry's
+#: ``Law.keys``.
+LAW_PARAMETERS: Mapping[str, tuple[str, ...]] = laws.LawView(lambda law: law.keys)
 
 
 @dataclass(frozen=True)
@@ -345,22 +343,14 @@ def surface_tests(base: Params, tests: Sequence[WearTest]) -> list[SurfaceTest]:
 
 def predict(law: str, values: Sequence[float], test: SurfaceTest) -> float:
     """Wear mass [kg] of one test by a surface law with its parameters in the order of
-    :data:`LAW_PARAMETERS` (the arithmetic of model.damage, summed over the columns)."""
-    from groovewear.model.damage import renewal_expected
-
-    N = test.cycles
-    if N < 1.0:
-        return 0.0
-    if law == "rate-impact":
-        a, m, b = values
-        quasi_static = a * N * float(np.dot(test.weight, (test.force / test.F_b) ** m))
-    elif law == "weibull":
-        n0, beta, mw, b = values
-        u = (N / n0) * (test.force / test.F_b) ** (mw / beta)
-        quasi_static = float(np.dot(test.weight, renewal_expected(float(beta), u)))
-    else:
+    :data:`LAW_PARAMETERS` (the arithmetic of model.damage, summed over the columns: the law's
+    registered ``predict``)."""
+    spec = laws.get(law)
+    if not spec.surface:
         raise ValueError(f"law {law!r}: not a surface law")
-    return test.particle_mass * (quasi_static + b * N * test.impact_energy)
+    if test.cycles < 1.0:
+        return 0.0
+    return spec.resolve("predict")(values, test)
 
 
 @dataclass(frozen=True)
@@ -429,41 +419,24 @@ class LawFit:
         return table
 
 
-# the surface laws' fit coordinates: log for the scale-like parameters, plain for the
-# exponents (the threshold law's fit has its own, in calibrate)
-_LOG = {
-    "rate-impact": (True, False, True),
-    "weibull": (True, False, False, True),
-}
-#: names of the surface laws' fit coordinates: ``ln_<key>`` where the fit works on the log
-_COORDINATES = {
-    law: tuple(
-        f"ln_{name}" if log else name for name, log in zip(LAW_PARAMETERS[law], logs, strict=True)
-    )
-    for law, logs in _LOG.items()
-}
-
-
 def fit_coordinates(law: str) -> tuple[str, ...]:
     """The coordinates a surface law is fitted in (and its covariance given in), e.g.
-    ``("ln_rate_coefficient", "rate_exponent", "ln_impact_coefficient")`` for rate-impact."""
-    if law not in _COORDINATES:
+    ``("ln_rate_coefficient", "rate_exponent", "ln_impact_coefficient")`` for rate-impact
+    (the registry's ``Law.coordinates``)."""
+    spec = laws.get(law)
+    if not spec.surface:
         raise ValueError(f"law {law!r}: no fit covariance (not a surface law)")
-    return _COORDINATES[law]
+    return spec.coordinates
 
 
-_BOUNDS = {  # in fit coordinates
-    "rate-impact": ([-80.0, 0.05, -40.0], [10.0, 30.0, 20.0]),
-    # beta >= 1: a wear-out life (rising hazard), as fatigue is; beta = 1 is rate-impact's
-    # Poisson limit
-    "weibull": ([-10.0, 1.0, 0.05, -40.0], [80.0, 10.0, 30.0, 20.0]),
-}
+def _bounds(law: str) -> tuple[np.ndarray, np.ndarray]:
+    """The registry's bounds of a law's fit coordinates."""
+    lo, hi = laws.get(law).bounds
+    return np.asarray(lo, float), np.asarray(hi, float)
 
 
 def _to_values(law: str, theta: np.ndarray) -> np.ndarray:
-    return np.array(
-        [math.exp(t) if log else float(t) for t, log in zip(theta, _LOG[law], strict=True)]
-    )
+    return np.array(laws.get(law).from_fit(theta))
 
 
 def _residuals(law: str, theta, data: Sequence[SurfaceTest], measured: np.ndarray) -> np.ndarray:
@@ -472,29 +445,10 @@ def _residuals(law: str, theta, data: Sequence[SurfaceTest], measured: np.ndarra
     return np.log(np.maximum(pred, 1e-300)) - np.log(measured)
 
 
-def _starts(law: str, data: Sequence[SurfaceTest], measured: np.ndarray) -> list[np.ndarray]:
-    """Starting points: for each of a spread of exponents, the scale parameters that fit the
-    tests best in the linear sense (non-negative least squares on relative wear)."""
-    from scipy.optimize import nnls
-
-    starts = []
-    if law == "rate-impact":
-        for m in (1.0, 2.0, 3.0, 5.0, 8.0):
-            X = np.array(
-                [
-                    [
-                        t.particle_mass * t.cycles * np.dot(t.weight, (t.force / t.F_b) ** m),
-                        t.particle_mass * t.cycles * t.impact_energy,
-                    ]
-                    for t in data
-                ]
-            )
-            coef, _ = nnls(X / measured[:, None], np.ones(len(data)))
-            a, b = (max(c, 1e-12 * max(coef.max(), 1e-30)) for c in coef)
-            if a <= 0:
-                a = float(np.mean(measured / X[:, 0]))
-            starts.append(np.array([math.log(a), m, math.log(max(b, 1e-15))]))
-    return starts
+def _default_starts(law: str) -> list[np.ndarray]:
+    """A law without starts of its own starts from its shipped values."""
+    spec = laws.get(law)
+    return [np.array(spec.to_fit([spec.default(k) for k in spec.keys]))]
 
 
 def _fit_surface(
@@ -508,7 +462,7 @@ def _fit_surface(
     ``held`` maps fit coordinates to the values they are held at."""
     from scipy.optimize import least_squares
 
-    lo, hi = (np.asarray(b, float) for b in _BOUNDS[law])
+    lo, hi = _bounds(law)
     free = np.ones(lo.size, bool)
     held = held or {}
     for index in held:
@@ -539,16 +493,9 @@ def _fit_surface(
         theta[free] = res.x
         return theta, float(np.sum(res.fun**2))
 
-    if law == "rate-impact":
-        starts = [*extra_starts, *_starts(law, data, measured)]
-    else:  # weibull: N_0 near the passes of the most worn test, a spread of m_w and beta
-        t0 = data[int(np.argmax(measured))]
-        betas = (held[1],) if 1 in held else (1.0, 1.5, 2.5, 4.0)
-        starts = [*extra_starts] + [
-            np.array([math.log(t0.cycles), beta, mw, 0.0])
-            for beta in betas
-            for mw in (1.0, 2.0, 4.0)
-        ]
+    spec = laws.get(law)
+    own = spec.resolve("starts")(data, measured, held) if spec.starts else _default_starts(law)
+    starts = [*extra_starts, *own]
     optima = [solve(x0) for x0 in starts]
     optima.sort(key=lambda item: item[1])
     return optima[0][0], optima
@@ -581,7 +528,8 @@ def _spread(law: str, values: np.ndarray, cov: np.ndarray) -> tuple[np.ndarray, 
     """Standard errors of the values and the correlation matrix from the fit coordinates'
     covariance (d value = value d ln value for the log coordinates)."""
     sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    scale = np.array([v if log else 1.0 for v, log in zip(values, _LOG[law], strict=True)])
+    params = laws.get(law).parameters
+    scale = np.array([p.value_per_fit(v) for p, v in zip(params, values, strict=True)])
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(sd, sd)
     corr = np.where(np.isfinite(corr), corr, 0.0)
@@ -600,16 +548,18 @@ def fit_law(
     measured = np.array([t.wear_mass for t in tests])
     if np.any(measured <= 0) or not np.all(np.isfinite(measured)):
         raise ValueError("measured wear masses must be positive and finite for a fit on log wear")
-    names = LAW_PARAMETERS[law]
+    spec = laws.get(law)
     F_b = bond_strength(base.numerics, base.ring)
-    if law == "threshold":
-        return _fit_threshold(base, tests, measured, leave_one_out)
+    if not spec.surface:  # a fit of its own (threshold: a smoothed count)
+        return spec.resolve("fit")(base, tests, measured, leave_one_out)
     data = surface_tests(base, tests)
     # a Weibull shape is told apart from the force exponent only by wear at several durations
     # (docs/model.md 11.2): with one duration it is held at the configured value
     fixed: dict[int, float] = {}
-    if law == "weibull" and len({t.duration for t in tests}) == 1:
-        fixed[names.index("weibull_beta")] = base.numerics.weibull_beta
+    if spec.needs_durations and len({t.duration for t in tests}) == 1:
+        for key in spec.needs_durations:
+            param = spec.parameters[spec.keys.index(key)]
+            fixed[spec.keys.index(key)] = param.to_fit(getattr(base.numerics, key))
     return fit_surface_tests(law, data, measured, F_b, fixed, leave_one_out)
 
 
@@ -624,18 +574,20 @@ def fit_surface_tests(
     """:func:`fit_law` of a surface law on precomputed :func:`surface_tests` (``measured``
     their wear masses [kg]; ``fixed``: fit coordinates held at the given values): repeated
     fits without recomputing a force field (tests/test_uncertainty.py)."""
-    names = LAW_PARAMETERS[law]
+    spec = laws.get(law)
+    names = spec.keys
     fixed = dict(fixed or {})
     theta, optima = _fit_surface(law, data, measured, held=fixed)
     values = _to_values(law, theta)
-    b = names.index("impact_coefficient")
+    b = names.index("impact_coefficient") if spec.uses_impact else None
     impact_share = [
         values[b] * t.cycles * t.impact_energy * t.particle_mass / predict(law, values, t)
         for t in data
+        if b is not None
     ]
-    if max(impact_share) < 1e-6:  # the fit drives b to its bound: no impact removal
+    if b is not None and max(impact_share) < 1e-6:  # the fit drives b to its bound: none
         values[b] = 0.0
-        theta[b] = _BOUNDS[law][0][b]
+        theta[b] = spec.bounds[0][b]
         fixed[b] = theta[b]
     held = tuple(names[i] for i in sorted(fixed))
     held_index = tuple(sorted(fixed))
@@ -670,7 +622,7 @@ def fit_surface_tests(
     )
 
 
-def _fit_threshold(base, tests, measured, leave_one_out) -> LawFit:
+def fit_threshold(base, tests, measured, leave_one_out) -> LawFit:
     """The threshold law through :func:`calibrate` (a smoothed count, Nelder-Mead)."""
     curves, cycles = wear_curves(base, tests)
     full = calibrate(base, tests, curves, cycles)
@@ -686,7 +638,7 @@ def _fit_threshold(base, tests, measured, leave_one_out) -> LawFit:
             loo[j] = float(curves[j].exact(T))
     return LawFit(
         law="threshold",
-        names=LAW_PARAMETERS["threshold"],
+        names=laws.get("threshold").keys,
         values=values,
         std=np.array([full.fatigue_n0 * full.n0_log_std, full.exponent_std]),
         correlation=full.correlation,

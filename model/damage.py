@@ -23,11 +23,12 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from groovewear.model import _kernels
+from groovewear.model import _kernels, laws
 from groovewear.model.bonds import fatigue_threshold
 from groovewear.model.parameters import Numerics
 from scipy.signal import fftconvolve
@@ -502,13 +503,13 @@ def threshold(field: Any, cycles: float, numerics: Numerics) -> Removal:
     )
 
 
-#: ``[model] damage_law`` -> the law.
-LAWS = {"rate-impact": rate_impact, "weibull": weibull, "threshold": threshold}
+#: ``[model] damage_law`` -> the law (every law registered in model.laws).
+LAWS: Mapping[str, Any] = laws.LawView(lambda law: law.resolve("function"))
 
 
 def removal(field: Any, cycles: float, numerics: Numerics) -> Removal:
     """The configured damage law applied to a force field after ``cycles`` passes."""
-    return LAWS[numerics.damage_law](field, cycles, numerics)
+    return laws.get(numerics.damage_law).resolve("function")(field, cycles, numerics)
 
 
 __all__ = [

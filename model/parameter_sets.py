@@ -1,7 +1,8 @@
 """Published and fitted parameter sets, each with its source (PyBaMM-style).
 
 ``PAPER_A_RATE_IMPACT``, ``PAPER_A_WEIBULL``: the surface damage laws (docs/model.md 11.1,
-11.2), described where they are defined below.
+11.2), described where they are defined below. Each law's registration (``model.laws``) names
+its set and covariance here; the ``Numerics`` defaults and the config's come from there.
 
 ``PAPER_A_FATIGUE``: the cycle-threshold parameters of docs/model.md 11.3, fitted by
 ``groovewear calibrate`` (model.calibration) to paper A's six dry wear tests
@@ -22,9 +23,6 @@ from __future__ import annotations
 from typing import Any
 
 from groovewear.model.constants import BOND_STRENGTH_REF
-
-#: Damage laws of docs/model.md section 11, by their ``[model] damage_law`` name.
-DAMAGE_LAWS: tuple[str, ...] = ("rate-impact", "weibull", "threshold")
 
 #: ``rate-impact`` (docs/model.md 11.1): Miner accumulation with a Basquin exponent on exposed
 #: particles plus impact energy, fitted by ``groovewear calibrate --law rate-impact`` to paper A's
@@ -96,7 +94,9 @@ PAPER_A_WEIBULL_COVARIANCE: dict[str, Any] = {
     "source": "groovewear calibrate --law weibull --out on paper A Tables 1 and 3",
 }
 
-#: The shipped covariance of each law that has one (the surface laws), by law name.
+#: The shipped covariance of each law that has one (the surface laws), by law name: the values
+#: of the laws' registry (``model.laws.Law.covariance``, which the config and the draws read),
+#: kept under this name for compatibility.
 SHIPPED_COVARIANCE: dict[str, dict[str, Any]] = {
     "rate-impact": PAPER_A_RATE_IMPACT_COVARIANCE,
     "weibull": PAPER_A_WEIBULL_COVARIANCE,

@@ -16,8 +16,9 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Literal
 
+from groovewear.model import laws
 from groovewear.model.constants import D_REF, GRAVITY, HV_REF, HV_TO_PA
-from groovewear.model.parameter_sets import PAPER_A_FATIGUE, PAPER_A_RATE_IMPACT, PAPER_A_WEIBULL
+from groovewear.model.parameter_sets import PAPER_A_FATIGUE
 
 if TYPE_CHECKING:
     from groovewear.model.dem.parameters import DemParams
@@ -205,7 +206,8 @@ class Operating:
 
 
 BondStrengthMode = Literal["strength_N", "paper_eq12"]
-DamageLaw = Literal["rate-impact", "weibull", "threshold"]
+#: a registered damage law's name (``model.laws.names()``; the config checks it)
+DamageLaw = str
 FluctuationKind = Literal["normal", "uniform"]
 
 
@@ -266,8 +268,7 @@ class Numerics:
         Seed of the K draws (the same draws for every point with the same law and values).
     covariance : tuple of tuples or None
         Covariance of the law's parameters in its fit coordinates
-        (``model.calibration.fit_coordinates``); None: the shipped fit's
-        (``model.parameter_sets.SHIPPED_COVARIANCE``).
+        (``model.laws.Law.coordinates``); None: the shipped fit's (``model.laws.Law.covariance``).
     covariance_dof : int or None
         Degrees of freedom of the fit's residual variance (n tests - fitted parameters), of the
         multivariate t the draws come from; None: the shipped fit's.
@@ -283,15 +284,16 @@ class Numerics:
     seed: int = 0
     bond_strength_mode: BondStrengthMode = "strength_N"
     bond_strength: float = float(PAPER_A_FATIGUE["bond_strength_N"])
-    fatigue_n0: float = float(PAPER_A_FATIGUE["fatigue_n0"])
-    fatigue_exponent: float = float(PAPER_A_FATIGUE["fatigue_exponent"])
-    damage_law: DamageLaw = "rate-impact"
-    rate_coefficient: float = float(PAPER_A_RATE_IMPACT["rate_coefficient"])
-    rate_exponent: float = float(PAPER_A_RATE_IMPACT["rate_exponent"])
+    # the damage laws' parameters: their shipped values (model.laws, the parameter sets)
+    fatigue_n0: float = laws.default("fatigue_n0")
+    fatigue_exponent: float = laws.default("fatigue_exponent")
+    damage_law: DamageLaw = laws.DEFAULT_LAW
+    rate_coefficient: float = laws.default("rate_coefficient")
+    rate_exponent: float = laws.default("rate_exponent")
     impact_coefficient: float | None = None
-    weibull_n0: float = float(PAPER_A_WEIBULL["weibull_n0"])
-    weibull_beta: float = float(PAPER_A_WEIBULL["weibull_beta"])
-    weibull_exponent: float = float(PAPER_A_WEIBULL["weibull_exponent"])
+    weibull_n0: float = laws.default("weibull_n0")
+    weibull_beta: float = laws.default("weibull_beta")
+    weibull_exponent: float = laws.default("weibull_exponent")
     profiles: bool = False
     uncertainty_samples: int = 0
     uncertainty_seed: int = 0
@@ -303,9 +305,7 @@ class Numerics:
         """b of the chosen law: the given value, else the law's calibrated one [1/J]."""
         if self.impact_coefficient is not None:
             return self.impact_coefficient
-        if self.damage_law == "weibull":
-            return float(PAPER_A_WEIBULL["impact_coefficient"])
-        return float(PAPER_A_RATE_IMPACT["impact_coefficient"])
+        return laws.impact_default(self.damage_law)
 
 
 @dataclass(frozen=True)

@@ -25,6 +25,7 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from groovewear.model import laws
 from groovewear.model.outputs import QUANTILES
 from groovewear.model.parameters import Numerics
 
@@ -48,12 +49,12 @@ class LawDistribution:
     Attributes
     ----------
     law : the damage law
-    names : its ``[model]`` keys (``model.calibration.LAW_PARAMETERS``)
+    names : its ``[model]`` keys (the registry's ``model.laws.Law.keys``)
     log : whether each fit coordinate is the log of its key's value
     centre : (p,) the configured values in fit coordinates
     covariance : (p, p) their covariance in fit coordinates
     dof : degrees of freedom nu of the multivariate t
-    lower, upper : (p,) the fit's bounds in fit coordinates
+    lower, upper : (p,) the fit's bounds in fit coordinates (``model.laws.Law.bounds``)
     """
 
     law: str
@@ -71,47 +72,31 @@ class LawDistribution:
         return (np.diag(self.covariance) > 0) & np.isfinite(self.centre)
 
 
-def _values(numerics: Numerics) -> tuple[float, ...]:
-    if numerics.damage_law == "rate-impact":
-        return (
-            numerics.rate_coefficient,
-            numerics.rate_exponent,
-            numerics.impact_coefficient_used,
-        )
-    return (
-        numerics.weibull_n0,
-        numerics.weibull_beta,
-        numerics.weibull_exponent,
-        numerics.impact_coefficient_used,
-    )
-
-
 def law_distribution(numerics: Numerics) -> LawDistribution:
     """The distribution of ``numerics``' damage law parameters: centred on its values, with its
     ``covariance`` and ``covariance_dof`` or, where those are None, the shipped fit's
-    (``model.parameter_sets.SHIPPED_COVARIANCE``).
+    (the registry's ``model.laws.Law.covariance``), truncated to the registry's bounds.
 
     Raises
     ------
     ValueError
         The law has no covariance (``threshold``), or the covariance is not p x p.
     """
-    from groovewear.model.calibration import _BOUNDS, _LOG, LAW_PARAMETERS
-    from groovewear.model.parameter_sets import SHIPPED_COVARIANCE
-
     law = numerics.damage_law
-    if law not in SHIPPED_COVARIANCE:
+    spec = laws.get(law)
+    if spec.covariance is None:
+        drawable = [name for name, other in laws.LAWS.items() if other.covariance is not None]
         raise ValueError(
             f"damage law {law!r} has no calibrated covariance to draw from; "
-            f"uncertainty_samples needs one of {', '.join(SHIPPED_COVARIANCE)}"
+            f"uncertainty_samples needs one of {', '.join(drawable)}"
         )
-    shipped = SHIPPED_COVARIANCE[law]
+    shipped = spec.covariance
     cov = np.array(
         numerics.covariance if numerics.covariance is not None else shipped["covariance"], float
     )
     dof = numerics.covariance_dof if numerics.covariance_dof is not None else shipped["dof"]
-    log = _LOG[law]
-    values = _values(numerics)
+    log = spec.log
+    values = spec.values(numerics)
     if cov.shape != (len(values), len(values)):
         raise ValueError(
             f"covariance: must be {len(values)} x {len(values)} for {law}, got {cov.shape}"
@@ -119,8 +104,8 @@ def law_distribution(numerics: Numerics) -> LawDistribution:
     with np.errstate(divide="ignore"):
         centre = np.array([math.log(v) if lg and v > 0 else (-math.inf if lg else v)
                            for v, lg in zip(values, log, strict=True)])  # fmt: skip
-    lower, upper = (np.asarray(b, float) for b in _BOUNDS[law])  # the fit's bounds
-    return LawDistribution(law, LAW_PARAMETERS[law], log, centre, cov, int(dof), lower, upper)
+    lower, upper = (np.asarray(b, float) for b in spec.bounds)  # the fit's bounds
+    return LawDistribution(law, spec.keys, log, centre, cov, int(dof), lower, upper)
 
 
 def draw_values(dist: LawDistribution, samples: int, seed: int) -> np.ndarray:

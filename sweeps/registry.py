@@ -18,6 +18,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from groovewear.model import laws
 from groovewear.model.outputs import DIM_COORDS, STATUS_CODES, OutputSpec, output_specs
 
 __all__ = [
@@ -125,15 +126,9 @@ KEY_LONG_NAMES: dict[str, str] = {
     "model.layers": "number of lattice layers",
     "model.cage_steps": "cage positions per revolution",
     "model.bond_strength_N": "bond strength parameter",
-    "model.fatigue_n0": "fatigue reference cycles",
-    "model.fatigue_exponent": "fatigue exponent",
     "model.damage_law": "damage law",
-    "model.rate_coefficient": "rate-impact removal coefficient a (layers per pass at F_b)",
-    "model.rate_exponent": "rate-impact force exponent m",
-    "model.impact_coefficient": "impact removal coefficient b (particles per joule)",
-    "model.weibull_n0": "weibull characteristic life N_0 at F_b",
-    "model.weibull_beta": "weibull shape beta",
-    "model.weibull_exponent": "weibull force exponent m_w",
+    # the damage laws' parameters: their names in the registry (model.laws)
+    **{f"model.{k}": laws.parameter(k).long_name for k in laws.parameter_keys()},
     "model.fluctuation_sigma": "relative load fluctuation",
     "model.seed": "random seed",
 }

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from typing import Any, Literal
 
+from groovewear.model import laws
 from groovewear.model.parameters import MATERIALS, Bearing, Groove, Numerics, Operating
 from groovewear.sweeps.errors import ConfigError
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -256,11 +257,27 @@ def fill_law_defaults(data: Any) -> Any:
     """A ``[model]`` mapping with the chosen law's calibrated impact coefficient where none is
     given (a bad law name is reported by the field's own check)."""
     if isinstance(data, dict) and data.get("impact_coefficient") is None:
-        law = data.get("damage_law", "rate-impact")
-        if law in ("rate-impact", "weibull", "threshold"):
-            used = Numerics(damage_law=law).impact_coefficient_used
-            data = {**data, "impact_coefficient": used}
+        law = data.get("damage_law", laws.DEFAULT_LAW)
+        if law in laws.LAWS:
+            data = {**data, "impact_coefficient": laws.impact_default(law)}
     return data
+
+
+def law_field(key: str) -> Any:
+    """The ``[model]`` field of a damage law's parameter (model.laws): the ``Numerics`` default
+    and the registry's allowed range."""
+    p = laws.parameter(key)
+    lo, hi = p.valid
+    bounds: dict[str, Any] = {"ge" if p.lower_included else "gt": lo}
+    if math.isfinite(hi):
+        bounds["le"] = hi
+    if p.allow_inf:
+        bounds["allow_inf_nan"] = True
+    return Field(getattr(_N, key), **bounds)
+
+
+#: ``[model] damage_law``: one of the registered laws (model.laws)
+LawName = Literal[laws.names()]  # type: ignore[valid-type]
 
 
 def fill_model_defaults(data: Any) -> Any:
@@ -285,17 +302,19 @@ class ModelTable(_Table):
     seed: int = Field(_N.seed, ge=0)
     bond_strength_mode: Literal["strength_N", "paper_eq12"] = _N.bond_strength_mode
     bond_strength_N: float = Field(_N.bond_strength, gt=0, le=1e6)
-    fatigue_n0: float = Field(_N.fatigue_n0, gt=0, le=1e30)
-    fatigue_exponent: float = Field(_N.fatigue_exponent, gt=0, allow_inf_nan=True)
-    # the damage laws of docs/model.md 11 and their parameters; impact_coefficient left out
-    # takes the chosen law's calibrated value (filled in before validation: it travels resolved)
-    damage_law: Literal["rate-impact", "weibull", "threshold"] = _N.damage_law
-    rate_coefficient: float = Field(_N.rate_coefficient, gt=0)
-    rate_exponent: float = Field(_N.rate_exponent, gt=0, le=50)
-    impact_coefficient: float | None = Field(None, ge=0)
-    weibull_n0: float = Field(_N.weibull_n0, gt=0)
-    weibull_beta: float = Field(_N.weibull_beta, gt=0, le=20)
-    weibull_exponent: float = Field(_N.weibull_exponent, gt=0, le=50)
+    # the damage laws of docs/model.md 11 and their parameters, their defaults and ranges from
+    # the registry (model.laws; in the order configs have always stored them: the hash);
+    # impact_coefficient left out takes the chosen law's calibrated value (filled in before
+    # validation: it travels resolved)
+    fatigue_n0: float = law_field("fatigue_n0")
+    fatigue_exponent: float = law_field("fatigue_exponent")
+    damage_law: LawName = _N.damage_law
+    rate_coefficient: float = law_field("rate_coefficient")
+    rate_exponent: float = law_field("rate_exponent")
+    impact_coefficient: float | None = Field(None, ge=laws.parameter("impact_coefficient").valid[0])
+    weibull_n0: float = law_field("weibull_n0")
+    weibull_beta: float = law_field("weibull_beta")
+    weibull_exponent: float = law_field("weibull_exponent")
     profiles: bool = _N.profiles
     # the calibration's uncertainty (docs/model.md 13): K draws of the damage law's parameters
     # from the multivariate t of the fit; covariance in the law's fit coordinates (None: the
@@ -333,14 +352,13 @@ def check_uncertainty(m: ModelTable) -> None:
     """``[model]``'s uncertainty keys (docs/model.md 13): draws only of a law with a covariance
     and of the analytic model; a covariance named by the law's fit coordinates, square,
     symmetric and positive semi-definite. Raises ValueError naming the key."""
-    from groovewear.model.parameter_sets import SHIPPED_COVARIANCE
-
     law = m.damage_law
+    drawable = [name for name, spec in laws.LAWS.items() if spec.covariance is not None]
     if m.draws > 0:
-        if law not in SHIPPED_COVARIANCE:
+        if law not in drawable:
             raise ValueError(
                 f"model.uncertainty_samples: the {law} law has no calibrated covariance to draw "
-                f"from; use damage_law {' or '.join(repr(k) for k in SHIPPED_COVARIANCE)}, or 0"
+                f"from; use damage_law {' or '.join(repr(k) for k in drawable)}, or 0"
             )
         if m.fidelity != "analytic":
             raise ValueError(
@@ -356,9 +374,9 @@ def check_uncertainty(m: ModelTable) -> None:
             else ("covariance_coordinates", "covariance")
         )
         raise ValueError(f"model.{missing}: required with model.{given}")
-    if law not in SHIPPED_COVARIANCE:
+    if law not in drawable:
         raise ValueError(f"model.covariance: the {law} law has no fit covariance")
-    expected = list(SHIPPED_COVARIANCE[law]["coordinates"])
+    expected = list(laws.get(law).coordinates)
     if list(m.covariance_coordinates) != expected:
         raise ValueError(
             f"model.covariance_coordinates: must be {expected} for the {law} law "

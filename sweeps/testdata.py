@@ -14,7 +14,8 @@ import math
 from importlib import resources
 from pathlib import Path
 
-from groovewear.model.calibration import LAW_PARAMETERS, WearTest
+from groovewear.model import laws
+from groovewear.model.calibration import WearTest
 from groovewear.model.parameters import Params
 from groovewear.sweeps.config import load_config, params_from_raw
 from groovewear.sweeps.errors import ConfigError, existing_file
@@ -100,8 +101,10 @@ def read_tests(path: str | Path) -> list[WearTest]:
 
 def check_enough_tests(tests: list[WearTest], law: str, data: Path) -> None:
     """A fit needs more tests than parameters (and one more for leave-one-out)."""
-    n_free = len(LAW_PARAMETERS[law]) - (
-        1 if law == "weibull" and len({t.duration for t in tests}) == 1 else 0
+    spec = laws.get(law)
+    # keys only tests at several durations identify are held (model.calibration.fit_law)
+    n_free = len(spec.keys) - (
+        len(spec.needs_durations) if len({t.duration for t in tests}) == 1 else 0
     )
     if len(tests) <= n_free:
         raise ConfigError(

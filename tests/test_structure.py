@@ -35,16 +35,29 @@ def _modules() -> dict[str, Path]:
 MODULES = _modules()
 
 
-def _top_level_imports(name: str, path: Path) -> set[str]:
+def _top_level_imports(name: str, path: Path, inside_functions: bool = False) -> set[str]:
     """The project modules ``name`` imports when it is imported (statements at module level,
-    inside ``if``/``try`` too; imports inside functions run later and cannot cycle at import)."""
+    inside ``if``/``try`` too; imports inside functions run later and cannot cycle at import).
+    ``inside_functions``: also every import a function, method or class body of ``name`` runs
+    (all but the ``if TYPE_CHECKING`` blocks, which never run): the modules ``name`` depends on
+    at all."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
     found: set[str] = set()
 
     def visit(body: list[ast.stmt]) -> None:
         for node in body:
-            if isinstance(node, ast.Import):
+            if isinstance(node, ast.If) and (
+                isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING"
+            ):
+                visit(node.orelse)
+            elif inside_functions and not isinstance(node, ast.Import | ast.ImportFrom):
+                for child in ast.iter_child_nodes(node):  # every nested block of statements
+                    if isinstance(child, ast.stmt):
+                        visit([child])
+                    elif isinstance(child, ast.excepthandler | ast.match_case):
+                        visit(child.body)
+            elif isinstance(node, ast.Import):
                 found.update(alias.name for alias in node.names)
             elif isinstance(node, ast.ImportFrom):
                 if node.level:
@@ -55,8 +68,7 @@ def _top_level_imports(name: str, path: Path) -> set[str]:
                 found.add(module)
                 found.update(f"{module}.{alias.name}" for alias in node.names)
             elif isinstance(node, ast.If):
-                if not (isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING"):
-                    visit(node.body)
+                visit(node.body)
                 visit(node.orelse)
             elif isinstance(node, ast.Try):
                 visit(node.body)
@@ -79,9 +91,8 @@ def test_every_module_is_at_most_700_lines() -> None:
     assert {n: s for n, s in sizes.items() if s > MAX_LINES} == {}
 
 
-def test_there_is_no_import_cycle_among_the_projects_modules() -> None:
-    graph = {name: _top_level_imports(name, path) for name, path in MODULES.items()}
-    assert "groovewear.model.parameters" in graph["groovewear.sweeps.config"]  # sees packages
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The cycles a depth-first walk of ``graph`` meets (empty: the graph has none)."""
     state: dict[str, int] = {}
     cycles: list[list[str]] = []
 
@@ -99,7 +110,32 @@ def test_there_is_no_import_cycle_among_the_projects_modules() -> None:
     for node in sorted(graph):
         if node not in state:
             walk(node, [])
-    assert cycles == []
+    return cycles
+
+
+def test_there_is_no_import_cycle_among_the_projects_modules() -> None:
+    graph = {name: _top_level_imports(name, path) for name, path in MODULES.items()}
+    assert "groovewear.model.parameters" in graph["groovewear.sweeps.config"]  # sees packages
+    assert _cycles(graph) == []
+
+
+def test_the_models_modules_depend_on_each_other_without_a_cycle() -> None:
+    """Counting the imports inside functions too: no model module needs, even late, a module
+    that needs it (the damage laws' registry, model.laws, broke wear -> uncertainty ->
+    calibration -> wear)."""
+    model = {n: p for n, p in MODULES.items() if n.startswith("groovewear.model")}
+    graph = {
+        name: {m for m in _top_level_imports(name, path, True) if m in model}
+        for name, path in model.items()
+    }
+    # it sees an import inside a function (uncertainty's, in ForceField._bands) and skips
+    # those under TYPE_CHECKING (parameters' of the DEM's parameters)
+    assert "groovewear.model.uncertainty" in graph["groovewear.model.wear"]
+    assert "groovewear.model.uncertainty" not in _top_level_imports(
+        "groovewear.model.wear", MODULES["groovewear.model.wear"]
+    )
+    assert "groovewear.model.dem.parameters" not in graph["groovewear.model.parameters"]
+    assert _cycles(graph) == []
 
 
 @pytest.mark.parametrize(

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable
 
-from groovewear.model.parameter_sets import DAMAGE_LAWS
+from groovewear.model import laws
 from groovewear.model.parameters import Params
 from groovewear.sweeps.testdata import test_design
 
@@ -71,7 +71,7 @@ def add_law_option(parser: argparse.ArgumentParser) -> None:
     """``--law NAME``: the damage law of docs/model.md 11."""
     parser.add_argument(
         "--law",
-        choices=DAMAGE_LAWS,
+        choices=laws.names(),
         help="damage law (default: the config's [model] damage_law, rate-impact)",
     )
 

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from groovewear.model import laws
 from groovewear.model.calibration import LawFit, WearTest, fit_law
 from groovewear.sweeps.cli._options import add_command, add_test_data_options, design_for
 from groovewear.sweeps.config import to_toml
@@ -60,7 +61,7 @@ def report(result: LawFit, tests: list[WearTest], data: Path) -> str:
         f"  {'bond_strength_N':<20} = {result.bond_strength:.6g} (held)",
     ]
     for name, value, sd in zip(result.names, result.values, result.std, strict=True):
-        if name == "weibull_beta" and name in result.held:
+        if name in laws.get(result.law).needs_durations and name in result.held:
             lines.append(f"  {name:<20} = {value:.4g} (held: one test duration cannot tell it)")
         elif name in result.held:
             lines.append(f"  {name:<20} = {value:.4g} (at its bound: the fit has no use for it)")
