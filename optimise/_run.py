@@ -28,6 +28,7 @@ from groovewear.optimise._url import check_storage, display_storage, is_url, mas
 from groovewear.sweeps.config import Config, load_config
 from groovewear.sweeps.errors import ConfigError, RunError, describe_os_error, one_line
 from groovewear.sweeps.locks import OutputLocked, output_lock
+from groovewear.sweeps.outputs_guard import check_outputs, check_study_name
 
 
 def output_path(config: Config, study: str, cli_output: str | None) -> Path:
@@ -51,6 +52,7 @@ def run_optimisation(
     output: str | Path | None = None,
     echo: Callable[[str], None] = print,
     client: Any = None,
+    overwrite: bool = False,
 ) -> Report:
     """Run (or resume, or report) the study of a config.
 
@@ -71,6 +73,9 @@ def run_optimisation(
     client : an open ``dask.distributed.Client`` (a LocalCluster's, a dask-jobqueue cluster's,
         any scheduler's) whose workers run the trials, one worker loop per Dask worker (or
         ``workers`` of them); it is used as it is and left open. Not with ``scheduler``.
+    overwrite : replace an existing ``output`` (or its CSV) that is not this study's trials
+        file (the study's own is rewritten by every run); an input (the config, the journal)
+        is never overwritten (sweeps.outputs_guard)
 
     Returns
     -------
@@ -96,11 +101,19 @@ def run_optimisation(
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers {workers}: must be an integer >= 1")
     if study is not None:
-        cfg = replace(cfg, study=study)
+        cfg = replace(cfg, study=check_study_name(study, "--study"))
     out = output_path(raw, cfg.study, output)
     url = storage_url(cfg, storage, out)
     label = "--storage" if storage else f"{source}: optimise.storage"
     check_storage(url, label)
+    out_label = "--output" if output else f"{source}: output.path ="
+    check_outputs(
+        "optimise",
+        [("config", source), (label, None if is_url(url) else url)],
+        [(out_label, out), (f"the CSV of {out_label.rstrip(' =')}", out.with_suffix(".csv"))],
+        overwrite,
+        replaceable=lambda path: _trials_file_of(path, cfg.study),
+    )
     if not is_url(url):
         url = str(Path(url).resolve())  # Dask workers may run elsewhere in the tree
     # the results are written after the trials: fail before them (bad input, as for a sweep)
@@ -112,6 +125,26 @@ def run_optimisation(
         return _optimise(
             raw, source, cfg, url, label, out, timeout, workers, scheduler, echo, client
         )
+
+
+def _trials_file_of(path: Path, study: str) -> bool:
+    """Whether the existing ``path`` is what a run of ``study`` writes (and rewrites on every
+    run): its trials file (global attribute ``study_name``), or a CSV of trials (header
+    ``trial,...``) whose trials file is that or missing."""
+    if path.suffix == ".csv":
+        try:
+            with open(path, encoding="utf-8", errors="replace") as fh:
+                ours = fh.readline().startswith("trial,")
+        except OSError:
+            return False
+        nc = path.with_suffix(".nc")
+        return ours and (not nc.exists() or _trials_file_of(nc, study))
+    from groovewear.sweeps.stores import read_global_attrs
+
+    try:
+        return str(read_global_attrs(path).get("study_name")) == study
+    except (OSError, ValueError, KeyError, AttributeError, RuntimeError):
+        return False
 
 
 def _loaded(

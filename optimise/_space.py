@@ -15,6 +15,7 @@ import optuna
 from groovewear.model.outputs import output_specs
 from groovewear.sweeps.config import DESIGN_TABLES, Config, DesignConfig, as_config
 from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.outputs_guard import check_study_name
 from optuna.distributions import (
     BaseDistribution,
     CategoricalDistribution,
@@ -232,6 +233,8 @@ def parse_optimise(config: Config | dict[str, Any], source: str | None = None) -
     study = table.get("study", Path(source).stem if source != "<config>" else "groovewear")
     if not isinstance(study, str) or not study.strip():
         raise _fail(source, "optimise.study", f"must be a non-empty string, got {study!r}")
+    if "study" in table:  # a name, not a path: results/<study>.nc stays in results/
+        check_study_name(study, f"{source}: optimise.study =")
     margin = table.get("drop_margin_um", 2.0)
     if not _number(margin) or margin < 0:
         raise _fail(source, "optimise.drop_margin_um", f"must be a number >= 0, got {margin!r}")

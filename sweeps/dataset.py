@@ -12,6 +12,7 @@ The layout and the packing are :mod:`sweeps.layout`'s, the part files :mod:`swee
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import os
 from collections.abc import Iterator, Sequence
@@ -20,6 +21,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from groovewear.sweeps.errors import one_line
 from groovewear.sweeps.grid import Sweep
 from groovewear.sweeps.layout import Layout, dim_coord, make_layout, pack_results
 from groovewear.sweeps.partfiles import (
@@ -239,9 +241,14 @@ def read_parts_index(
     status = np.empty(n, dtype=np.int8)
     message = np.empty(n, dtype=object)
     for b, path in enumerate(parts):
-        with np.load(path) as part:
+        with _read_part(path) as part:
             lo = b * batch_size
             k = len(part["status"])
+            if k != min(batch_size, n - lo):  # never a file with another batch's points
+                raise RuntimeError(
+                    f"{path}: holds {k} points, batch {b} has {min(batch_size, n - lo)}; "
+                    "rerun with --resume to compute it again"
+                )
             status[lo : lo + k] = part["status"]
             message[lo : lo + k] = part["message"].tolist()
             names, lengths = part["dim_names"].tolist(), part["dim_sizes"].tolist()
@@ -251,6 +258,22 @@ def read_parts_index(
     for dim in extra_dims(layout):
         sizes.setdefault(dim, 0)
     return PartsIndex(status, message, sizes, parts)
+
+
+@contextlib.contextmanager
+def _read_part(path: Path) -> Iterator[Any]:
+    """A part file opened with :func:`numpy.load`; a part that does not read (damaged after
+    it was checked) raises RuntimeError naming it, as one line."""
+    try:
+        with np.load(path) as part:
+            yield part
+    except (RuntimeError, OSError):
+        raise
+    except Exception as exc:  # zipfile, numpy: BadZipFile, ValueError, EOFError, KeyError
+        raise RuntimeError(
+            f"{path}: unreadable part ({one_line(exc, with_type=True)}); rerun with --resume "
+            "to compute it again"
+        ) from exc
 
 
 def output_groups(
@@ -269,7 +292,7 @@ def output_groups(
             for s in group
         }
         for b, path in enumerate(index.parts):
-            with np.load(path) as part:
+            with _read_part(path) as part:
                 lo = b * batch_size
                 for s in group:
                     arr = part[s.name]

@@ -62,6 +62,7 @@ from groovewear.sweeps.evaluators import (  # noqa: F401  (re-exported: the engi
 )
 from groovewear.sweeps.grid import Sweep, parse_sweep, validate_points
 from groovewear.sweeps.locks import output_lock
+from groovewear.sweeps.partfiles import Expected, PartStamp, points_sha256
 from groovewear.sweeps.parts import (  # noqa: F401  (check_output: re-exported)
     add_history,
     check_final,
@@ -370,7 +371,7 @@ def _run_locked(
     if overwrite and parts.exists():
         shutil.rmtree(parts)
     if resume and parts.exists():
-        size, done = resume_state(output, parts, plan.sha256, n)
+        size, done = resume_state(output, parts, plan.sha256, n, expected_part(plan))
     else:
         size, done = batch_size, set()  # size 0: chosen once the workers are known
 
@@ -496,6 +497,19 @@ def _compute(
         initial=initial,
         unit="pt",
         file=sys.stderr,
+def expected_part(plan: Plan) -> Callable[[int, int], Expected]:
+    """``(batch, size) ->`` what the part of that batch of ``plan`` must say (its batch, start,
+    point count, config and points hashes): what a resume checks every part against."""
+    n = plan.sweep.n_points
+
+    def expected(batch: int, size: int) -> Expected:
+        lo, hi = batch * size, min(n, (batch + 1) * size)
+        stamp = PartStamp(plan.sha256, points_sha256(plan.sweep, lo, hi))
+        return Expected(batch, lo, hi - lo, stamp)
+
+    return expected
+
+
         disable=(not sys.stderr.isatty()) if progress is None else not progress,
         # a pty that reports 0 x 0 (script, some CI) would hide the bar: fall back to 80 x 24
         ncols=min(100, shutil.get_terminal_size().columns),
@@ -511,7 +525,8 @@ def _compute(
             except Exception as exc:  # lost more often than retries allow, or unpicklable
                 message = f"batch lost: {one_line(exc, with_type=True)}"
                 arrays = pack_results([None] * (hi - lo), [message] * (hi - lo), layout)
-            append_record(parts, write_part(parts, batch, lo, arrays, layout))
+            stamp = PartStamp(plan.sha256, points_sha256(sweep, lo, hi))
+            append_record(parts, write_part(parts, batch, lo, arrays, layout, stamp))
             future.release()
             bar.update(hi - lo)
             nxt = next(pending, None)

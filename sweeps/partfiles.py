@@ -12,8 +12,10 @@ import hashlib
 import io
 import json
 import os
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from groovewear.sweeps.layout import Layout
@@ -54,11 +56,56 @@ class PartRecord:
 PART_RECORDS = "manifest-parts.jsonl"
 
 
-def write_part(parts_dir: Path, batch: int, start: int, arrays: dict, layout: Layout) -> PartRecord:
+@dataclass(frozen=True)
+class PartStamp:
+    """What a part says about the run it belongs to, besides its ``batch``, ``start`` and
+    point count: the config's ``config_sha256`` and the sha256 of the points it covers
+    (:func:`points_sha256`: their swept values, durations included). A resume compares every
+    part's stamp with the plan's (:func:`verify_parts`)."""
+
+    config_sha256: str
+    points_sha256: str
+
+
+def points_sha256(sweep: Any, lo: int, hi: int) -> str:
+    """The sha256 of the swept values of points ``lo..hi-1`` of ``sweep`` (a
+    :class:`sweeps.grid.Sweep`): what a part's stamp records of the points it covers."""
+    rows = [sweep.point_values(i) for i in range(lo, hi)]
+    text = json.dumps(rows, sort_keys=True, default=repr, allow_nan=True)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+#: the members of a part that describe it (the rest are its data, under ``content_sha256``)
+STAMP_MEMBERS = ("batch", "start", "count", "config_sha256", "points_sha256", "content_sha256")
+
+
+def content_sha256(data: Mapping[str, np.ndarray]) -> str:
+    """The sha256 of a part's data members (every member but :data:`STAMP_MEMBERS`, by name:
+    name, dtype, shape and bytes), which the part records of itself."""
+    digest = hashlib.sha256()
+    for name in sorted(data):
+        if name in STAMP_MEMBERS:
+            continue
+        arr = np.ascontiguousarray(data[name])
+        digest.update(f"{name}:{arr.dtype.str}:{arr.shape};".encode())
+        digest.update(arr.tobytes())
+    return digest.hexdigest()
+
+
+def write_part(
+    parts_dir: Path,
+    batch: int,
+    start: int,
+    arrays: dict,
+    layout: Layout,
+    stamp: PartStamp | None = None,
+) -> PartRecord:
     """Write one batch's arrays to ``parts_dir/batch-NNNNNN.npz`` atomically (temporary name,
     fsync, then ``os.replace``): ``status``, ``message`` (unicode), one array per output with
-    the batch as first axis, and the batch's ``batch``, ``start`` and dim lengths. Returns the
-    part's record, which the caller appends with :func:`append_record`.
+    the batch as first axis, and the batch's ``batch``, ``start``, point ``count``, dim lengths,
+    the run's ``stamp`` (config and points hashes) and the sha256 of its own data
+    (``content_sha256``). Returns the part's record, which the caller appends with
+    :func:`append_record`.
 
     Raises
     ------
@@ -80,6 +127,11 @@ def write_part(parts_dir: Path, batch: int, start: int, arrays: dict, layout: La
     for spec in layout.specs:
         arr = arrays[spec.name]
         data[spec.name] = _pad(arr, (n, *(dims[d] for d in spec.dims)))
+    data["count"] = np.int64(n)
+    if stamp is not None:
+        data["config_sha256"] = np.array(stamp.config_sha256)
+        data["points_sha256"] = np.array(stamp.points_sha256)
+    data["content_sha256"] = np.array(content_sha256(data))
     buffer = io.BytesIO()
     np.savez(buffer, **data)
     payload = buffer.getbuffer()
@@ -174,9 +226,81 @@ def part_problem(path: Path, record: PartRecord | None) -> str | None:
     return None
 
 
-def verify_parts(parts_dir: Path, n_batches: int) -> tuple[set[int], list[str]]:
+@dataclass(frozen=True)
+class Expected:
+    """What the part of one batch must say (:func:`verify_parts`): its ``batch``, ``start`` and
+    point ``count`` from the plan, and the run's stamp."""
+
+    batch: int
+    start: int
+    count: int
+    stamp: PartStamp
+
+
+def read_stamp(path: Path) -> dict[str, Any]:
+    """A part's own description: ``batch``, ``start``, ``count``, ``config_sha256``,
+    ``points_sha256`` (None when the part lacks one) and whether its data still match its
+    ``content_sha256`` (``content_ok``; None without one).
+
+    Raises
+    ------
+    Exception
+        The part does not read (zipfile, numpy and the OS each raise their own types).
+    """
+    with np.load(path) as part:
+        names = set(part.files)
+        data = {name: part[name] for name in part.files}
+    stamp: dict[str, Any] = {}
+    for key in ("batch", "start", "count"):
+        stamp[key] = int(data[key]) if key in names else None
+    if stamp["count"] is None and "status" in names:
+        stamp["count"] = len(data["status"])
+    for key in ("config_sha256", "points_sha256"):
+        stamp[key] = str(data[key]) if key in names else None
+    stamp["content_ok"] = (
+        None
+        if "content_sha256" not in names
+        else str(data["content_sha256"]) == content_sha256(data)
+    )
+    return stamp
+
+
+def stamp_problem(path: Path, expected: Expected) -> str | None:
+    """Why a part that reads is not the part of ``expected``'s batch of this run (None when it
+    is): another batch, other points, another config, data that do not match its own checksum."""
+    try:
+        found = read_stamp(path)
+    except Exception as exc:  # zipfile, numpy and the OS each raise their own types
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        return f"is unreadable ({type(exc).__name__}{': ' + first if first else ''})"
+    if found["content_ok"] is None or found["config_sha256"] is None:
+        return "has no run stamp (written by an older groovewear), so it cannot be checked"
+    if not found["content_ok"]:
+        return "does not match its own content_sha256"
+    e = expected
+    if (found["batch"], found["start"], found["count"]) != (e.batch, e.start, e.count):
+        b, lo, k = found["batch"], found["start"], found["count"]
+        return (
+            f"holds batch {b} (points {lo} to {lo + k - 1}), not batch {e.batch} (points "
+            f"{e.start} to {e.start + e.count - 1})"
+        )
+    if found["config_sha256"] != e.stamp.config_sha256:
+        return (
+            f"was computed from another config (config_sha256 {found['config_sha256'][:12]}... "
+            f"vs {e.stamp.config_sha256[:12]}...)"
+        )
+    if found["points_sha256"] != e.stamp.points_sha256:
+        return "covers other points than this sweep's batch (points_sha256 differs)"
+    return None
+
+
+def verify_parts(
+    parts_dir: Path, n_batches: int, expect: Callable[[int], Expected] | None = None
+) -> tuple[set[int], list[str]]:
     """The batches of ``parts_dir`` whose part files can be used, and a warning for each part
-    that cannot (which is removed, so that its batch is computed again)."""
+    that cannot (which is removed, so that its batch is computed again): checked against its
+    record (size, sha256), then, with ``expect`` (batch -> :class:`Expected`), its own stamp
+    against the run's plan (:func:`stamp_problem`)."""
     records = read_records(parts_dir)
     done, warnings = set(), []
     for batch in sorted(done_batches(parts_dir)):
@@ -184,6 +308,8 @@ def verify_parts(parts_dir: Path, n_batches: int) -> tuple[set[int], list[str]]:
             continue
         path = parts_dir / part_name(batch)
         problem = part_problem(path, records.get(path.name))
+        if problem is None and expect is not None:
+            problem = stamp_problem(path, expect(batch))
         if problem is None:
             done.add(batch)
             continue

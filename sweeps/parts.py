@@ -15,11 +15,13 @@ import os
 import shutil
 import sys
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from groovewear.sweeps.dataset import PART_RECORDS, verify_parts
 from groovewear.sweeps.errors import ConfigError, one_line
+from groovewear.sweeps.partfiles import Expected
 from groovewear.sweeps.stores import check_zarr_output, is_zarr, read_global_attrs
 
 __all__ = [
@@ -107,15 +109,78 @@ def check_output(output: Path, resume: bool, overwrite: bool, label: str = "--ou
     check_output_state(output, resume, overwrite, label)
 
 
-def read_manifest(parts: Path) -> dict[str, Any]:
+def load_manifest(parts: Path) -> tuple[dict[str, Any] | None, str | None]:
+    """(the manifest of ``parts`` as a table, None) or (None, why it is not one: it does not
+    read, does not parse, or is not a JSON object)."""
     try:
-        return json.loads((parts / MANIFEST).read_text())
-    except (OSError, ValueError) as exc:
-        reason = one_line(exc, with_type=True)
+        manifest = json.loads((parts / MANIFEST).read_text())
+    except (OSError, ValueError, RecursionError) as exc:
+        return None, f"does not parse ({one_line(exc, with_type=True)})"
+    if not isinstance(manifest, dict):
+        return None, f"is a JSON {type(manifest).__name__}, not an object"
+    return manifest, None
+
+
+def read_manifest(parts: Path) -> dict[str, Any]:
+    """The manifest of ``parts`` as a table.
+
+    Raises
+    ------
+    ConfigError
+        It does not read, does not parse, or is not a JSON object.
+    """
+    manifest, reason = load_manifest(parts)
+    if manifest is None:
         raise ConfigError(
             f"{parts}: no readable {MANIFEST} ({reason}); its parts cannot be checked: "
             "rerun with --overwrite to start again"
-        ) from None
+        )
+    return manifest
+
+
+def _positive_int(value: Any) -> int | None:
+    return value if isinstance(value, int) and not isinstance(value, bool) and value > 0 else None
+
+
+def manifest_problem(manifest: dict[str, Any], n_points: int) -> str | None:
+    """Why a manifest's batch size is unusable for ``n_points`` points (None when it is):
+    not a positive integer, or ``n_batches`` that does not follow from it."""
+    size = _positive_int(manifest.get("batch_size"))
+    if size is None:
+        return f"batch_size {manifest.get('batch_size')!r} is not a positive integer"
+    batches = manifest.get("n_batches")
+    if batches is not None and batches != math.ceil(n_points / size):
+        return f"n_batches {batches!r} does not follow from batch_size {size} and {n_points} points"
+    return None
+
+
+def sizes_of_parts(parts: Path, sha256: str, n_points: int) -> tuple[dict[int, int], set[str]]:
+    """The batch sizes the stamped parts of this config imply (size -> number of parts: a
+    part of batch b > 0 starting at point s implies s / b; batch 0 its point count, when it is
+    not the whole sweep), and the other configs' hashes found in parts."""
+    from groovewear.sweeps.partfiles import read_stamp
+
+    sizes: dict[int, int] = {}
+    others: set[str] = set()
+    for path in sorted(parts.glob("batch-*.npz")):
+        try:
+            stamp = read_stamp(path)
+        except Exception:  # unreadable: verify_parts words it
+            continue
+        if stamp["config_sha256"] is None or not stamp["content_ok"]:
+            continue
+        if stamp["config_sha256"] != sha256:
+            others.add(stamp["config_sha256"])
+            continue
+        b, lo, k = stamp["batch"], stamp["start"], stamp["count"]
+        if b and lo and lo % b == 0:
+            size = lo // b
+        elif b == 0 and k and k < n_points:
+            size = k
+        else:
+            continue
+        sizes[size] = sizes.get(size, 0) + 1
+    return sizes, others
 
 
 def write_json(path: Path, data: dict[str, Any]) -> None:
@@ -141,28 +206,72 @@ def check_final(output: Path, sha256: str) -> None:
         )
 
 
-def resume_state(output: Path, parts: Path, sha256: str, n_points: int) -> tuple[int, set[int]]:
+def resume_state(
+    output: Path,
+    parts: Path,
+    sha256: str,
+    n_points: int,
+    expect: Callable[[int, int], Expected] | None = None,
+) -> tuple[int, set[int]]:
     """(batch size, usable batches) of the interrupted sweep in ``parts``, after checking that
     it ran the same config (``sha256``) over the same number of points; every unusable part is
     removed with a warning on stderr.
 
+    A manifest that does not parse, is not an object, has no usable ``batch_size`` or one its
+    parts contradict (an edit 4 -> 8) is rebuilt, with a warning, from the batch size the
+    stamped parts of this config agree on (``expect(batch, size)`` gives what each part must
+    say, :func:`sweeps.partfiles.verify_parts`); with no such part it is refused.
+
     Raises
     ------
     ConfigError
-        No readable manifest, another config or another grid.
+        Another config or another grid, or a manifest that cannot be rebuilt.
     """
-    manifest = read_manifest(parts)
-    if manifest.get("config_sha256") != sha256:
+    manifest, reason = load_manifest(parts)
+    if manifest is not None:
+        if manifest.get("config_sha256") != sha256:
+            raise ConfigError(
+                f"--resume {output}: the config differs from the interrupted sweep's "
+                f"(config_sha256 {str(manifest.get('config_sha256'))[:12]}... vs "
+                f"{sha256[:12]}...); rerun with --overwrite to start again"
+            )
+        if manifest.get("n_points") != n_points:
+            raise ConfigError(f"--resume {output}: the interrupted sweep had another grid")
+        reason = manifest_problem(manifest, n_points)
+    size = None if manifest is None or reason else int(manifest["batch_size"])
+    if expect is not None:
+        sizes, others = sizes_of_parts(parts, sha256, n_points)
+        agreed = max(sizes, key=sizes.get) if sizes else None
+        if size is not None and agreed is not None and agreed != size:
+            reason = f"says batch_size {size}, its parts were computed with {agreed}"
+        if reason is not None:
+            if agreed is None:
+                other = (
+                    f" (its parts are of another config, config_sha256 {min(others)[:12]}...)"
+                    if others
+                    else ""
+                )
+                raise ConfigError(
+                    f"--resume {output}: {parts / MANIFEST} {reason}, and no part of this "
+                    f"config tells the batch size{other}: rerun with --overwrite to start again"
+                )
+            size = agreed
+            rebuilt = {**(manifest or {}), "config_sha256": sha256, "n_points": n_points}
+            rebuilt.update(batch_size=size, n_batches=math.ceil(n_points / size))
+            write_json(parts / MANIFEST, rebuilt)
+            print(
+                f"groovewear sweep: warning: {parts / MANIFEST} {reason}; rebuilt from its "
+                f"parts (batch_size {size}, from {sizes[size]} parts)",
+                file=sys.stderr,
+            )
+    if size is None:
         raise ConfigError(
-            f"--resume {output}: the config differs from the interrupted sweep's "
-            f"(config_sha256 {str(manifest.get('config_sha256'))[:12]}... vs "
-            f"{sha256[:12]}...); rerun with --overwrite to start again"
+            f"--resume {output}: {parts / MANIFEST} {reason}; its parts cannot be checked: "
+            "rerun with --overwrite to start again"
         )
-    if manifest.get("n_points") != n_points:
-        raise ConfigError(f"--resume {output}: the interrupted sweep had another grid")
-    size = int(manifest["batch_size"])
     total = math.ceil(n_points / size)
-    done, warnings = verify_parts(parts, total)
+    check = None if expect is None else (lambda batch: expect(batch, size))
+    done, warnings = verify_parts(parts, total, check)
     for warning in warnings:
         print(f"groovewear sweep: {warning}", file=sys.stderr)
     if done:
@@ -175,7 +284,7 @@ def resume_state(output: Path, parts: Path, sha256: str, n_points: int) -> tuple
 
 def start_parts(parts: Path, manifest: dict[str, Any]) -> None:
     """Create the parts folder with empty part records and its manifest."""
-    parts.mkdir()
+    parts.mkdir(exist_ok=True)  # it may hold the run's dask.log already (sweeps.engine)
     (parts / PART_RECORDS).touch()
     write_json(parts / MANIFEST, manifest)
 

@@ -75,7 +75,7 @@ def test_an_existing_file_is_refused_naming_it_and_nothing_is_written(
     code = main(["init", str(tmp_path)])
     err = capsys.readouterr().err
     assert code == 2
-    assert err == f"groovewear init: {mine}: already exists (--force overwrites it)\n"
+    assert err == f"groovewear init: {mine}: file exists; pass --overwrite to replace it\n"
     assert mine.read_text() == "# my own config\n"
     assert sorted(p.name for p in target.iterdir()) == [SHIPPED[-1]]  # none of the others
 

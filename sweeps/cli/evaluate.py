@@ -14,9 +14,10 @@ from typing import Any
 
 import numpy as np
 from groovewear.model.outputs import output_specs
-from groovewear.sweeps.cli._options import add_command, add_set_option
+from groovewear.sweeps.cli._options import add_command, add_overwrite_option, add_set_option
 from groovewear.sweeps.config import load_config
 from groovewear.sweeps.errors import ConfigError, GroovewearError, RunError, one_line
+from groovewear.sweeps.outputs_guard import check_outputs
 
 HELP = "one design at one operating point"
 DESCRIPTION = """\
@@ -36,6 +37,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="also plot the contact load around the raceway and the largest particle "
         "force per layer (turns profiles on)",
     )
+    add_overwrite_option(p, "replace an existing --plot file")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -43,6 +45,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         if not args.plot.lower().endswith(".png"):
             raise ConfigError(f"--plot {args.plot}: the plot file must end in .png")
+        check_outputs("evaluate", [("config", args.config)], [("--plot", args.plot)], args.overwrite)
         overrides.append("model.profiles=true")
     config = load_config(args.config, overrides)
     params = config.params

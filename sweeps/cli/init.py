@@ -13,8 +13,9 @@ import shlex
 from importlib.resources import files
 from pathlib import Path
 
-from groovewear.sweeps.cli._options import add_command
+from groovewear.sweeps.cli._options import add_command, add_overwrite_option
 from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.outputs_guard import check_outputs
 
 __all__ = ["add_parser", "example_configs", "run", "write_examples"]
 
@@ -26,7 +27,7 @@ HELP = "write the example configs to DIR/configs/"
 DESCRIPTION = """\
 Write the example configs shipped with groovewear (quick.toml, paper-a-tests.toml,
 overnight.toml, optimise-groove.toml, ...) to DIR/configs/ and make DIR/results/, where the
-configs write. An existing file is left alone unless --force.
+configs write. An existing file is left alone unless --overwrite (or --force).
 """
 
 
@@ -35,7 +36,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "dir", nargs="?", default=".", metavar="DIR", help="folder to write to (default: here)"
     )
-    p.add_argument("--force", action="store_true", help="overwrite configs that already exist")
+    add_overwrite_option(p, "replace configs that already exist")
 
 
 def example_configs() -> dict[str, str]:
@@ -45,10 +46,11 @@ def example_configs() -> dict[str, str]:
     return {name: found[name] for name in sorted(found) if name.endswith(".toml")}
 
 
-def write_examples(directory: Path, *, force: bool = False) -> list[Path]:
+def write_examples(directory: Path, *, force: bool = False, overwrite: bool = False) -> list[Path]:
     """Write :func:`example_configs` to ``directory/configs/`` and make ``directory/results/``;
-    returns the files written. Nothing is written if one of them exists and not ``force``
-    (:class:`ConfigError` naming the file) or if a path on the way is a file."""
+    returns the files written. Nothing is written if one of them exists and not ``overwrite``
+    (``force`` is the same; :class:`ConfigError` naming the file, sweeps.outputs_guard) or if a
+    path on the way is a file."""
     configs = example_configs()
     if not configs:
         raise ConfigError("groovewear.configs: no example configs in the installed package")
@@ -57,10 +59,7 @@ def write_examples(directory: Path, *, force: bool = False) -> list[Path]:
         if folder.exists() and not folder.is_dir():
             raise ConfigError(f"{folder}: exists and is not a folder")
     paths = [target / name for name in configs]
-    if not force:
-        for path in paths:
-            if path.exists():
-                raise ConfigError(f"{path}: already exists (--force overwrites it)")
+    check_outputs("init", [], [("", path) for path in paths], overwrite or force)
     target.mkdir(parents=True, exist_ok=True)
     (directory / "results").mkdir(exist_ok=True)
     for path, text in zip(paths, configs.values(), strict=True):
@@ -70,7 +69,7 @@ def write_examples(directory: Path, *, force: bool = False) -> list[Path]:
 
 def run(args: argparse.Namespace) -> int:
     directory = Path(args.dir)
-    written = write_examples(directory, force=args.force)
+    written = write_examples(directory, overwrite=args.overwrite)
     for path in written:
         print(f"wrote {path}")
     print(f"made {directory / 'results'}/ (where the configs write their results)")

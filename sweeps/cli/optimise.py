@@ -5,7 +5,12 @@ from __future__ import annotations
 import argparse
 
 from groovewear.optimise._run import run_optimisation
-from groovewear.sweeps.cli._options import add_cluster_options, add_command, add_set_option
+from groovewear.sweeps.cli._options import (
+    add_cluster_options,
+    add_command,
+    add_overwrite_option,
+    add_set_option,
+)
 
 HELP = "Optuna search of the groove geometry over a duty cycle"
 DESCRIPTION = """\
@@ -34,6 +39,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "--output and the same --storage",
     )
     add_set_option(p, "groove.depth_mm=0.6")
+    add_overwrite_option(p, "replace an existing --output (or its CSV) of another study or program")
     return p
 
 
@@ -49,5 +55,6 @@ def run(args: argparse.Namespace) -> int:
         workers=args.workers,
         scheduler=args.scheduler,
         output=args.output,
+        overwrite=args.overwrite,
     )
     return 0

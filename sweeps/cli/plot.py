@@ -11,13 +11,15 @@ import argparse
 import sys
 from typing import Any
 
-from groovewear.sweeps.cli._options import add_command, add_results_options
+from groovewear.sweeps.cli._options import add_command, add_overwrite_option, add_results_options
 from groovewear.sweeps.errors import PlotError
+from groovewear.sweeps.outputs_guard import check_outputs, inputs_of
 from groovewear.sweeps.plot import plot_heatmap, plot_line
 from groovewear.sweeps.query import combine_notes, open_many, parse_selections
 
 
 def run(args: argparse.Namespace) -> int:
+    check_outputs("plot", inputs_of("dataset", args.dataset), [("--out", args.out)], args.overwrite)
     sel = parse_selections(args.sel)
     if args.z is not None and args.hue is not None:
         raise PlotError("--hue and --z cannot be combined: a heat map has no lines")
@@ -57,3 +59,4 @@ def add_parser(subparsers: Any) -> None:
     parser.add_argument("--z", metavar="VAR", help="heat map of VAR over --x and --y")
     parser.add_argument("--hue", metavar="DIM", help="one line per value of DIM")
     parser.add_argument("--out", required=True, metavar="FILE.png", help="image to write")
+    add_overwrite_option(parser, "replace an existing --out image")

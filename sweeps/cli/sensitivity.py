@@ -11,9 +11,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from groovewear.sweeps.cli._options import add_command
+from groovewear.sweeps.cli._options import add_command, add_overwrite_option
 from groovewear.sweeps.cli.query import FORMATS, columns_of, render
 from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.outputs_guard import check_outputs
 from groovewear.sweeps.query import open_results
 from groovewear.sweeps.sensitivity import plot_indices, sensitivity
 
@@ -39,6 +40,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (0)")
     p.add_argument("--netcdf", metavar="FILE.nc", help="also write the indices to FILE.nc")
     p.add_argument("--plot", metavar="FILE.png", help="also draw the indices as a bar chart")
+    add_overwrite_option(p, "replace an existing --netcdf or --plot file")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -51,6 +53,14 @@ def run(args: argparse.Namespace) -> int:
             raise ConfigError(f"{option} {value}: the file name must end in {suffix}")
         if value and not Path(value).resolve().parent.is_dir():
             raise ConfigError(f"{option} {value}: folder {Path(value).parent} does not exist")
+    check_outputs(
+        "sensitivity",
+        [("the dataset", args.dataset)],
+        [("--netcdf", args.netcdf), ("--plot", args.plot)],
+        args.overwrite,
+    )
+    if args.netcdf and args.plot and Path(args.netcdf) == Path(args.plot):
+        raise ConfigError(f"--netcdf and --plot: both {args.netcdf}; give two file names")
     with open_results(args.dataset) as ds:
         indices = sensitivity(
             ds,

@@ -17,9 +17,15 @@ import argparse
 import sys
 from pathlib import Path
 
-from groovewear.sweeps.cli._options import add_cluster_options, add_command, add_set_option
+from groovewear.sweeps.cli._options import (
+    add_cluster_options,
+    add_command,
+    add_overwrite_option,
+    add_set_option,
+)
 from groovewear.sweeps.config import get_path, load_config
 from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.outputs_guard import check_outputs
 
 DEFAULT_WORKERS = 2
 #: most local worker processes (as [execution] workers)
@@ -52,11 +58,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         help="finish an interrupted sweep, computing only missing batches (every part file "
         "is checked against its recorded size and sha256; a damaged one is computed again)",
     )
-    group.add_argument(
-        "--overwrite",
-        action="store_true",
-        help="replace an existing output (kept until the new file is complete)",
-    )
+    add_overwrite_option(group, "replace an existing output (kept until the new file is complete)")
     add_set_option(p)
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     return p
@@ -100,6 +102,9 @@ def run(args: argparse.Namespace) -> int:
     if batch_size < 0:
         raise ConfigError(f"--batch-size {batch_size}: must be >= 0 (0: chosen)")
     output, label = output_and_label(args, raw)
+    # the output is never the config (sweeps.outputs_guard); an existing output, --resume and
+    # --overwrite are the engine's checks (under the output's lock)
+    check_outputs("sweep", [("config", args.config)], [(label, output)], overwrite=True)
     if not args.output and not get_path(raw, "output.path") and not output.parent.exists():
         output.parent.mkdir(parents=True)  # the default results/ folder; a given one must exist
 
