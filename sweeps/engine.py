@@ -449,6 +449,19 @@ def _run_locked(
     return report
 
 
+def expected_part(plan: Plan) -> Callable[[int, int], Expected]:
+    """``(batch, size) ->`` what the part of that batch of ``plan`` must say (its batch, start,
+    point count, config and points hashes): what a resume checks every part against."""
+    n = plan.sweep.n_points
+
+    def expected(batch: int, size: int) -> Expected:
+        lo, hi = batch * size, min(n, (batch + 1) * size)
+        stamp = PartStamp(plan.sha256, points_sha256(plan.sweep, lo, hi))
+        return Expected(batch, lo, hi - lo, stamp)
+
+    return expected
+
+
 def _points_in(batches: Sequence[int], size: int, n: int) -> int:
     return sum(min(size, n - b * size) for b in batches)
 
@@ -497,19 +510,6 @@ def _compute(
         initial=initial,
         unit="pt",
         file=sys.stderr,
-def expected_part(plan: Plan) -> Callable[[int, int], Expected]:
-    """``(batch, size) ->`` what the part of that batch of ``plan`` must say (its batch, start,
-    point count, config and points hashes): what a resume checks every part against."""
-    n = plan.sweep.n_points
-
-    def expected(batch: int, size: int) -> Expected:
-        lo, hi = batch * size, min(n, (batch + 1) * size)
-        stamp = PartStamp(plan.sha256, points_sha256(plan.sweep, lo, hi))
-        return Expected(batch, lo, hi - lo, stamp)
-
-    return expected
-
-
         disable=(not sys.stderr.isatty()) if progress is None else not progress,
         # a pty that reports 0 x 0 (script, some CI) would hide the bar: fall back to 80 x 24
         ncols=min(100, shutil.get_terminal_size().columns),
