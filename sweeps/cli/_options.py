@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
+from typing import Any
 
 from groovewear.model import laws
 from groovewear.model.parameters import Params
@@ -13,6 +14,7 @@ __all__ = [
     "add_command",
     "add_cluster_options",
     "add_law_option",
+    "add_overwrite_option",
     "add_results_options",
     "add_set_option",
     "add_test_data_options",
@@ -65,6 +67,18 @@ def add_cluster_options(parser: argparse.ArgumentParser, workers_help: str) -> N
     """``--scheduler ADDRESS`` and ``--workers N`` (a local cluster of N processes)."""
     parser.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786)")
     parser.add_argument("--workers", type=int, help=workers_help)
+
+
+def add_overwrite_option(parser: Any, what: str = "replace an existing output file") -> Any:
+    """``--overwrite`` (also spelled ``--force``): the one option with which a command replaces
+    an existing file it writes (sweeps.outputs_guard); an input is never overwritten."""
+    return parser.add_argument(
+        "--overwrite",
+        "--force",
+        dest="overwrite",
+        action="store_true",
+        help=f"{what} (--force is the same option; an input file is never overwritten)",
+    )
 
 
 def add_law_option(parser: argparse.ArgumentParser) -> None:

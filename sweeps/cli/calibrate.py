@@ -10,9 +10,15 @@ from pathlib import Path
 import numpy as np
 from groovewear.model import laws
 from groovewear.model.calibration import LawFit, WearTest, fit_law
-from groovewear.sweeps.cli._options import add_command, add_test_data_options, design_for
+from groovewear.sweeps.cli._options import (
+    add_command,
+    add_overwrite_option,
+    add_test_data_options,
+    design_for,
+)
 from groovewear.sweeps.config import to_toml
 from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.outputs_guard import check_outputs
 from groovewear.sweeps.testdata import check_enough_tests, default_data, read_tests
 
 HELP = "fit a damage law to wear tests"
@@ -27,6 +33,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p = add_command(subparsers, "calibrate", run, HELP, DESCRIPTION)
     add_test_data_options(p)
     p.add_argument("--out", help="write the fitted values as a TOML [model] fragment")
+    add_overwrite_option(p, "replace an existing --out file")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -38,6 +45,12 @@ def run(args: argparse.Namespace) -> int:
             raise ConfigError(f"--out {out}: is a folder; give a file name, e.g. {out}/fit.toml")
         if not out.parent.exists():
             raise ConfigError(f"--out {out}: folder {out.parent} does not exist")
+        check_outputs(
+            "calibrate",
+            [("--data", data), ("--config", args.config)],
+            [("--out", out)],
+            args.overwrite,
+        )
     base = design_for(args)
     law = base.numerics.damage_law
     check_enough_tests(tests, law, data)
