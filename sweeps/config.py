@@ -254,17 +254,53 @@ def as_config(config: Config | Mapping[str, Any], source: str = "<config>") -> C
 # loading
 
 
+#: deepest nesting of arrays and tables a config may have: groovewear's own go 4 deep
+#: (``[sweep.operating] speed_rpm = {start = ...}``); beyond a few hundred the TOML parser and
+#: the validation would run out of recursion (a traceback)
+MAX_NESTING = 32
+
+
+def nesting_depth(value: Any) -> int:
+    """How deep arrays and tables nest in ``value`` (a scalar 0, ``[1]`` 1), counted without
+    recursion."""
+    deepest, stack = 0, [(value, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if isinstance(node, Mapping):
+            stack.extend((v, depth + 1) for v in node.values())
+        elif isinstance(node, list | tuple):
+            stack.extend((v, depth + 1) for v in node)
+        else:
+            deepest = max(deepest, depth)
+            continue
+        deepest = max(deepest, depth + 1)
+    return deepest
+
+
+def _too_deep(where: str) -> ConfigError:
+    return ConfigError(
+        f"{where}: arrays or tables nested more than {MAX_NESTING} levels deep; a groovewear "
+        "config nests at most a few levels"
+    )
+
+
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """Read a TOML file; missing or unparsable files raise ConfigError."""
+    """Read a TOML file; missing or unparsable files, and arrays or tables nested more than
+    :data:`MAX_NESTING` deep, raise ConfigError."""
     p = existing_file(path, "config file", "TOML config file")
     try:
-        return tomllib.loads(p.read_text(encoding="utf-8"))
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read the config ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{p}: not valid TOML: {exc}") from None
     except UnicodeDecodeError:
         raise ConfigError(f"{p}: not a text file") from None
+    except RecursionError:
+        raise _too_deep(str(p)) from None
+    if nesting_depth(data) > MAX_NESTING:
+        raise _too_deep(str(p))
+    return data
 
 
 def parse_override(text: str) -> tuple[str, Any]:
@@ -280,6 +316,10 @@ def parse_override(text: str) -> tuple[str, Any]:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw.strip()
+    except RecursionError:
+        raise _too_deep(f"--set {key}") from None
+    if nesting_depth(value) > MAX_NESTING:
+        raise _too_deep(f"--set {key}")
     return key, value
 
 
