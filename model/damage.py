@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 from groovewear.model import _kernels, laws
-from groovewear.model.bonds import fatigue_threshold
+from groovewear.model.bonds import fatigue_threshold, impact_coefficient_factor
 from groovewear.model.parameters import Numerics
 from scipy.signal import fftconvolve
 from scipy.special import gamma as gamma_function
@@ -144,7 +144,7 @@ def rate_impact(field: Any, cycles: float, numerics: Numerics) -> Removal:
     ``n_imp,end = b N E_end`` particles at each end edge. Exactly linear in N.
     """
     a, m = numerics.rate_coefficient, numerics.rate_exponent
-    b = numerics.impact_coefficient_used
+    b = numerics.impact_coefficient_used * impact_coefficient_factor(field.params.ring)  # 16.4
     cols: SurfaceColumns = field.surface
     F_b = field.F_b
     layers = numerics.layers
@@ -200,8 +200,10 @@ def rate_impact_draws(
 ) -> DrawnRemoval:
     """:func:`rate_impact` for K parameter sets (a_k, m_k, b_k) at once, on one force field
     (the arithmetic of :func:`rate_impact` over a (K, columns) array, equal to it to rounding;
-    the per-layer removal and the bonds are not computed)."""
+    the per-layer removal and the bonds are not computed; ``b``: the calibration material's,
+    scaled here to the field's ring as in :func:`rate_impact`)."""
     a, m, b = (np.asarray(v, float) for v in (a, m, b))
+    b = b * impact_coefficient_factor(field.params.ring)  # docs/model.md 16.4
     cols: SurfaceColumns = field.surface
     K = a.size
     if cycles < 1.0:
@@ -393,7 +395,7 @@ def weibull(field: Any, cycles: float, numerics: Numerics) -> Removal:
     11.2): expected layers removed from column c, H(u_c) with u_c = (N / N_0) (F1_c/F_b)^(m_w /
     beta) the time in units of the column's Weibull scale; impacts as in rate-impact."""
     n0, beta, mw = numerics.weibull_n0, numerics.weibull_beta, numerics.weibull_exponent
-    b = numerics.impact_coefficient_used
+    b = numerics.impact_coefficient_used * impact_coefficient_factor(field.params.ring)  # 16.4
     cols: SurfaceColumns = field.surface
     F_b = field.F_b
     layers = numerics.layers

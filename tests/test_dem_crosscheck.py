@@ -73,7 +73,8 @@ def test_row_holds_both_fidelities_on_the_same_footing(row_b2000):
     f1 = a.max_force_per_layer_N[0]
     expected = 1.0 / (n.rate_coefficient * (f1 / a.bond_strength_N) ** n.rate_exponent)
     assert r["analytic_passes_first_layer"] == pytest.approx(expected, rel=1e-12)
-    assert 1e6 < r["analytic_passes_first_layer"] < 1e8  # millions of passes at the defaults
+    # 1e7 to 1e8 passes at the defaults (the bearing-steel ring's bond, docs/model.md 16.4)
+    assert 1e6 < r["analytic_passes_first_layer"] < 1e9
     # the DEM side: damage positive where the ball touches the end edges, loaded side first
     assert r["damage_entry"] > 0 and r["damage_exit"] > 0
     assert r["damage_loaded"] > r["damage_other"]

@@ -24,10 +24,12 @@ from groovewear.model.outputs import (
     WearResult,
     output_specs,
 )
-from groovewear.model.parameters import Params
+from groovewear.model.parameters import MATERIALS, Params
 
 FAST = {"layers": 6, "cage_steps": 6}
-DEFAULT = Params().with_(numerics={"damage_law": "threshold"})
+#: paper A's criterion on paper A's 45 steel rings (the calibration material: the laws' hardness
+#: factors are 1, docs/model.md 16.4)
+DEFAULT = Params(ring=MATERIALS["steel-45"]).with_(numerics={"damage_law": "threshold"})
 
 
 def _fast(**tables) -> Params:

@@ -178,7 +178,7 @@ def test_every_point_gets_the_same_draws():
 
 @pytest.fixture(scope="module")
 def banded():
-    params = Params().with_(numerics={"uncertainty_samples": 64})
+    params = STEEL.with_(numerics={"uncertainty_samples": 64})
     return params, force_field(params)
 
 
@@ -206,7 +206,7 @@ def test_the_vectorised_law_equals_the_law_per_draw(banded):
 def test_bands_are_the_quantiles_of_the_draws_and_leave_the_point_value_alone(banded):
     params, field = banded
     result = field.wear(params.operating.duration)
-    plain = evaluate(Params())
+    plain = evaluate(STEEL)
     for spec in output_specs(profiles=False):
         if spec.name in BAND_OUTPUTS or spec.dims == ():
             np.testing.assert_array_equal(getattr(result, spec.name), getattr(plain, spec.name))
