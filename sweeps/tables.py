@@ -318,7 +318,7 @@ class ModelTable(_Table):
     profiles: bool = _N.profiles
     # the calibration's uncertainty (docs/model.md 13): K draws of the damage law's parameters
     # from the multivariate t of the fit; covariance in the law's fit coordinates (None: the
-    # shipped fit's, model.parameter_sets.SHIPPED_COVARIANCE). Left out (None): 0 draws, seed 0,
+    # shipped fit's, the registry's model.laws.Law.covariance). Left out (None): 0 draws, seed 0,
     # and absent from the resolved config, so that the hash of every config before them stays
     uncertainty_samples: int | None = Field(None, ge=0, le=4096)
     uncertainty_seed: int | None = Field(None, ge=0)
