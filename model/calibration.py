@@ -556,10 +556,12 @@ def fit_law(
     # a Weibull shape is told apart from the force exponent only by wear at several durations
     # (docs/model.md 11.2): with one duration it is held at the configured value
     fixed: dict[int, float] = {}
+    held = list(spec.held)
     if spec.needs_durations and len({t.duration for t in tests}) == 1:
-        for key in spec.needs_durations:
-            param = spec.parameters[spec.keys.index(key)]
-            fixed[spec.keys.index(key)] = param.to_fit(getattr(base.numerics, key))
+        held += list(spec.needs_durations)
+    for key in held:
+        param = spec.parameters[spec.keys.index(key)]
+        fixed[spec.keys.index(key)] = param.to_fit(getattr(base.numerics, key))
     return fit_surface_tests(law, data, measured, F_b, fixed, leave_one_out)
 
 

@@ -153,6 +153,10 @@ class Law:
         *values)`` with one (K,) array per parameter; None: the law once per draw
     needs_durations : keys that only tests at several durations identify: held at the
         configured value when the tests share one duration
+    held : keys the calibration always holds at the configured value, because the tests'
+        forces cannot identify them (rate-impact's m: under contacts truncated at the ring's
+        hardness most exposed particles carry the same capped force, docs/model.md 16.2, so
+        a and m enter the fit only as a (H A_p / F_b)^m)
     """
 
     name: str
@@ -169,6 +173,7 @@ class Law:
     fit: str | None = None
     draws: str | None = None
     needs_durations: tuple[str, ...] = ()
+    held: tuple[str, ...] = ()
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -279,6 +284,7 @@ LAWS: dict[str, Law] = {
         predict=f"{_FITS}:predict_rate_impact",
         starts=f"{_FITS}:rate_impact_starts",
         draws=f"{_DAMAGE}:rate_impact_draws",
+        held=("rate_exponent",),
     ),
     "weibull": Law(
         name="weibull",

@@ -12,10 +12,13 @@ fluctuation), the steel-45 ring and the
 Si3N4 balls of paper B. F_b is held at paper A's 36.8858 N; only F_b N_0^(1/k_b) and k_b are
 determined by those tests (see model.calibration).
 
-What it does not claim: the fit reproduces the speed tests (2000 N, 3000-6000 rpm) within -8 % to
--32 %, but not the load tests (2500 and 3000 N at 4000 rpm), whose wear the model over-predicts
-3-7 fold: a threshold criterion on per-particle forces makes wear far more sensitive to load than
-the tests show. The uncertainties are those of the least-squares fit on log wear mass.
+What it does not claim: on contacts truncated at the ring's hardness (docs/model.md 16.2) every
+fully plastic surface particle carries the same force H A_p (17 N on 45 steel, below F_b), so a
+threshold sheds all of them at once when it falls below that force: the fit reproduces test 1
+(-5 %) and over-predicts the other five 3.5-8 fold, with N_0 far below one pass and k_b at 50. A
+threshold criterion on per-particle forces is not a predictor of load or speed effects; the law
+is kept to reproduce paper A's own analysis. The uncertainties are those of the least-squares fit
+on log wear mass.
 """
 
 from __future__ import annotations
@@ -28,66 +31,73 @@ from groovewear.model.constants import BOND_STRENGTH_REF
 #: particles plus impact energy, fitted by ``groovewear calibrate --law rate-impact`` to paper A's
 #: six dry wear tests (paper A, Tables 1 and 3: 45 steel rings, 3 h each; model/data/
 #: paper_a_tests.csv) with the default numerics (d = 0.1 mm, 12 layers, 36 cage steps, ball
-#: positions every d/4), the steel-45 ring and paper B's Si3N4 balls; F_b held at 36.8858 N.
-#: Every test within 14 %, each left-out test predicted within 20 % by the other five.
+#: positions every d/4), the steel-45 ring (200 HV) and paper B's Si3N4 balls, on the contacts
+#: truncated at the ring's hardness and the impacts of docs/model.md 16; F_b held at 36.8858 N.
+#: m is held at 9: under contacts truncated at H most exposed particles carry the same capped
+#: force H A_p (17 N on 45 steel), so the tests see a and m only as a (H A_p / F_b)^m; the fit's
+#: misfit is flat from m = 6 to 16 (rms 0.110 to 0.108). 9 is the stress-life exponent of
+#: rolling contact fatigue (Lundberg-Palmgren; Basquin exponents of steels 8-12).
+#: Five tests within 12.5 %, test 2 (2000 N, 4000 rpm) at +16.5 %; each left-out test predicted
+#: within 20.2 % by the other five.
 #: What it does not claim: six tests at one duration cannot tell wear linear in time from
-#: accelerating wear (``weibull`` fits them as well); m is poorly determined (+- 1.7) and strongly
-#: correlated with a (0.96); the fit says nothing outside 2000-3000 N and 3000-6000 rpm.
+#: accelerating wear (``weibull`` fits them as well); m is not determined by them; the fit says
+#: nothing outside 2000-3000 N and 3000-6000 rpm, nor for another ring material (the hardness
+#: scaling of docs/model.md 16.4 is an assumption).
 PAPER_A_RATE_IMPACT: dict[str, float | str] = {
-    "rate_coefficient": 5.0517e-08,
-    "rate_exponent": 2.9678,
-    "impact_coefficient": 1.5646,
-    "rate_coefficient_std": 4.09e-08,
-    "rate_exponent_std": 1.72,
-    "impact_coefficient_std": 0.284,
-    "rms_log_error": 0.078,
-    "source": "groovewear calibrate --law rate-impact on paper A Tables 1 and 3",
+    "rate_coefficient": 1.5454e-05,
+    "rate_exponent": 9.0,
+    "impact_coefficient": 1.4007,
+    "rate_coefficient_std": 3.4e-06,
+    "rate_exponent_std": 0.0,
+    "impact_coefficient_std": 0.328,
+    "rms_log_error": 0.108,
+    "source": "groovewear calibrate --law rate-impact on paper A Tables 1 and 3 (m held at 9)",
 }
 
 #: The covariance of the ``rate-impact`` fit above in its coordinates (ln a, m, ln b):
-#: s^2 (J^T J)^-1, J the Jacobian of the log residuals, s^2 the residual variance on 6 - 3 = 3
-#: degrees of freedom (docs/model.md 13). Source: ``groovewear calibrate --law rate-impact
-#: --out fit.toml`` on paper A's six tests with the numerics above; its standard errors are
-#: the ``_std`` values of :data:`PAPER_A_RATE_IMPACT` (sqrt 2.96436 = 1.72 for m), the
-#: correlations 0.96 (ln a, m), 0.19 (ln a, ln b), 0.42 (m, ln b). ``[model]
-#: uncertainty_samples`` draws from the multivariate t with these degrees of freedom.
+#: s^2 (J^T J)^-1, J the Jacobian of the log residuals, s^2 the residual variance on 6 - 2 = 4
+#: degrees of freedom (docs/model.md 13); m is held (no variance). Source: ``groovewear
+#: calibrate --law rate-impact --set model.rate_exponent=9 --out fit.toml`` on paper A's six
+#: tests with the numerics above; corr(ln a, ln b) = -0.89. ``[model] uncertainty_samples``
+#: draws from the multivariate t with these degrees of freedom.
 PAPER_A_RATE_IMPACT_COVARIANCE: dict[str, Any] = {
     "coordinates": ("ln_rate_coefficient", "rate_exponent", "ln_impact_coefficient"),
     "covariance": (
-        (0.655206, 1.33915, 0.0272106),
-        (1.33915, 2.96436, 0.132528),
-        (0.0272106, 0.132528, 0.0328773),
+        (0.0485244, 0.0, -0.0456928),
+        (0.0, 0.0, 0.0),
+        (-0.0456928, 0.0, 0.0547864),
     ),
-    "dof": 3,
+    "dof": 4,
     "source": "groovewear calibrate --law rate-impact --out on paper A Tables 1 and 3",
 }
 
 #: ``weibull`` (docs/model.md 11.2): renewal of Weibull particle lives, fitted by ``groovewear
-#: calibrate --law weibull`` to the same six tests with the same numerics. The shape beta is
-#: held at 2.5: tests at one duration cannot tell it from the force exponent. The fit drives
-#: the impact coefficient to zero: the accelerating renewal carries the speed effect alone.
-#: Every test within 12 %, leave-one-out within 15 % (b held at 0 in the leave-one-out fits too).
+#: calibrate --law weibull`` to the same six tests with the same numerics and contacts. The shape
+#: beta is held at 2.5: tests at one duration cannot tell it from the force exponent. The fit
+#: drives the impact coefficient to zero: the accelerating renewal carries the speed effect alone.
+#: Every test within 11.7 %, leave-one-out within 14.9 % (b held at 0 in the leave-one-out fits).
 PAPER_A_WEIBULL: dict[str, float | str] = {
-    "weibull_n0": 9.5464e06,
+    "weibull_n0": 5.9451e06,
     "weibull_beta": 2.5,
-    "weibull_exponent": 0.83009,
+    "weibull_exponent": 2.0596,
     "impact_coefficient": 0.0,
-    "weibull_n0_std": 2.3e06,
-    "weibull_exponent_std": 0.756,
-    "rms_log_error": 0.089,
+    "weibull_n0_std": 1.08e07,
+    "weibull_exponent_std": 5.25,
+    "rms_log_error": 0.088,
     "source": "groovewear calibrate --law weibull on paper A Tables 1 and 3",
 }
 
 #: The covariance of the ``weibull`` fit above in its coordinates (ln N_0, beta, m_w, ln b),
 #: as :data:`PAPER_A_RATE_IMPACT_COVARIANCE`: beta (held) and b (at its bound) have no
-#: variance and are not drawn; 6 - 2 = 4 degrees of freedom; corr(ln N_0, m_w) = -0.997.
+#: variance and are not drawn; 6 - 2 = 4 degrees of freedom; corr(ln N_0, m_w) = -1.00 (the
+#: capped forces again: N_0 and m_w enter nearly as one number).
 #: Source: ``groovewear calibrate --law weibull --out fit.toml``.
 PAPER_A_WEIBULL_COVARIANCE: dict[str, Any] = {
     "coordinates": ("ln_weibull_n0", "weibull_beta", "weibull_exponent", "ln_impact_coefficient"),
     "covariance": (
-        (0.0578233, 0.0, -0.181143, 0.0),
+        (3.3166, 0.0, -9.55198, 0.0),
         (0.0, 0.0, 0.0, 0.0),
-        (-0.181143, 0.0, 0.570897, 0.0),
+        (-9.55198, 0.0, 27.5131, 0.0),
         (0.0, 0.0, 0.0, 0.0),
     ),
     "dof": 4,
@@ -104,10 +114,10 @@ SHIPPED_COVARIANCE: dict[str, dict[str, Any]] = {
 
 PAPER_A_FATIGUE: dict[str, float | str] = {
     "bond_strength_N": BOND_STRENGTH_REF,
-    "fatigue_n0": 2.3842e4,
-    "fatigue_exponent": 12.770,
-    "fatigue_n0_log_std": 0.755,
-    "fatigue_exponent_std": 1.3,
-    "rms_log_error": 1.041,
+    "fatigue_n0": 4.6736e-11,
+    "fatigue_exponent": 50.006,
+    "fatigue_n0_log_std": 0.42,
+    "fatigue_exponent_std": 0.872,
+    "rms_log_error": 1.773,
     "source": "groovewear calibrate --law threshold on paper A Tables 1 and 3",
 }

@@ -76,6 +76,11 @@ def report(result: LawFit, tests: list[WearTest], data: Path) -> str:
     for name, value, sd in zip(result.names, result.values, result.std, strict=True):
         if name in laws.get(result.law).needs_durations and name in result.held:
             lines.append(f"  {name:<20} = {value:.4g} (held: one test duration cannot tell it)")
+        elif name in laws.get(result.law).held:
+            lines.append(
+                f"  {name:<20} = {value:.4g} (held: the tests' forces cannot tell it from the "
+                "coefficient, docs/model.md 16.4)"
+            )
         elif name in result.held:
             lines.append(f"  {name:<20} = {value:.4g} (at its bound: the fit has no use for it)")
         else:
