@@ -14,14 +14,15 @@ Bad input (unknown dimension, variable or value, a file that is not a groovewear
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import xarray as xr
-from groovewear.sweeps.errors import DatasetError
+from groovewear.sweeps.errors import DatasetError, GroovewearError, one_line
 from groovewear.sweeps.registry import EXTRA_DIMS, STATUS_OK
 from groovewear.sweeps.stores import is_zarr_store, open_raw, with_labels
 
@@ -36,6 +37,7 @@ __all__ = [
     "default_variables",
     "open_many",
     "open_results",
+    "reading",
     "point_dims",
     "select",
     "status_mask",
@@ -125,6 +127,60 @@ def open_results(path: str | Path, chunks: Mapping[str, int] | None = None) -> x
     except DatasetError:
         ds.close()
         raise
+
+
+#: where a storage library's code lives: an error raised from there, while values are read,
+#: is a damaged file (a corrupt Zarr chunk, a netCDF chunk that does not decompress)
+_STORAGE_CODE = (
+    "/zarr/",
+    "numcodecs",
+    "/netCDF4",
+    "netCDF4/",
+    "/h5py/",
+    "/h5netcdf/",
+    "/xarray/backends/",
+)
+
+
+def _from_storage(exc: BaseException) -> bool:
+    tb = exc.__traceback__
+    while tb is not None:
+        name = tb.tb_frame.f_code.co_filename.replace("\\", "/")
+        if any(part in name for part in _STORAGE_CODE):
+            return True
+        tb = tb.tb_next
+    return False
+
+
+@contextlib.contextmanager
+def reading(paths: Sequence[str | Path] | str | Path) -> Iterator[None]:
+    """Word an error that the storage libraries (zarr, numcodecs, netCDF4, HDF5) raise while
+    the values of ``paths`` are read, a damaged chunk or a truncated file, as one
+    :class:`DatasetError` naming the file(s) (exit 2, not a traceback). ``query``, ``plot``,
+    ``sensitivity`` and ``report`` read their results inside it.
+
+    Raises
+    ------
+    DatasetError
+        ``"bad.zarr: damaged data: reading it failed (RuntimeError: Zstd decompression error:
+        invalid input data); restore the file, or rerun the sweep that wrote it"``.
+    """
+    names = [str(paths)] if isinstance(paths, str | Path) else [str(p) for p in paths]
+    try:
+        yield
+    except GroovewearError:
+        raise
+    except (BrokenPipeError, KeyboardInterrupt, MemoryError):
+        raise
+    except Exception as exc:
+        if not _from_storage(exc):
+            raise
+        named = [n for n in names if n in str(exc) or str(Path(n).resolve()) in str(exc)]
+        where = ", ".join(named or names)
+        raise DatasetError(
+            f"{where}: damaged data: reading it failed ({one_line(exc, with_type=True)}); "
+            "restore the file, or rerun the sweep that wrote it"
+        ) from exc
 
 
 def open_many(paths: Sequence[str | Path]) -> xr.Dataset:

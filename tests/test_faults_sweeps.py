@@ -441,22 +441,22 @@ def test_damaged_part_is_recomputed_with_a_warning(work, interrupted, tmp_path, 
     assert_equals_clean(work, out)
 
 
-def test_damaged_manifest_is_refused_and_overwrite_starts_again(work, interrupted, tmp_path):
+def test_damaged_manifest_is_rebuilt_from_its_parts(work, interrupted, tmp_path):
+    """A manifest.json that does not parse is rebuilt from the parts, which carry their batch,
+    start, count and config hash (issue 23; before: refused, every part then recomputed with
+    --overwrite); the cases it cannot be rebuilt from are in tests/test_faults_hardening.py."""
     out = tmp_path / "manifest.nc"
     parts = parts_of(out)
     shutil.copytree(interrupted, parts)
     (parts / "manifest.json").write_text('{"config_sha256": "ab')
     proc = run(*sweep_args(work, out, "--resume"), cwd=work)
-    assert_fails(
-        proc,
-        2,
-        rf"groovewear sweep: {re.escape(str(parts))}: no readable manifest\.json "
-        r"\(JSONDecodeError: Unterminated string starting at: line 1 column 19 \(char 18\)\); "
-        r"its parts cannot be checked: rerun with --overwrite to start again",
-    )
-    assert part_files(out) == 5  # nothing removed
-    again = run(*sweep_args(work, out, "--overwrite"), cwd=work)
-    assert summary(again) == (80, 80, 0, 0, 20, 0)
+    assert summary(proc) == (80, 80, 0, 0, 15, 5)
+    warnings = [ln for ln in proc.stderr.splitlines() if "warning" in ln]
+    assert warnings == [
+        f"groovewear sweep: warning: {parts / 'manifest.json'} does not parse (JSONDecodeError: "
+        "Unterminated string starting at: line 1 column 19 (char 18)); rebuilt from its parts "
+        "(batch_size 4, from 5 parts)"
+    ]
     assert_equals_clean(work, out)
 
 

@@ -15,7 +15,7 @@ from groovewear.sweeps.cli._options import add_command, add_overwrite_option, ad
 from groovewear.sweeps.errors import PlotError
 from groovewear.sweeps.outputs_guard import check_outputs, inputs_of
 from groovewear.sweeps.plot import plot_heatmap, plot_line
-from groovewear.sweeps.query import combine_notes, open_many, parse_selections
+from groovewear.sweeps.query import combine_notes, open_many, parse_selections, reading
 
 
 def run(args: argparse.Namespace) -> int:
@@ -23,7 +23,7 @@ def run(args: argparse.Namespace) -> int:
     sel = parse_selections(args.sel)
     if args.z is not None and args.hue is not None:
         raise PlotError("--hue and --z cannot be combined: a heat map has no lines")
-    with open_many(args.dataset) as ds:
+    with reading(args.dataset), open_many(args.dataset) as ds:
         combined = combine_notes(ds)
         if args.z is None:
             summary = plot_line(ds, args.x, args.y, args.out, hue=args.hue, sel=sel)

@@ -27,6 +27,7 @@ from groovewear.sweeps.query import (
     combine_notes,
     default_variables,
     open_many,
+    reading,
     parse_selections,
     point_dims,
     select,
@@ -162,7 +163,7 @@ def query(args: argparse.Namespace) -> tuple[str, list[str]]:
     if (args.argmin is None) != (args.over is None):
         raise DatasetError("--argmin VAR and --over DIM go together; give both")
     sel = parse_selections(args.sel)
-    with open_many(args.dataset) as ds:
+    with reading(args.dataset), open_many(args.dataset) as ds:
         return _query(ds, args, sel)
 
 

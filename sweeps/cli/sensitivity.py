@@ -15,7 +15,7 @@ from groovewear.sweeps.cli._options import add_command, add_overwrite_option
 from groovewear.sweeps.cli.query import FORMATS, columns_of, render
 from groovewear.sweeps.errors import ConfigError
 from groovewear.sweeps.outputs_guard import check_outputs
-from groovewear.sweeps.query import open_results
+from groovewear.sweeps.query import open_results, reading
 from groovewear.sweeps.sensitivity import plot_indices, sensitivity
 
 HELP = "Sobol' indices (saltelli sweep) or Morris screening (morris sweep) of outputs"
@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.netcdf and args.plot and Path(args.netcdf) == Path(args.plot):
         raise ConfigError(f"--netcdf and --plot: both {args.netcdf}; give two file names")
-    with open_results(args.dataset) as ds:
+    with reading(args.dataset), open_results(args.dataset) as ds:
         indices = sensitivity(
             ds,
             args.var,
