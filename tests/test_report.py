@@ -26,7 +26,10 @@ from groovewear.sweeps.report import build_report, report
 from helpers import sampled_sweep, standin_study
 from test_query_data import write_standin_dataset
 
-pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+pytestmark = [
+    pytest.mark.filterwarnings("ignore::DeprecationWarning"),
+    pytest.mark.xdist_group("report"),  # one process builds the module's files once
+]
 
 GRID = {
     "speed_rpm": [3000.0, 4500.0, 6000.0],

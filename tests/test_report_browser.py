@@ -23,7 +23,11 @@ import pytest
 from groovewear.sweeps.report import build_report
 from test_report import figures, files  # noqa: F401  (the module's input files)
 
-pytestmark = [pytest.mark.browser, pytest.mark.filterwarnings("ignore::DeprecationWarning")]
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.filterwarnings("ignore::DeprecationWarning"),
+    pytest.mark.xdist_group("report-browser"),  # one process builds the module's files once
+]
 
 PROBE = """<script>
 (function () {
