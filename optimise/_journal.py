@@ -37,6 +37,7 @@ from typing import Any
 
 from groovewear.optimise._optuna import BaseJournalFileLock
 from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.stops import deferred
 from optuna.storages.journal import JournalFileBackend
 
 #: suffix of the flock file that serialises the writers of a journal
@@ -237,7 +238,9 @@ class SafeJournalBackend(JournalFileBackend):
     def append_logs(self, logs: list[dict[str, Any]]) -> None:
         text = "\n".join(json.dumps(log, separators=(",", ":")) for log in logs) + "\n"
         payload = text.encode("utf-8")
-        with write_locked(self._file_path):
+        # a Ctrl-C or SIGTERM waits for the record and its fsync (sweeps.stops.deferred):
+        # raised between them, it would cut a complete record off again
+        with deferred(), write_locked(self._file_path):
             fd = os.open(self._file_path, os.O_RDWR | os.O_APPEND)
             try:
                 size = os.fstat(fd).st_size

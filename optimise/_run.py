@@ -8,7 +8,7 @@ import shutil
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -53,6 +53,10 @@ def run_optimisation(
     echo: Callable[[str], None] = print,
     client: Any = None,
     overwrite: bool = False,
+    progress: bool = True,
+    dask_log: bool = True,
+    wait_workers: int = 1,
+    wait_timeout: float = 600.0,
 ) -> Report:
     """Run (or resume, or report) the study of a config.
 
@@ -76,6 +80,14 @@ def run_optimisation(
     overwrite : replace an existing ``output`` (or its CSV) that is not this study's trials
         file (the study's own is rewritten by every run); an input (the config, the journal)
         is never overwritten (sweeps.outputs_guard)
+    progress : show the trials done, feasible and the best so far on stderr: a bar on a
+        terminal, ``tqdm.auto`` in a notebook, else a line every 5 % or 60 s
+        (:mod:`groovewear.sweeps.progress`)
+    dask_log : Dask's log lines of a cluster opened here go to ``<output>.dask.log`` (removed
+        when the study finishes); False: to stderr (``--debug``)
+    wait_workers, wait_timeout : with ``scheduler``, start once ``wait_workers`` workers [-]
+        have joined it, and give up after ``wait_timeout`` seconds [s]
+        (:func:`groovewear.sweeps.cluster.open_client`)
 
     Returns
     -------
@@ -122,8 +134,13 @@ def run_optimisation(
         _check_file_path(Path(url), label)
     out.parent.mkdir(parents=True, exist_ok=True)
     with _results_lock(out), _database_errors(url, label):
+        run = _RunOptions(
+            progress=progress,
+            log=out.with_name(out.name + DASK_LOG_SUFFIX) if dask_log else None,
+            wait=(wait_workers, wait_timeout),
+        )
         return _optimise(
-            raw, source, cfg, url, label, out, timeout, workers, scheduler, echo, client
+            raw, source, cfg, url, label, out, timeout, workers, scheduler, echo, client, run
         )
 
 
@@ -222,7 +239,9 @@ def _optimise(
     scheduler: str | None,
     echo: Callable[[str], None],
     client: Any = None,
+    run: _RunOptions | None = None,
 ) -> Report:
+    run = run or _RunOptions()
     shown = display_storage(url)
     s, failed = open_study(raw, source, cfg, url, cfg.study, label=label)
     if failed:
@@ -249,8 +268,15 @@ def _optimise(
             n_trials=cfg.n_trials,
             deadline=None if timeout is None else time.time() + timeout,
         )
-        _run_workers(spec, workers, scheduler, client)
+        try:
+            with _trial_progress(s, cfg, done, run.progress):
+                _run_workers(spec, workers, scheduler, client, run)
+        except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (sweeps.stops.Terminated)
+            _report_stop(exc, s, cfg, shown)
+            raise
         _wait_for_running(s, echo)
+        if run.log is not None:
+            run.log.unlink(missing_ok=True)  # kept only when the run stopped or failed
     return _finish(raw, source, cfg, url, out, echo)
 
 
@@ -277,16 +303,129 @@ def _wait_for_running(study: Any, echo: Callable[[str], None], limit_s: float = 
 
 
 def _run_workers(
-    spec: WorkerSpec, workers: int | None, scheduler: str | None, client: Any = None
+    spec: WorkerSpec,
+    workers: int | None,
+    scheduler: str | None,
+    client: Any = None,
+    run: _RunOptions | None = None,
 ) -> int:
+    run = run or _RunOptions()
     if client is not None:
         return _submit_workers(client, spec, workers)
     if scheduler is None and (workers is None or workers == 1):
         return work(spec)
     from groovewear.sweeps.cluster import open_client
 
-    with open_client(scheduler, workers or 1) as opened:
+    with open_client(
+        scheduler,
+        workers or 1,
+        log_file=run.log,
+        wait_workers=run.wait[0],
+        wait_timeout=run.wait[1],
+    ) as opened:
         return _submit_workers(opened, spec, workers)
+
+
+@dataclass(frozen=True)
+class _RunOptions:
+    """How a study runs beside its search: progress, Dask's log file, the wait for workers."""
+
+    progress: bool = True
+    log: Path | None = None
+    wait: tuple[int, float] = (1, 600.0)
+
+
+#: Dask's log of a study's own cluster: ``<output>.dask.log``
+DASK_LOG_SUFFIX = ".dask.log"
+#: seconds between two looks at the study for the progress
+PROGRESS_POLL_S = 0.5
+
+
+def _tally(study: Any, cfg: OptimiseConfig) -> tuple[int, str]:
+    """(trials done, "N feasible, best <objective> V") of the study as it stands."""
+    from optuna.trial import TrialState
+
+    trials = study.get_trials(deepcopy=False)
+    done, _ = counted_trials(trials)
+    feasible = [
+        t for t in trials if t.state == TrialState.COMPLETE and t.user_attrs.get("feasible") == 1
+    ]
+    text = f"{len(feasible)} feasible"
+    if len(cfg.objectives) == 1:
+        name = cfg.objectives[0]
+        values = [float(t.user_attrs[name]) for t in feasible if name in t.user_attrs]
+        if values:
+            best = min(values) if cfg.directions[0] == "minimize" else max(values)
+            text += f", best {name} {best:.4g}"
+    elif feasible:
+        front = study.user_attrs.get("best_feasible_trials") or []
+        text += f", Pareto front {len(front)} trial(s)"
+    return done, text
+
+
+@contextlib.contextmanager
+def _trial_progress(study: Any, cfg: OptimiseConfig, initial: int, enabled: bool) -> Iterator[None]:
+    """The study's progress (:mod:`groovewear.sweeps.progress`) while the block runs the
+    trials: a thread looks at the study every :data:`PROGRESS_POLL_S` (the trials may run in
+    this process, in Dask workers or in other processes on the same storage)."""
+    import threading
+
+    from groovewear.sweeps.progress import progress
+
+    if not enabled:
+        yield
+        return
+    bar = progress(
+        cfg.n_trials, initial=initial, unit="trial", label="groovewear optimise", enabled=True
+    )
+    shown = [initial]
+    stop = threading.Event()
+
+    def look() -> None:
+        try:
+            done, text = _tally(study, cfg)
+        except Exception:  # a storage busy or gone: the next look, or the run's own error
+            return
+        bar.set_postfix_str(text)
+        done = min(done, cfg.n_trials)
+        if done > shown[0]:
+            bar.update(done - shown[0])
+            shown[0] = done
+        else:
+            bar.refresh()
+
+    def poll() -> None:
+        while not stop.wait(PROGRESS_POLL_S):
+            look()
+
+    thread = threading.Thread(target=poll, name="groovewear-progress", daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        thread.join(timeout=5)
+        look()
+        bar.close()
+
+
+def _report_stop(exc: KeyboardInterrupt, study: Any, cfg: OptimiseConfig, shown: str) -> None:
+    """The line of a study stopped by a signal: the trials kept and the command that resumes
+    it (a rerun retries the trial that was running)."""
+    from groovewear.sweeps.stops import mark_reported, rerun_command, signal_of
+
+    try:
+        done, _ = counted_trials(study.get_trials(deepcopy=False))
+        kept = f"{done} of {cfg.n_trials} trials are kept in {shown}"
+    except Exception:
+        kept = f"the study is kept in {shown}"
+    again = rerun_command() or "run_optimisation again with the same arguments"
+    print(
+        f"groovewear optimise: stopped by {signal_of(exc).name}; {kept}; to resume, run: {again}",
+        file=sys.stderr,
+        flush=True,
+    )
+    mark_reported(exc)
 
 
 def _submit_workers(client: Any, spec: WorkerSpec, workers: int | None) -> int:
@@ -297,7 +436,11 @@ def _submit_workers(client: Any, spec: WorkerSpec, workers: int | None) -> int:
         client.submit(work, spec, pure=False, key=f"optimise-{spec.study}-{i}-{time.time_ns()}")
         for i in range(n)
     ]
-    return sum(client.gather(futures))
+    from dask.distributed import as_completed
+
+    # as_completed looks every 0.1 s: a Ctrl-C or SIGTERM is raised at once (client.gather
+    # waits in 10 s steps when the signal went to one of Dask's threads)
+    return sum(future.result() for future in as_completed(futures))
 
 
 def _finish(

@@ -3,16 +3,28 @@
 :func:`open_client` gives a :class:`dask.distributed.Client` either on a fresh
 :class:`~dask.distributed.LocalCluster` of single-threaded worker processes, or connected to a
 running scheduler (``--scheduler tcp://host:8786``). An address where no scheduler answers raises
-:class:`sweeps.errors.ConfigError` within a few seconds instead of hanging.
+:class:`sweeps.errors.ConfigError` within a few seconds instead of hanging, and a scheduler
+without workers is waited for ``wait_timeout`` seconds (``--wait-timeout``) until
+``wait_workers`` (``--wait-workers``) have joined, then refused in one line (exit 1).
+
+With ``log_file``, Dask's own log lines (the client's, the scheduler's and nannies' of a local
+cluster in this process, and every local worker process's stderr, through the preload
+:mod:`sweeps.worker_log`) go to that file instead of the user's stderr: nothing Dask prints
+while a run's cluster starts, stops or closes after Ctrl-C reaches the terminal. Without it
+(``--debug``) they go to stderr, errors only, as Dask prints them.
 """
 
 from __future__ import annotations
 
 import contextlib
+import logging
 import sys
+import time
 from collections.abc import Iterator
+from pathlib import Path
 
-from groovewear.sweeps.errors import ConfigError, one_line
+from groovewear.sweeps.errors import ConfigError, RunError, one_line
+from groovewear.sweeps.stops import sigint_blocked
 
 
 def worker_environ() -> dict[str, object]:
@@ -58,10 +70,24 @@ QUIET_CLUSTER = {
 
 #: seconds to wait for a remote scheduler to answer before giving up
 CONNECT_TIMEOUT_S = 3.0
+#: workers a run waits for at a scheduler address (``--wait-workers``)
+WAIT_WORKERS = 1
+#: seconds a run waits for them (``--wait-timeout``)
+WAIT_TIMEOUT_S = 600.0
+#: the loggers whose lines go to the log file: Dask's and those of the libraries it runs on
+DASK_LOGGERS = ("distributed", "tornado", "bokeh", "asyncio")
 
 
 @contextlib.contextmanager
-def open_client(scheduler: str | None, workers: int, *, quiet: bool = False) -> Iterator[object]:
+def open_client(
+    scheduler: str | None,
+    workers: int,
+    *,
+    quiet: bool = False,
+    log_file: Path | None = None,
+    wait_workers: int = WAIT_WORKERS,
+    wait_timeout: float = WAIT_TIMEOUT_S,
+) -> Iterator[object]:
     """Open a Dask client for the duration of a ``with`` block.
 
     Parameters
@@ -74,6 +100,11 @@ def open_client(scheduler: str | None, workers: int, *, quiet: bool = False) -> 
         ``scheduler`` is given.
     quiet
         Do not print the dashboard address.
+    log_file
+        Where Dask's log lines go (appended); None: stderr, errors only.
+    wait_workers, wait_timeout
+        With ``scheduler``: wait up to ``wait_timeout`` seconds [s] until at least
+        ``wait_workers`` workers [-] have joined (0: do not wait).
 
     Yields
     ------
@@ -83,29 +114,53 @@ def open_client(scheduler: str | None, workers: int, *, quiet: bool = False) -> 
     ------
     ConfigError
         ``workers`` < 1, or no Dask scheduler answers at ``scheduler`` within
-        :data:`CONNECT_TIMEOUT_S`.
+        :data:`CONNECT_TIMEOUT_S`; ``wait_workers`` or ``wait_timeout`` negative.
     RunError
-        The local cluster could not start (its worker processes failed to start).
+        The local cluster could not start (its worker processes failed to start), or fewer
+        than ``wait_workers`` workers joined the scheduler within ``wait_timeout``.
     """
+    if log_file is None:
+        yield from _open_client(scheduler, workers, quiet, None, wait_workers, wait_timeout)
+        return
+    with _logs_to(Path(log_file)):
+        yield from _open_client(scheduler, workers, quiet, log_file, wait_workers, wait_timeout)
+
+
+def _open_client(
+    scheduler: str | None,
+    workers: int,
+    quiet: bool,
+    log_file: Path | None,
+    wait_workers: int,
+    wait_timeout: float,
+) -> Iterator[object]:
     import dask
     from dask.distributed import Client, LocalCluster
 
     if scheduler is None:
         if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
             raise ConfigError(f"--workers {workers}: must be an integer >= 1")
-        settings = {"distributed.nanny.pre-spawn-environ": worker_environ(), **QUIET_CLUSTER}
+        environ = worker_environ()
+        settings: dict[str, object] = {**QUIET_CLUSTER}
+        if log_file is not None:
+            from groovewear.sweeps.worker_log import LOG_ENV
+
+            environ[LOG_ENV] = str(Path(log_file).resolve())
+            preload = list(dask.config.get("distributed.worker.preload", []) or [])
+            settings["distributed.worker.preload"] = [*preload, "groovewear.sweeps.worker_log"]
+        settings["distributed.nanny.pre-spawn-environ"] = environ
         try:
-            with dask.config.set(settings):
+            # the workers (started by threads made here) inherit the blocked SIGINT
+            with dask.config.set(settings), sigint_blocked():
                 cluster = LocalCluster(
                     n_workers=workers,
                     threads_per_worker=1,
                     processes=True,
                     dashboard_address=":0",
-                    silence_logs=40,  # logging.ERROR: keep worker chatter off the terminal
+                    # keep worker chatter off the terminal: errors only, or warnings to the file
+                    silence_logs=logging.ERROR if log_file is None else logging.WARNING,
                 )
         except (OSError, RuntimeError, TimeoutError) as exc:  # no ports, processes or memory
-            from groovewear.sweeps.errors import RunError
-
             cause = exc.__cause__ or exc.__context__
             detail = one_line(exc) + (f": {one_line(cause)}" if cause is not None else "")
             raise RunError(
@@ -134,9 +189,86 @@ def open_client(scheduler: str | None, workers: int, *, quiet: bool = False) -> 
         ) from None
     try:
         _announce(client, quiet)
+        wait_for_workers(client, scheduler, wait_workers, wait_timeout)
         yield client
     finally:
         client.close()
+
+
+def wait_for_workers(client: object, scheduler: str, n: int, timeout: float) -> None:
+    """Wait until ``n`` workers have joined the scheduler, at most ``timeout`` seconds.
+
+    Raises
+    ------
+    ConfigError
+        ``n`` or ``timeout`` negative.
+    RunError
+        Fewer than ``n`` workers after ``timeout`` seconds.
+    """
+    if not isinstance(n, int) or isinstance(n, bool) or n < 0:
+        raise ConfigError(f"--wait-workers {n}: must be an integer >= 0")
+    if not timeout >= 0:
+        raise ConfigError(f"--wait-timeout {timeout}: must be a number of seconds >= 0")
+    have = _n_workers(client)
+    if have >= n:
+        return
+    print(
+        f"waiting for {n - have} more Dask worker(s) at {scheduler} (up to {timeout:g} s; "
+        "--wait-workers N, --wait-timeout S)",
+        file=sys.stderr,
+        flush=True,
+    )
+    # a loop of short sleeps rather than client.wait_for_workers, which waits in 10 s steps
+    # that a Ctrl-C received by one of Dask's threads does not cut
+    deadline = time.monotonic() + timeout
+    while have < n and time.monotonic() < deadline:
+        time.sleep(min(0.25, max(0.0, deadline - time.monotonic())))
+        have = _n_workers(client)
+    if have < n:
+        raise RunError(
+            f"--scheduler {scheduler}: {have} of {n} Dask worker(s) joined within "
+            f"{timeout:g} s; start workers for it (dask worker {scheduler}), or wait longer "
+            "(--wait-timeout S) or for fewer (--wait-workers N)"
+        ) from None
+
+
+def _n_workers(client: object) -> int:
+    """The workers the client's scheduler has now."""
+    return len(client.nthreads())  # type: ignore[attr-defined]  (scheduler_info truncates)
+
+
+@contextlib.contextmanager
+def _logs_to(path: Path) -> Iterator[None]:
+    """Every handler of Dask's loggers in this process (:data:`DASK_LOGGERS` and the loggers
+    under them that Dask gives their own handlers, e.g. ``distributed.client``) that writes to
+    a stream is replaced by one that writes to ``path``, for the block."""
+    import distributed  # noqa: F401  (its import installs the handlers replaced here)
+
+    handler = logging.FileHandler(path, encoding="utf-8")
+    handler.setFormatter(
+        logging.Formatter("%(asctime)s %(process)d %(name)s %(levelname)s: %(message)s")
+    )
+    names = {
+        name
+        for name in logging.Logger.manager.loggerDict
+        if any(name == top or name.startswith(top + ".") for top in DASK_LOGGERS)
+    }
+    saved = []
+    for name in sorted(names | set(DASK_LOGGERS)):
+        logger = logging.getLogger(name)
+        streams = [h for h in logger.handlers if type(h) is logging.StreamHandler]
+        if name not in DASK_LOGGERS and not streams:
+            continue
+        saved.append((logger, logger.handlers[:], logger.propagate))
+        logger.handlers = [h for h in logger.handlers if h not in streams] + [handler]
+        logger.propagate = False
+    try:
+        yield
+    finally:
+        for logger, handlers, propagate in saved:
+            logger.handlers = handlers
+            logger.propagate = propagate
+        handler.close()
 
 
 def _announce(client: object, quiet: bool) -> None:

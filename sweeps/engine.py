@@ -64,6 +64,7 @@ from groovewear.sweeps.grid import Sweep, parse_sweep, validate_points
 from groovewear.sweeps.locks import output_lock
 from groovewear.sweeps.partfiles import Expected, PartStamp, points_sha256
 from groovewear.sweeps.parts import (  # noqa: F401  (check_output: re-exported)
+    MANIFEST,
     add_history,
     check_final,
     check_output,
@@ -82,6 +83,8 @@ MAX_AUTO_BATCH = 64
 MAX_BATCHES = 5000
 #: task retries when a worker is lost or a batch raises outside the per-point guard
 RETRIES = 3
+#: Dask's log file of a run's own cluster, in the parts folder (sweeps.cluster.open_client)
+DASK_LOG = "dask.log"
 
 
 def run_batch(
@@ -267,6 +270,9 @@ def run_sweep(
     progress: bool | None = None,
     output_label: str = "--output",
     command: str | None = None,
+    dask_log: bool = True,
+    wait_workers: int = 1,
+    wait_timeout: float = 600.0,
 ) -> SweepReport:
     """Run a planned sweep and write its dataset to ``output``, holding its lock
     (:func:`sweeps.locks.output_lock`) from before the first check to the end.
@@ -292,13 +298,20 @@ def run_sweep(
     title
         The dataset's ``title`` attribute.
     progress
-        Show a progress bar (None: only when stderr is a terminal).
+        Show the progress (None counts as True): a bar on a terminal, ``tqdm.auto`` in a
+        notebook, a plain line every 5 % or 60 s otherwise (:mod:`sweeps.progress`).
     output_label
         Where ``output`` came from, for messages: "--output" or "<config>: output.path =".
     command
         This run's line of the dataset's CF ``history`` attribute (after the time); default
         the command line when run as ``groovewear``, else this call
         (:func:`history_command`). A ``--resume`` appends its line to the interrupted run's.
+    dask_log
+        Dask's log lines of a cluster opened here go to ``<output>.parts/dask.log`` (kept with
+        the parts of a stopped run); False: to stderr (``--debug``).
+    wait_workers, wait_timeout
+        With ``scheduler``: wait up to ``wait_timeout`` seconds [s] for ``wait_workers``
+        workers [-] (:func:`sweeps.cluster.open_client`).
 
     Raises
     ------
@@ -315,19 +328,45 @@ def run_sweep(
         except OSError as exc:
             raise RunError(f"cannot lock the output: {describe_os_error(exc)}") from exc
         check_output_state(output, resume, overwrite, output_label)
-        return _run_locked(
-            plan,
-            output,
-            workers=workers,
-            scheduler=scheduler,
-            resume=resume,
-            overwrite=overwrite,
-            batch_size=batch_size,
-            client=client,
-            title=title,
-            progress=progress,
-            command=command or history_command(plan, output, resume, overwrite),
-        )
+        try:
+            return _run_locked(
+                plan,
+                output,
+                workers=workers,
+                scheduler=scheduler,
+                resume=resume,
+                overwrite=overwrite,
+                batch_size=batch_size,
+                client=client,
+                title=title,
+                progress=progress,
+                command=command or history_command(plan, output, resume, overwrite),
+                dask_log=dask_log,
+                wait=(wait_workers, wait_timeout),
+            )
+        except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (sweeps.stops.Terminated)
+            _report_stop(exc, output)
+            raise
+
+
+def _report_stop(exc: KeyboardInterrupt, output: Path) -> None:
+    """The line of a sweep stopped by a signal: what is kept, and the command that finishes
+    it (nothing when no parts folder was started: a rerun starts afresh)."""
+    from groovewear.sweeps.parts import read_manifest
+    from groovewear.sweeps.stops import mark_reported, signal_of
+
+    parts = parts_dir_of(output)
+    try:
+        n_batches = int(read_manifest(parts)["n_batches"])
+    except Exception:
+        return
+    print(
+        f"groovewear sweep: stopped by {signal_of(exc).name}; {len(done_batches(parts))} of "
+        f"{n_batches} batches are kept in {parts}; to finish, run: {resume_command(output)}",
+        file=sys.stderr,
+        flush=True,
+    )
+    mark_reported(exc)
 
 
 def history_command(plan: Plan, output: Path, resume: bool, overwrite: bool) -> str:
@@ -343,6 +382,15 @@ def history_command(plan: Plan, output: Path, resume: bool, overwrite: bool) -> 
     return f"groovewear.sweeps.engine.run_sweep({plan.source!r}, output={str(output)!r}{flags})"
 
 
+def resume_command(output: Path) -> str:
+    """How to finish this stopped run: the ``groovewear`` command line with ``--resume``
+    instead of ``--overwrite``, or for a Python caller the call's advice."""
+    from groovewear.sweeps.stops import rerun_command
+
+    command = rerun_command(drop=("--overwrite", "--force"), add=("--resume",))
+    return command or f"run_sweep again with resume=True (output {str(output)!r})"
+
+
 def _run_locked(
     plan: Plan,
     output: Path,
@@ -356,6 +404,8 @@ def _run_locked(
     title: str | None,
     progress: bool | None,
     command: str,
+    dask_log: bool = True,
+    wait: tuple[int, float] = (1, 600.0),
 ) -> SweepReport:
     from groovewear.sweeps.cluster import open_client
 
@@ -377,7 +427,21 @@ def _run_locked(
 
     with contextlib.ExitStack() as stack:
         if client is None and (not size or len(done) < math.ceil(n / size)):
-            client = stack.enter_context(open_client(scheduler, workers))  # before any file
+            made = not parts.exists()
+            log = None
+            if dask_log:  # the parts folder holds the log from the start (removed at the end)
+                parts.mkdir(exist_ok=True)
+                log = parts / DASK_LOG
+            try:
+                client = stack.enter_context(
+                    open_client(
+                        scheduler, workers, log_file=log, wait_workers=wait[0], wait_timeout=wait[1]
+                    )
+                )
+            except BaseException:
+                if made and not (parts / MANIFEST).exists():
+                    shutil.rmtree(parts, ignore_errors=True)
+                raise
         if not size:
             threads = sum(client.nthreads().values())  # 0 while a scheduler awaits workers
             size = auto_batch_size(n, threads or workers, plan.evaluator)
@@ -385,7 +449,7 @@ def _run_locked(
         todo = [b for b in range(n_batches) if b not in done]
         report = SweepReport(output, n, n_batches, size, reused_batches=len(done))
         report.dims = dict(zip(sweep.dims, sweep.shape, strict=True))
-        if not parts.exists():
+        if not (parts / MANIFEST).exists():
             start_parts(
                 parts,
                 {
@@ -400,13 +464,6 @@ def _run_locked(
         if todo:
             try:
                 _compute(plan, client, todo, size, parts, progress, n - _points_in(todo, size, n))
-            except KeyboardInterrupt:
-                print(
-                    f"groovewear sweep: stopped; {len(done_batches(parts))} of {n_batches} "
-                    f"batches are in {parts}: rerun with --resume to finish",
-                    file=sys.stderr,
-                )
-                raise
             except OSError as exc:  # a part could not be written: keep the others
                 raise RunError(
                     f"{describe_os_error(exc)}; {len(done_batches(parts))} of {n_batches} "
@@ -477,7 +534,7 @@ def _compute(
 ) -> None:
     """Submit the batches with a bounded window and write each finished one to its part."""
     from dask.distributed import as_completed
-    from tqdm import tqdm
+    from groovewear.sweeps.progress import progress as progress_display
 
     sweep = plan.sweep
     n = sweep.n_points
@@ -505,15 +562,8 @@ def _compute(
 
     starts: dict[str, tuple[int, int, int]] = {}
     pending = iter(todo)
-    bar = tqdm(
-        total=n,
-        initial=initial,
-        unit="pt",
-        file=sys.stderr,
-        disable=(not sys.stderr.isatty()) if progress is None else not progress,
-        # a pty that reports 0 x 0 (script, some CI) would hide the bar: fall back to 80 x 24
-        ncols=min(100, shutil.get_terminal_size().columns),
-        nrows=shutil.get_terminal_size().lines,
+    bar = progress_display(
+        n, initial=initial, unit="point", label="groovewear sweep", enabled=progress
     )
     try:
         first = [submit(b) for _, b in zip(range(window), pending, strict=False)]

@@ -26,6 +26,7 @@ import argparse
 import importlib
 import sys
 
+from groovewear.sweeps import stops
 from groovewear.sweeps.errors import GroovewearError, exit_status, one_line
 from groovewear.sweeps.stops import exit_status as stop_status
 from groovewear.sweeps.stops import signal_of, stop_signals, was_reported
@@ -98,6 +99,7 @@ def main(argv: list[str] | None = None) -> int:
         print(version_line())
         return 0
     prefix = f"groovewear {command}" if command in COMMANDS else "groovewear"
+    stops.COMMAND_ARGS[:] = argv  # for the resume hints
     with stop_signals():  # from the start: a signal while the command's modules import
         try:
             return _main(argv, command)

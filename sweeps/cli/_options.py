@@ -64,9 +64,27 @@ def add_results_options(parser: argparse.ArgumentParser) -> None:
 
 
 def add_cluster_options(parser: argparse.ArgumentParser, workers_help: str) -> None:
-    """``--scheduler ADDRESS`` and ``--workers N`` (a local cluster of N processes)."""
+    """``--scheduler ADDRESS`` and ``--workers N`` (a local cluster of N processes), and for a
+    scheduler ``--wait-workers N`` and ``--wait-timeout S`` (:func:`sweeps.cluster.open_client`)."""
+    from groovewear.sweeps.cluster import WAIT_TIMEOUT_S, WAIT_WORKERS
+
     parser.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786)")
     parser.add_argument("--workers", type=int, help=workers_help)
+    parser.add_argument(
+        "--wait-workers",
+        type=int,
+        default=WAIT_WORKERS,
+        metavar="N",
+        help=f"with --scheduler: start once N workers have joined it (default {WAIT_WORKERS})",
+    )
+    parser.add_argument(
+        "--wait-timeout",
+        type=float,
+        default=WAIT_TIMEOUT_S,
+        metavar="S",
+        help="with --scheduler: give up (exit 1) when fewer than --wait-workers have joined "
+        f"after S seconds (default {WAIT_TIMEOUT_S:g})",
+    )
 
 
 def add_overwrite_option(parser: Any, what: str = "replace an existing output file") -> Any:

@@ -39,6 +39,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "--output and the same --storage",
     )
     add_set_option(p, "groove.depth_mm=0.6")
+    p.add_argument(
+        "--quiet",
+        "-q",
+        action="store_true",
+        help="no progress (trials done, feasible, best so far: a bar on a terminal, else a "
+        "line every 5 %% or 60 s)",
+    )
     add_overwrite_option(p, "replace an existing --output (or its CSV) of another study or program")
     return p
 
@@ -56,5 +63,9 @@ def run(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         output=args.output,
         overwrite=args.overwrite,
+        progress=not args.quiet,
+        dask_log=not getattr(args, "debug", False),
+        wait_workers=args.wait_workers,
+        wait_timeout=args.wait_timeout,
     )
     return 0

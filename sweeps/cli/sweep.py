@@ -60,7 +60,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     )
     add_overwrite_option(group, "replace an existing output (kept until the new file is complete)")
     add_set_option(p)
-    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--quiet",
+        "-q",
+        action="store_true",
+        help="no progress (by default a bar on a terminal, else a line every 5 %% or 60 s)",
+    )
     return p
 
 
@@ -120,6 +125,9 @@ def run(args: argparse.Namespace) -> int:
         title=f"groovewear sweep of {Path(args.config).name}",
         progress=False if args.quiet else None,
         output_label=label,
+        dask_log=not getattr(args, "debug", False),
+        wait_workers=args.wait_workers,
+        wait_timeout=args.wait_timeout,
     )
     print(report.summary())
     if report.failed:
