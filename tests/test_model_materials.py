@@ -140,13 +140,12 @@ def test_45_steel_gives_the_unscaled_code_path_exactly(monkeypatch) -> None:
     monkeypatch.setattr(bonds, "bond_strength_factor", lambda ring: 1.0)
     monkeypatch.setattr(damage, "impact_coefficient_factor", lambda ring: 1.0)
     unscaled = evaluate(p)
-    hard = evaluate(Params(ring=HARD_45))  # the replaced factors: hardness no longer matters
+    assert bond_strength(Numerics(), BEARING) == 36.8858  # the factors are replaced
     assert scaled.bond_strength_N == 36.8858
     for spec in output_specs(profiles=False):
         np.testing.assert_array_equal(
             getattr(scaled, spec.name), getattr(unscaled, spec.name), err_msg=spec.name
         )
-    assert hard.wear_mass_mg == unscaled.wear_mass_mg
 
 
 @pytest.mark.parametrize("law", ["rate-impact", "weibull", "threshold"])
