@@ -13,19 +13,12 @@ from __future__ import annotations
 import ipaddress
 import re
 from collections.abc import Callable
-from urllib.parse import unquote
 
-from groovewear.sweeps.config import strip_secrets
+from groovewear.sweeps.config import mask_secrets, strip_secrets
 from groovewear.sweeps.errors import ConfigError
 
 _URL = re.compile(r"(?P<scheme>[A-Za-z][A-Za-z0-9+.\-]*)://(?P<rest>.*)", re.DOTALL)
-_SECRET_KEY = re.compile(r"pass|pwd|secret|token|key|credential|auth", re.IGNORECASE)
-#: ``user:password@`` with the password up to the last "@" (as strip_secrets masks it), or
-#: ``user@``
-_PASSWORD = re.compile(r"([^:/]*):(.*)@", re.DOTALL)
 _USERINFO = re.compile(r"[^:/]*:.*@|[^:/@]*@", re.DOTALL)
-#: secrets shorter than this are masked only where they stand in a URL, not in free text
-_MIN_FREE_SECRET = 3
 
 
 def is_url(storage: str) -> bool:
@@ -37,32 +30,10 @@ def display_storage(storage: str) -> str:
     return strip_secrets({"s": storage})["s"]
 
 
-def secrets_in(storage: str) -> set[str]:
-    """The credential values of a URL, as written and percent-decoded."""
-    m = _URL.match(storage)
-    if m is None:
-        return set()
-    rest = m.group("rest")
-    found: set[str] = set()
-    userinfo = _PASSWORD.match(rest)
-    if userinfo is not None and userinfo.group(2):
-        found.add(userinfo.group(2))
-        rest = rest[userinfo.end() :]
-    _, sep, query = rest.partition("?")
-    for item in re.split(r"[&;]", query) if sep else ():
-        key, eq, value = item.partition("=")
-        if eq and value and _SECRET_KEY.search(key):
-            found.add(value)
-    return found | {unquote(s) for s in found}
-
-
 def mask_text(text: str, storage: str) -> str:
-    """A text (an error message) with the storage's credentials masked."""
-    text = strip_secrets({"s": text})["s"]
-    for secret in sorted(secrets_in(storage), key=len, reverse=True):
-        if len(secret) >= _MIN_FREE_SECRET:
-            text = text.replace(secret, "***")
-    return text
+    """A text (an error message) with the storage's credentials masked
+    (:func:`sweeps.config.mask_secrets`)."""
+    return mask_secrets(text, [storage])
 
 
 def check_storage(storage: str, label: str) -> None:

@@ -184,8 +184,12 @@ def _open_client(
         with dask.config.set(BOUNDED_LOGS):
             client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
     except Exception as exc:  # refused, timed out, bad scheme, or a non-Dask server answering
+        from groovewear.sweeps.config import mask_secrets
+
+        shown = mask_secrets(scheduler, [scheduler])  # credentials in no message
         raise ConfigError(
-            f"--scheduler {scheduler}: no Dask scheduler answers there ({one_line(exc)})"
+            f"--scheduler {shown}: no Dask scheduler answers there "
+            f"({mask_secrets(one_line(exc), [scheduler])})"
         ) from None
     try:
         _announce(client, quiet)

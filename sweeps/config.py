@@ -18,7 +18,7 @@ import copy
 import hashlib
 import math
 import tomllib
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -54,6 +54,7 @@ __all__ = [  # the tables themselves: sweeps.tables
     "config_sha256",
     "get_path",
     "load_config",
+    "mask_secrets",
     "params_from_raw",
     "resolved_config",
     "set_path",
@@ -464,11 +465,17 @@ def strip_secrets(raw: dict[str, Any]) -> dict[str, Any]:
     a malformed URL (a port ``abc``, an unclosed IPv6 bracket) is masked all the same.
 
     The password ends at the last ``@`` of the URL, so one that contains ``@``, ``/`` or ``?``
-    unencoded is masked whole however a driver would split it.
+    unencoded is masked whole however a driver would split it. A string that is a URL as a
+    whole (an option's or a key's value) is masked as one, white space included
+    (``postgresql://gw:S3 cret@host/gw``, ``?password=a b``); in a longer text a password with
+    white space is masked up to the line's last ``@`` before a quote.
     """
     import re
 
-    url_pattern = re.compile(r"[A-Za-z][A-Za-z0-9+.\-]*://[^\s'\"<>]*")
+    scheme = r"[A-Za-z][A-Za-z0-9+.\-]*://"
+    # user:password@ with white space in the password, or a URL without white space
+    url_pattern = re.compile(scheme + r"(?:[^\s:/@'\"<>]*:[^\n'\"<>]*@)?[^\s'\"<>]*")
+    whole_url = re.compile(r"\s*" + scheme + r"[^\n]*\s*")
     secret_key = re.compile(r"pass|pwd|secret|token|key|credential|auth", re.IGNORECASE)
 
     def mask_query(query: str) -> str:
@@ -476,11 +483,16 @@ def strip_secrets(raw: dict[str, Any]) -> dict[str, Any]:
         for i in range(0, len(items), 2):
             key, sep, value = items[i].partition("=")
             if sep and value and secret_key.search(key):
-                items[i] = f"{key}=***"
+                # the punctuation after a URL in a sentence ("...?password=x: cannot open") stays
+                tail = re.search(r"[:,.)\]]*$", value).group(0) if value != "***" else ""
+                items[i] = f"{key}=***{tail}"
         return "".join(items)
 
     def mask_url(match: re.Match[str]) -> str:
-        scheme, _, rest = match.group(0).partition("://")
+        return mask_one(match.group(0))
+
+    def mask_one(url: str) -> str:
+        scheme, _, rest = url.partition("://")
         userinfo = re.match(r"([^:/]*):(.*)@", rest, re.DOTALL)  # greedy: the last "@"
         if userinfo is not None and userinfo.group(2):
             rest = f"{userinfo.group(1)}:***@{rest[userinfo.end() :]}"
@@ -493,10 +505,49 @@ def strip_secrets(raw: dict[str, Any]) -> dict[str, Any]:
         if isinstance(value, list):
             return [clean(v) for v in value]
         if isinstance(value, str) and "://" in value:
+            if whole_url.fullmatch(value):
+                return mask_one(value)
             return url_pattern.sub(mask_url, value)
         return value
 
     return clean(raw)
+
+
+def url_secrets(url: str) -> set[str]:
+    """The credentials of a URL (the password of ``user:password@``, the values of the query
+    parameters that carry a secret), as written and percent-decoded: what
+    :func:`mask_secrets` masks in free text."""
+    import re
+    from urllib.parse import unquote
+
+    _, sep, rest = url.partition("://")
+    if not sep:
+        return set()
+    found: set[str] = set()
+    userinfo = re.match(r"([^:/]*):(.*)@", rest, re.DOTALL)
+    if userinfo is not None and userinfo.group(2):
+        found.add(userinfo.group(2))
+        rest = rest[userinfo.end() :]
+    _, sep, query = rest.partition("?")
+    secret_key = re.compile(r"pass|pwd|secret|token|key|credential|auth", re.IGNORECASE)
+    for item in re.split(r"[&;]", query) if sep else ():
+        key, eq, value = item.partition("=")
+        if eq and value and secret_key.search(key):
+            found.add(value)
+    found |= {unquote(v) for v in found}
+    # a driver that splits an unencoded "@" or ":" in a password shows the pieces
+    return found | {piece for v in found for piece in re.split(r"[@:]", v) if piece}
+
+
+def mask_secrets(text: str, urls: Iterable[str] = ()) -> str:
+    """``text`` (a message, a log line, a command line) with the credentials of every URL in
+    it masked (:func:`strip_secrets`) and every credential of ``urls`` (the command's
+    ``--storage``, ``--scheduler``) replaced by ``***`` wherever it stands, encoded or not."""
+    secrets = {v for url in urls if isinstance(url, str) for v in url_secrets(url)}
+    for secret in sorted(secrets, key=len, reverse=True):
+        if len(secret) >= 3:  # shorter ones only where they stand in a URL
+            text = text.replace(secret, "***")
+    return strip_secrets({"s": text})["s"]
 
 
 def to_toml(raw: Mapping[str, Any]) -> str:

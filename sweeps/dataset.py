@@ -105,8 +105,18 @@ def utc_now() -> str:
 
 
 def history_line(command: str) -> str:
-    """One line of the CF ``history`` attribute: ``"<UTC time>: <command>"``."""
-    return f"{utc_now()}: {' '.join(command.split())}"
+    """One line of the CF ``history`` attribute: ``"<UTC time>: <command>"``, every credential
+    of a URL in it (``--scheduler``, ``--storage``) masked (sweeps.config.mask_secrets)."""
+    import shlex
+
+    from groovewear.sweeps.config import mask_secrets
+
+    try:
+        words = shlex.split(command)
+    except ValueError:  # unbalanced quotes: not a shell line
+        words = command.split()
+    urls = [w.partition("=")[2] if w.startswith("--") else w for w in words if "://" in w]
+    return f"{utc_now()}: {' '.join(mask_secrets(command, urls).split())}"
 
 
 def groovewear_version() -> str:

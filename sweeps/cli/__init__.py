@@ -128,10 +128,16 @@ def _main(argv: list[str], command: str | None) -> int:
 
 
 def _fail(prefix: str, message: str, status: int, debug: bool) -> int:
-    """Print the error as one line (after its traceback with --debug); return ``status``."""
+    """Print the error as one line (after its traceback with --debug); return ``status``.
+    Every credential in it is masked: of any URL in the line, and of the URLs on the command
+    line (``--storage``, ``--scheduler``) wherever they stand (sweeps.config.mask_secrets)."""
     if debug:
         import traceback
 
         traceback.print_exc()
+    from groovewear.sweeps.config import mask_secrets
+
+    urls = [arg.partition("=")[2] if arg.startswith("--") else arg for arg in sys.argv[1:]]
+    message = mask_secrets(message, [u for u in urls if "://" in u])
     print(f"{prefix}: {message}", file=sys.stderr)
     return status
