@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 from groovewear.model import laws
-from groovewear.model.bonds import fatigue_threshold
+from groovewear.model.bonds import fatigue_threshold, impact_coefficient_factor
 from groovewear.model.parameters import Params
 from groovewear.model.wear import ForceField, force_field
 from scipy.optimize import minimize
@@ -332,7 +332,10 @@ def surface_tests(base: Params, tests: Sequence[WearTest]) -> list[SurfaceTest]:
             SurfaceTest(
                 force=cols.force,
                 weight=cols.weight,
-                impact_energy=float(cols.impact_energy.sum()),
+                # the laws scale b with the ring's hardness (docs/model.md 16.4): the fit's b
+                # is the 45-steel b_ref whatever the tests' ring
+                impact_energy=float(cols.impact_energy.sum())
+                * impact_coefficient_factor(ff.params.ring),
                 cycles=ff.pass_frequency * test.duration,
                 particle_mass=ff.particle_mass,
                 F_b=ff.F_b,
