@@ -18,7 +18,7 @@ from typing import Any, Literal
 from groovewear.model import laws
 from groovewear.model.parameters import MATERIALS, Bearing, Groove, Numerics, Operating
 from groovewear.sweeps.errors import ConfigError
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 __all__ = [
     "ALL_TABLES",
@@ -179,6 +179,10 @@ DEM_FIELDS: dict[str, tuple[str, float]] = {
 
 DemPreset = Literal["paper-b", "reduced"]
 
+#: longest finite DEM window [mm]: the region's largest length (2 outside_length_mm +
+#: 2 end_length_mm + middle_length_mm, at most 60 mm by those keys' ranges)
+DEM_WINDOW_MAX_MM = 60.0
+
 
 def dem_preset(preset: str) -> Any:
     """The SI :class:`model.dem.parameters.DemParams` of a preset (imports the DEM)."""
@@ -210,28 +214,40 @@ class DemTable(_Table):
     half_width_mm: float = Field(gt=0, le=10)
     depth_mm: float = Field(gt=0, le=2)
     bond_radius_ratio: float = Field(gt=0, le=2)
-    bond_modulus_GPa: float | None = Field(gt=0)
-    stiffness_ratio: float = Field(gt=0)
-    tensile_strength_MPa: float = Field(gt=0)
-    shear_strength_MPa: float = Field(gt=0)
+    # the ranges below are physical (docs/dem.md, "Ranges of the [model.dem] keys")
+    bond_modulus_GPa: float | None = Field(gt=0, le=2000)
+    stiffness_ratio: float = Field(gt=0, le=100)
+    tensile_strength_MPa: float = Field(gt=0, le=1e5)
+    shear_strength_MPa: float = Field(gt=0, le=1e5)
     strength_scatter: float = Field(ge=0, le=1)
     bond_damping: float = Field(ge=0, le=1)
-    friction_ball: float = Field(ge=0)
-    friction_particles: float = Field(ge=0)
-    rolling_friction: float = Field(ge=0)
-    surface_energy_J_m2: float = Field(ge=0)
+    friction_ball: float = Field(ge=0, le=5)
+    friction_particles: float = Field(ge=0, le=5)
+    rolling_friction: float = Field(ge=0, le=1)
+    surface_energy_J_m2: float = Field(ge=0, le=10)
     restitution_ball: float | None = Field(gt=0, le=1)
     restitution_particles: float | None = Field(gt=0, le=1)
     time_step_fraction: float = Field(gt=0, le=1)
-    mass_scaling: float = Field(ge=1)
-    ramp_time_us: float = Field(ge=0)
-    settle_time_us: float = Field(ge=0)
+    mass_scaling: float = Field(ge=1, le=1e5)
+    ramp_time_us: float = Field(ge=0, le=1e4)
+    settle_time_us: float = Field(ge=0, le=1e4)
     active_length_mm: float = Field(gt=0, allow_inf_nan=True)  # inf: all move
     # behind the ball during the pass (docs/dem.md); None: active_length_mm
     active_length_behind_mm: float | None = Field(gt=0, allow_inf_nan=True)
     pass_bins: int = Field(ge=1, le=1000)
-    seed: int = Field(ge=0)
-    max_steps: int = Field(ge=1)
+    seed: int = Field(ge=0, le=10**9)
+    max_steps: int = Field(ge=1, le=10**9)
+
+    @field_validator("active_length_mm", "active_length_behind_mm")
+    @classmethod
+    def _window(cls, value: float | None) -> float | None:
+        # inf (every particle moves) or a window no longer than the region can be
+        if value is not None and math.isfinite(value) and value > DEM_WINDOW_MAX_MM:
+            raise ValueError(  # no "." before a ":" here: _describe then names the key
+                f"must be inf (every particle moves) or a number between 0 and "
+                f"{DEM_WINDOW_MAX_MM:g} (0 excluded)"
+            )
+        return value
 
     @model_validator(mode="before")
     @classmethod

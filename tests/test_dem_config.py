@@ -72,7 +72,10 @@ def test_round_trip_of_every_default_key():
             {"time_step_fraction": 2},
             r"model.dem.time_step_fraction = 2: must be a finite number between 0 and 1",
         ),
-        ({"mass_scaling": 0.5}, r"model.dem.mass_scaling = 0.5: must be a finite number >= 1"),
+        (
+            {"mass_scaling": 0.5},
+            r"model.dem.mass_scaling = 0.5: must be a finite number between 1 and 100000",
+        ),
     ],
 )
 def test_bad_keys_are_rejected_with_the_full_key(data, message):
