@@ -123,8 +123,9 @@ def entry_path(
     together: its centre descends at f = u_i / (u_i + u_f) of the rigid pivot's rate and the
     contacts separate at a descent delta_s equal to its approach at the entry. It then crosses
     the rest of the drop, Delta - delta_s (the unloading margin there), in free flight under
-    a_c = omega_c^2 dm/2 + g cos(psi_g), and lands on the two side edges. ``approach`` >= Delta:
-    the ball never leaves its contacts (no landing, speed 0).
+    a_c = omega_c^2 dm/2 + g cos(psi_g), and lands on the two side edges. ``approach`` >= Delta
+    (no unloading margin): the ball meets the side edges while still following the fillet, at
+    its descent speed f v_c sin(phi) where it has descended by Delta, with no flight.
 
     Parameters
     ----------
@@ -141,9 +142,12 @@ def entry_path(
     total = u_inner + u_fillet
     f = u_inner / total if total > 0 else 0.0
     phi_s = math.acos(min((pivot - delta_s) / pivot, 1.0))
-    if delta_s >= drop:
-        return EntryPath(delta_s, f, phi_s, 0.0, math.nan)
     v0 = f * kin.v_c * math.sin(phi_s)  # radial speed at separation
+    if delta_s >= drop:
+        # no unloading margin: the ball meets the side edges while still following the fillet,
+        # with its descent speed there (the limit of the landing as the margin closes; the
+        # specification's "no landing" would make wear jump down as the margin closes)
+        return EntryPath(delta_s, f, phi_s, v0, pivot * math.sin(phi_s))
     v_in = math.sqrt(v0**2 + 2.0 * a_c * (drop - delta_s))
     t_f = (v_in - v0) / a_c if a_c > 0 else 0.0
     return EntryPath(delta_s, f, phi_s, v_in, pivot * math.sin(phi_s) + kin.v_c * t_f)

@@ -35,22 +35,21 @@ from groovewear.model.constants import BOND_STRENGTH_REF
 #: truncated at the ring's hardness and the impacts of docs/model.md 16; F_b held at 36.8858 N.
 #: m is held at 9: under contacts truncated at H most exposed particles carry the same capped
 #: force H A_p (17 N on 45 steel), so the tests see a and m only as a (H A_p / F_b)^m; the fit's
-#: misfit is flat from m = 6 to 16 (rms 0.110 to 0.108). 9 is the stress-life exponent of
+#: misfit is flat from m = 6 to 16 (rms 0.110 to 0.108 in a first fit). 9 is the stress-life exponent of
 #: rolling contact fatigue (Lundberg-Palmgren; Basquin exponents of steels 8-12).
-#: Five tests within 12.5 %, test 2 (2000 N, 4000 rpm) at +16.5 %; each left-out test predicted
-#: within 20.2 % by the other five.
+#: Every test within 13.5 %, each left-out test predicted within 18.1 % by the other five.
 #: What it does not claim: six tests at one duration cannot tell wear linear in time from
 #: accelerating wear (``weibull`` fits them as well); m is not determined by them; the fit says
 #: nothing outside 2000-3000 N and 3000-6000 rpm, nor for another ring material (the hardness
 #: scaling of docs/model.md 16.4 is an assumption).
 PAPER_A_RATE_IMPACT: dict[str, float | str] = {
-    "rate_coefficient": 1.5454e-05,
+    "rate_coefficient": 1.336e-05,
     "rate_exponent": 9.0,
-    "impact_coefficient": 1.4007,
-    "rate_coefficient_std": 3.4e-06,
+    "impact_coefficient": 1.5239,
+    "rate_coefficient_std": 3.11e-06,
     "rate_exponent_std": 0.0,
-    "impact_coefficient_std": 0.328,
-    "rms_log_error": 0.108,
+    "impact_coefficient_std": 0.29,
+    "rms_log_error": 0.091,
     "source": "groovewear calibrate --law rate-impact on paper A Tables 1 and 3 (m held at 9)",
 }
 
@@ -58,14 +57,14 @@ PAPER_A_RATE_IMPACT: dict[str, float | str] = {
 #: s^2 (J^T J)^-1, J the Jacobian of the log residuals, s^2 the residual variance on 6 - 2 = 4
 #: degrees of freedom (docs/model.md 13); m is held (no variance). Source: ``groovewear
 #: calibrate --law rate-impact --set model.rate_exponent=9 --out fit.toml`` on paper A's six
-#: tests with the numerics above; corr(ln a, ln b) = -0.89. ``[model] uncertainty_samples``
+#: tests with the numerics above; corr(ln a, ln b) = -0.91. ``[model] uncertainty_samples``
 #: draws from the multivariate t with these degrees of freedom.
 PAPER_A_RATE_IMPACT_COVARIANCE: dict[str, Any] = {
     "coordinates": ("ln_rate_coefficient", "rate_exponent", "ln_impact_coefficient"),
     "covariance": (
-        (0.0485244, 0.0, -0.0456928),
+        (0.0541145, 0.0, -0.0400239),
         (0.0, 0.0, 0.0),
-        (-0.0456928, 0.0, 0.0547864),
+        (-0.0400239, 0.0, 0.0361025),
     ),
     "dof": 4,
     "source": "groovewear calibrate --law rate-impact --out on paper A Tables 1 and 3",
