@@ -553,11 +553,22 @@ def entry_integration(params: Params) -> dict[str, float]:
     unloads = [
         (t, y) for i in (0, 1) for t, y in zip(sol.t_events[i], sol.y_events[i], strict=True)
     ]
+    t_l, y_l = sol.t_events[2][0], sol.y_events[2][0]
+    if not unloads:  # no unloading margin: the ball meets the side edges still in contact
+        phi_l = v_c * t_l / pivot
+        return dict(
+            approach=approach,
+            separation=math.nan,
+            angle=math.nan,
+            separation_speed=math.nan,
+            speed=y_l[1],
+            landing=pivot * math.sin(phi_l),
+            landing_angle=phi_l,
+        )
     t_s, y_s = max(unloads, key=lambda e: e[0])
     after = sol.t > t_s
     assert np.all(approach - sol.y[0][after] < 1e-12)  # no contact after separation
     assert np.all(sol.y[0][after] - h(sol.t[after]) < 1e-12)
-    t_l, y_l = sol.t_events[2][0], sol.y_events[2][0]
     phi_s = v_c * t_s / pivot
     return dict(
         approach=approach,
@@ -656,6 +667,28 @@ def test_entry_landing_away_from_the_defaults(changes):
     assert sim["speed"] == pytest.approx(entry.impact_speed, rel=0.025)
     assert sim["speed"] < entry.impact_speed  # the quasi-static path is the upper bound here
     assert sim["landing"] == pytest.approx(entry.landing, rel=0.01)
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [{"operating": {"radial_load": 3000.0}}, {"groove": {"width": 2.5e-3}}],
+    ids=["3000N", "width-2.5mm"],
+)
+def test_entry_without_unloading_margin(changes):
+    """Approach >= Delta: the ball reaches the side edges (its centre at Delta) while still
+    pressed between the inner ring and the fillet. On the quasi-static path its centre is at
+    z = (1 - f) approach + f h, so that happens where the pivot has descended by
+    h_l = (Delta - (1 - f) approach) / f < Delta, at speed f v_c sin(phi_l). Measured against
+    the integration: that formula within 2.2 % (speed) and 0.1 % (place); taking phi where
+    h = Delta instead is 12 % and 24 % fast, 10 % and 26 % far."""
+    params = Params().with_(**changes)
+    geo = groove_geometry(params)
+    kin = kinematics(params, geo.drop)
+    entry, _ = ends.end_edges(params, kin, geo, ball_set_loads(params, geo.drop))
+    sim = entry_integration(params)
+    assert sim["approach"] > geo.drop and math.isnan(sim["separation"])
+    assert entry.impact_speed == pytest.approx(sim["speed"], rel=0.03)
+    assert entry.landing == pytest.approx(sim["landing"], rel=0.01)
 
 
 # ---------------------------------------------------------------------------------------------
