@@ -24,7 +24,10 @@ _THIRD = 1.0 / 3.0
 @nb.njit(cache=True)
 def _antiderivative(c2: float, c: float, t: float) -> float:
     """G(t) = (t sqrt(c^2 - t^2) + c^2 arcsin(t/c)) / 2 with t clipped to [-c, c]."""
-    t = min(max(t, -c), c)
+    if t >= c:  # the whole chord: exactly c^2 pi / 4 (sqrt(c2 - c*c) is one rounding, ~1e-8 c)
+        return c2 * (math.pi / 4.0)
+    if t <= -c:
+        return -c2 * (math.pi / 4.0)
     ratio = t / c if c > 0 else 0.0
     return 0.5 * (t * math.sqrt(max(c2 - t * t, 0.0)) + c2 * math.asin(ratio))
 

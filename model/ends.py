@@ -143,11 +143,17 @@ def entry_path(
     f = u_inner / total if total > 0 else 0.0
     phi_s = math.acos(min((pivot - delta_s) / pivot, 1.0))
     v0 = f * kin.v_c * math.sin(phi_s)  # radial speed at separation
-    if delta_s >= drop:
-        # no unloading margin: the ball meets the side edges while still following the fillet,
-        # with its descent speed there (the limit of the landing as the margin closes; the
-        # specification's "no landing" would make wear jump down as the margin closes)
-        return EntryPath(delta_s, f, phi_s, v0, pivot * math.sin(phi_s))
+    if approach >= drop and f > 0:
+        # no unloading margin: the ball meets the side edges while still pressed between the
+        # inner ring and the fillet. On the quasi-static path its centre has descended by
+        # (1 - f) approach + f h when the pivot has descended by h, so it reaches Delta at
+        # h_l = (Delta - (1 - f) approach) / f, with its descent speed there (the limit of the
+        # landing as the margin closes; the specification's "no landing" would make wear jump
+        # down as the margin closes)
+        h_l = max((drop - (1.0 - f) * max(approach, 0.0)) / f, 0.0)
+        phi_l = math.acos(min((pivot - h_l) / pivot, 1.0))
+        v_l = f * kin.v_c * math.sin(phi_l)
+        return EntryPath(delta_s, f, phi_l, v_l, pivot * math.sin(phi_l))
     v_in = math.sqrt(v0**2 + 2.0 * a_c * (drop - delta_s))
     t_f = (v_in - v0) / a_c if a_c > 0 else 0.0
     return EntryPath(delta_s, f, phi_s, v_in, pivot * math.sin(phi_s) + kin.v_c * t_f)

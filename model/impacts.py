@@ -43,11 +43,12 @@ def thornton_restitution(speed: float, yield_speed: float) -> float:
     if speed <= yield_speed or speed <= 0.0:
         return 1.0
     x = yield_speed / speed
-    return (
+    e = (
         _THORNTON_PREFACTOR
         * math.sqrt(1.0 - x * x / 6.0)
         * (x / (x + 2.0 * math.sqrt(6.0 / 5.0 - x * x / 5.0))) ** 0.25
     )
+    return min(e, 1.0)  # e(v_y) = 1 exactly; rounding just above v_y must not exceed it
 
 
 def equivalent_radius(shape: ContactShape) -> float:

@@ -76,7 +76,9 @@ def _antiderivative(c2: np.ndarray, t: np.ndarray) -> np.ndarray:
     t = np.minimum(np.maximum(t, -c), c)
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = np.where(c > 0, t / np.where(c > 0, c, 1.0), 0.0)
-    return 0.5 * (t * np.sqrt(np.maximum(c2 - t * t, 0.0)) + c2 * np.arcsin(ratio))
+    g = 0.5 * (t * np.sqrt(np.maximum(c2 - t * t, 0.0)) + c2 * np.arcsin(ratio))
+    # the whole chord exactly: sqrt(c2 - c*c) at the clip is one rounding (~1e-8 c), not 0
+    return np.where(t >= c, c2 * (np.pi / 4.0), np.where(t <= -c, -c2 * (np.pi / 4.0), g))
 
 
 def _truncated_antiderivative(c2: np.ndarray, t: np.ndarray, s: np.ndarray) -> np.ndarray:
