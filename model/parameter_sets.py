@@ -37,19 +37,19 @@ from groovewear.model.constants import BOND_STRENGTH_REF
 #: force H A_p (17 N on 45 steel), so the tests see a and m only as a (H A_p / F_b)^m; the fit's
 #: misfit is flat from m = 6 to 16 (rms 0.110 to 0.108 in a first fit). 9 is the stress-life exponent of
 #: rolling contact fatigue (Lundberg-Palmgren; Basquin exponents of steels 8-12).
-#: Every test within 13.5 %, each left-out test predicted within 18.1 % by the other five.
+#: Every test within 13.9 %, each left-out test predicted within 17.7 % by the other five.
 #: What it does not claim: six tests at one duration cannot tell wear linear in time from
 #: accelerating wear (``weibull`` fits them as well); m is not determined by them; the fit says
 #: nothing outside 2000-3000 N and 3000-6000 rpm, nor for another ring material (the hardness
 #: scaling of docs/model.md 16.4 is an assumption).
 PAPER_A_RATE_IMPACT: dict[str, float | str] = {
-    "rate_coefficient": 1.336e-05,
+    "rate_coefficient": 1.361e-05,
     "rate_exponent": 9.0,
-    "impact_coefficient": 1.5239,
-    "rate_coefficient_std": 3.11e-06,
+    "impact_coefficient": 1.5093,
+    "rate_coefficient_std": 3.17e-06,
     "rate_exponent_std": 0.0,
-    "impact_coefficient_std": 0.29,
-    "rms_log_error": 0.091,
+    "impact_coefficient_std": 0.296,
+    "rms_log_error": 0.093,
     "source": "groovewear calibrate --law rate-impact on paper A Tables 1 and 3 (m held at 9)",
 }
 
@@ -57,14 +57,14 @@ PAPER_A_RATE_IMPACT: dict[str, float | str] = {
 #: s^2 (J^T J)^-1, J the Jacobian of the log residuals, s^2 the residual variance on 6 - 2 = 4
 #: degrees of freedom (docs/model.md 13); m is held (no variance). Source: ``groovewear
 #: calibrate --law rate-impact --set model.rate_exponent=9 --out fit.toml`` on paper A's six
-#: tests with the numerics above; corr(ln a, ln b) = -0.91. ``[model] uncertainty_samples``
+#: tests with the numerics above; corr(ln a, ln b) = -0.90. ``[model] uncertainty_samples``
 #: draws from the multivariate t with these degrees of freedom.
 PAPER_A_RATE_IMPACT_COVARIANCE: dict[str, Any] = {
     "coordinates": ("ln_rate_coefficient", "rate_exponent", "ln_impact_coefficient"),
     "covariance": (
-        (0.0541145, 0.0, -0.0400239),
+        (0.0541918, 0.0, -0.0412796),
         (0.0, 0.0, 0.0),
-        (-0.0400239, 0.0, 0.0361025),
+        (-0.0412796, 0.0, 0.0385072),
     ),
     "dof": 4,
     "source": "groovewear calibrate --law rate-impact --out on paper A Tables 1 and 3",
@@ -76,12 +76,12 @@ PAPER_A_RATE_IMPACT_COVARIANCE: dict[str, Any] = {
 #: drives the impact coefficient to zero: the accelerating renewal carries the speed effect alone.
 #: Every test within 11.7 %, leave-one-out within 14.9 % (b held at 0 in the leave-one-out fits).
 PAPER_A_WEIBULL: dict[str, float | str] = {
-    "weibull_n0": 5.9451e06,
+    "weibull_n0": 5.9425e06,
     "weibull_beta": 2.5,
-    "weibull_exponent": 2.0596,
+    "weibull_exponent": 2.0609,
     "impact_coefficient": 0.0,
     "weibull_n0_std": 1.08e07,
-    "weibull_exponent_std": 5.25,
+    "weibull_exponent_std": 5.23,
     "rms_log_error": 0.088,
     "source": "groovewear calibrate --law weibull on paper A Tables 1 and 3",
 }
@@ -94,9 +94,9 @@ PAPER_A_WEIBULL: dict[str, float | str] = {
 PAPER_A_WEIBULL_COVARIANCE: dict[str, Any] = {
     "coordinates": ("ln_weibull_n0", "weibull_beta", "weibull_exponent", "ln_impact_coefficient"),
     "covariance": (
-        (3.3166, 0.0, -9.55198, 0.0),
+        (3.30275, 0.0, -9.51287, 0.0),
         (0.0, 0.0, 0.0, 0.0),
-        (-9.55198, 0.0, 27.5131, 0.0),
+        (-9.51287, 0.0, 27.4026, 0.0),
         (0.0, 0.0, 0.0, 0.0),
     ),
     "dof": 4,
