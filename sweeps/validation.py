@@ -61,6 +61,61 @@ def test_rows(base: Params, tests: list[WearTest]) -> tuple[list[dict[str, float
     return rows, summary
 
 
+#: The parts of a test's predicted wear in the part split, as (column, output) pairs.
+SPLIT_PARTS: tuple[tuple[str, str], ...] = (
+    ("raceway", "wear_mass_raceway_mg"),
+    ("entry", "wear_mass_entry_mg"),
+    ("exit", "wear_mass_exit_mg"),
+    ("impacts", "wear_mass_impact_mg"),
+)
+
+
+def part_split(base: Params, tests: list[WearTest]) -> tuple[list[dict[str, float | str]], str]:
+    """Per test, the share of the predicted wear of each part (:data:`SPLIT_PARTS`; the entry
+    is its end edge plus the landing on the side edges, docs/model.md 16.5; the impacts are part
+    of the entry and the exit), and what that says beside paper A's statement that the loaded
+    raceway wears most (docs/model.md 16.6)."""
+    rows: list[dict[str, float | str]] = []
+    for t in tests:
+        r = evaluate(test_params(base, t))
+        row: dict[str, float | str] = {"test": t.name, "load_N": float(t.radial_load)}
+        row["speed_rpm"] = float(t.speed)
+        for name, output in SPLIT_PARTS:
+            row[name] = float(getattr(r, output) / r.wear_mass_mg)
+        row["yields"] = float(r.plastic_ratio_raceway)
+        rows.append(row)
+    most = [r for r in rows if float(r["raceway"]) > 0.5]
+    where = ", ".join(f"{r['test']}" for r in most) or "none"
+    statement = (
+        f"paper A: the loaded raceway wears most. The model: the raceway carries most of the wear "
+        f"at {len(most)} of {len(rows)} tests (tests {where}); elsewhere the groove exit's impact "
+        "does, whose energy grows with speed squared. On a ring whose raceway yields (its "
+        "elastic peak over the onset of flow, column 'yields', > 1) the truncated field spreads "
+        "the load over a plastic plateau of area P / H, so the raceway's wear grows with load "
+        "(docs/model.md 16.2, 16.6); paper A does not split its measured wear by location."
+    )
+    return rows, statement
+
+
+def part_split_table(base: Params, tests: list[WearTest]) -> str:
+    """:func:`part_split` as text."""
+    rows, statement = part_split(base, tests)
+    names = [name for name, _ in SPLIT_PARTS]
+    lines = [
+        f"{'test':>5} {'load_N':>7} {'speed_rpm':>9} "
+        + " ".join(f"{n:>8}" for n in names)
+        + f" {'yields':>7}"
+    ]
+    for r in rows:
+        lines.append(
+            f"{r['test']:>5} {r['load_N']:7.0f} {r['speed_rpm']:9.0f} "
+            + " ".join(f"{float(r[n]) * 100:7.1f}%" for n in names)
+            + f" {float(r['yields']):7.2f}"
+        )
+    lines.append(statement)
+    return "\n".join(lines)
+
+
 def test_table(base: Params, tests: list[WearTest]) -> str:
     """Per test: measured and model wear mass with the error, the leave-one-out prediction
     with its error, and the wear rates (:func:`test_rows` as text)."""

@@ -7,7 +7,7 @@ import argparse
 
 from groovewear.sweeps.cli._options import add_command, add_test_data_options, design_for
 from groovewear.sweeps.testdata import check_enough_tests, default_data, read_tests
-from groovewear.sweeps.validation import test_table, trends
+from groovewear.sweeps.validation import part_split_table, test_table, trends
 
 HELP = "model vs paper A's measured wear, and the papers' trends"
 DESCRIPTION = """\
@@ -29,6 +29,9 @@ def run(args: argparse.Namespace) -> int:
     check_enough_tests(tests, base.numerics.damage_law, data)
     print(f"damage law: {base.numerics.damage_law} (docs/model.md 11)")
     print(test_table(base, tests))
+    print()
+    print("where the predicted wear comes from, share of each test's wear (docs/model.md 16.6):")
+    print(part_split_table(base, tests))
     print()
     print("trends reported by the papers (docs/model.md 13):")
     for trend in trends(base):
