@@ -38,7 +38,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     data = Path(args.data) if args.data else default_data()
-    tests = read_tests(data)
     if args.out:
         out = Path(args.out)
         if out.is_dir():
@@ -51,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
             [("--out", out)],
             args.overwrite,
         )
+    tests = read_tests(data)
     base = design_for(args)
     law = base.numerics.damage_law
     check_enough_tests(tests, law, data)
