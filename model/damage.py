@@ -31,7 +31,6 @@ import numpy as np
 from groovewear.model import _kernels, laws
 from groovewear.model.bonds import fatigue_threshold, impact_coefficient_factor
 from groovewear.model.parameters import Numerics
-from scipy.signal import fftconvolve
 from scipy.special import gamma as gamma_function
 
 #: Parts of the surface: raceway contacts, the groove's loaded and other side edge, the entry and
@@ -306,6 +305,10 @@ def renewal_table(beta: float, layers: int = 64) -> RenewalTable:
     convolution, the cell masses of F exact), by FFT convolution; k up to where F^{*k} is
     below 1e-15 on the whole grid.
     """
+    # here, not at module level: scipy.signal (and the scipy.stats it imports) costs each process
+    # that imports the model about 1 s of CPU, and only the weibull law's table needs it
+    from scipy.signal import fftconvolve
+
     u = np.linspace(0.0, _U_MAX, _U_STEPS + 1)
     cdf = -np.expm1(-(u**beta))
     mass = np.diff(cdf)  # dF over each cell
