@@ -17,7 +17,7 @@ from groovewear.model.outputs import OutputSpec, output_specs
 from groovewear.optimise._objective import Evaluation, evaluate_design, evaluator_for
 from groovewear.optimise._space import MARGIN_OBJECTIVE, OptimiseConfig, scalar_outputs
 from groovewear.sweeps.config import Config
-from groovewear.sweeps.dataset import global_attributes
+from groovewear.sweeps.dataset import global_attributes, history_line
 from groovewear.sweeps.registry import (
     STATUS_ERROR,
     STATUS_FLAG_MEANINGS,
@@ -119,6 +119,19 @@ def _var_names(cfg: OptimiseConfig) -> dict[str, str]:
     }
 
 
+def history_command() -> str:
+    """This run's command for the trials file's ``history``: the command line when the process
+    is ``groovewear`` (or ``python -m groovewear``), else the Python call."""
+    import shlex
+    import sys
+
+    program = Path(sys.argv[0]).name if sys.argv and sys.argv[0] else ""
+    parent = Path(sys.argv[0]).parent.name if sys.argv and sys.argv[0] else ""
+    if program == "groovewear" or (program == "__main__.py" and parent in ("groovewear", "cli")):
+        return shlex.join(["groovewear", *sys.argv[1:]])
+    return "groovewear.run_optimisation(...)"
+
+
 def build_dataset(
     study: optuna.Study,
     config: Config,
@@ -142,10 +155,16 @@ def build_dataset(
     )
     n_obj = len(cfg.objectives)
     numbers = np.array([t.number for t in trials], dtype=np.int64)
-    ds = xr.Dataset(coords={"trial": ("trial", numbers, {"long_name": "optuna trial number"})})
+    ds = xr.Dataset(
+        coords={"trial": ("trial", numbers, {"units": "1", "long_name": "optuna trial number"})}
+    )
     cond = np.arange(len(cfg.conditions))
     ds = ds.assign_coords(
-        condition=("condition", cond, {"long_name": "duty cycle operating point"}),
+        condition=(
+            "condition",
+            cond,
+            {"units": "1", "long_name": "duty cycle operating point (index)"},
+        ),
         condition_speed_rpm=(
             "condition",
             [c.speed_rpm for c in cfg.conditions],
@@ -305,7 +324,7 @@ def build_dataset(
         best_trial=(
             "best",
             np.array(best_numbers, dtype=np.int64),
-            {"long_name": "trial number of the best design"},
+            {"units": "1", "long_name": "trial number of the best design"},
         )
     )
     for name in scalar_outputs():
@@ -334,8 +353,16 @@ def build_dataset(
             "flag_meanings": "loaded unloaded",
         },
     )
+    # text as CF char arrays (UTF-8 bytes over <name>_strlen), as the sweep files' message
+    for name, var in ds.variables.items():
+        if var.dtype.kind in "OUS":
+            var.encoding.update(
+                {"dtype": "S1", "_Encoding": "utf-8", "char_dim_name": f"{name}_strlen"}
+            )
     ds.attrs = {
-        **global_attributes(config, f"groovewear optimisation study {cfg.study}"),
+        **global_attributes(
+            config, f"groovewear optimisation study {cfg.study}", history_line(history_command())
+        ),
         "study_name": study.study_name,
         "storage": storage_display,
         "sampler": cfg.sampler,

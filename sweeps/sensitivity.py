@@ -21,6 +21,7 @@ import json
 import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -36,6 +37,7 @@ __all__ = [
     "sensitivity",
     "sobol_indices",
     "stored_design",
+    "write_indices",
 ]
 
 #: the sweep modes whose samples a sensitivity analysis reads
@@ -199,12 +201,21 @@ def _indices_dataset(
         for key in first
     }
     out = xr.Dataset(data, coords={"output": outputs, "input": list(d.names)})
-    out["input_path"] = ("input", list(d.paths))
-    out["input_low"] = ("input", [b[0] for b in d.bounds])
-    out["input_high"] = ("input", [b[1] for b in d.bounds])
+    out["input_path"] = ("input", list(d.paths), {"long_name": "config path of the input"})
+    out["input_low"] = (
+        "input",
+        [b[0] for b in d.bounds],
+        {"long_name": "lower bound of the input's range (in input_units)"},
+    )
+    out["input_high"] = (
+        "input",
+        [b[1] for b in d.bounds],
+        {"long_name": "upper bound of the input's range (in input_units)"},
+    )
     out["input_units"] = (
         "input",
         [str(ds[n].attrs.get("units", "")) if n in ds.coords else "" for n in d.names],
+        {"long_name": "units of the input"},
     )
     out.attrs.update(
         {
@@ -307,6 +318,56 @@ def sensitivity(
     if mode == "morris":
         return morris_indices(ds, names, source=source, **options)
     return sobol_indices(ds, names, source=source, **options)
+
+
+def write_indices(indices: xr.Dataset, path: str | Path, command: str | None = None) -> None:
+    """Write the indices as a CF-1.10 netCDF file: ``output`` and ``input`` as integer indices
+    with their words in ``output_label`` and ``input_label`` (CF 1.10 section 6.1.1, as the
+    sweep files' ``side``; :func:`groovewear.sweeps.stores.with_labels` turns them back into
+    the coordinates), text as char arrays, and a ``history`` line of ``command`` (default: the
+    command line, or this call)."""
+    from groovewear.sweeps.dataset import history_line
+
+    out = indices.copy()
+    for dim, what in (("output", "analysed output"), ("input", "sensitivity input")):
+        words = [str(v) for v in out[dim].values]
+        out = out.assign_coords(
+            {
+                dim: (
+                    dim,
+                    np.arange(len(words), dtype=np.int32),
+                    {"units": "1", "long_name": f"{what} (index of {dim}_label)"},
+                ),
+                f"{dim}_label": (dim, words, {"long_name": what}),
+            }
+        )
+    if command is None:
+        command = _command_line() or f"groovewear.sweeps.sensitivity.write_indices({str(path)!r})"
+    line = history_line(command)
+    previous = out.attrs.get("history")
+    out.attrs["history"] = f"{previous}\n{line}" if previous else line
+    encoding: dict[str, dict[str, Any]] = {name: {"_FillValue": None} for name in out.coords}
+    for name, var in out.variables.items():
+        if var.dtype.kind in "OUS":
+            encoding[name] = {
+                "dtype": "S1",
+                "_Encoding": "utf-8",
+                "char_dim_name": f"{name}_strlen",
+                "_FillValue": None,
+            }
+    out.to_netcdf(path, encoding=encoding)
+
+
+def _command_line() -> str | None:
+    """The command line when the process is ``groovewear`` (``python -m groovewear``)."""
+    import shlex
+    import sys
+
+    program = Path(sys.argv[0]).name if sys.argv and sys.argv[0] else ""
+    parent = Path(sys.argv[0]).parent.name if sys.argv and sys.argv[0] else ""
+    if program == "groovewear" or (program == "__main__.py" and parent in ("groovewear", "cli")):
+        return shlex.join(["groovewear", *sys.argv[1:]])
+    return None
 
 
 def plot_indices(indices: xr.Dataset, path: str) -> None:

@@ -226,8 +226,8 @@ def assemble_zarr(
         coords={c.name: xr.Variable(c.dims, c.values, dict(c.attrs)) for c in coords},
         attrs=dict(attrs),
     )
-    for c in coords:
-        encoding[c.name] = {"chunks": (max(1, len(c.values)),)}
+    for c in coords:  # CF 2.5.1: a coordinate variable has no _FillValue (xarray's NaN default)
+        encoding[c.name] = {"chunks": (max(1, len(c.values)),), "_FillValue": None}
     with warnings.catch_warnings():
         # zarr says consolidated metadata is not yet in the format 3 specification; readers
         # that do not know it read the store's own metadata instead

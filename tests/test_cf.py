@@ -30,7 +30,10 @@ from groovewear.sweeps.dataset import assert_datasets_equal
 from groovewear.sweeps.engine import plan_sweep, run_sweep
 from groovewear.sweeps.query import open_results, select
 
-pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
+pytestmark = [
+    pytest.mark.filterwarnings("ignore::DeprecationWarning"),
+    pytest.mark.xdist_group("cf"),  # one process builds the module's files once
+]
 
 GRID = """
 [model]
@@ -64,13 +67,94 @@ def _sweep(folder: Path, text: str, client, name: str) -> Path:
     return out
 
 
+#: a DEM sweep (paper B's fidelity) whose two points stop at once, infeasible (too many time
+#: steps): the DEM file's every variable, without the simulation's minute per point
+DEM = """
+[model]
+fidelity = "dem"
+[model.dem]
+preset = "reduced"
+max_steps = 100
+[sweep.operating]
+speed_rpm = [3000.0, 6000.0]
+"""
+SALTELLI = """
+model = {fidelity = "standin"}
+[sweep]
+mode = "saltelli"
+samples = 8
+operating = {speed_rpm = {start = 3000, stop = 6000}}
+groove = {span_deg = {start = 12, stop = 36}}
+"""
+#: every kind of file groovewear writes ("zarr": the Zarr store, as netCDF: _zarr_as_netcdf)
+KINDS = ["grid", "sampled", "zarr", "dem", "trials", "indices"]
+
+
 @pytest.fixture(scope="module")
 def files(tmp_path_factory, dask_client) -> dict[str, Path]:
+    import groovewear
+    from groovewear.sweeps.sensitivity import sensitivity, write_indices
+
     folder = tmp_path_factory.mktemp("cf")
-    return {
+    out = {
         "grid": _sweep(folder, GRID, dask_client, "grid.nc"),
         "sampled": _sweep(folder, SAMPLED, dask_client, "sampled.nc"),
+        "store": _sweep(folder, GRID, dask_client, "grid.zarr"),
+        "dem": _sweep(folder, DEM, dask_client, "dem.nc"),
     }
+    out["zarr"] = _zarr_as_netcdf(out["store"], folder / "grid-zarr.nc")
+    study = {
+        "model": {"fidelity": "standin"},
+        "optimise": {
+            "n_trials": 6,
+            "seed": 0,
+            "space": {
+                "groove": {
+                    "span_deg": {"low": 10, "high": 40},
+                    "width_mm": {"low": 2.5, "high": 3.6},
+                }
+            },
+            "conditions": [{"speed_rpm": 4000, "radial_load_N": 2000}],
+        },
+    }
+    report = groovewear.run_optimisation(study, output=folder / "trials.nc", echo=lambda line: None)
+    out["trials"] = report.paths["netcdf"]
+    salt = _sweep(folder, SALTELLI, dask_client, "salt.nc")
+    with open_results(salt) as ds:
+        indices = sensitivity(ds, ["wear_mass_mg", "wear_mass_impact_mg"], resamples=20)
+    out["indices"] = folder / "indices.nc"
+    write_indices(indices, out["indices"], command="groovewear sensitivity salt.nc --netcdf ...")
+    return out
+
+
+def _zarr_as_netcdf(store: Path, out: Path) -> Path:
+    """The Zarr store's variables and attributes as a netCDF file, for the checkers (they read
+    netCDF, and netCDF-C's NCZarr reads no Zarr format 3 store): the values and attributes as
+    stored, text as CF char arrays (what the netCDF writer makes of it), and ``flag_values`` in
+    its variable's type, which Zarr's JSON attributes cannot carry (CF 3.5 asks for it)."""
+    with xr.open_zarr(store, decode_cf=False) as raw:
+        z = raw.load()
+    variables, encoding = {}, {}
+    for name, var in z.variables.items():
+        attrs = dict(var.attrs)
+        fill = attrs.pop("_FillValue", None)
+        values = var.values
+        if values.dtype.kind in "OUT":
+            values = np.array([str(v) for v in values.ravel()], dtype=str).reshape(values.shape)
+            encoding[name] = {
+                "dtype": "S1",
+                "_Encoding": "utf-8",
+                "char_dim_name": f"{name}_strlen",
+                "_FillValue": None,
+            }
+        else:
+            encoding[name] = {"_FillValue": fill}
+            if "flag_values" in attrs:
+                attrs["flag_values"] = np.asarray(attrs["flag_values"], dtype=values.dtype)
+        variables[name] = xr.Variable(var.dims, values, attrs)
+    coords = {n: variables.pop(n) for n in list(z.coords)}
+    xr.Dataset(variables, coords=coords, attrs=z.attrs).to_netcdf(out, encoding=encoding)
+    return out
 
 
 def _compliance(path: Path, out: Path) -> tuple[bool, bool, dict]:
@@ -159,16 +243,16 @@ def _cfchecker(path: Path, folder: Path) -> tuple[list[str], list[str]]:
     return errors, warnings
 
 
-@pytest.mark.parametrize("which", ["grid", "sampled"])
+@pytest.mark.parametrize("which", KINDS)
 def test_compliance_checker_cf_1_10_passes_every_check(files, which, tmp_path):
     passed, exceptions, report = _compliance(files[which], tmp_path / which)
     problems = [p for p in report["all_priorities"] if p["value"][0] != p["value"][1]]
     assert (passed, exceptions) == (True, False), problems
     assert (report["high_count"], report["medium_count"], report["low_count"]) == (0, 0, 0)
-    assert report["scored_points"] == report["possible_points"] > 600
+    assert report["scored_points"] == report["possible_points"] > 150
 
 
-@pytest.mark.parametrize("which", ["grid", "sampled"])
+@pytest.mark.parametrize("which", KINDS)
 def test_cfchecker_finds_no_error_and_no_warning(files, which, tmp_path):
     errors, warnings = _cfchecker(files[which], tmp_path)
     assert errors == [f"global: {CFCHECKER_UNKNOWN_VERSION}"]
@@ -184,6 +268,50 @@ def test_the_checkers_catch_the_old_string_side(files, tmp_path):
     assert exceptions is True and passed is False
     with pytest.raises(TypeError, match="unsupported operand"):  # cfchecker's crash
         _cfchecker(old, tmp_path)
+
+
+def test_the_checkers_catch_the_old_trials_and_indices_layouts(files, tmp_path):
+    """The tests above can fail on the trials and indices files too: the trials file as
+    before issue 24 (``message`` a netCDF string, no units on ``trial``, no history) gives
+    cfchecker an error and warnings and compliance-checker a finding; the indices with their
+    words as string coordinates crash compliance-checker's monotonicity test."""
+    from groovewear.sweeps.stores import with_labels
+
+    with xr.open_dataset(files["trials"]) as ds:
+        trials = ds.load()
+    del trials.attrs["history"]
+    del trials["trial"].attrs["units"]
+    trials["message"].encoding = {}
+    trials.to_netcdf(tmp_path / "old-trials.nc", encoding={"message": {"dtype": str}})
+    errors, warnings = _cfchecker(tmp_path / "old-trials.nc", tmp_path)
+    assert any(e.startswith("message: (2.2): Invalid variable type") for e in errors), errors
+    assert "trial: (3.1): units attribute should be present" in warnings
+    passed, _, report = _compliance(tmp_path / "old-trials.nc", tmp_path / "old-trials")
+    assert passed is False and report["medium_count"] == 1  # the history
+    with xr.open_dataset(files["indices"]) as ds:
+        words = with_labels(ds.load())
+    assert words["input"].values.tolist() == ["speed_rpm", "span_deg"]
+    for name in words.variables:
+        words[name].encoding = {}
+    words.to_netcdf(tmp_path / "old-indices.nc")
+    _, exceptions, _ = _compliance(tmp_path / "old-indices.nc", tmp_path / "old-indices")
+    assert exceptions is True
+
+
+def test_the_trials_and_indices_files_have_a_history_and_read_back(files):
+    with xr.open_dataset(files["trials"]) as ds:
+        (line,) = ds.attrs["history"].split("\n")
+        assert HISTORY_LINE.match(line)
+        assert ds["message"].dtype == object and ds["trial"].attrs["units"] == "1"
+        assert ds["best_trial"].attrs["units"] == ds["condition"].attrs["units"] == "1"
+    with xr.open_dataset(files["indices"]) as ds:
+        (line,) = ds.attrs["history"].split("\n")
+        assert HISTORY_LINE.match(line).group(1) == "groovewear sensitivity salt.nc --netcdf ..."
+        assert ds["input"].values.tolist() == [0, 1]
+        assert ds["input_label"].values.tolist() == ["speed_rpm", "span_deg"]
+        assert ds["output_label"].values.tolist() == ["wear_mass_mg", "wear_mass_impact_mg"]
+        assert ds["input_low"].attrs["long_name"].startswith("lower bound")
+        assert ds["input_low"].values.tolist() == [3000.0, 12.0]
 
 
 def _old_layout(path: Path, out: Path) -> Path:

@@ -56,7 +56,7 @@ def test_query_reads_the_trials_file(trials_file) -> None:
     proc = run_cli("query", str(path), "--var", "wear_mass_mg", "--format", "json", cwd=folder)
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
-    assert doc["units"] == {"trial": "", "wear_mass_mg": "mg"}
+    assert doc["units"] == {"trial": "1", "wear_mass_mg": "mg"}  # trial: an index, units 1 (CF)
     with xr.open_dataset(path) as ds:
         assert [r["trial"] for r in doc["rows"]] == ds["trial"].values.tolist()
         assert [r["wear_mass_mg"] for r in doc["rows"]] == ds["wear_mass_mg"].values.tolist()

@@ -44,7 +44,7 @@ def files(tmp_path_factory, dask_client) -> dict[str, Path]:
     """A grid sweep (one failed point), a study's trials file and journal, and the sensitivity
     indices of a Saltelli sweep."""
     from groovewear.sweeps.engine import plan_sweep, run_sweep
-    from groovewear.sweeps.sensitivity import sensitivity
+    from groovewear.sweeps.sensitivity import sensitivity, write_indices
 
     folder = tmp_path_factory.mktemp("report")
     grid = write_standin_dataset(folder / "grid.nc", axes=GRID, failed=FAILED)
@@ -71,7 +71,7 @@ def files(tmp_path_factory, dask_client) -> dict[str, Path]:
     run_sweep(plan_sweep(config, "salt.toml"), salt, client=dask_client)
     with open_results(salt) as ds:
         indices = sensitivity(ds, ["wear_mass_mg", "wear_mass_impact_mg"], resamples=50)
-    indices.to_netcdf(folder / "indices.nc")
+    write_indices(indices, folder / "indices.nc")
     return {
         "grid": grid,
         "trials": study.paths["netcdf"],
@@ -272,7 +272,9 @@ def test_the_parallel_coordinates_mark_the_infeasible_trials(page, files):
 
 
 def test_the_indices_bars_and_table_are_the_files(page, files):
-    plain = xr.load_dataset(files["indices"])
+    from groovewear.sweeps.stores import with_labels
+
+    plain = with_labels(xr.load_dataset(files["indices"]))  # the words of output and input
     bars = figures(page)["indices-wear_mass_mg"]
     s1, st = bars
     i = list(plain["output"].values).index("wear_mass_mg")

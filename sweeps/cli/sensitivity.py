@@ -16,7 +16,7 @@ from groovewear.sweeps.cli.query import FORMATS, columns_of, render
 from groovewear.sweeps.errors import ConfigError
 from groovewear.sweeps.outputs_guard import check_outputs
 from groovewear.sweeps.query import open_results, reading
-from groovewear.sweeps.sensitivity import plot_indices, sensitivity
+from groovewear.sweeps.sensitivity import plot_indices, sensitivity, write_indices
 
 HELP = "Sobol' indices (saltelli sweep) or Morris screening (morris sweep) of outputs"
 DESCRIPTION = """\
@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     names = [k for k in keys if k in indices]
     sys.stdout.write(render(columns_of(indices, names, ["output", "input"]), args.format))
     if args.netcdf:
-        indices.to_netcdf(args.netcdf)
+        write_indices(indices, args.netcdf)
         print(f"wrote {args.netcdf}", file=sys.stderr)
     if args.plot:
         plot_indices(indices, args.plot)
