@@ -9,22 +9,55 @@ They are reached here and nowhere else, so an Optuna upgrade that moves one is f
 
 from __future__ import annotations
 
-from typing import Any
+import functools
+import warnings
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import optuna
-from optuna.storages.journal._file import BaseJournalFileLock
+from optuna.exceptions import ExperimentalWarning
 from optuna.trial import FrozenTrial, TrialState
+
+try:  # private: pyproject.toml bounds optuna below 6, whose release may move it
+    from optuna.storages.journal._file import BaseJournalFileLock
+except ImportError as exc:  # pragma: no cover - only with an optuna outside the bounds
+    raise ImportError(
+        f"groovewear needs optuna's journal lock base class "
+        f"optuna.storages.journal._file.BaseJournalFileLock, which optuna {optuna.__version__} "
+        "does not have: install a release groovewear supports, pip install 'optuna>=5.0,<6'"
+    ) from exc
 
 __all__ = [
     "BaseJournalFileLock",
     "fail_trial",
     "frozen_trial",
+    "optuna_warnings_quiet",
     "quiet_optuna",
     "rdb_engine",
     "set_constraint",
     "study_storage",
     "trial_id",
 ]
+
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def optuna_warnings_quiet(func: F) -> F:
+    """``func`` with Optuna's ExperimentalWarning (groovewear uses experimental parts on
+    purpose: the heartbeat retry callback, some samplers' options) and its heartbeat note
+    silenced while it runs, inside :func:`warnings.catch_warnings`: the filters are restored
+    when it returns, so the caller's own Optuna calls still warn (no process-wide filter)."""
+
+    @functools.wraps(func)
+    def quiet(*args: Any, **kwargs: Any) -> Any:
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", category=ExperimentalWarning)
+            # the ask/tell loop records heartbeats itself (optimise._study._heartbeat)
+            warnings.filterwarnings("ignore", message="Heartbeat of storage is supposed to be used")
+            return func(*args, **kwargs)
+
+    return quiet  # type: ignore[return-value]
 
 
 def trial_id(trial: optuna.Trial | FrozenTrial) -> int:

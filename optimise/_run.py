@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from groovewear.optimise._objective import evaluator_for
+from groovewear.optimise._optuna import optuna_warnings_quiet
 from groovewear.optimise._results import (
     Report,
     best_trials,
@@ -39,6 +40,7 @@ def output_path(config: Config, study: str, cli_output: str | None) -> Path:
     return path
 
 
+@optuna_warnings_quiet
 def run_optimisation(
     config: str | Path | Config | dict[str, Any] | None,
     *,

@@ -25,7 +25,6 @@ import os
 import socket
 import threading
 import time
-import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,6 +36,7 @@ from groovewear.optimise._objective import EvaluationError, evaluate_design, eva
 from groovewear.optimise._optuna import (
     fail_trial,
     frozen_trial,
+    optuna_warnings_quiet,
     quiet_optuna,
     rdb_engine,
     set_constraint,
@@ -47,11 +47,8 @@ from groovewear.optimise._space import OptimiseConfig, suggest
 from groovewear.optimise._url import display_storage, is_url, mask_text
 from groovewear.sweeps.config import DESIGN_TABLES, Config, to_toml
 from groovewear.sweeps.errors import ConfigError
-from optuna.exceptions import ExperimentalWarning
 from optuna.storages import RetryHeartbeatStaleTrialCallback
 from optuna.trial import FrozenTrial, TrialState
-
-warnings.filterwarnings("ignore", category=ExperimentalWarning)
 
 #: seconds between heartbeats of a running trial in a database storage
 HEARTBEAT_INTERVAL_S = 10
@@ -79,6 +76,7 @@ def storage_url(cfg: OptimiseConfig, cli_storage: str | None, output: Path) -> s
     return str(output.with_suffix(".journal"))
 
 
+@optuna_warnings_quiet
 def open_storage(storage: str, label: str = "--storage") -> optuna.storages.BaseStorage:
     """An Optuna storage for a database URL or a journal file path (``label``: where the URL
     came from, for messages).
@@ -231,6 +229,7 @@ class StudyLock:
 # samplers and trial bookkeeping
 
 
+@optuna_warnings_quiet
 def make_sampler(cfg: OptimiseConfig, seed: int) -> optuna.samplers.BaseSampler:
     """The configured sampler, seeded.
 
@@ -462,6 +461,7 @@ def _same_design(study: optuna.Study, trial: optuna.Trial) -> FrozenTrial | None
     return None
 
 
+@optuna_warnings_quiet
 def work(spec: WorkerSpec) -> int:
     """Run trials on the shared study until it holds ``n_trials`` (or the deadline passes).
 
@@ -469,9 +469,7 @@ def work(spec: WorkerSpec) -> int:
     -------
     int : trials this worker finished
     """
-    quiet_optuna()
-    # the ask/tell loop records heartbeats itself (see _heartbeat)
-    warnings.filterwarnings("ignore", message="Heartbeat of storage is supposed to be used")
+    quiet_optuna()  # the heartbeat note and ExperimentalWarning: optuna_warnings_quiet
     cfg = spec.cfg
     storage = open_storage(spec.storage)
     lock = StudyLock(spec.storage, spec.study, storage)
@@ -547,6 +545,7 @@ def config_fingerprint(config: Config, cfg: OptimiseConfig) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+@optuna_warnings_quiet
 def open_study(
     config: Config,
     source: str,
