@@ -93,20 +93,61 @@ def kill_9_when(proc: subprocess.Popen, ready, what: str, timeout: float = 90) -
             proc.wait()
 
 
-def impact_speeds(params) -> tuple[float, float]:
-    """(v_in, v_out) of the ball at the groove's entry and exit end edges, docs/model.md 6
-    [m/s], from the kinematics and the groove geometry (the tests' own copy of the formulas)."""
-    from groovewear.model.groove import groove_geometry
+def entry_approach(params) -> tuple[float, float, float, float]:
+    """(Delta, A, u_i, u_f) at the groove's entry (docs/model.md 3, 16.5) [m]: the drop, the
+    ball's elastic approach delta_r cos(psi_entry) - Pd/2 there (the largest over the cage
+    angles), and the inner-ring and end-fillet contacts' own approaches under the load of a ball
+    standing on the raceway at the entry (Q_end on the inner ring, Q_end + F_c + G cos(psi)
+    on the fillet), whose ratio splits A. The unloading margin at the entry is Delta - A."""
+    from groovewear.model.groove import end_edge_shape, groove_geometry
     from groovewear.model.kinematics import kinematics
-    from groovewear.model.parameters import GRAVITY
+    from groovewear.model.loads import ball_set_loads
 
     geo = groove_geometry(params)
     kin = kinematics(params)
-    R = params.bearing.ball_diameter / 2
-    v_out = kin.v_c * math.sqrt(1 - ((R - geo.drop) / R) ** 2)
+    loads = ball_set_loads(params, geo.drop)
     b, g = params.bearing, params.groove
+    psi = g.center - g.span / 2
+    delta = loads.distribution.delta_r * math.cos(psi) - b.clearance / 2
+    A = float(delta.max())
+    Q = loads.K_n * max(A, 0.0) ** 1.5  # K_n of the ball's two contacts in series
+    P = Q + kin.centrifugal_force + kin.weight * math.cos(psi)
+    u_i = float(loads.inner.approach(Q))
+    u_f = float(end_edge_shape(params).approach(P))
+    return geo.drop, A, u_i, u_f
+
+
+def impact_speeds(params) -> tuple[float, float]:
+    """(v_in, v_out) of the ball's two impacts per groove pass, docs/model.md 16.5 [m/s], from
+    the kinematics, the groove geometry and the ball-set loads (the tests' own copy of the
+    formulas).
+
+    Exit: the climb about the fillet's centre, v_out = v_c sqrt(1 - ((R + r_e - Delta) /
+    (R + r_e))^2). Entry: the ball follows the fillet down at f = u_i / (u_i + u_f) of the
+    pivot's rate until its contacts unload at a pivot descent delta_s = A (its approach), then
+    falls the margin Delta - A under a_c = omega_c^2 dm/2 + g cos(psi_g) onto the side edges:
+    v_in = sqrt((f v_c sin phi_s)^2 + 2 a_c (Delta - delta_s)), cos phi_s = (R + r_e -
+    delta_s) / (R + r_e). With no margin (A >= Delta) the ball meets the side edges while still
+    pressed onto the fillet: u_i and u_f are taken as the shares f A and (1 - f) A of its
+    approach, so its lowest point, (1 - f) A + f h below the raceway for a pivot descent h,
+    reaches Delta at h_l = (Delta - (1 - f) A) / f, where it moves at its descent speed
+    f v_c sin phi_l (model/ends.py::entry_path, the limit of the landing as the margin
+    closes)."""
+    from groovewear.model.constants import GRAVITY
+    from groovewear.model.kinematics import kinematics
+
+    kin = kinematics(params)
+    b, g = params.bearing, params.groove
+    pivot = b.ball_diameter / 2 + g.edge_radius
+    drop, A, u_i, u_f = entry_approach(params)
+    v_out = kin.v_c * math.sqrt(1 - ((pivot - drop) / pivot) ** 2)
+    f = u_i / (u_i + u_f)
+    if A >= drop:
+        h_l = (drop - (1 - f) * A) / f
+        return f * kin.v_c * math.sqrt(1 - ((pivot - h_l) / pivot) ** 2), v_out
     a_c = kin.omega_c**2 * b.pitch_diameter / 2 + GRAVITY * math.cos(g.center)
-    return math.sqrt(2 * a_c * geo.drop), v_out
+    sin_s = math.sqrt(1 - ((pivot - A) / pivot) ** 2)
+    return math.sqrt((f * kin.v_c * sin_s) ** 2 + 2 * a_c * (drop - A)), v_out
 
 
 def part_files(out: Path) -> int:

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import impact_speeds
-from groovewear.model import Params, damage, evaluate, force_field
+from groovewear.model import Params, damage, evaluate, force_field, laws
 from groovewear.model.calibration import WearTest, predict, surface_tests
 from groovewear.model.damage import rate_impact, renewal_expected, renewal_table, weibull
 from groovewear.model.envelopes import contact_envelopes, loaded_window, surface_rows
@@ -34,6 +34,14 @@ WEAR_SCALARS = (
     "broken_bond_fraction",
     "shed_particles",
 )
+
+
+#: a threshold below every part's capped force at every duration the tests use. The shipped
+#: threshold set is degenerate (model/parameter_sets.py): on contacts truncated at H
+#: (docs/model.md 16.2) every fully plastic particle carries H A_p, and its F_th lies within
+#: 0.4 N of that force from 0.5 h to 5 h at 3000-6000 rpm (nothing shed at 0.5 h, no groove
+#: wear at 3000 rpm). N_0 1000 times smaller puts F_th 13 % lower (k_b = 50): every part sheds
+THRESHOLD_SHEDDING = {"fatigue_n0": laws.get("threshold").default("fatigue_n0") * 1e-3}
 
 
 def light(law: str, numerics: dict | None = None, **operating) -> Params:
@@ -337,7 +345,10 @@ def test_calibration_predict_equals_the_model_off_the_grid_of_shapes() -> None:
 @pytest.mark.parametrize("law", LAWS, ids=LAWS)
 @pytest.mark.parametrize("speed", [3000.0, 6000.0])
 def test_wear_parts_add_up(law: str, speed: float) -> None:
-    r = evaluate(light(law, speed=speed))
+    # the shipped threshold set is degenerate (THRESHOLD_SHEDDING): at 3000 rpm its F_th sits
+    # within 1e-7 N of the raceway's capped 16.99 N and above the end edges' 16.76 N, so the
+    # groove sheds nothing; the parts are summed on a threshold below every part's force
+    r = evaluate(light(law, THRESHOLD_SHEDDING if law == "threshold" else {}, speed=speed))
     assert r.wear_mass_mg > 0
     parts = r.wear_mass_raceway_mg + r.wear_mass_groove_mg
     assert r.wear_mass_mg == pytest.approx(parts, rel=1e-12)
@@ -361,7 +372,9 @@ def _particle_mass_mg() -> float:
 
 
 def _impact_energies(p: Params) -> tuple[float, float]:
-    """(E_in, E_out) = 1/2 m_b v^2 at the impact speeds of docs/model.md 6 [J]."""
+    """(E_in, E_out) = 1/2 m_b v^2 at the impact speeds of docs/model.md 16.5 [J]: the entry's
+    landing on the two side edges (each takes half of it along its normal) and the exit's
+    climb onto its fillet."""
     m_b = p.ball.density * math.pi / 6 * p.bearing.ball_diameter**3
     return tuple(0.5 * m_b * v**2 for v in impact_speeds(p))
 
@@ -374,13 +387,16 @@ def test_impact_wear_is_b_N_E_times_the_particle_mass(law: str, b, speed: float)
     p = light(law, {"impact_coefficient": b}, speed=speed, duration=2 * HOUR)
     r = evaluate(p)
     b_used = p.numerics.impact_coefficient_used
-    assert b_used == (b if b is not None else {"rate-impact": 1.5646, "weibull": 0.0}[law])
+    # unset: the law's shipped value (model.parameter_sets through the registry; weibull's 0)
+    assert b_used == (b if b is not None else laws.get(law).default("impact_coefficient"))
+    assert b is not None or law == "weibull" or b_used > 0
     N = kinematics(p).pass_frequency * 2 * HOUR
     assert r.cycles == pytest.approx(N, rel=1e-12)
     E_in, E_out = _impact_energies(p)
     expected = b_used * N * (E_in + E_out) * _particle_mass_mg()
     assert r.wear_mass_impact_mg == pytest.approx(expected, rel=1e-9, abs=0.0)
-    # each end edge carries its own impact: exit minus entry is the impact difference
+    # each end carries its own impact (the entry's the landing on the side edges near it,
+    # counted in the entry part, 16.5): exit minus entry is the impact difference
     quasi_static = r.wear_mass_entry_mg - b_used * N * E_in * _particle_mass_mg()
     assert r.wear_mass_exit_mg - b_used * N * E_out * _particle_mass_mg() == pytest.approx(
         quasi_static, rel=1e-9
@@ -472,7 +488,9 @@ def test_evaluate_batch_shares_one_force_field_between_durations(monkeypatch, la
         calls.append(params)
         return original(params)
 
-    points = [light(law, duration=h * HOUR) for h in (5.0, 0.5, 3.0)]
+    # the shipped threshold sheds nothing in 0.5 h (THRESHOLD_SHEDDING)
+    numerics = THRESHOLD_SHEDDING if law == "threshold" else {}
+    points = [light(law, numerics, duration=h * HOUR) for h in (5.0, 0.5, 3.0)]
     alone = [evaluate(p).to_dict() for p in points]
     monkeypatch.setattr(model.wear, "force_field", counting)
     batch = [r.to_dict() for r in model.wear.evaluate_batch(points)]
@@ -529,8 +547,9 @@ PER_PASS = {
 
 def test_removal_per_pass_is_the_rate_impact_sum_over_the_parts_columns() -> None:
     """By hand from the force field's surface columns: a sum_c w_c (F1_c / F_b)^m over the
-    part's columns, plus b E_end at an end edge (E_end = 1/2 m_b v^2 of docs/model.md 6), at
-    every duration (the law is linear in N)."""
+    part's columns, plus b E_end at an end (E_end = 1/2 m_b v^2 at the speeds of docs/model.md
+    16.5: the entry's landing on the side edges, counted in the entry part, and the exit's
+    climb), at every duration (the law is linear in N)."""
     p = light("rate-impact", {"impact_coefficient": 0.8}, radial_load=2500.0, speed=5000.0)
     field = force_field(p)
     num = p.numerics
@@ -546,14 +565,19 @@ def test_removal_per_pass_is_the_rate_impact_sum_over_the_parts_columns() -> Non
         for end, energy in energies.items():
             value = getattr(r, f"removal_per_pass_impact_{end}")
             assert value == pytest.approx(0.8 * energy, rel=1e-12)
-    # at this point (the groove ball loaded: 2500 N) the end edges remove ~400x more per pass than
-    # the loaded side edge, which removes ~15x more than the other; the exit's impact is the
-    # harder, and most of each end's removal
+    # at this point (the groove ball loaded, 2500 N: no unloading margin at the entry, where the
+    # ball meets the side edges from the fillet at its descent speed, 16.5) the impacts are 97 %
+    # of the entry's removal and 99 % of the exit's; on contacts truncated at H (16.2) the end
+    # edges' quasi-static removal is ~1e4 times the loaded side edge's, which is ~400 times the
+    # other's; the exit's impact is the harder
     per_pass = [getattr(r, name) for name in PER_PASS.values()]
     np.testing.assert_allclose(
-        per_pass, [1.18303e-5, 6.35099e-5, 2.85363e-8, 1.95124e-9], rtol=1e-5
+        per_pass, [1.13443e-5, 5.76495e-5, 3.56556e-11, 9.50409e-14], rtol=1e-5
     )
     assert r.removal_per_pass_impact_exit > r.removal_per_pass_impact_entry > 0.0
+    for end in ("entry", "exit"):
+        share = getattr(r, f"removal_per_pass_impact_{end}") / getattr(r, f"removal_per_pass_{end}")
+        assert 0.95 < share < 1.0, end
 
 
 @pytest.mark.parametrize("law", LAWS, ids=LAWS)
