@@ -46,8 +46,9 @@ def _tiny() -> dict:
 
 
 def test_run_sweep_returns_the_file_it_wrote(tmp_path, monkeypatch) -> None:
-    import groovewear
     import xarray as xr
+
+    import groovewear
 
     monkeypatch.chdir(tmp_path)
     lines: list[str] = []
@@ -84,8 +85,9 @@ def test_run_sweep_bad_input_names_the_key(tmp_path, monkeypatch) -> None:
 
 def test_run_optimisation_uses_the_given_client(tmp_path, monkeypatch) -> None:
     """The trials run on the client's workers (one worker loop each); the client stays open."""
-    import groovewear
     from dask.distributed import Client, LocalCluster
+
+    import groovewear
 
     monkeypatch.chdir(tmp_path)
     config = {
@@ -104,6 +106,7 @@ def test_run_optimisation_uses_the_given_client(tmp_path, monkeypatch) -> None:
             )
             assert client.status == "running"
     import optuna
+
     from groovewear.optimise._study import open_storage
 
     study = optuna.load_study(study_name="groovewear", storage=open_storage("c.journal"))

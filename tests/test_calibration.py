@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from groovewear.model import Params, evaluate
 from groovewear.model.bonds import fatigue_threshold
 from groovewear.model.calibration import (

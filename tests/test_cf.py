@@ -26,6 +26,7 @@ import numpy as np
 import pytest
 import xarray as xr
 from conftest import run_cli
+
 from groovewear.sweeps.dataset import assert_datasets_equal
 from groovewear.sweeps.engine import plan_sweep, run_sweep
 from groovewear.sweeps.query import open_results, select

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from groovewear.model.dem.bonds import BondSpec, bond_pairs
 from groovewear.model.dem.integrate import (
     ContactSpec,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
+
 from groovewear.model.dem import DemParams, reduced
 from groovewear.sweeps.config import ConfigError
 from groovewear.sweeps.dem_config import (

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from groovewear.model.dem.contacts import (
     Contact,
     effective_modulus,

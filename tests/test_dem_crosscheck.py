@@ -9,6 +9,7 @@ import math
 
 import pytest
 from conftest import run_cli
+
 from groovewear.model.dem import reduced
 from groovewear.model.dem.crosscheck import CASES, OFF_LOAD_LINE, crosscheck_row, format_table
 from groovewear.model.parameters import MATERIALS, Params

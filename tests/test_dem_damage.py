@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+
 from groovewear.model.dem.bonds import BondSpec
 from groovewear.model.dem.integrate import compute_forces, particle_system
 from groovewear.model.dem.simulate import bond_damage

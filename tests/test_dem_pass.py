@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+
 from groovewear.model.dem import DemParams, DemResult, evaluate_dem, reduced
 from groovewear.model.dem.outputs import DIM_COORDS
 from groovewear.model.groove import groove_geometry

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
+
 from groovewear.sweeps.cli import main
 
 #: a very coarse region (d = 0.08 mm): the plumbing, not the physics, is under test

@@ -4,6 +4,7 @@ integrated, which bonds and pairs evaluated, which forces rebuilt."""
 from __future__ import annotations
 
 import numpy as np
+
 from groovewear.model.dem.bonds import BondSpec
 from groovewear.model.dem.integrate import advance, compute_forces, particle_system
 from groovewear.model.dem.parameters import DemParams

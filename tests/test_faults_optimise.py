@@ -25,11 +25,12 @@ import optuna
 import pytest
 import xarray as xr
 from conftest import REPO, cli_env, groovewear_cmd, run_cli, start_cli, wait_for
-from groovewear.optimise._journal import write_locked
-from groovewear.optimise._study import DELAY_ENV
 from helpers import standin_study, toml_text
 from optuna.storages.journal import JournalFileBackend
 from optuna.trial import TrialState
+
+from groovewear.optimise._journal import write_locked
+from groovewear.optimise._study import DELAY_ENV
 
 #: the study's [optimise] keys (more in each case), its search space and its one condition
 OPTIMISE = {"n_trials": 5, "sampler": "random", "seed": 7, "drop_margin_um": 1.0}

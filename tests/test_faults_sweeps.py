@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 import xarray as xr
 from conftest import cli_env, kill_9_when, part_files, run_cli, start_cli, wait_for
+
 from groovewear.sweeps.dataset import PART_RECORDS, assert_datasets_equal
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")

@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+
 from groovewear.sweeps.cli import main
 from groovewear.sweeps.cli.init import example_configs, write_examples
 from groovewear.sweeps.config import get_path, load_config

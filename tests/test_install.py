@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 import platformdirs
+
 from groovewear import model
 
 PACKAGE = Path(model.__file__).resolve().parent

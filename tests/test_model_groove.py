@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from groovewear.model import evaluate, evaluate_batch
 from groovewear.model.groove import edge_forces, end_edge_shape, groove_geometry, side_edge_shape
 from groovewear.model.kinematics import kinematics

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from scipy.special import ellipe, ellipk
+
 from groovewear.model.groove import end_edge_shape
 from groovewear.model.hertz import (
     combined_stiffness,
@@ -16,7 +18,6 @@ from groovewear.model.hertz import (
 )
 from groovewear.model.kinematics import kinematics
 from groovewear.model.parameters import MATERIALS, Material, Params
-from scipy.special import ellipe, ellipk
 
 STEEL = MATERIALS["bearing-steel"]
 SI3N4 = MATERIALS["si3n4"]

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from groovewear.model import Params
 from groovewear.model import _kernels as K
 from groovewear.model.lattice import Patch, Transfer

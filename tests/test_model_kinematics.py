@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
+
 from groovewear.model import evaluate
 from groovewear.model.kinematics import ball_mass, kinematics, passes
 from groovewear.model.parameters import GRAVITY, MATERIALS, Params

@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
+
 from groovewear.model.groove import end_edge_shape
 from groovewear.model.hertz import outer_race_shape
 from groovewear.model.kinematics import kinematics
@@ -23,7 +25,6 @@ from groovewear.model.lattice import (
     patch_around,
 )
 from groovewear.model.parameters import Params
-from scipy.spatial import cKDTree
 
 D = 0.1e-3  # [m] paper A's particle diameter
 GEOM = HcpGeometry(D)

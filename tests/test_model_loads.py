@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import quad
+
 from groovewear.model import evaluate
 from groovewear.model.groove import groove_geometry
 from groovewear.model.hertz import combined_stiffness, inner_race_shape, outer_race_shape
@@ -18,7 +20,6 @@ from groovewear.model.loads import (
     wrap_angle,
 )
 from groovewear.model.parameters import Params
-from scipy.integrate import quad
 
 DEFAULT = Params()
 NO_GROOVE_SPAN = 1e-9  # [rad]: a groove no ball can be inside

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from groovewear.model import Params, evaluate
 from groovewear.model.parameters import MATERIALS
 

@@ -12,6 +12,7 @@ from dataclasses import fields
 import numpy as np
 import pytest
 from conftest import impact_speeds
+
 from groovewear.model import ForceField, evaluate, evaluate_batch, force_field
 from groovewear.model.bonds import bond_strength, fatigue_threshold
 from groovewear.model.hertz import effective_modulus, hertz_impact

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import pytest
+from helpers import standin_study, toml_text
+from optuna.distributions import CategoricalDistribution, FloatDistribution, IntDistribution
+
 from groovewear.optimise import SAMPLERS, parse_optimise, scalar_outputs
 from groovewear.sweeps.cli import main
 from groovewear.sweeps.config import ConfigError
-from helpers import standin_study, toml_text
-from optuna.distributions import CategoricalDistribution, FloatDistribution, IntDistribution
 
 GOOD = toml_text(
     standin_study(

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
+
 from groovewear.model.groove import groove_geometry
 from groovewear.model.parameters import Params
 from groovewear.model.standin import approach_um, standin_wear_mg

@@ -23,9 +23,10 @@ from pathlib import Path
 import optuna
 import pytest
 from conftest import REPO, cli_env, groovewear_cmd
-from groovewear.optimise._study import open_storage
 from helpers import standin_study, toml_text
 from optuna.trial import TrialState
+
+from groovewear.optimise._study import open_storage
 
 CONFIG = toml_text(
     standin_study(

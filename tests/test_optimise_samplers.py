@@ -18,10 +18,11 @@ import tempfile
 from pathlib import Path
 
 import pytest
+from helpers import run_study, standin_study
+
 from groovewear.model.standin import constrained_optimum, standin_wear_mg
 from groovewear.optimise import SAMPLERS, best_trials, parse_optimise
 from groovewear.sweeps.config import Config
-from helpers import run_study, standin_study
 
 TRIALS = {"tpe": 120, "nsga2": 200, "cmaes": 150, "random": 600, "gp": 14}
 

@@ -10,10 +10,11 @@ import optuna
 import pytest
 import xarray as xr
 from conftest import REPO, cli_env, groovewear_cmd
-from groovewear.optimise import run_optimisation
-from groovewear.optimise._study import CRASH_ENV, DELAY_ENV, open_storage
 from helpers import standin_study, toml_text
 from optuna.trial import TrialState
+
+from groovewear.optimise import run_optimisation
+from groovewear.optimise._study import CRASH_ENV, DELAY_ENV, open_storage
 
 SPACE = {"span_deg": (12, 28), "width_mm": (2.2, 3.4), "edge_radius_mm": (0.15, 0.45)}
 CONDITIONS = [

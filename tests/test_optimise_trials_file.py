@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 import xarray as xr
 from conftest import run_cli
+from helpers import standin_study, toml_text
+
 from groovewear.optimise import run_optimisation
 from groovewear.sweeps.query import open_results
-from helpers import standin_study, toml_text
 
 CONFIG = toml_text(
     standin_study(

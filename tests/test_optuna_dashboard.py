@@ -14,10 +14,11 @@ import json
 import wsgiref.util
 
 import pytest
+from helpers import run_study, standin_study
+
 from groovewear.optimise import best_trials
 from groovewear.optimise._results import feasible
 from groovewear.optimise._study import open_storage
-from helpers import run_study, standin_study
 
 optuna_dashboard = pytest.importorskip("optuna_dashboard")  # the test extra installs it
 

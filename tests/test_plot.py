@@ -12,13 +12,14 @@ import pytest
 import xarray as xr
 
 sys.path.insert(0, str(Path(__file__).parent))
+from helpers import plot_cli  # noqa: E402
+from test_query_data import FAILED, GRID, standin_dataset, write_standin_dataset  # noqa: E402
+
 from groovewear.model.outputs import PSI_DEG, WearResult  # noqa: E402
 from groovewear.model.parameters import Numerics, Params  # noqa: E402
 from groovewear.model.standin import evaluate_standin  # noqa: E402
 from groovewear.sweeps.cli import main  # noqa: E402
 from groovewear.sweeps.plot import PlotError, plot_heatmap, plot_line, plot_point  # noqa: E402
-from helpers import plot_cli  # noqa: E402
-from test_query_data import FAILED, GRID, standin_dataset, write_standin_dataset  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -15,6 +15,8 @@ import pytest
 import xarray as xr
 
 sys.path.insert(0, str(Path(__file__).parent))
+from test_query_data import FAILED, GRID, standin_dataset, write_standin_dataset  # noqa: E402
+
 from groovewear.model.parameters import Params  # noqa: E402
 from groovewear.model.standin import standin_wear_mg  # noqa: E402
 from groovewear.sweeps.cli import main  # noqa: E402
@@ -26,7 +28,6 @@ from groovewear.sweeps.query import (  # noqa: E402
     open_results,
     select,
 )
-from test_query_data import FAILED, GRID, standin_dataset, write_standin_dataset  # noqa: E402
 
 WIDTH_MM = Params().groove.width * 1e3
 EDGE_MM = Params().groove.edge_radius * 1e3

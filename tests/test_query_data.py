@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import xarray as xr
+
 from groovewear.model.outputs import DIM_COORDS, PSI_DEG, SIDES, STATUS_CODES, output_specs
 from groovewear.model.parameters import Numerics, Params
 from groovewear.model.standin import evaluate_standin, standin_wear_mg

@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 import xarray as xr
-from groovewear.sweeps.query import DatasetError, argmin, select
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+from groovewear.sweeps.query import DatasetError, argmin, select
 
 coordinates = st.lists(
     st.floats(-1e4, 1e4, allow_nan=False).map(lambda v: round(v, 3)),

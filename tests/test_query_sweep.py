@@ -10,11 +10,12 @@ import matplotlib.image
 import numpy as np
 import pytest
 import xarray as xr
+from helpers import plot_cli
+
 from groovewear.model.parameters import Params
 from groovewear.model.standin import standin_wear_mg
 from groovewear.sweeps.cli import main
 from groovewear.sweeps.query import open_many, open_results
-from helpers import plot_cli
 
 # width 3.0 mm drops the ball 25.6 um: deeper than the 20 um recess, so infeasible everywhere
 CONFIG = """

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from groovewear.optimise import evaluate_design, parse_optimise
 from groovewear.optimise._objective import drawn_statistic
 from groovewear.optimise._space import MIN_STATISTIC_SAMPLES, STATISTICS

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import tomli_w
 import xarray as xr
+
 from groovewear.sweeps.cli import main
 from groovewear.sweeps.errors import ConfigError, DatasetError
 from groovewear.sweeps.sensitivity import (
@@ -213,6 +214,7 @@ def ishigami_batch(points: list) -> list:
 
 def test_a_saltelli_sweep_through_the_engine_gives_ishigamis_indices(tmp_path) -> None:
     from dask.distributed import Client
+
     from groovewear.model.outputs import WearResult
     from groovewear.sweeps.config import Config
     from groovewear.sweeps.engine import plan_sweep, run_sweep
@@ -257,9 +259,10 @@ def test_sensitivity_modes_are_checked_before_any_point(sweep: dict, message: st
 
 
 def test_a_morris_sweep_stores_floats_on_the_levels_grid() -> None:
+    from helpers import sampled_sweep
+
     from groovewear.sweeps.config import Config
     from groovewear.sweeps.engine import plan_sweep
-    from helpers import sampled_sweep
 
     sweep = sampled_sweep(
         "morris", 6, 1, "operating", speed_rpm=(3000, 6000), radial_load_N=(1000, 2500)

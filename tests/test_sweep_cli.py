@@ -6,6 +6,7 @@ import json
 import os
 
 import pytest
+
 from groovewear.sweeps import cluster
 from groovewear.sweeps.cli import main
 from groovewear.sweeps.config import config_sha256, load_config

@@ -7,11 +7,12 @@ import tomllib
 
 import numpy as np
 import pytest
+from helpers import standin_study, toml_text
+
 from groovewear.sweeps import config as config_mod
 from groovewear.sweeps.config import Config, load_config
 from groovewear.sweeps.errors import ConfigError
 from groovewear.sweeps.tables import DesignConfig, construct_checked
-from helpers import standin_study, toml_text
 
 
 @pytest.fixture
@@ -30,6 +31,7 @@ def validations(monkeypatch):
 
 def test_a_sweep_validates_its_base_once_and_each_point_once(validations, tmp_path):
     from dask.distributed import Client
+
     from groovewear.sweeps.engine import plan_sweep, run_sweep
 
     config = load_config(

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import xarray as xr
 from conftest import part_files, wait_for
+
 from groovewear.model.outputs import PSI_DEG, WearResult, output_specs
 from groovewear.model.standin import evaluate_standin
 from groovewear.sweeps.config import (
@@ -433,6 +434,7 @@ def dying_batch(points):
 
 def test_a_batch_that_keeps_killing_workers_is_recorded_as_error(tmp_path):
     import dask
+
     from groovewear.sweeps.cluster import open_client
 
     # the batch at 30 degrees kills its worker; the one at 20 degrees shares the batch

@@ -8,6 +8,7 @@ import time
 
 import dask
 import pytest
+
 from groovewear.sweeps.config import load_config
 from groovewear.sweeps.dataset import assert_datasets_equal
 from groovewear.sweeps.engine import batch_of, plan_sweep, run_sweep

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+
 from groovewear.sweeps.config import Config
 from groovewear.sweeps.errors import ConfigError
 from groovewear.sweeps.evaluators import EVALUATORS, get_evaluator

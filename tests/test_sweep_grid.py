@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import sampled_sweep
+
 from groovewear.sweeps.config import ConfigError
 from groovewear.sweeps.grid import long_name_of, parse_sweep, units_of, validate_points
-from helpers import sampled_sweep
 
 
 def sweep_of(table: dict, **base):

@@ -12,6 +12,7 @@ import time
 import numpy as np
 import xarray as xr
 from conftest import cli_env, groovewear_cmd, kill_9_when, part_files, wait_for
+
 from groovewear.model.standin import evaluate_standin
 from groovewear.sweeps.config import load_config, params_from_raw
 from groovewear.sweeps.dataset import assert_datasets_equal

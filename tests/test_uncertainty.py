@@ -11,6 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+
 from groovewear.model import Params, evaluate, force_field
 from groovewear.model.calibration import fit_law, fit_surface_tests, predict, surface_tests
 from groovewear.model.damage import rate_impact, rate_impact_draws

@@ -13,6 +13,7 @@ import pytest
 import xarray as xr
 import zarr
 from conftest import run_cli
+
 from groovewear.sweeps import stores
 from groovewear.sweeps.dataset import assert_datasets_equal
 from groovewear.sweeps.engine import plan_sweep, run_sweep
