@@ -12,6 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import impact_speeds
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
 from groovewear.model import Params, damage, evaluate, force_field, laws
 from groovewear.model.calibration import WearTest, predict, surface_tests
 from groovewear.model.damage import rate_impact, renewal_expected, renewal_table, weibull
@@ -19,8 +22,6 @@ from groovewear.model.envelopes import contact_envelopes, loaded_window, surface
 from groovewear.model.kinematics import kinematics
 from groovewear.model.outputs import BAND_OUTPUTS, PSI_DEG, SIDES, output_specs
 from groovewear.model.parameters import MATERIALS
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 LAWS = ("rate-impact", "weibull", "threshold")
 SURFACE_LAWS = ("rate-impact", "weibull")

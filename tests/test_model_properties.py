@@ -10,14 +10,16 @@ import math
 
 import numpy as np
 import pytest
+from conftest import entry_approach
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from scipy.special import ellipe, ellipk
+
 from groovewear.model import evaluate, force_field
 from groovewear.model.groove import edge_forces
 from groovewear.model.hertz import contact_shape
 from groovewear.model.lattice import Patch, Transfer, bonds_touching
 from groovewear.model.parameters import MATERIALS, Params
-from hypothesis import HealthCheck, assume, given, settings
-from hypothesis import strategies as st
-from scipy.special import ellipe, ellipk
 
 FAST = {"layers": 6, "cage_steps": 6}
 MODEL_SETTINGS = settings(
@@ -69,11 +71,59 @@ def test_wear_never_falls_with_speed(design, load, s1, s2):
     assert _wear(_point(design, high, load)) >= _wear(_point(design, low, load))
 
 
+def _parts(p: Params) -> dict[str, float]:
+    """Wear by part [mg], the entry split into its end edge's quasi-static removal and its
+    landing on the side edges (docs/model.md 16.5), with the unloading margin at the entry."""
+    r = evaluate(p)
+    assert r.status == "ok", r.message
+    landing = r.removal_per_pass_impact_entry / r.removal_per_pass_entry * r.wear_mass_entry_mg
+    drop, approach, _, _ = entry_approach(p)
+    return {
+        "total": r.wear_mass_mg,
+        "raceway": r.wear_mass_raceway_mg,
+        "side-loaded": r.wear_mass_side_mg[0],
+        "side-other": r.wear_mass_side_mg[1],
+        "exit": r.wear_mass_exit_mg,
+        "entry end edge": r.wear_mass_entry_mg - landing,
+        "landing": landing,
+        "margin": drop - approach,
+    }
+
+
+def _never_falls_with_load(low: dict[str, float], high: dict[str, float]) -> None:
+    """More radial load presses every contact harder, so every part's wear grows with it, but
+    one: the entry's landing on the side edges (docs/model.md 16.5). While the groove unloads
+    the ball (a margin at the entry) the landing speeds up with load (the longer descent along
+    the fillet outweighs the shorter fall); once the margin is gone the ball meets the side
+    edges while still pressed onto the fillet, the higher up it the larger the load, at its
+    lower descent speed there, so the landing's energy falls with load, to none where the ball
+    never leaves the raceway's level. Total wear never falls while the entry keeps its margin
+    at the larger load (then at the smaller too: the approach grows with the load)."""
+    for part in ("raceway", "side-loaded", "side-other", "exit", "entry end edge"):
+        assert high[part] >= low[part] * (1 - 1e-12), part
+    assert high["margin"] <= low["margin"]
+    if high["margin"] > 0:
+        assert high["landing"] >= low["landing"]
+        assert high["total"] >= low["total"]
+
+
 @MODEL_SETTINGS
 @given(design=designs, speed=speeds, f1=loads, f2=loads)
 def test_wear_never_falls_with_radial_load(design, speed, f1, f2):
     low, high = sorted((f1, f2))
-    assert _wear(_point(design, speed, high)) >= _wear(_point(design, speed, low))
+    _never_falls_with_load(_parts(_point(design, speed, low)), _parts(_point(design, speed, high)))
+
+
+def test_the_entry_landing_alone_falls_with_load_once_the_margin_is_gone():
+    # docs/model.md 16.5 at paper A's design, 4000 rpm: the margin at the entry closes between
+    # 2000 N and 2500 N; the landing grows with load before and falls after, every other part
+    # grows throughout
+    parts = [_parts(_point({}, 4000.0, load)) for load in (1500.0, 2000.0, 2500.0, 3000.0)]
+    assert parts[1]["margin"] > 0 > parts[2]["margin"]
+    landing = [p["landing"] for p in parts]
+    assert landing[0] < landing[1] and landing[2] > landing[3] > 0
+    for low, high in zip(parts, parts[1:], strict=False):
+        _never_falls_with_load(low, high)
 
 
 @settings(max_examples=5, deadline=None, derandomize=True)
@@ -83,9 +133,11 @@ def test_wear_monotone_at_the_default_numerics(s1, s2, f1, f2):
     default = {"layers": 12, "cage_steps": 36}
     design = {}
     (sl, sh), (fl, fh) = sorted((s1, s2)), sorted((f1, f2))
-    base = _wear(_point(design, sl, fl, **default))
-    assert _wear(_point(design, sh, fl, **default)) >= base
-    assert _wear(_point(design, sl, fh, **default)) >= base
+    base = _parts(_point(design, sl, fl, **default))
+    assert _wear(_point(design, sh, fl, **default)) >= base["total"]
+    # with load: every part but the entry's landing, and the total while the entry keeps its
+    # margin (_never_falls_with_load, docs/model.md 16.5)
+    _never_falls_with_load(base, _parts(_point(design, sl, fh, **default)))
 
 
 @MODEL_SETTINGS
