@@ -365,17 +365,20 @@ class UniformSet:
         n = self.semi_x.size
         # contacts equal to 1e-12 (the mirror images of a groove centred on the load line) have
         # one envelope: transfer one of each
-        self.copies: dict[int, np.ndarray] = {}  # representative -> contacts equal to it
         desc = np.argsort(-self.p0, kind="stable")
         keys = np.stack([self.p0[desc], self.semi_x[desc], self.semi_y[desc]])
         same = np.all(np.abs(np.diff(keys, axis=1)) <= 1e-12 * np.abs(keys[:, 1:]), axis=0)
-        starts = np.r_[True, ~same] if n else np.zeros(0, bool)
+        starts = np.concatenate(([True], ~same)) if n else np.zeros(0, bool)
         group = np.cumsum(starts) - 1
         self.order = desc[starts]
         self._groups = (desc, group)  # every contact (descending) and its representative's rank
-        for g in np.nonzero(np.bincount(group, minlength=1) > 1)[0]:
-            members = desc[group == g]
-            self.copies[int(members[0])] = members[1:]
+        # each contact's representative; the copies (contacts that are not their own) and theirs,
+        # for step() to hand a representative's transfer to its copies without a Python loop
+        rep_of = np.empty(n, dtype=np.int64)
+        rep_of[desc] = self.order[group]
+        self._copy_of = np.nonzero(rep_of != np.arange(n))[0]
+        self._copy_rep = rep_of[self._copy_of]
+        self._copies: dict[int, np.ndarray] | None = None
         # one patch for all: that of the largest contact (forces never reach a patch's edge,
         # so a larger patch changes nothing), with the shared realisation of the shares'
         # fluctuation on it
@@ -440,12 +443,29 @@ class UniformSet:
         self.q_max = np.maximum(self.q_max, qm)
         self.peak[idx] = np.where(done, env.max(axis=(2, 3)), self.peak[idx])
         self.depth[idx] = np.where(done, depths, self.depth[idx])
-        for i in idx:
-            others = self.copies.get(int(i))
-            if others is not None:
-                self.slot[others] = self.slot[i]
-                self.peak[others] = self.peak[i]
-                self.depth[others] = self.depth[i]
+        if self._copy_of.size:  # the copies of the transferred representatives share their row
+            stepped = np.zeros(self.slot.size, bool)
+            stepped[idx] = True
+            take = stepped[self._copy_rep]
+            others, reps = self._copy_of[take], self._copy_rep[take]
+            self.slot[others] = self.slot[reps]
+            self.peak[others] = self.peak[reps]
+            self.depth[others] = self.depth[reps]
+
+    @property
+    def copies(self) -> dict[int, np.ndarray]:
+        """Representative -> the other contacts equal to it (1e-12), in descending load; only
+        representatives with copies. Each group is a run of the descending order."""
+        if self._copies is None:
+            desc, group = self._groups
+            counts = np.bincount(group, minlength=1) if group.size else np.zeros(0, np.int64)
+            ends = np.cumsum(counts)
+            self._copies = {
+                int(desc[end - count]): desc[end - count + 1 : end]
+                for count, end in zip(counts.tolist(), ends.tolist(), strict=True)
+                if count > 1
+            }
+        return self._copies
 
     def members(self, first_other: int | None = None) -> np.ndarray:
         """Contacts each representative of :attr:`order` stands for: (n_order,) counts, or with
