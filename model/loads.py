@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from groovewear.model.parameters import Params
 
 
@@ -66,6 +67,7 @@ def load_distribution(
     groove_span: float,
     drop: float,
     steps: int,
+    worn: np.ndarray | None = None,
 ) -> LoadDistribution:
     """Solve the ball-set equilibrium for ``steps`` cage angles over one ball pitch.
 
@@ -79,11 +81,16 @@ def load_distribution(
     groove_center, groove_span : psi_g and theta [rad]
     drop : Delta, the local extra clearance of the groove [m]
     steps : cage angle steps over one ball pitch [-]
+    worn : (steps, Z) worn depth of the outer raceway under each ball position, an extra
+        clearance like the drop (docs/model.md 17.2: the equilibrium on the worn profile);
+        None: the new raceway
     """
     psi0 = np.arange(steps) * (2.0 * np.pi / balls) / steps
     psi = wrap_angle(psi0[:, None] + 2.0 * np.pi * np.arange(balls)[None, :] / balls)
     inside = in_groove(psi, groove_center, groove_span)
     offset = clearance / 2.0 + np.where(inside, drop, 0.0)
+    if worn is not None:
+        offset = offset + worn
     cos_psi = np.cos(psi)
     cos_a = math.cos(contact_angle)
 
