@@ -15,7 +15,9 @@ from conftest import impact_speeds
 
 from groovewear.model import ForceField, evaluate, evaluate_batch, force_field
 from groovewear.model.bonds import bond_strength, fatigue_threshold
-from groovewear.model.hertz import effective_modulus, hertz_impact
+from groovewear.model.groove import end_edge_shape, groove_geometry, side_edge_shape
+from groovewear.model.hertz import contact_shape, effective_modulus, hertz_impact
+from groovewear.model.impacts import elliptic_impact, equivalent_radius
 from groovewear.model.kinematics import kinematics
 from groovewear.model.lattice import HcpGeometry
 from groovewear.model.outputs import (
@@ -171,10 +173,24 @@ def test_fatigue_threshold_closed_form() -> None:
     np.testing.assert_array_equal(fatigue_threshold(36.8858, N, 1e6, math.inf), 36.8858)
 
 
+def _capped_force(p: Params) -> float:
+    """H A_p: the most any particle carries on contacts truncated at the ring's hardness
+    (docs/model.md 16.2), A_p = (sqrt(3)/2) d^2 its surface cell [N]; 16.99 N on 45 steel."""
+    return p.ring.hardness * HcpGeometry(p.numerics.particle_diameter).cell_area
+
+
+#: a static strength below the capped force, so that the static criterion sheds (paper A's
+#: 36.89 N sheds nothing on 45 steel: test_static_criterion_sheds_nothing_on_45_steel)
+SHEDDING_STRENGTH = 16.0
+
+
 def test_static_limit_is_paper_a_criterion() -> None:
-    static = _fast(numerics={"fatigue_exponent": math.inf})
+    assert SHEDDING_STRENGTH < _capped_force(DEFAULT)
+    strong = {"bond_strength": SHEDDING_STRENGTH}
+    static = _fast(numerics={**strong, "fatigue_exponent": math.inf})
     r = evaluate(static)
-    assert r.threshold_N == r.bond_strength_N
+    assert r.threshold_N == r.bond_strength_N == SHEDDING_STRENGTH  # 45 steel: factor 1
+    assert r.shed_particles >= 1.0
     # the criterion is F > F_b: no particle force exceeds the largest first-layer force (layer
     # maxima fall with depth), so a strength just above it sheds nothing, just below it sheds
     q_max = r.q_max_N
@@ -187,7 +203,7 @@ def test_static_limit_is_paper_a_criterion() -> None:
     assert above.shed_particles == 0.0 and above.wear_mass_mg == 0.0
     assert below.shed_particles >= 1.0
     # a fatigued threshold equal to F_b sheds exactly what the static criterion does
-    fatigued = _fast()
+    fatigued = _fast(numerics=strong)
     r_fatigued = evaluate(fatigued)
     num = fatigued.numerics
     scale = max(1.0, r_fatigued.cycles / num.fatigue_n0) ** (1 / num.fatigue_exponent)
@@ -195,31 +211,40 @@ def test_static_limit_is_paper_a_criterion() -> None:
     assert matched.threshold_N == pytest.approx(r.bond_strength_N, rel=1e-12)
     assert matched.shed_particles == r.shed_particles
     # k_b very large: the same result as the static criterion
-    r_large = evaluate(_fast(numerics={"fatigue_exponent": 1e12}))
+    r_large = evaluate(_fast(numerics={**strong, "fatigue_exponent": 1e12}))
     assert r_large.threshold_N == pytest.approx(r.bond_strength_N, rel=1e-9)
     assert r_large.shed_particles == r.shed_particles
     assert r_large.wear_mass_mg == r.wear_mass_mg
-    # a duration shorter than N_0 passes: no fatigue yet, the static result again
-    short = _fast(operating={"duration": 1.0})
+    # a duration shorter than N_0 passes: no fatigue yet, the static result again (the shipped
+    # N_0 is below one pass, model/parameter_sets.py: N_0 = 1e4 here)
+    short = _fast(numerics={**strong, "fatigue_n0": 1e4}, operating={"duration": 1.0})
     r_short = evaluate(short)
-    assert r_short.cycles < short.numerics.fatigue_n0
+    assert 1.0 < r_short.cycles < short.numerics.fatigue_n0
     assert r_short.threshold_N == r.bond_strength_N
     assert r_short.shed_particles == r.shed_particles
     # with fatigue, more sheds after the default duration
-    assert evaluate(_fast()).shed_particles >= r.shed_particles
+    assert r_fatigued.threshold_N < r.threshold_N
+    assert r_fatigued.shed_particles > r.shed_particles
 
 
-def test_static_criterion_sheds_nothing_in_the_load_zone_at_2000_N() -> None:
-    # docs/model.md 10: the most loaded raceway contact gives the centre particle about 23-26 N,
-    # below 36.9 N; the end edges concentrate load on few particles and shed
+def test_static_criterion_sheds_nothing_on_45_steel() -> None:
+    # docs/model.md 10 and 16.2: paper A's static criterion (F > F_b = 36.89 N) read on elastic
+    # contacts, whose end edges put 11-16 GPa on few particles, shed at the end edges only. On
+    # contacts truncated at the hardness no particle carries more than H A_p, 16.99 N on
+    # 45 steel (H = 2 GPa), below F_b: nothing sheds anywhere, though every end edge yields
     r = evaluate(DEFAULT.with_(numerics={"fatigue_exponent": math.inf, "bond_strength": 36.8858}))
-    assert r.wear_mass_raceway_mg == 0.0
-    assert r.wear_mass_groove_mg > 0.0
-    assert r.wear_mass_mg == r.wear_mass_groove_mg
+    cap = _capped_force(DEFAULT)
+    assert cap == pytest.approx(16.986, abs=1e-3)
+    assert r.bond_strength_N == 36.8858 > cap
+    assert r.q_max_N <= cap * (1 + 1e-12)
+    assert np.all(np.asarray(r.max_force_per_layer_N) <= cap * (1 + 1e-12))
+    assert r.q_max_N > 0.99 * cap  # the most loaded particles are fully plastic
+    assert r.plastic_ratio_entry > 1 and r.plastic_ratio_exit > 1 and r.plastic_ratio_raceway > 1
+    assert r.wear_mass_mg == 0.0 and r.shed_particles == 0.0
 
 
 # ---------------------------------------------------------------------------------------------
-# groove entry and exit impacts (docs/model.md 6)
+# groove entry and exit impacts (docs/model.md 6, 16.3, 16.5)
 
 
 def _johnson_impact(m: float, v: float, R: float, E_star: float) -> tuple[float, float]:
@@ -245,21 +270,74 @@ def test_hertz_impact_matches_the_textbook(v: float, R: float) -> None:
     assert work == pytest.approx(0.5 * m * v**2, rel=1e-3)
 
 
+def _thornton_sphere(m: float, v: float, R: float, E_star: float, H: float) -> float:
+    """Peak force of a sphere striking a flat, elastic-perfectly plastic with limiting pressure
+    H (Thornton 1997): yield at delta_y = R (pi H / (2 E*))^2, F_y = (4/3) E* sqrt(R)
+    delta_y^(3/2), W_y = (2/5) F_y delta_y; beyond it F = F_y + pi H R (delta - delta_y), so
+    1/2 m v^2 = W_y + F_y x + pi H R x^2 / 2 at the peak."""
+    delta_y = R * (math.pi * H / (2 * E_star)) ** 2
+    F_y = 4 / 3 * E_star * math.sqrt(R) * delta_y**1.5
+    energy = 0.5 * m * v**2
+    W_y = 0.4 * F_y * delta_y
+    if energy <= W_y:
+        return _johnson_impact(m, v, R, E_star)[0]
+    return math.sqrt(F_y**2 + 2 * math.pi * H * R * (energy - W_y))
+
+
+@pytest.mark.parametrize("v", [0.01, 0.3, 1.0, 5.0])
+@pytest.mark.parametrize("ring", ["steel-45", "bearing-steel"])
+def test_elliptic_impact_of_a_circular_contact_is_the_spheres(v: float, ring: str) -> None:
+    # docs/model.md 16.3: the elliptic impact reduces to the sphere's closed forms, elastic
+    # (Johnson 11.2) below v_y and Thornton's above, for a ball on a flat
+    p = Params(ring=MATERIALS[ring])
+    R = p.bearing.ball_diameter / 2
+    sphere = contact_shape(1 / R, 1 / R, 0.0, 0.0, p.ball, p.ring)
+    E_star = effective_modulus(p.ball, p.ring)
+    H = p.ring.hardness
+    m = kinematics(p).ball_mass
+    impact = elliptic_impact(sphere, m, v, H)
+    assert impact.force == pytest.approx(_thornton_sphere(m, v, R, E_star, H), rel=1e-6)
+    elastic = v <= impact.yield_speed
+    if elastic:
+        assert impact.force == pytest.approx(_johnson_impact(m, v, R, E_star)[0], rel=1e-6)
+    assert elastic == (impact.restitution == 1.0)
+    assert impact.p0 <= H * (1 + 1e-12)
+    assert 0.0 <= impact.plastic_work <= 0.5 * m * v**2
+
+
 @pytest.mark.parametrize("speed", [3000.0, 6000.0])
 def test_evaluated_impacts_are_textbook_impacts_at_the_groove_speeds(speed: float) -> None:
+    # docs/model.md 16.3, 16.5: the exit strikes the end fillet's centreline (the end-edge
+    # ellipse) with the ball's mass; the entry lands on the two side edges, each taking the
+    # ball's motion along its normal (speed v cos phi, mass m_b / (2 cos^2 phi)); both
+    # elastic-perfectly plastic at the ring's hardness (Thornton), at the tests' own speeds
     p = _fast(operating={"speed": speed})
     r = evaluate(p)
     v_in, v_out = impact_speeds(p)
-    R = p.bearing.ball_diameter / 2
-    R_e = 1 / (1 / R + 1 / p.groove.edge_radius)
-    E_star = effective_modulus(p.ball, p.ring)
+    assert r.impact_speed_entry_m_s == pytest.approx(v_in, rel=1e-12)
+    assert r.impact_speed_exit_m_s == pytest.approx(v_out, rel=1e-12)
+    H = p.ring.hardness
     m_b = kinematics(p).ball_mass
-    assert r.impact_force_entry_N == pytest.approx(
-        _johnson_impact(m_b, v_in, R_e, E_star)[0], rel=1e-3
-    )
-    assert r.impact_force_exit_N == pytest.approx(
-        _johnson_impact(m_b, v_out, R_e, E_star)[0], rel=1e-3
-    )
+    cos_phi = math.cos(groove_geometry(p).edge_angle)
+    exit_ = elliptic_impact(end_edge_shape(p), m_b, v_out, H)
+    entry = elliptic_impact(side_edge_shape(p), m_b / (2 * cos_phi**2), v_in * cos_phi, H)
+    for name, impact, sites, v in (("entry", entry, 2, v_in), ("exit", exit_, 1, v_out)):
+        assert getattr(r, f"impact_force_{name}_N") == pytest.approx(impact.force, rel=1e-12)
+        assert getattr(r, f"impact_p0_{name}_GPa") == pytest.approx(impact.p0 / 1e9, rel=1e-12)
+        assert getattr(r, f"restitution_{name}") == pytest.approx(impact.restitution, rel=1e-12)
+        work = getattr(r, f"impact_work_{name}_uJ") * 1e-6
+        assert work == pytest.approx(sites * impact.plastic_work, rel=1e-12)
+        # 45 steel yields at these speeds (v_y ~ 0.05 m/s): the peak is capped at H, e < 1,
+        # the plastic work below the normal kinetic energy 1/2 m_b v^2
+        assert impact.speed > impact.yield_speed
+        assert impact.p0 == H and 0.3 < impact.restitution < 1.0
+        assert 0.0 < work < 0.5 * m_b * v**2
+    # the exit's contact is the sharper ellipse of docs/model.md 16.3 (aspect about 33,
+    # equivalent radius about 3.1 mm at the defaults), far blunter than the sphere
+    # (1/R + 1/r_e)^-1 of section 6 (0.19 mm)
+    shape = end_edge_shape(p)
+    assert shape.k == pytest.approx(33, rel=0.1)
+    assert equivalent_radius(shape) == pytest.approx(3.1e-3, rel=0.05)
 
 
 def test_exit_impact_exceeds_entry_at_the_defaults() -> None:
