@@ -50,6 +50,31 @@ def _truncated_antiderivative(c2: float, c: float, t: float, s: float) -> float:
 
 
 @nb.njit(cache=True)
+def _chord_edge(c2: float, c: float, t: float, s: float, t_s: float, g_s: float) -> float:
+    """:func:`_truncated_antiderivative` with the chord's truncation constants given: t_s =
+    sqrt(c^2 - s^2) and g_s = G(t_s) (read only where s < c), so that the kernels compute them
+    once per chord instead of once per cell edge. The same arithmetic, the same values."""
+    if s >= c:
+        return _antiderivative(c2, c, t)
+    t = min(max(t, -c), c)
+    if t <= -t_s:
+        return _antiderivative(c2, c, t)
+    if t < t_s:
+        return -g_s + s * (t + t_s)
+    return _antiderivative(c2, c, t) - 2.0 * g_s + 2.0 * s * t_s
+
+
+@nb.njit(cache=True)
+def _chord_constants(c2: float, c: float, s: float) -> tuple[float, float]:
+    """(t_s, g_s) of :func:`_chord_edge` for the chord c and the truncation level s; zeros
+    where the chord is not truncated (s >= c)."""
+    if s >= c:
+        return 0.0, 0.0
+    t_s = math.sqrt(c2 - s * s)
+    return t_s, _antiderivative(c2, c, t_s)
+
+
+@nb.njit(cache=True)
 def _row_chord(sx: float, x: float, row_spacing: float) -> tuple[float, float]:
     """(mid, half) of the part v in [-1/2, 1/2] of a row at x, in row spacings, that lies
     within the contact's semi-axis sx across the rows (half = 0: the row is unloaded)."""
@@ -92,7 +117,16 @@ def cell_forces_into(
     n = semi_x.shape[0]
     positions = y_left.shape[1]
     rows = x_rows.shape[0]
+    nodes = t_k.shape[0]
     G = np.empty(cols + 1)
+    # per Gauss-Legendre node of a row: its chord and that chord's constants, which do not
+    # depend on the ball position (computed once per row, not once per position)
+    node_c2 = np.empty(nodes)
+    node_c = np.empty(nodes)
+    node_ts = np.empty(nodes)
+    node_gs = np.empty(nodes)
+    node_lo = np.empty(nodes)
+    node_hi = np.empty(nodes)
     for i in range(n):
         sx = semi_x[i]
         sy = semi_y[i]
@@ -104,19 +138,30 @@ def cell_forces_into(
             if half == 0.0:
                 continue
             scale = row_factor[r]
+            for k in range(nodes):
+                v = mid + half * t_k[k]
+                xs = x + v * row_spacing
+                u = xs / sx
+                c2 = max(1.0 - u * u, 0.0)
+                node_c2[k] = c2
+                if c2 == 0.0:
+                    continue
+                c = math.sqrt(c2)
+                node_c[k] = c
+                node_ts[k], node_gs[k] = _chord_constants(c2, c, s)
+                node_lo[k] = _chord_edge(c2, c, -c, s, node_ts[k], node_gs[k])
+                node_hi[k] = _chord_edge(c2, c, c, s, node_ts[k], node_gs[k])
             for p in range(positions):
                 e0 = y_left[iy, p, r] - d / 2.0
                 row_out = out[i, p, r_off + r, c_off : c_off + cols]
-                for k in range(t_k.shape[0]):
-                    v = mid + half * t_k[k]
-                    xs = x + v * row_spacing
-                    u = xs / sx
-                    c2 = max(1.0 - u * u, 0.0)
+                for k in range(nodes):
+                    c2 = node_c2[k]
                     if c2 == 0.0:
                         continue
-                    c = math.sqrt(c2)
-                    g_lo = _truncated_antiderivative(c2, c, -c, s)
-                    g_hi = _truncated_antiderivative(c2, c, c, s)
+                    v = mid + half * t_k[k]
+                    c = node_c[k]
+                    t_s, g_s = node_ts[k], node_gs[k]
+                    g_lo, g_hi = node_lo[k], node_hi[k]
                     shift = v * d / 2.0
                     for e in range(cols + 1):
                         t = ((e0 + d * e) + shift) / sy
@@ -125,7 +170,7 @@ def cell_forces_into(
                         elif t >= c:
                             G[e] = g_hi
                         else:
-                            G[e] = _truncated_antiderivative(c2, c, t, s)
+                            G[e] = _chord_edge(c2, c, t, s, t_s, g_s)
                     coef = (w_k[k] * half) * sy
                     for e in range(cols):
                         row_out[e] += coef * (G[e + 1] - G[e])
@@ -190,9 +235,18 @@ def row_peaks_into(
     below the hull to the one at or above it can hold the largest."""
     n = semi_x.shape[0]
     rows = x_rows.shape[0]
+    nodes = t_k.shape[0]
+    # per node of a row: v, its chord and the chord's constants, shared by the row's offsets
+    # (the arithmetic of _offset_cell_force, each offset's sum over the nodes in node order)
+    node_v = np.empty(nodes)
+    node_c2 = np.empty(nodes)
+    node_c = np.empty(nodes)
+    node_ts = np.empty(nodes)
+    node_gs = np.empty(nodes)
     for i in range(n):
         sx = semi_x[i]
         sy = semi_y[i]
+        s = cap[i]
         for r in range(rows):
             x = x_rows[r]
             mid, half = _row_chord(sx, x, row_spacing)
@@ -203,12 +257,31 @@ def row_peaks_into(
             # falls outside it, so the grid offsets that bracket the hull hold the largest
             k_lo = math.floor(-(mid + half) * d / 2.0 / step + 1e-9)
             k_hi = math.ceil(-(mid - half) * d / 2.0 / step - 1e-9)
+            for k in range(nodes):
+                v = mid + half * t_k[k]
+                u = (x + v * row_spacing) / sx
+                c2 = max(1.0 - u * u, 0.0)
+                node_v[k] = v
+                node_c2[k] = c2
+                if c2 == 0.0:
+                    continue
+                c = math.sqrt(c2)
+                node_c[k] = c
+                node_ts[k], node_gs[k] = _chord_constants(c2, c, s)
             best = 0.0
-            for k in range(k_lo, k_hi + 1):
-                f = _offset_cell_force(
-                    sx, sy, cap[i], x, mid, half, k * step, row_spacing, d, t_k, w_k
-                )
-                best = max(best, f)
+            for kk in range(k_lo, k_hi + 1):
+                offset = kk * step
+                total = 0.0
+                for k in range(nodes):
+                    c2 = node_c2[k]
+                    if c2 == 0.0:
+                        continue
+                    c = node_c[k]
+                    e0 = offset - d / 2.0 + node_v[k] * d / 2.0
+                    g_hi = _chord_edge(c2, c, (e0 + d) / sy, s, node_ts[k], node_gs[k])
+                    g_lo = _chord_edge(c2, c, e0 / sy, s, node_ts[k], node_gs[k])
+                    total += (w_k[k] * half) * sy * (g_hi - g_lo)
+                best = max(best, total * row_spacing)
             out[i, r] = (p0[i] * best) * row_factor[r]
 
 
