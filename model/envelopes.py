@@ -13,9 +13,11 @@ the contacts of one set.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
+
 from groovewear.model import _kernels, damage
 from groovewear.model.ends import EndEdge
 from groovewear.model.lattice import HcpGeometry, Patch, _gauss_legendre, patch_around, transfer_for
@@ -67,18 +69,44 @@ class Envelopes:
 
 def patch_for(semi_x, semi_y, positions, geom, layers):
     """Half extents of the loaded window and the patch of a group of contacts."""
-    half_x = float(np.max(semi_x)) + geom.row_spacing
-    half_y = float(np.max(semi_y)) + float(np.max(np.abs(positions))) + geom.d  # any shape
+    half_x = float(np.asarray(semi_x).max()) + geom.row_spacing
+    half_y = float(np.asarray(semi_y).max()) + float(np.abs(positions).max()) + geom.d  # any shape
     return half_x, half_y, patch_around(half_x, half_y, layers, geom)
+
+
+@functools.lru_cache(maxsize=1024)
+def _patch_axes(patch: Patch, geom: HcpGeometry) -> tuple[np.ndarray, ...]:
+    """What the envelopes read of a patch's geometry, computed once per patch (the patches of
+    a batch's points are few): |x| of its rows and |col| d of its columns (the tests of
+    :func:`loaded_window`), and the x and y of its A sites (``Patch.a_positions``). Read-only."""
+    x_abs = np.abs((patch.row0 + np.arange(patch.rows)) * geom.row_spacing)
+    c_abs = np.abs(np.arange(patch.cols) + patch.col0) * geom.d
+    out = (x_abs, c_abs, *patch.a_positions(geom))
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
+@functools.lru_cache(maxsize=1024)
+def _window_rows(
+    patch: Patch, geom: HcpGeometry, r_lo: int, r_hi: int, incline_radius: float | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """x of rows r_lo:r_hi of a patch and their :func:`_row_factor`, once per patch, window
+    and inclination. Read-only."""
+    x_rows = np.ascontiguousarray(_patch_axes(patch, geom)[2][r_lo:r_hi, 0])
+    factor = _row_factor(x_rows, incline_radius)
+    for a in (x_rows, factor):
+        a.setflags(write=False)
+    return x_rows, factor
 
 
 def loaded_window(frame, geom) -> tuple[np.ndarray, np.ndarray]:
     """Rows and columns of a patch where the pressure of contacts within half extents
     (half_x, half_y) can act (docs/model.md 8); the rest of the patch is transfer margin."""
     half_x, half_y, patch = frame
-    x = (patch.row0 + np.arange(patch.rows)) * geom.row_spacing
-    r_in = np.nonzero(np.abs(x) <= half_x + geom.row_spacing)[0]
-    c_in = np.nonzero(np.abs(np.arange(patch.cols) + patch.col0) * geom.d <= half_y + geom.d)[0]
+    x_abs, c_abs = _patch_axes(patch, geom)[:2]
+    r_in = np.nonzero(x_abs <= half_x + geom.row_spacing)[0]
+    c_in = np.nonzero(c_abs <= half_y + geom.d)[0]
     return r_in, c_in
 
 
@@ -150,7 +178,12 @@ def _caps(cap, n: int) -> np.ndarray:
     (s = 1, the Hertz field)."""
     if cap is None:
         return np.ones(n)
-    return np.ascontiguousarray(np.broadcast_to(np.asarray(cap, float).reshape(-1), (n,)))
+    cap = np.asarray(cap, float).reshape(-1)
+    if cap.size == n:
+        return np.ascontiguousarray(cap)
+    if cap.size == 1:
+        return np.full(n, cap[0])
+    return np.ascontiguousarray(np.broadcast_to(cap, (n,)))  # raises: the sizes do not fit
 
 
 def _cell_forces(semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_in, c_in, cap=None):
@@ -161,13 +194,12 @@ def _cell_forces(semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_i
     x^2/sx^2 - y^2/sy^2), s) on the enlarged semi-axes; None: Hertz."""
     semi_x = np.ascontiguousarray(semi_x, dtype=float)
     n = semi_x.size
-    x, y = patch.a_positions(geom)
+    y = _patch_axes(patch, geom)[3]
     # ball positions along y: one list for all contacts, or one row per contact
     pos = np.asarray(positions, float)
     pos = pos.reshape(-1, pos.shape[-1]) if pos.ndim == 2 else pos.reshape(1, -1)
-    x_rows = np.ascontiguousarray(x[r_in, 0])
+    x_rows, factor = _window_rows(patch, geom, int(r_in[0]), int(r_in[-1]) + 1, incline_radius)
     y_left = np.ascontiguousarray(y[r_in, c_in[0]][None, None, :] - pos[:, :, None])
-    factor = _row_factor(x_rows, incline_radius)
     t_k, w_k = _gauss_legendre(8)
     q = np.zeros((n, pos.shape[-1], patch.rows, patch.cols))
     _kernels.cell_forces_into(
@@ -203,9 +235,7 @@ def surface_rows(
     same value as the layer-1 envelope of the whole field, for three cells a row at the default
     step."""
     r_in, _ = loaded_window(frame, geom)
-    x, _ = frame[2].a_positions(geom)
-    x_rows = np.ascontiguousarray(x[r_in, 0])
-    factor = _row_factor(x_rows, incline_radius)
+    x_rows, factor = _window_rows(frame[2], geom, int(r_in[0]), int(r_in[-1]) + 1, incline_radius)
     step = float(positions[1] - positions[0]) if len(positions) > 1 else geom.d
     t_k, w_k = _gauss_legendre(8)
     semi_x = np.ascontiguousarray(semi_x, dtype=float)
