@@ -768,18 +768,24 @@ def test_plot_onto_a_folder(work, tmp_path):
 # queries
 
 
-def test_query_names_the_config_keys_that_differ(work, tmp_path):
-    cfg = tmp_path / "low.toml"
-    cfg.write_text('[model]\nfidelity = "standin"\n[sweep.operating]\nspeed_rpm = [3000, 4000]\n')
+def test_query_names_the_config_keys_that_differ(work, tmp_path, dask_client):
+    # the two files written in this process (the query, not the sweep, is under test here)
+    from groovewear.sweeps.engine import plan_sweep, run_sweep
+
+    low_raw = {
+        "model": {"fidelity": "standin"},
+        "sweep": {"operating": {"speed_rpm": [3000, 4000]}},
+    }
+    high_raw = {
+        "model": {"fidelity": "standin"},
+        "operating": {"duration_h": 1},
+        "groove": {"depth_mm": 0.6},
+        "sweep": {"operating": {"speed_rpm": [5000, 6000]}},
+    }
     low, high = tmp_path / "low.nc", tmp_path / "high.nc"
-    assert summary(run("sweep", str(cfg), "-o", str(low), "--workers", "1", cwd=tmp_path))[0] == 2
-    other = run(
-        "sweep", str(cfg), "-o", str(high), "--workers", "1",
-        "--set", "sweep.operating.speed_rpm=[5000, 6000]",
-        "--set", "operating.duration_h=1", "--set", "groove.depth_mm=0.6",
-        cwd=tmp_path,
-    )  # fmt: skip
-    assert summary(other)[0] == 2
+    for raw, out in ((low_raw, low), (high_raw, high)):
+        report = run_sweep(plan_sweep(raw, "low.toml"), out, client=dask_client, progress=False)
+        assert (report.n_points, report.ok) == (2, 2)
     proc = run(
         "query", "low.nc", "high.nc", "--var", "wear_mass_mg", "--format", "csv", cwd=tmp_path
     )
