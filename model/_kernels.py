@@ -433,8 +433,11 @@ def envelopes(
     G = np.zeros((R, C, LANES))
     row_max = np.empty(LANES)
     box = np.empty(4, dtype=np.int64)
+    lane_i = np.zeros(LANES, dtype=np.int64)  # the contact of each lane's field
     for f0 in range(0, fields, LANES):
         used = min(LANES, fields - f0)
+        for lane in range(used):
+            lane_i[lane] = (f0 + lane) // P
         r0, r1, c0, c1 = R, 0, C, 0  # the fields' joint support
         for lane in range(used):
             i, p = (f0 + lane) // P, (f0 + lane) % P
@@ -466,16 +469,16 @@ def envelopes(
                             for lane in range(LANES):
                                 row_max[lane] = max(row_max[lane], F[j, o, lane])
                         for lane in range(used):
-                            i = (f0 + lane) // P
+                            i = lane_i[lane]
                             v = row_max[lane]
                             if v > env[i, s, m, j, 0]:
                                 env[i, s, m, j, 0] = v
                             if v > top:
                                 top = v
                     else:
-                        for o in range(box[2], box[3]):
-                            for lane in range(used):
-                                i = (f0 + lane) // P
+                        for lane in range(used):  # maxima: any order, the same values
+                            i = lane_i[lane]
+                            for o in range(box[2], box[3]):
                                 v = F[j, o, lane]
                                 if v > env[i, s, m, j, o]:
                                     env[i, s, m, j, o] = v
