@@ -222,7 +222,12 @@ def force_field(params: Params) -> ForceField:
     # end edges and impacts (docs/model.md 6, 16.3, 16.5)
     entry, exit_ = end_edges(params, kin, geo, loads)
 
-    rngs = [np.random.default_rng([num.seed, sample]) for sample in range(num.samples)]
+    # the generators draw only the shares' fluctuation: without it, placeholders (one per
+    # sample; a generator costs tens of microseconds to seed)
+    if num.fluctuation_sigma > 0:
+        rngs = [np.random.default_rng([num.seed, sample]) for sample in range(num.samples)]
+    else:
+        rngs = [None] * num.samples
     fluct = (num.fluctuation_sigma, num.fluctuation_kind)
     raceway = UniformSet(
         a_r * lam_r,
