@@ -26,7 +26,6 @@ plotly is the ``report`` extra (``pip install "groovewear[report]"``).
 from __future__ import annotations
 
 import datetime as _dt
-import hashlib
 import html
 import itertools
 import math
@@ -42,6 +41,7 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+
 from groovewear.sweeps.errors import ConfigError, DatasetError
 from groovewear.sweeps.registry import STATUS_FLAG_MEANINGS, STATUS_FLAG_VALUES
 
@@ -200,10 +200,11 @@ def _run_section(source: str, kind: str, ds: xr.Dataset | None, extra: dict[str,
         parts[-1] += "</details>"
     config = attrs.get("config")
     if config:
-        digest = hashlib.sha256(str(config).encode()).hexdigest()
-        same = "the config_sha256 above" if digest == attrs.get("config_sha256") else digest
+        # config_sha256 (above) hashes the config without [output] and [execution]: two runs
+        # that compute the same results hash the same (sweeps.config.Config.sha256)
         parts.append(
-            f'<details class="config"><summary>config (TOML, sha256 {_esc(same)})</summary>'
+            '<details class="config"><summary>config (TOML; config_sha256 above hashes it '
+            "without [output] and [execution])</summary>"
             f'<pre class="toml">{_esc(config)}</pre></details>'
         )
     if ds is not None and "status" in ds.variables:
@@ -264,8 +265,7 @@ def _heatmap(ds: xr.Dataset, var: str, masked: xr.DataArray, dims: Sequence[str]
     x, y = dims[-1], dims[-2]
     others = [d for d in dims if d not in (x, y)]
     combos = _combos(ds, others)[:MAX_STEPS]
-    fig = go.Figure()
-    zmin, zmax = float(masked.min()), float(masked.max())
+    fig = go.Figure()  # each step its own colour range: the best of each slice shows
     for i, combo in enumerate(combos):
         z = masked.sel(combo).transpose(y, x)
         fig.add_trace(
@@ -273,8 +273,6 @@ def _heatmap(ds: xr.Dataset, var: str, masked: xr.DataArray, dims: Sequence[str]
                 x=ds[x].values,
                 y=ds[y].values,
                 z=z.values,
-                zmin=zmin,
-                zmax=zmax,
                 colorbar={"title": {"text": _short(ds[var], var)}},
                 visible=i == 0,
                 name=_combo_text(ds, combo),
@@ -560,6 +558,7 @@ def study_from_storage(storage: str) -> StudyData:
     """The study of a journal or database (the only study there, or DatasetError listing
     them)."""
     import optuna
+
     from groovewear.optimise._study import open_storage
     from groovewear.optimise._url import display_storage
 
@@ -657,7 +656,7 @@ def _parcoords(data: StudyData) -> str:
     return _figure(fig, "parcoords", margin={"t": 110, "l": 80, "r": 80})
 
 
-def _optuna_figure(key: str, make: Any, notes: list[str]) -> str:
+def _optuna_figure(key: str, make: Any, notes: list[str], height: int = 460) -> str:
     """One of optuna.visualization's plotly figures, or a note saying why it is missing."""
     try:
         with warnings.catch_warnings():  # optuna marks some plots experimental
@@ -667,7 +666,7 @@ def _optuna_figure(key: str, make: Any, notes: list[str]) -> str:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         notes.append(f"{key}: not drawn ({first})")
         return ""
-    fig.update_layout(height=460)
+    fig.update_layout(height=height)
     return _figure(fig, key)
 
 
@@ -770,6 +769,7 @@ def study_sections(data: StudyData, source: str) -> list[Section]:
                     f"contour-{obj}",
                     lambda tgt=tgt, obj=obj: ov.plot_contour(study, target=tgt, target_name=obj),
                     notes,
+                    height=460 if len(params) == 2 else 280 * len(params),  # a matrix of panels
                 )
             )
         body.append(f"<h3>parameter importances for {_esc(obj)} (PED-ANOVA)</h3>")
@@ -803,6 +803,7 @@ def study_sections(data: StudyData, source: str) -> list[Section]:
 def sensitivity_sections(ds: xr.Dataset, source: str) -> list[Section]:
     """Bars of S1 and ST (or mu* and sigma) per output with their intervals, and the table."""
     import plotly.graph_objects as go
+
     from groovewear.sweeps.stores import with_labels
 
     ds = with_labels(ds)
