@@ -25,7 +25,7 @@ import xarray as xr
 from conftest import run_cli
 from groovewear.sweeps import engine
 from groovewear.sweeps.cli import main
-from groovewear.sweeps.config import load_config, mask_secrets, strip_secrets
+from groovewear.sweeps.config import load_config, strip_secrets
 from groovewear.sweeps.engine import plan_sweep, run_sweep
 from groovewear.sweeps.partfiles import PART_RECORDS, part_name
 
@@ -752,6 +752,8 @@ def test_scheduler_credentials_are_masked(work, capsys, address):
 def test_stored_values_and_free_text_are_masked(url, shown):
     """What is saved (the config attribute, the storage attribute: strip_secrets of a value)
     and what is printed (a driver's message quoting the URL's pieces: mask_secrets)."""
+    from groovewear.sweeps.config import mask_secrets
+
     assert strip_secrets({"optimise": {"storage": url}}) == {"optimise": {"storage": shown}}
     rest = url.split("://", 1)[1]
     text = mask_secrets(
