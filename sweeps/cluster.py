@@ -213,6 +213,9 @@ def wait_for_workers(client: object, scheduler: str, n: int, timeout: float) -> 
         raise ConfigError(f"--wait-workers {n}: must be an integer >= 0")
     if not timeout >= 0:
         raise ConfigError(f"--wait-timeout {timeout}: must be a number of seconds >= 0")
+    from groovewear.sweeps.config import mask_secrets
+
+    scheduler = mask_secrets(scheduler, [scheduler])  # only for the messages below
     have = _n_workers(client)
     if have >= n:
         return
