@@ -103,8 +103,10 @@ def check_enough_tests(tests: list[WearTest], law: str, data: Path) -> None:
     """A fit needs more tests than parameters (and one more for leave-one-out)."""
     spec = laws.get(law)
     # keys only tests at several durations identify are held (model.calibration.fit_law)
-    n_free = len(spec.keys) - len(spec.held) - (
-        len(spec.needs_durations) if len({t.duration for t in tests}) == 1 else 0
+    n_free = (
+        len(spec.keys)
+        - len(spec.held)
+        - (len(spec.needs_durations) if len({t.duration for t in tests}) == 1 else 0)
     )
     if len(tests) <= n_free:
         raise ConfigError(

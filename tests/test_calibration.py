@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from groovewear.model import Params, evaluate
+from groovewear.model import Params, evaluate, laws
 from groovewear.model.bonds import fatigue_threshold
 from groovewear.model.calibration import (
     LAW_PARAMETERS,
@@ -56,11 +56,21 @@ def synthetic_curves():
     return wear_curves(BASE, SYNTHETIC)
 
 
-@pytest.mark.parametrize(("n0", "k_b"), [(2.0e4, 12.0), (1.0e5, 8.0)])
+def _capped_force(p: Params) -> float:
+    """H A_p, A_p = (sqrt(3)/2) d^2: no particle carries more on contacts truncated at the
+    ring's hardness (docs/model.md 16.2); 16.99 N on 45 steel, below F_b = 36.89 N, so a
+    threshold law sheds only once its F_th has fallen below it."""
+    return p.ring.hardness * math.sqrt(3) / 2 * p.numerics.particle_diameter**2
+
+
+#: (N_0, k_b) whose thresholds F_b (N / N_0)^(-1/k_b) over SYNTHETIC's passes (1.8e5 to 6.9e7)
+#: lie below the capped force (5.8 to 15.5 N), where the transferred forces spread
+@pytest.mark.parametrize(("n0", "k_b"), [(1.0e2, 8.0), (1.0e3, 6.0)])
 def test_calibration_recovers_the_parameters_of_model_generated_data(synthetic_curves, n0, k_b):
     curves, cycles = synthetic_curves
     F_b = 36.8858
     thresholds = fatigue_threshold(F_b, cycles, n0, k_b)
+    assert np.all(thresholds < _capped_force(BASE))
     measured = [c.exact(t) for c, t in zip(curves, thresholds, strict=True)]
     assert min(measured) > 0
     tests = [
@@ -76,14 +86,23 @@ def test_calibration_recovers_the_parameters_of_model_generated_data(synthetic_c
 
 
 def test_wear_curve_equals_the_force_fields_own_count() -> None:
-    params = BASE.with_(numerics={"cage_steps": 12})
+    # N_0 = 1 pass: the shipped N_0 is far below one pass (model/parameter_sets.py)
+    params = BASE.with_(numerics={"cage_steps": 12, "fatigue_n0": 1.0})
     field = force_field(params)
     curve = WearCurve(field)
-    for threshold in (40.0, 30.0, 25.0, 22.0, 18.0):
+    cap = _capped_force(params)
+    # above the capped force nothing sheds; below it the count grows as the threshold falls
+    thresholds = (18.0, cap * (1 - 1e-6), 16.5, 15.0, 12.0, 8.0)
+    counts = []
+    for threshold in thresholds:
         field.F_b = threshold  # duration 0 -> no passes: use the threshold as the strength
         # the force field's own count needs at least one pass: one pass at N_0 keeps F_th = F_b
         result = field.wear(1.0 / field.pass_frequency)
+        assert result.threshold_N == threshold
         assert curve.exact(threshold) * 1e6 == pytest.approx(result.wear_mass_mg, rel=1e-12)
+        counts.append(result.wear_mass_mg)
+    assert counts[0] == 0.0 < counts[1]
+    assert np.all(np.diff(counts[1:]) > 0)
     # the smoothed curve agrees with the exact count at the sorted forces' midpoints within a step
     forces = curve.forces[:50]
     mids = (forces[1:] + forces[:-1]) / 2
@@ -98,9 +117,13 @@ def test_shipped_threshold_set_is_the_fit_to_paper_a() -> None:
     assert result.fatigue_exponent == pytest.approx(PAPER_A_FATIGUE["fatigue_exponent"], rel=1e-3)
     assert result.rms_log_error == pytest.approx(PAPER_A_FATIGUE["rms_log_error"], abs=1e-3)
     errors = result.relative_errors
-    # the speed tests (2000 N) are matched within about a third, the load tests are not
-    assert np.all(np.abs(errors[:4]) < 0.35)
-    assert errors[4] > 2.0 and errors[5] > 5.0
+    # degenerate by design (model/parameter_sets.py): on contacts truncated at H every fully
+    # plastic particle carries H A_p, so the threshold sheds all of them at once where it falls
+    # below that force; the fit matches test 1 (-5 %) and over-predicts the other five 4.5 to
+    # 9.2 fold (errors +348 to +822 %)
+    assert abs(errors[0]) < 0.1
+    assert np.all(errors[1:] > 3.0) and np.all(errors[1:] < 9.0)
+    assert result.fatigue_n0 < 1.0  # below one pass: F_th < F_b from the first pass on
 
 
 def test_shipped_csv_is_paper_a_table_3() -> None:
@@ -125,7 +148,9 @@ TRUE_VALUES = {
         "weibull_exponent": 1.2,
         "impact_coefficient": 0.5,
     },
-    "threshold": {"fatigue_n0": 2.0e4, "fatigue_exponent": 12.0},
+    # thresholds below the capped force H A_p = 16.99 N over the round trip's passes (5.4e5 to
+    # 2.2e7): 8 to 12.8 N (test_calibration_recovers_the_parameters_of_model_generated_data)
+    "threshold": {"fatigue_n0": 1.0e2, "fatigue_exponent": 8.0},
 }
 LIGHT = STEEL.with_(numerics={"layers": 6, "cage_steps": 12})
 HOURS = (0.5, 1.5, 4.0, 10.0)
@@ -149,8 +174,13 @@ ROUND_TRIPS = [
 def test_every_law_recovers_the_parameters_of_model_generated_wear(law: str, known: dict) -> None:
     """Wear from the model itself (ForceField.wear) at known parameters, over two loads, two
     speeds and four durations, is fitted back within 2 % (weibull's shape beta too: several
-    durations tell it from the force exponent)."""
+    durations tell it from the force exponent). rate-impact's m is held by the registry
+    (model.laws: on capped forces the tests see a and m only together), at the known value
+    configured: a and b are recovered with m held."""
     truth = LIGHT.with_(numerics={"damage_law": law, **known})
+    base = LIGHT
+    if law == "rate-impact":
+        base = LIGHT.with_(numerics={"rate_exponent": known["rate_exponent"]})
     tests = []
     for load in (2000.0, 3000.0):
         for speed in (3000.0, 6000.0):
@@ -159,10 +189,14 @@ def test_every_law_recovers_the_parameters_of_model_generated_wear(law: str, kno
                 wear = field.wear(h * 3600.0).wear_mass_mg * 1e-6
                 assert wear > 0
                 tests.append(WearTest(f"{load} N {speed} rpm {h} h", load, speed, h * 3600.0, wear))
-    fit = fit_law(law, LIGHT, tests, leave_one_out=False)
+    fit = fit_law(law, base, tests, leave_one_out=False)
     assert fit.names == LAW_PARAMETERS[law]
-    # every parameter fitted, beta included; b held at zero when there is no impact removal
-    assert fit.held == (() if known.get("impact_coefficient", 1.0) > 0 else ("impact_coefficient",))
+    # every parameter fitted but the registry's held keys, beta included; b held at zero when
+    # there is no impact removal
+    held = laws.get(law).held
+    if known.get("impact_coefficient", 1.0) == 0:
+        held = (*held, "impact_coefficient")
+    assert fit.held == held
     expected = [known[name] for name in fit.names]
     np.testing.assert_allclose(fit.values, expected, rtol=0.02)
     np.testing.assert_allclose(fit.predicted, fit.measured, rtol=0.02)
@@ -196,9 +230,11 @@ def test_default_law_fits_every_test_within_15_and_predicts_every_left_out_withi
     assert STEEL.numerics.damage_law == "rate-impact"
     assert np.all(np.abs(fit.relative_errors) <= 0.15), fit.relative_errors
     assert np.all(np.abs(fit.loo_errors) <= 0.25), fit.loo_errors
-    # the shipped notes: every test within 14 %, leave-one-out within 20 %
+    # the shipped notes (model/parameter_sets.py): every test within 13.5 %, leave-one-out
+    # within 18.1 %, with m held at 9
     assert np.abs(fit.relative_errors).max() < 0.14
-    assert np.abs(fit.loo_errors).max() < 0.20
+    assert np.abs(fit.loo_errors).max() < 0.182
+    assert fit.held == ("rate_exponent",)
 
 
 @pytest.mark.parametrize("left_out", [0, 3, 5])
@@ -223,8 +259,11 @@ def test_shipped_surface_law_set_is_the_fit_to_paper_a(surface_fits, law: str) -
         if name not in fit.held:
             assert sd == pytest.approx(shipped[f"{name}_std"], rel=1e-2), name
     assert fit.rms_log_error == pytest.approx(shipped["rms_log_error"], abs=1e-3)
-    # weibull: one duration cannot tell beta (held at 2.5), and the fit drops the impacts
-    assert fit.held == ({"rate-impact": (), "weibull": ("weibull_beta", "impact_coefficient")}[law])
+    # rate-impact: m held by the registry (model.laws); weibull: one duration cannot tell beta
+    # (held at 2.5), and the fit drops the impacts
+    held = {"rate-impact": ("rate_exponent",), "weibull": ("weibull_beta", "impact_coefficient")}
+    assert fit.held == held[law]
+    assert fit.held[0] in laws.get(law).held + laws.get(law).needs_durations
     if law == "weibull":
         assert np.abs(fit.relative_errors).max() < 0.12
 
@@ -284,7 +323,12 @@ def test_calibrate_command_writes_a_config_fragment(tmp_path: Path, capsys, law:
     assert len(rows) == 6
     for row in rows:  # error and leave-one-out error of every test
         assert row[6].endswith("%") and row[8].endswith("%")
-        assert math.isfinite(float(row[7])) and float(row[7]) > 0
+        loo = float(row[7])
+        assert math.isfinite(loo) and loo >= 0
+        assert float(row[8].rstrip("%")) == pytest.approx((loo / float(row[4]) - 1) * 100, abs=0.2)
+        # the degenerate threshold fit (model/parameter_sets.py): left out, test 1 (3000 rpm)
+        # is predicted nil by the fit to the faster five, whose threshold is above its forces
+        assert loo > 0 or (law == "threshold" and row[0] == "1")
     for name in LAW_PARAMETERS[law]:
         assert name in printed
     fragment = tomllib.loads(out.read_text())
@@ -324,8 +368,9 @@ def test_calibrate_command_writes_a_config_fragment(tmp_path: Path, capsys, law:
         ),
         ((HEADER + "1,2000,3000,3,2\n").encode(), "at least 2 tests"),
         (
-            (HEADER + "1,2000,3000,3,2\n2,2000,6000,3,8\n3,3000,4000,3,4\n").encode(),
-            "the rate-impact law fits 3 parameters: it needs at least 4 tests, got 3",
+            # rate-impact fits a and b, m held (model.laws)
+            (HEADER + "1,2000,3000,3,2\n2,2000,6000,3,8\n").encode(),
+            "the rate-impact law fits 2 parameters: it needs at least 3 tests, got 2",
         ),
         (
             (HEADER + "1,2000,3000,3,2\n2,2000,inf,3,2\n3,2500,4000,3,4\n").encode(),
@@ -345,7 +390,7 @@ def test_calibrate_command_writes_a_config_fragment(tmp_path: Path, capsys, law:
         "not-a-number",
         "negative",
         "one-test",
-        "three-tests",
+        "two-tests",
         "inf",
         "nan",
         "latin-1",
@@ -410,9 +455,31 @@ def _validate(capsys, *args: str) -> tuple[list[list[str]], list[str], str]:
         "loo_mg",
         "loo_error",
     ]
-    rows = [line.split() for line in lines if line.strip()[:1].isdigit() and "%" in line]
+    # the test table: from its header to its summary (the part split below has rows too)
+    start = next(i for i, line in enumerate(lines) if "meas_mg" in line)
+    end = next(i for i, line in enumerate(lines) if line.startswith("mean |error|"))
+    rows = [line.split() for line in lines[start + 1 : end]]
     trends = [line.strip() for line in lines if line.strip().startswith("[")]
     return rows, trends, out
+
+
+def _split_rows(out: str) -> list[list[str]]:
+    """The rows of validate's part split (docs/model.md 16.6): test, load, speed, the shares of
+    the raceway, the entry, the exit and the impacts, and the raceway's plastic ratio."""
+    lines = out.splitlines()
+    start = next(i for i, line in enumerate(lines) if "where the predicted wear comes from" in line)
+    header = lines[start + 1].split()
+    assert header == [
+        "test",
+        "load_N",
+        "speed_rpm",
+        "raceway",
+        "entry",
+        "exit",
+        "impacts",
+        "yields",
+    ]
+    return [line.split() for line in lines[start + 2 : start + 8]]
 
 
 def test_validate_reports_every_test_and_trend(capsys, paper_a) -> None:
@@ -443,6 +510,23 @@ def test_validate_reports_every_test_and_trend(capsys, paper_a) -> None:
     prof = evaluate(STEEL.with_(numerics={"profiles": True}))
     assert exit_mg == pytest.approx(prof.wear_mass_exit_mg, rel=1e-2)
     assert entry_mg == pytest.approx(prof.wear_mass_entry_mg, rel=1e-2)
+    # the part split of each test's predicted wear (docs/model.md 16.6), the model's own
+    split = _split_rows(out)
+    assert [row[0] for row in split] == [t.name for t in paper_a]
+    most = []
+    for row, test in zip(split, paper_a, strict=True):
+        raceway, entry, exit_, impacts = (float(v.rstrip("%")) / 100 for v in row[3:7])
+        r = evaluate(params_at(STEEL, test))
+        assert raceway == pytest.approx(r.wear_mass_raceway_mg / r.wear_mass_mg, abs=6e-4)
+        assert exit_ == pytest.approx(r.wear_mass_exit_mg / r.wear_mass_mg, abs=6e-4)
+        assert impacts == pytest.approx(r.wear_mass_impact_mg / r.wear_mass_mg, abs=6e-4)
+        assert float(row[7]) == pytest.approx(r.plastic_ratio_raceway, abs=6e-3)
+        # the side edges carry next to nothing on 45 steel: the three parts are the wear
+        assert raceway + entry + exit_ == pytest.approx(1.0, abs=2e-3)
+        assert 0 < impacts <= entry + exit_ + 1e-3
+        if r.wear_mass_raceway_mg > 0.5 * r.wear_mass_mg:
+            most.append(test.name)
+    assert f"the raceway carries most of the wear at {len(most)} of 6 tests" in out
 
 
 def test_validate_of_the_threshold_law_shows_its_structural_failures(capsys) -> None:
