@@ -47,6 +47,29 @@ def run_cli(
     )
 
 
+def run_cli_here(*args: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
+    """Run the groovewear command in this process (``main(args)`` in ``cwd``), its stdout and
+    stderr captured as text, like :func:`run_cli` without the new interpreter (about 2 s of CPU
+    each): for a command refused before any work starts, whose exit status and message are
+    under test. An exception that escapes ``main`` propagates (a traceback a user would see)."""
+    import contextlib
+    import io
+
+    from groovewear.sweeps.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    before = os.getcwd()
+    try:
+        os.chdir(cwd)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main(list(args))
+    finally:
+        os.chdir(before)
+    return subprocess.CompletedProcess(
+        ["groovewear", *args], code, stdout=out.getvalue(), stderr=err.getvalue()
+    )
+
+
 def start_cli(
     *args: str,
     env: dict | None = None,
@@ -165,8 +188,9 @@ def no_netcdf_file_left_open():
     yield
     if "xarray" not in sys.modules:
         return
-    from groovewear.sweeps.stores import netcdf_lock
     from xarray.backends.file_manager import FILE_CACHE
+
+    from groovewear.sweeps.stores import netcdf_lock
 
     with netcdf_lock():
         left = [str(key[1][0]) for key in list(FILE_CACHE.keys())]  # (opener, (path,), ...)

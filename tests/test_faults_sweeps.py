@@ -1,5 +1,7 @@
 """Fault injection on the sweep side (issue 13): every case runs ``groovewear`` in a subprocess
-and checks the exit status, the one-line message (no traceback) and the data left behind.
+and checks the exit status, the one-line message (no traceback) and the data left behind; a
+command refused before any work starts runs in this process (:func:`conftest.run_cli_here`, the
+same ``main``, without a new interpreter's 2 s of CPU).
 
 Faults the machine cannot produce on demand (a full disk, a read-only file system, a model that
 refuses a point) are injected by ``faults.py``, a small wrapper written into the module's folder that patches
@@ -22,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
-from conftest import cli_env, kill_9_when, part_files, run_cli, start_cli, wait_for
+from conftest import cli_env, kill_9_when, part_files, run_cli, run_cli_here, start_cli, wait_for
 
 from groovewear.sweeps.dataset import PART_RECORDS, assert_datasets_equal
 
@@ -226,7 +228,7 @@ LOCKED = r"groovewear sweep: {out}: another groovewear process \(pid {pid}\) is 
 def test_second_writer_is_refused_while_a_sweep_runs(live, work, extra):
     proc, out = live
     before = sorted(p.name for p in parts_of(out).glob("batch-*.npz"))
-    attack = run(*sweep_args(work, out, *extra), cwd=work)
+    attack = run_cli_here(*sweep_args(work, out, *extra), cwd=work)
     pattern = LOCKED.format(out=re.escape(str(out)), pid=proc.pid)
     assert_fails(attack, 2, pattern)
     assert "interrupted" not in attack.stderr
@@ -509,7 +511,7 @@ def refused_by_the_size_guard(tmp_path, text: str, points: str, limit: str, need
     ``limit``, which ``needed`` would raise enough. The config's path."""
     cfg = tmp_path / "sweep.toml"
     cfg.write_text(text)
-    proc = run("sweep", str(cfg), "-o", str(tmp_path / "sweep.nc"), *args, cwd=tmp_path)
+    proc = run_cli_here("sweep", str(cfg), "-o", str(tmp_path / "sweep.nc"), *args, cwd=tmp_path)
     assert_fails(
         proc,
         2,
@@ -663,7 +665,7 @@ def test_non_finite_or_absurd_input_exits_2_naming_key_value_and_range(
     args = [command, str(cfg), *(a for s in sets for a in ("--set", s))]
     if command == "sweep":
         args += ["-o", str(tmp_path / "bad.nc")]
-    proc = run(*args, cwd=tmp_path)
+    proc = run_cli_here(*args, cwd=tmp_path)
     assert_fails(proc, 2, rf"groovewear {command}: {re.escape(str(cfg))}: {message}")
     assert list(tmp_path.iterdir()) == [cfg]
 
@@ -679,7 +681,7 @@ def test_non_finite_or_absurd_input_exits_2_naming_key_value_and_range(
 )
 def test_absurd_sweep_option_exits_2_before_any_process_starts(work, tmp_path, option, message):
     out = tmp_path / "opt.nc"
-    proc = run("sweep", str(work / "sweep.toml"), "-o", str(out), *option, cwd=tmp_path)
+    proc = run_cli_here("sweep", str(work / "sweep.toml"), "-o", str(out), *option, cwd=tmp_path)
     assert_fails(proc, 2, rf"groovewear sweep: {message}")
     assert "dask dashboard" not in proc.stderr and list(tmp_path.iterdir()) == []
 
@@ -712,13 +714,13 @@ def test_a_point_the_model_refuses_is_one_line_exit_1(work, tmp_path):
 
 def test_config_that_is_a_folder(tmp_path):
     (tmp_path / "cfg.toml").mkdir()
-    proc = run("sweep", "cfg.toml", cwd=tmp_path)
+    proc = run_cli_here("sweep", "cfg.toml", cwd=tmp_path)
     assert_fails(proc, 2, r"groovewear sweep: cfg\.toml: is a folder, expected a TOML config file")
 
 
 def test_output_that_is_a_folder(work, tmp_path):
     (tmp_path / "out.nc").mkdir()
-    proc = run(*sweep_args(work, tmp_path / "out.nc"), cwd=tmp_path)
+    proc = run_cli_here(*sweep_args(work, tmp_path / "out.nc"), cwd=tmp_path)
     assert_fails(
         proc,
         2,
@@ -734,7 +736,7 @@ def test_output_path_errors_name_the_config_key(tmp_path):
         '[model]\nfidelity = "standin"\n[output]\npath = "nowhere/out.nc"\n'
         "[sweep.operating]\nspeed_rpm = [3000]\n"
     )
-    proc = run("sweep", "cfg.toml", cwd=tmp_path)
+    proc = run_cli_here("sweep", "cfg.toml", cwd=tmp_path)
     assert_fails(
         proc,
         2,
@@ -802,7 +804,7 @@ def test_query_names_the_config_keys_that_differ(work, tmp_path, dask_client):
 
 
 def test_query_of_a_sweeps_parts_folder(work, interrupted):
-    proc = run("query", str(interrupted), cwd=work)
+    proc = run_cli_here("query", str(interrupted), cwd=work)
     assert_fails(
         proc,
         2,
