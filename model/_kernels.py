@@ -412,12 +412,26 @@ def step_batch(F: np.ndarray, sh: np.ndarray, a_layer: bool, out: np.ndarray) ->
 def envelopes(
     q: np.ndarray, shares: np.ndarray, depths: np.ndarray, env: np.ndarray, layer_max: np.ndarray
 ) -> None:
+    """:func:`envelopes_to` with each contact's envelope at its own index of ``env``."""
+    envelopes_to(q, shares, depths, env, np.arange(q.shape[0]), layer_max)
+
+
+@nb.njit(cache=True)
+def envelopes_to(
+    q: np.ndarray,
+    shares: np.ndarray,
+    depths: np.ndarray,
+    env: np.ndarray,
+    target: np.ndarray,
+    layer_max: np.ndarray,
+) -> None:
     """Transfer first-layer fields down ``depths[s]`` layers for each sample s and keep each
     particle's largest force over the ball positions (docs/model.md 8, 9).
 
     q : (n, positions, rows, cols) first-layer forces; shares : (samples, layers - 1, 3, rows,
-    cols); env : (n, samples, layers, rows, 1 or cols), the envelopes so far (zeros, or values
-    to keep where larger); with one column the envelope is also the maximum along each row
+    cols); env : (targets, samples, layers, rows, 1 or cols), the envelopes so far (zeros, or
+    values to keep where larger), contact i's at index target[i] (int64, (n,); contacts may
+    share one: each particle keeps the largest force of them all); with one column the envelope is also the maximum along each row
     (fields uniform along the rolling direction); layer_max : (samples, layers), each layer's
     largest force over all contacts (updated).
 
@@ -433,11 +447,11 @@ def envelopes(
     G = np.zeros((R, C, LANES))
     row_max = np.empty(LANES)
     box = np.empty(4, dtype=np.int64)
-    lane_i = np.zeros(LANES, dtype=np.int64)  # the contact of each lane's field
+    lane_i = np.zeros(LANES, dtype=np.int64)  # the envelope of each lane's field
     for f0 in range(0, fields, LANES):
         used = min(LANES, fields - f0)
         for lane in range(used):
-            lane_i[lane] = (f0 + lane) // P
+            lane_i[lane] = target[(f0 + lane) // P]
         r0, r1, c0, c1 = R, 0, C, 0  # the fields' joint support
         for lane in range(used):
             i, p = (f0 + lane) // P, (f0 + lane) % P

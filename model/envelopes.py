@@ -192,6 +192,18 @@ def _cell_forces(semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_i
     contiguous ranges): (n, positions, patch rows, patch cols), zero outside the window.
     ``cap``: each contact's truncation level s (docs/model.md 16.2), the field p0 min(sqrt(1 -
     x^2/sx^2 - y^2/sy^2), s) on the enlarged semi-axes; None: Hertz."""
+    n = np.size(semi_x)
+    q = np.zeros((n, np.shape(positions)[-1], patch.rows, patch.cols))
+    _cell_forces_into(
+        q, semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_in, c_in, cap
+    )
+    return q
+
+
+def _cell_forces_into(
+    q, semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_in, c_in, cap=None
+) -> None:
+    """:func:`_cell_forces` into ``q`` (n, positions, patch rows, patch cols), zeros on entry."""
     semi_x = np.ascontiguousarray(semi_x, dtype=float)
     n = semi_x.size
     y = _patch_axes(patch, geom)[3]
@@ -201,7 +213,6 @@ def _cell_forces(semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_i
     x_rows, factor = _window_rows(patch, geom, int(r_in[0]), int(r_in[-1]) + 1, incline_radius)
     y_left = np.ascontiguousarray(y[r_in, c_in[0]][None, None, :] - pos[:, :, None])
     t_k, w_k = _gauss_legendre(8)
-    q = np.zeros((n, pos.shape[-1], patch.rows, patch.cols))
     _kernels.cell_forces_into(
         semi_x,
         np.ascontiguousarray(semi_y, dtype=float),
@@ -219,7 +230,6 @@ def _cell_forces(semi_x, semi_y, p0, positions, incline_radius, geom, patch, r_i
         int(c_in[0]),
         int(c_in.size),
     )  # A(24)-A(27), A(30)
-    return q
 
 
 def surface_rows(
@@ -615,6 +625,48 @@ def end_sites(ends: tuple[EndEdge, EndEdge]) -> list[tuple[str, list[tuple]]]:
     return sites
 
 
+def _ends_together(jobs, loaded, local, geom, layers) -> tuple[np.ndarray, np.ndarray, list]:
+    """The jobs of :func:`end_envelopes` without fluctuation, quasi-static ones or impacts (the
+    same positions per contact), at once: each job's cell forces on the patch of the whole
+    ``local`` block instead of its own (its own is centred in it, so these are the same sites,
+    rows and columns, and the same values; the block's margin stays zero), then every job's
+    contacts down the lattice in one kernel call through the block's equal shares (interior
+    shares are the same on any patch, and force never reaches a patch's edge), each into its
+    site's block of ``local`` (docs/model.md 8, 9). Returns (layer_max, q_max, [(site, first
+    row of its block in local)])."""
+    if not jobs:
+        return np.zeros((1, layers)), np.zeros(1), []
+    n_align = jobs[0][1][0].size
+    block = _union_patch([job[3][2] for job in jobs] + [local_patch(local)])
+    n_pos = np.shape(jobs[0][2])[-1]
+    q = np.zeros((len(jobs) * n_align, n_pos, block.rows, block.cols))
+    target = np.empty(len(jobs) * n_align, dtype=np.int64)
+    blocks = []
+    for g, (site_index, one, positions, frame, _) in enumerate(jobs):
+        patch = frame[2]
+        r_in, c_in = loaded_window(frame, geom)
+        dr, dc = patch.row0 - block.row0, patch.col0 - block.col0
+        k = loaded.index(site_index) * n_align
+        target[g * n_align : (g + 1) * n_align] = np.arange(k, k + n_align)
+        blocks.append((site_index, k))
+        rows = slice(g * n_align, (g + 1) * n_align)
+        _cell_forces_into(
+            q[rows], *one[:3], positions, None, geom, block, r_in + dr, c_in + dc, one[3]
+        )
+    shares = transfer_for(block, layers).equal_shares()
+    layer_max = np.zeros((shares.shape[0], layers))
+    depths = np.full(shares.shape[0], layers)
+    _kernels.envelopes_to(q, shares, depths, local, target, layer_max)
+    return layer_max, np.full(shares.shape[0], float(q.max())), blocks
+
+
+def local_patch(local: np.ndarray) -> Patch:
+    """The patch of an end-edge block of (rows, cols) (:func:`end_envelopes`): centred on row 0
+    and column 0, every patch of its jobs centred in it."""
+    rows, cols = local.shape[-2:]
+    return Patch(rows=rows, cols=cols, row0=-(rows // 2), col0=-(cols // 2))
+
+
 def end_envelopes(
     ends: tuple[EndEdge, EndEdge],
     path: np.ndarray,
@@ -668,6 +720,16 @@ def end_envelopes(
     layer_max = np.zeros((n_samples, layers))
     q_max = np.zeros(n_samples)
     surface = []  # (part, layer-1 field of its quasi-static contact) for the surface laws
+    if not fluctuations and jobs:
+        for quasi_static in (True, False):
+            lm, qm, blocks = _ends_together(
+                [job for job in jobs if job[4] == quasi_static], loaded, local, geom, layers
+            )
+            layer_max = np.maximum(layer_max, lm)
+            q_max = np.maximum(q_max, qm)
+            if surface_law and quasi_static:
+                surface = [(sites[e][0], local[k : k + n_align, 0, 0].copy()) for e, k in blocks]
+        jobs = []  # all done
     for site_index, one, positions, frame, quasi_static in jobs:
         patch = frame[2]
         k = loaded.index(site_index) * n_align
