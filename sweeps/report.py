@@ -947,7 +947,7 @@ def build_report(
     ConfigError
         No input given; plotly not installed.
     """
-    from groovewear.sweeps.query import open_results
+    from groovewear.sweeps.query import open_results, reading
 
     if not paths:
         raise ConfigError("report: name at least one results file, study storage or indices file")
@@ -976,14 +976,17 @@ def build_report(
             continue
         if kind == "sensitivity":
             with (
-                xr.open_dataset(source) if not Path(source).is_dir() else xr.open_zarr(source) as ds
+                reading(source),
+                xr.open_dataset(source)
+                if not Path(source).is_dir()
+                else xr.open_zarr(source) as ds,
             ):
                 ds = ds.load()
             extra = {k: ds.attrs[k] for k in ("design", "bootstrap_resamples") if k in ds.attrs}
             sections.append(Section(f"run: {name}", [_run_section(source, kind, ds, extra)]))
             sections += sensitivity_sections(ds, source)
             continue
-        with open_results(source) as ds:
+        with reading(source), open_results(source) as ds:  # a damaged chunk: one line
             ds = ds.load()
         law = tomllib.loads(ds.attrs.get("config", "")).get("model", {}).get("damage_law")
         if law:

@@ -645,7 +645,7 @@ def _cut_chunk(store: Path) -> None:
 
 
 @pytest.mark.parametrize("damage", [_corrupt_chunk, _cut_chunk], ids=["garbage", "cut"])
-@pytest.mark.parametrize("command", ["query", "plot", "sensitivity"])
+@pytest.mark.parametrize("command", ["query", "plot", "sensitivity", "report"])
 def test_corrupt_zarr_chunk_is_one_line_naming_the_store(work, tmp_path, capsys, damage, command):
     """issue 23: a corrupted Zarr chunk under ``query`` and ``plot`` gave a traceback."""
     store = tmp_path / "bad.zarr"
@@ -656,6 +656,7 @@ def test_corrupt_zarr_chunk_is_one_line_naming_the_store(work, tmp_path, capsys,
         "plot": ["plot", str(store), "--x", "speed_rpm", "--y", "wear_mass_mg"]
         + ["--sel", "span_deg=12", "--out", str(tmp_path / "w.png")],
         "sensitivity": ["sensitivity", str(store), "--var", "wear_mass_mg"],
+        "report": ["report", str(store), "-o", str(tmp_path / "w.html"), "--no-validation"],
     }[command]
     code = main(args)
     line = fails(code, capsys)
@@ -668,7 +669,7 @@ def test_corrupt_zarr_chunk_is_one_line_naming_the_store(work, tmp_path, capsys,
         r"\(\w+: .+\); restore the file, or rerun the sweep that wrote it",
         line,
     ), line
-    assert not (tmp_path / "w.png").exists()
+    assert not (tmp_path / "w.png").exists() and not (tmp_path / "w.html").exists()
 
 
 @pytest.mark.parametrize("command", ["query", "plot", "sensitivity"])
