@@ -1,5 +1,7 @@
 """Fault injection for ``groovewear optimise``: every case runs the command in a subprocess and
-checks the exit status, the one-line message (never a traceback) and the data left behind.
+checks the exit status, the one-line message (never a traceback) and the data left behind; one
+refused before it opens a storage (a malformed URL, an output or journal path that cannot be a
+file) runs in this process (:func:`_refused`).
 
 Cases: a journal torn by a kill (two forms, and during its first record), a damaged record in
 the middle of a journal, Optuna's lock file left by a killed process, kill -9 of a running study,
@@ -24,7 +26,7 @@ from pathlib import Path
 import optuna
 import pytest
 import xarray as xr
-from conftest import REPO, cli_env, groovewear_cmd, run_cli, start_cli, wait_for
+from conftest import REPO, cli_env, groovewear_cmd, run_cli, run_cli_here, start_cli, wait_for
 from helpers import standin_study, toml_text
 from optuna.storages.journal import JournalFileBackend
 from optuna.trial import TrialState
@@ -57,6 +59,12 @@ def _config(tmp_path: Path, **optimise) -> Path:
 
 def _run(*args: str, env: dict | None = None, prefix: tuple[str, ...] = ()):
     return run_cli("optimise", *args, env=env, prefix=prefix)
+
+
+def _refused(*args: str):
+    """``groovewear optimise ARGS`` refused before any work starts (no storage opened, no
+    Optuna call): in this process (:func:`conftest.run_cli_here`), no new interpreter."""
+    return run_cli_here("optimise", *args)
 
 
 def _error_line(proc: subprocess.CompletedProcess, status: int) -> str:
@@ -475,11 +483,11 @@ def test_second_writer_of_one_results_file_exits_2_naming_the_holder(tmp_path):
 def test_malformed_storage_url_exits_2_naming_its_option(tmp_path, where, url, problem):
     if where == "--storage":
         cfg = _config(tmp_path)
-        proc = _run(str(cfg), "--output", str(tmp_path / "res/fault.nc"), "--storage", url)
+        proc = _refused(str(cfg), "--output", str(tmp_path / "res/fault.nc"), "--storage", url)
         label = "--storage "
     else:
         cfg = _config(tmp_path, storage=url)
-        proc = _run(str(cfg), "--output", str(tmp_path / "res/fault.nc"))
+        proc = _refused(str(cfg), "--output", str(tmp_path / "res/fault.nc"))
         label = f"{cfg}: optimise.storage "
     line = _error_line(proc, 2)
     assert line.startswith(f"groovewear optimise: {label}")
@@ -639,7 +647,7 @@ def test_results_path_that_is_a_folder_exits_2(tmp_path):
     cfg = _config(tmp_path)
     out = tmp_path / "fault.nc"
     out.mkdir()
-    line = _error_line(_run(str(cfg), "--output", str(out)), 2)
+    line = _error_line(_refused(str(cfg), "--output", str(out)), 2)
     assert line == f"groovewear optimise: --output {out}: is a folder, expected a file name"
     assert not out.with_suffix(".journal").exists()
 
@@ -648,7 +656,7 @@ def test_results_path_under_a_file_exits_2(tmp_path):
     cfg = _config(tmp_path)
     (tmp_path / "res").write_text("a file, not a folder")
     out = tmp_path / "res" / "fault.nc"
-    line = _error_line(_run(str(cfg), "--output", str(out)), 2)
+    line = _error_line(_refused(str(cfg), "--output", str(out)), 2)
     assert line == (f"groovewear optimise: --output {out}: {tmp_path}/res is a file, not a folder")
 
 
@@ -664,7 +672,7 @@ def test_journal_path_that_cannot_be_a_file_exits_2(tmp_path, fault):
         journal = tmp_path / "store" / "fault.journal"
         expected = f"--storage {journal}: {tmp_path}/store is a file, not a folder"
     out = tmp_path / "fault.nc"
-    line = _error_line(_run(str(cfg), "--output", str(out), "--storage", str(journal)), 2)
+    line = _error_line(_refused(str(cfg), "--output", str(out), "--storage", str(journal)), 2)
     assert line == f"groovewear optimise: {expected}"
     assert not out.exists()
     assert not Path(f"{out}.lock").exists()
