@@ -62,6 +62,7 @@ from groovewear.sweeps.evaluators import (  # noqa: F401  (re-exported: the engi
 )
 from groovewear.sweeps.grid import Sweep, parse_sweep, validate_points
 from groovewear.sweeps.locks import output_lock
+from groovewear.sweeps.outputs_guard import check_outputs
 from groovewear.sweeps.partfiles import Expected, PartStamp, points_sha256
 from groovewear.sweeps.parts import (  # noqa: F401  (check_output: re-exported)
     MANIFEST,
@@ -321,6 +322,8 @@ def run_sweep(
         A part or the dataset could not be written (exit 1); the parts written stay.
     """
     output = Path(output)
+    if plan.source and Path(plan.source).is_file():  # the output is never the config
+        check_outputs("sweep", [("config", plan.source)], [(output_label, output)], True)
     check_output_path(output, resume, overwrite, output_label)
     with contextlib.ExitStack() as stack:
         try:

@@ -202,6 +202,18 @@ def test_sweep_output_that_is_the_config_by_another_name_is_refused(tmp_path, ca
     assert cfg.read_text() == before
 
 
+def test_api_run_sweep_never_writes_over_its_config(tmp_path):
+    """The rule lives in the engine too: ``groovewear.run_sweep`` from Python."""
+    from groovewear.sweeps.errors import ConfigError
+
+    cfg = tmp_path / "cfg.toml"
+    cfg.write_text(SWEEP)
+    plan = plan_sweep(load_config(cfg), str(cfg))
+    with pytest.raises(ConfigError, match=r"is config .*cfg\.toml, an input of this command"):
+        run_sweep(plan, cfg, overwrite=True)
+    assert cfg.read_text() == SWEEP
+
+
 @pytest.mark.parametrize("option", ["--netcdf", "--plot"])
 @pytest.mark.parametrize("how", ["same path", "symlink", "hard link"])
 def test_sensitivity_never_writes_over_the_dataset_it_reads(work, tmp_path, capsys, option, how):
