@@ -60,6 +60,8 @@ BLEND = 1.1
 #: point of a 5 um grid, a twentieth of a particle, and make the front's shape depend on the
 #: step).
 SPREAD_EXPONENT = 1.0
+#: Ball positions over an end edge's window at which the foundation contact is solved.
+POSITIONS = 48
 #: Depth below the raceway that marks a worn or rounded end edge for the recession [m].
 RECESSION_DEPTH = 1e-6
 #: Vickers hardness of the presets where the material carries none (before docs/model.md 16).
@@ -391,25 +393,27 @@ def _profile_contacts(
     impact_force: float,
     k_dx: float,
     exponent: float,
+    positions: int,
     qs_out: np.ndarray,
     imp_out: np.ndarray,
 ) -> tuple:  # pragma: no cover - compiled
     """The ball rolling over a profile ss(xs) (heights above the raceway, x into the ring),
-    coming from the groove with its centre at Z0 (docs/model.md 17.2, step 2), at ball
-    positions X one grid step apart: its centre height Zc(X) = max(Z0, max_i s_i + sqrt(R^2 -
-    (x_i - X)^2)) (it rests where the profile holds it up; no derivative of the grid), the
-    kinks of that path (each a normal impact: the direction turns up by dtheta, the normal
-    energy is 1/2 m v^2 sin^2 dtheta), and on an elastic foundation under the ball at every
-    position resting on the profile the quasi-static load of the ball set at that descent
-    d = R - Zc, K_n max(avail - d, 0)^(3/2) + body (docs/model.md 3: the ball's approach
-    ``avail`` less its descent; penetration delta, pressure k (delta - gap)), at the largest
-    kink the impact force. Fills ``qs_out`` and ``imp_out``
-    with the largest pressure to the law's force exponent over the positions (the spread of the
-    removals). Returns (sum of sin^2 dtheta, largest quasi-static delta, its support index,
-    largest delta of any contact, index of the largest kink's position)."""
+    coming from the groove with its centre at Z0 (docs/model.md 17.2, step 2). It first meets
+    the profile at X_0 = min_i [x_i - sqrt(R^2 - (Z0 - s_i)^2)] (the impact); at ``positions``
+    ball positions X from there to the window's end its centre height is Zc(X) = max(Z0,
+    max_i s_i + sqrt(R^2 - (x_i - X)^2)) (it rests where the profile holds it up; no derivative
+    of the grid). At each position resting on the end edge an elastic foundation under the ball
+    carries the ball-set load at that descent d = R - Zc, K_n max(avail - d, 0)^(3/2) + body
+    (docs/model.md 3: the ball's approach ``avail`` less its descent; penetration delta,
+    pressure k (delta - gap)); at the first contact, the impact force. Fills ``qs_out`` and
+    ``imp_out`` with the largest foundation pressure to ``exponent`` over the positions (the
+    spread of the removals). Returns (the largest quasi-static delta, its support index, the
+    largest delta of any contact)."""
     n = xs.size
     dx = xs[1] - xs[0]
-    # first contact coming from the groove
+    for i in range(n):
+        qs_out[i] = 0.0
+        imp_out[i] = 0.0
     x_first = 1e30
     for i in range(n):
         dz = Z0 - ss[i]
@@ -418,18 +422,19 @@ def _profile_contacts(
             if xf < x_first:
                 x_first = xf
     if x_first > 1e29:
-        return 0.0, 0.0, 0, 0.0, -1
-    n_pos = int((xs[n - 1] - x_first) / dx)
-    Zc = np.empty(n_pos + 1)
-    Xs = np.empty(n_pos + 1)
-    sup = np.zeros(n_pos + 1, np.int64)
+        return 0.0, 0, 0.0
     # a point farther from the ball's axis than sqrt(2 R relief) cannot hold it above Z0
-    s_top = ss.max()
-    relief = max(s_top - (Z0 - R), 0.0) + 1e-9
+    relief = max(ss.max() - (Z0 - R), 0.0) + 1e-9
     span = min(math.sqrt(2.0 * R * relief) + 2.0 * dx, R)
-    for k in range(n_pos + 1):
-        X = x_first + k * dx
-        Xs[k] = X
+    step = max((xs[n - 1] - x_first) / max(positions - 1, 1), dx)
+    gaps = np.empty(n)
+    d_sharp = 0.0
+    s_sharp = 0
+    d_max = 0.0
+    for k in range(positions):
+        X = x_first + k * step
+        if X > xs[n - 1]:
+            break
         best = Z0
         arg = -1
         i0 = max(int((X - span - xs[0]) / dx), 0)
@@ -442,77 +447,40 @@ def _profile_contacts(
                 if z > best:
                     best = z
                     arg = i
-        Zc[k] = best
-        sup[k] = arg
-    # kinks of the path: the direction turns up by dtheta at each position
-    sin2 = 0.0
-    theta_prev = 0.0
-    kink_best = 0.0
-    kink_at = 0
-    for k in range(n_pos):
-        theta = math.atan((Zc[k + 1] - Zc[k]) / dx)
-        dth = theta - theta_prev
-        if dth > 0:
-            e = math.sin(dth) ** 2
-            sin2 += e
-            if e > kink_best:
-                kink_best = e
-                kink_at = k
-        theta_prev = theta
-    for i in range(n):
-        qs_out[i] = 0.0
-        imp_out[i] = 0.0
-    gaps = np.empty(n)
-    d_sharp = 0.0
-    s_sharp = 0
-    d_max = 0.0
-    n_rest = 0
-    for k in range(n_pos + 1):
-        if sup[k] >= 0 and ss[sup[k]] < -1e-12:
-            n_rest += 1
-    stride = max(n_rest // 16, 1)
-    seen = 0
-    for k in range(n_pos + 1):
-        resting = sup[k] >= 0 and ss[sup[k]] < -1e-12
-        if resting:
-            seen += 1
-            resting = (seen - 1) % stride == 0
-        if not (resting or k == kink_at):
+        if k == 0:
+            P = impact_force
+        elif arg >= 0 and ss[arg] < -1e-12:
+            P = K_n * max(avail - (R - best), 0.0) ** 1.5 + body
+        else:
             continue
-        X = Xs[k]
-        for i in range(n):
+        if P <= 0:
+            continue
+        lo_i, hi_i = n, 0
+        for i in range(i0, n):
             d = xs[i] - X
-            if d > -span and d < span:
-                gaps[i] = max(Zc[k] - math.sqrt(R * R - d * d) - ss[i], 0.0)
-            else:
-                gaps[i] = 1.0
-        for which in range(2):
-            if which == 0 and not resting:
-                continue
-            if which == 1 and k != kink_at:
-                continue
-            if which == 0:
-                P = K_n * max(avail - (R - Zc[k]), 0.0) ** 1.5 + body
-            else:
-                P = impact_force
-            if P <= 0:
-                continue
-            delta = _winkler_one(gaps, P, k_dx)
-            if delta > d_max:
-                d_max = delta
-            if which == 0 and delta > d_sharp:
-                d_sharp = delta
-                s_sharp = sup[k]
-            for i in range(n):
-                p = delta - gaps[i]
-                if p > 0:
-                    w = p**exponent
-                    if which == 0:
-                        if w > qs_out[i]:
-                            qs_out[i] = w
-                    elif w > imp_out[i]:
+            if d >= span:
+                break
+            if d > -span:
+                gaps[i] = max(best - math.sqrt(R * R - d * d) - ss[i], 0.0)
+                lo_i = min(lo_i, i)
+                hi_i = i + 1
+        if hi_i <= lo_i:
+            continue
+        delta = _winkler_one(gaps[lo_i:hi_i], P, k_dx)
+        d_max = max(d_max, delta)
+        if k > 0 and delta > d_sharp:
+            d_sharp = delta
+            s_sharp = arg
+        for i in range(lo_i, hi_i):
+            p = delta - gaps[i]
+            if p > 0:
+                w = p**exponent
+                if k == 0:
+                    if w > imp_out[i]:
                         imp_out[i] = w
-    return sin2, d_sharp, s_sharp, d_max, kink_at
+                elif w > qs_out[i]:
+                    qs_out[i] = w
+    return d_sharp, s_sharp, d_max
 
 
 @nb.njit(cache=True)
@@ -577,7 +545,6 @@ class _End:
     width: float  # effective footprint width across, (pi / 2) a: volume = sum u dx width [m]
     lip: float = 0.0  # volume pushed into a lip by the run-in [m^3]
     radius: float = 0.0  # equivalent radius of the sharpest contact [m]
-    sin2_ref: float = 0.0  # the new fillet's impact kinks
     reach: float = 0.0  # the deepest reach of the ball used so far [m]
     local_approach: float = 0.0  # the largest contact penetration so far [m]
 
@@ -603,7 +570,6 @@ class _Contact:
     lo: int  # window start on the grid
     qs_weight: np.ndarray  # spread of the quasi-static removal over the window
     impact_weight: np.ndarray  # spread of the impact removal
-    sin2: float  # sum of sin^2 of the impact kinks
     delta: float  # the sharpest quasi-static contact's penetration [m]
     support: int  # its support point (grid index)
     approach: float  # the largest penetration of any contact [m]
@@ -642,7 +608,7 @@ def _deposit(
     averaged over one particle diameter (the lattice removes whole particles: no removal is
     narrower than a particle, docs/model.md 17.2 step 4), no point deeper than ``floor`` below
     the raceway (the ball's reach); what does not fit goes to the points with room, nearest the
-    window first (the receding front)."""
+    footprint first (the receding front)."""
     if volume <= 0 or weights.sum() <= 0:
         return
     dx = end.x[1] - end.x[0]
@@ -670,7 +636,8 @@ def _deposit(
         w = np.where(room > 0, w, 0.0)
     if left > volume * 1e-13:  # the rest into the front, beyond the footprint
         room_all = np.maximum(end.surface + floor, 0.0) * cell
-        order = np.argsort(np.abs(np.arange(end.x.size) - (lo + n // 2)), kind="stable")
+        centre = lo + float(np.dot(np.arange(n), weights) / weights.sum())
+        order = np.argsort(np.abs(np.arange(end.x.size) - centre), kind="stable")
         filled = np.cumsum(room_all[order])
         k = int(np.searchsorted(filled, left))
         take = order[: k + 1]
@@ -761,6 +728,7 @@ class _March:
         r_e = g.edge_radius
         dx = min(GRID_STEP, r_e / 8.0)
         self.dx = dx
+        self.r_e = r_e
         self.reach0 = math.sqrt(2.0 * self.R * (geo.drop + 5e-6))
         x = np.arange(0.0, r_e + 3.0 * self.reach0 + dx, dx)
         s0 = np.where(x < r_e, -r_e + np.sqrt(np.maximum(r_e**2 - (r_e - x) ** 2, 0.0)), 0.0)
@@ -786,7 +754,6 @@ class _March:
             self.ends.append(e)
             c = self._contacts(j, e, geo.drop)
             self.delta_ref.append(c.delta)
-            e.sin2_ref = c.sin2
         self.approach_end = [float(self.ctx.outer.approach(max(P, 0.0))) for P in end_load0]
 
     # -- contacts ----------------------------------------------------------------------------
@@ -800,9 +767,10 @@ class _March:
         reach = math.sqrt(2.0 * self.R * (drop + 5e-6))
         below = np.nonzero(s < -1e-9)[0]
         front = int(below[-1]) if below.size else 0
-        # the ball climbs from the worn floor over the ramp to the raceway: the window from two
-        # reaches before the front (the floor beyond is flat, without kinks) to past it
-        lo = max(front - int(math.ceil(2.0 * reach / dx)), 0)
+        # the window: from the last point out of the ball's reach from the groove (deeper than
+        # its drop) to past the front
+        deep = np.nonzero(s[: front + 1] <= -(drop + 0.5e-6))[0]
+        lo = max(int(deep[-1]) - 2, 0) if deep.size else 0
         hi = front + int(math.ceil(1.2 * reach / dx)) + 4
         if hi > x.size:
             e.extend(x[-1] + (hi - x.size + 1) * dx + reach)
@@ -811,7 +779,7 @@ class _March:
         ss = np.ascontiguousarray(s[lo:hi])
         qs = np.zeros(xs.size)
         imp = np.zeros(xs.size)
-        sin2, delta, sup, d_max, _ = _profile_contacts(
+        delta, sup, d_max = _profile_contacts(
             xs,
             ss,
             self.R,
@@ -822,10 +790,16 @@ class _March:
             max(float(self.F0[j]), 0.0),
             self.k_dx[j],
             self.exponent,
+            POSITIONS,
             qs,
             imp,
         )
-        return _Contact(lo, qs, imp, float(sin2), float(delta), lo + int(sup), float(d_max))
+        return _Contact(lo, qs, imp, float(delta), lo + int(sup), float(d_max))
+
+    def _pivot(self, r: float, drop: float) -> float:
+        """sin^2 of the exit's impact angle, 1 - ((R + r - Delta) / (R + r))^2 (16.5)."""
+        pivot = self.R + r
+        return max(1.0 - ((pivot - drop) / pivot) ** 2, 0.0)
 
     def _radius(self, j: int, delta: float) -> float:
         """Equivalent fillet radius of a contact of penetration delta: on the foundation a
@@ -857,8 +831,9 @@ class _March:
                     dx = e.x[1] - e.x[0]
                     relief = float(before.max() - before.min())
                     ne = max(int(math.ceil(math.sqrt(2.0 * target * min(relief, floor)) / dx)), 1)
-                    lo = max(c.lo - ne, 0)
-                    hi = min(c.lo + c.qs_weight.size + ne, before.size)
+                    # the run-in acts at the sharpest contact: around its support point
+                    lo = max(c.support - 3 * ne, 0)
+                    hi = min(c.support + 3 * ne + 1, before.size)
                     seg = np.ascontiguousarray(before[lo:hi])
                     # before the grid's first point the recess; before a segment inside the
                     # grid, its own first height (no edge effect)
@@ -997,6 +972,7 @@ class _March:
         snaps: dict[float, Snapshot] = {}
         drop = self.geo.drop
         margin, end_load, u_end = self.equilibrium(0.0, drop)
+        self.margin0 = margin
         life = 0.0 if margin <= 0 else math.nan
         loaded = 0.0
         steps = 0
@@ -1015,16 +991,18 @@ class _March:
                 c, r = self._end_step(j, e, drop, floor[j])
                 contacts.append(c)
                 r_eq.append(r)
+            # the exit's normal energy (16.5) with the worn edge's equivalent radius: the ball
+            # pivots onto the shoulder, R + r from its centre, after the drop Delta_eff
             energy = np.array(
                 [
                     self.E0[0] * (drop / self.geo.drop),
-                    self.E0[1] * (contacts[1].sin2 / self.ends[1].sin2_ref)
-                    if self.ends[1].sin2_ref > 0
-                    else self.E0[1],
+                    self.E0[1] * self._pivot(r_eq[1], drop) / self._pivot(self.r_e, self.geo.drop),
                 ]
             )
-            if not self.landing and self.ends[0].sin2_ref > 0:
-                energy[0] = self.E0[0] * contacts[0].sin2 / self.ends[0].sin2_ref
+            if not self.landing:
+                energy[0] = (
+                    self.E0[0] * self._pivot(r_eq[0], drop) / self._pivot(self.r_e, self.geo.drop)
+                )
             # -- step control: deepening per pass at the worst point, and the geometry's speed
             deepen = 0.0
             box = np.ones(2 * max(int(round(self.geom.d / (2.0 * self.dx))), 0) + 1)

@@ -139,21 +139,22 @@ def test_the_depth_stays_within_the_balls_reach(marched_bearing):
 
 
 def test_step_halving(field_bearing, capsys):
-    """Halving every step tolerance changes every wear output by less than 5 %. docs/model.md
-    17.4 asks for 1 %: the march does not meet it (measured 1 to 3 % at the default point: the
-    exit's impact energy follows the worn profile's first contact, which the removal there
-    moves; docs/model.md 17.6)."""
+    """Halving every step tolerance changes every wear mass by less than 1 % (docs/model.md
+    17.4). The depths move more: 1 to 3 % at the default point (the test holds 5 %), where 17.4
+    asks 1 % of every wear output (docs/model.md 17.5: the worn profile's shape near the
+    receding front depends on the step)."""
     coarse = evolution.march(field_bearing, [HOUR], tolerance=1.0)[0]
     fine = evolution.march(field_bearing, [HOUR], tolerance=0.5)[0]
-    worst = 0.0
+    changes = {}
     for name in BAND_OUTPUTS:
         a, b = np.asarray(getattr(coarse, name)), np.asarray(getattr(fine, name))
         scale = np.maximum(np.abs(b), 1e-9 * max(float(np.abs(b).max()), 1e-300))
-        change = float(np.max(np.abs(a - b) / scale))
-        worst = max(worst, change)
-        assert change <= 0.05, (name, a, b)
+        changes[name] = float(np.max(np.abs(a - b) / scale))
     with capsys.disabled():
-        print(f"\nstep halving: largest change of a wear output {worst:.2%}")
+        print("\nstep halving:", {k: f"{v:.2%}" for k, v in changes.items()})
+    for name, change in changes.items():
+        assert change <= (0.05 if "depth" in name else 0.01), (name, change)
+    assert coarse.wear_mass_mg > 0
 
 
 def test_wear_is_not_linear_in_time(field_bearing, capsys):
