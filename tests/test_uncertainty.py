@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from groovewear.model import Params, evaluate, force_field
+from groovewear.model import Params, evaluate, force_field, laws
 from groovewear.model.calibration import fit_law, fit_surface_tests, predict, surface_tests
 from groovewear.model.damage import rate_impact, rate_impact_draws
 from groovewear.model.outputs import BAND_OUTPUTS, QUANTILES, WearResult, output_specs
@@ -61,18 +61,27 @@ def _predict_draws(numerics: tuple[Numerics, ...], data) -> np.ndarray:
 
 
 def test_the_90_percent_band_covers_the_true_wear_in_repeated_fits(paper_a):
-    """Known (a, m, b) -> paper A's six tests with log-normal noise (sigma 0.08, about the fit's
-    rms of 0.078), refitted 60 times; K = 256 draws per fit: the 5-95 % band holds the true,
-    noise-free wear at the six tests in 80-97 % of the cases. Draws from the normal with the same
-    covariance (nu -> inf) cover less: the multivariate t is what brings the band up."""
+    """Known (a, m, b) -> paper A's six tests with log-normal noise (sigma 0.08, about the
+    shipped fit's rms of 0.091), refitted 60 times with m held at its known value, as the
+    calibration holds it (model.laws: on capped forces the tests see a and m only together);
+    K = 256 draws per fit: the 5-95 % band holds the true, noise-free wear at the six tests in
+    80-97 % of the cases. Draws from the normal with the same covariance (nu -> inf) cover less:
+    the multivariate t is what brings the band up."""
     _, data = paper_a
     true = np.array([predict("rate-impact", TRUTH, t) for t in data])
+    spec = laws.get("rate-impact")
+    assert spec.held == ("rate_exponent",)
+    m_index = spec.keys.index("rate_exponent")
     rng = np.random.default_rng(16)
     hits_t, hits_normal = [], []
     for r in range(60):
         measured = true * np.exp(0.08 * rng.standard_normal(true.size))
-        fit = fit_surface_tests("rate-impact", data, measured, data[0].F_b, leave_one_out=False)
-        assert fit.dof == 3 and fit.covariance.shape == (3, 3)
+        fit = fit_surface_tests(
+            "rate-impact", data, measured, data[0].F_b, {m_index: TRUTH[m_index]}, False
+        )
+        assert fit.held == ("rate_exponent",) and fit.values[m_index] == TRUTH[m_index]
+        assert fit.dof == 4 and fit.covariance.shape == (3, 3)
+        assert np.all(fit.covariance[m_index] == 0) and np.all(fit.covariance[:, m_index] == 0)
         numerics = Numerics(
             rate_coefficient=float(fit.values[0]),
             rate_exponent=float(fit.values[1]),
@@ -101,10 +110,13 @@ def test_shipped_covariance_is_the_fit_to_paper_a(paper_a):
     shipped = np.array(PAPER_A_RATE_IMPACT_COVARIANCE["covariance"])
     np.testing.assert_allclose(fit.covariance, shipped, rtol=1e-4)
     assert fit.coordinates == PAPER_A_RATE_IMPACT_COVARIANCE["coordinates"]
-    assert fit.dof == PAPER_A_RATE_IMPACT_COVARIANCE["dof"] == 3
+    # m held (model.laws): 6 tests - 2 fitted parameters, and no variance for m
+    assert fit.held == ("rate_exponent",)
+    assert fit.dof == PAPER_A_RATE_IMPACT_COVARIANCE["dof"] == 4
+    assert np.all(shipped[1] == 0) and np.all(shipped[:, 1] == 0) and fit.std[1] == 0
     # the standard errors are the covariance's (delta method for the log coordinates)
-    assert fit.std[1] == pytest.approx(math.sqrt(shipped[1, 1]), rel=1e-4)
     assert fit.std[0] == pytest.approx(fit.values[0] * math.sqrt(shipped[0, 0]), rel=1e-4)
+    assert fit.std[2] == pytest.approx(fit.values[2] * math.sqrt(shipped[2, 2]), rel=1e-4)
 
 
 def test_weibull_covariance_has_no_variance_where_the_fit_holds(paper_a):
@@ -124,12 +136,12 @@ def test_calibrate_writes_the_covariance_that_a_config_reads(tmp_path, capsys):
     capsys.readouterr()
     table = tomllib.loads(out.read_text())["model"]
     assert table["covariance_coordinates"] == list(PAPER_A_RATE_IMPACT_COVARIANCE["coordinates"])
-    assert table["covariance_dof"] == 3
+    assert table["covariance_dof"] == PAPER_A_RATE_IMPACT_COVARIANCE["dof"] == 4
     np.testing.assert_allclose(
         table["covariance"], PAPER_A_RATE_IMPACT_COVARIANCE["covariance"], rtol=1e-5
     )
     numerics = load_config(str(out), ["model.uncertainty_samples=8"]).params.numerics
-    assert numerics.covariance_dof == 3 and numerics.uncertainty_samples == 8
+    assert numerics.covariance_dof == 4 and numerics.uncertainty_samples == 8
     np.testing.assert_allclose(numerics.covariance, table["covariance"], rtol=0)
 
 
@@ -142,17 +154,24 @@ def test_draws_are_seeded_and_follow_the_multivariate_t():
     values = draw_values(dist, 20000, seed=3)
     np.testing.assert_array_equal(values, draw_values(dist, 20000, seed=3))
     assert not np.array_equal(values[:100], draw_values(dist, 100, seed=4))
-    # m: t with 3 degrees of freedom about 2.9678, scale sqrt(2.96436) (quantiles; the bound
-    # m > 0.05 cuts about 8 % of the lower tail, so the upper quantiles are compared)
-    t = (values[:, 1] - TRUTH[1]) / math.sqrt(2.96436)
     from scipy.stats import t as student
 
-    for q in (0.75, 0.9):
-        expected = student.ppf(q, 3)  # untruncated; the cut lower tail shifts quantiles a bit
-        assert np.quantile(t, q) == pytest.approx(expected, rel=0.15)
-    assert np.all(values[:, 1] > 0.05)
-    # the correlation of ln a and m is the fit's 0.96
-    assert np.corrcoef(np.log(values[:, 0]), values[:, 1])[0, 1] == pytest.approx(0.96, abs=0.02)
+    shipped = PAPER_A_RATE_IMPACT_COVARIANCE
+    cov, dof = np.array(shipped["covariance"]), shipped["dof"]
+    # m is held (model.laws): no variance, never drawn
+    assert np.all(values[:, 1] == TRUTH[1])
+    # ln a and ln b: t with the fit's degrees of freedom about the shipped values, scale the
+    # square root of the shipped variance (their bounds, far in the tails, cut nothing)
+    for k in (0, 2):
+        t = (np.log(values[:, k]) - math.log(TRUTH[k])) / math.sqrt(cov[k, k])
+        for q in (0.1, 0.25, 0.75, 0.9):
+            assert np.quantile(t, q) == pytest.approx(student.ppf(q, dof), rel=0.05), (k, q)
+    # the correlation of ln a and ln b is the fit's (-0.91)
+    corr = cov[0, 2] / math.sqrt(cov[0, 0] * cov[2, 2])
+    assert corr == pytest.approx(-0.91, abs=0.01)
+    assert np.corrcoef(np.log(values[:, 0]), np.log(values[:, 2]))[0, 1] == pytest.approx(
+        corr, abs=0.02
+    )
 
 
 def test_held_coordinates_are_not_drawn():
@@ -224,9 +243,15 @@ def test_bands_are_the_quantiles_of_the_draws_and_leave_the_point_value_alone(ba
     assert lo < result.wear_mass_mg < hi  # the fitted value lies inside its band
     assert 0.7 < lo / result.wear_mass_mg < 0.97 and 1.05 < hi / result.wear_mass_mg < 1.6
     assert result.wear_mass_side_mg_band.shape == (2, 3)
-    # the impacts do not depend on m: the impact wear's band is b's alone (18 % standard error)
+    # the impacts do not depend on a nor m: the impact wear's band is b's alone, the 5-95 %
+    # quantiles of a t on ln b (19 % standard error, 4 degrees of freedom)
+    from scipy.stats import t as student
+
+    shipped = PAPER_A_RATE_IMPACT_COVARIANCE
+    sd_ln_b = math.sqrt(shipped["covariance"][2][2])
     impact = result.wear_mass_impact_mg_band
-    assert impact[2] / impact[0] == pytest.approx(np.exp(2 * 2.353 * 0.1813), rel=0.25)
+    expected = np.exp(2 * student.ppf(0.95, shipped["dof"]) * sd_ln_b)
+    assert impact[2] / impact[0] == pytest.approx(expected, rel=0.25)
 
 
 def test_a_stopped_field_has_no_band():
