@@ -285,8 +285,9 @@ def _optimise(
 def _wait_for_running(study: Any, echo: Callable[[str], None], limit_s: float = 600.0) -> None:
     """Other workers (another process on the same storage) may still be finishing the last
     trials: wait for them, so that the report covers the whole budget."""
-    from groovewear.optimise._study import _is_dead
     from optuna.trial import TrialState
+
+    from groovewear.optimise._study import _is_dead
 
     start = time.time()
     told = False
@@ -433,16 +434,23 @@ def _report_stop(exc: KeyboardInterrupt, study: Any, cfg: OptimiseConfig, shown:
 def _submit_workers(client: Any, spec: WorkerSpec, workers: int | None) -> int:
     """One worker loop (:func:`work`) per Dask worker of ``client`` (or ``workers`` of them);
     the trials they finished."""
+    from dask.distributed import Event, as_completed
+
     n = workers or len(client.scheduler_info()["workers"]) or 1
+    stop = f"groovewear-stop-{spec.study}-{os.getpid()}-{time.time_ns()}"
+    spec = replace(spec, stop_event=stop)
     futures = [
         client.submit(work, spec, pure=False, key=f"optimise-{spec.study}-{i}-{time.time_ns()}")
         for i in range(n)
     ]
-    from dask.distributed import as_completed
-
-    # as_completed looks every 0.1 s: a Ctrl-C or SIGTERM is raised at once (client.gather
-    # waits in 10 s steps when the signal went to one of Dask's threads)
-    return sum(future.result() for future in as_completed(futures))
+    try:
+        # as_completed looks every 0.1 s: a Ctrl-C or SIGTERM is raised at once (client.gather
+        # waits in 10 s steps when the signal went to one of Dask's threads)
+        return sum(future.result() for future in as_completed(futures))
+    except KeyboardInterrupt:  # the worker loops start no new trial (they finish the one
+        with contextlib.suppress(Exception):  # they run, or the cluster's close stops it)
+            Event(stop, client=client).set()
+        raise
 
 
 def _finish(
@@ -454,6 +462,7 @@ def _finish(
     echo: Callable[[str], None],
 ) -> Report:
     import optuna
+
     from groovewear.optimise._study import open_storage
 
     s = optuna.load_study(study_name=cfg.study, storage=open_storage(url))

@@ -31,6 +31,9 @@ from pathlib import Path
 from typing import Any
 
 import optuna
+from optuna.storages import RetryHeartbeatStaleTrialCallback
+from optuna.trial import FrozenTrial, TrialState
+
 from groovewear.optimise._journal import SafeJournalBackend
 from groovewear.optimise._objective import EvaluationError, evaluate_design, evaluator_for
 from groovewear.optimise._optuna import (
@@ -47,8 +50,6 @@ from groovewear.optimise._space import OptimiseConfig, suggest
 from groovewear.optimise._url import display_storage, is_url, mask_text
 from groovewear.sweeps.config import DESIGN_TABLES, Config, to_toml
 from groovewear.sweeps.errors import ConfigError
-from optuna.storages import RetryHeartbeatStaleTrialCallback
-from optuna.trial import FrozenTrial, TrialState
 
 #: seconds between heartbeats of a running trial in a database storage
 HEARTBEAT_INTERVAL_S = 10
@@ -352,6 +353,9 @@ class WorkerSpec:
     study: str
     n_trials: int
     deadline: float | None  # time.time() after which no new trial starts
+    #: a Dask Event (by name) that, once set, stops the loop before its next trial: the
+    #: command's stop on Ctrl-C or SIGTERM (optimise._run._submit_workers)
+    stop_event: str | None = None
 
     @property
     def source(self) -> str:
@@ -483,7 +487,14 @@ def work(spec: WorkerSpec) -> int:
     sampler = make_sampler(cfg, seed=cfg.seed + index)
     study = optuna.load_study(study_name=spec.study, storage=storage, sampler=sampler)
     finished = 0
+    stop = None
+    if spec.stop_event is not None:
+        from distributed import Event
+
+        stop = Event(spec.stop_event)
     while spec.deadline is None or time.time() < spec.deadline:
+        if stop is not None and stop.is_set():
+            break
         with lock():
             done, running = counted_trials(study.get_trials(deepcopy=False))
             if done + running >= spec.n_trials:

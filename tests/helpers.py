@@ -4,6 +4,7 @@ raw tables and the TOML text of raw tables."""
 from __future__ import annotations
 
 import json
+import re
 
 
 def standin_study(space: dict, conditions: list[dict], *, model: dict | None = None, **optimise):
@@ -96,3 +97,18 @@ def sampled_sweep(mode: str, samples: int, seed: int, table: str, **ranges: tupl
     seeded, over keys of ``[table]``, each in its ``(start, stop)`` range."""
     axes = {key: {"start": start, "stop": stop} for key, (start, stop) in ranges.items()}
     return {"mode": mode, "samples": samples, "seed": seed, table: axes}
+
+
+#: a progress line of a sweep or study whose stderr is not a terminal (sweeps/progress.py)
+PROGRESS_LINE = re.compile(
+    r"groovewear (sweep|optimise): [\d,]+ of [\d,]+ (points|trials) \(\d+ %\).*"
+)
+
+
+def without_progress(text: str) -> list[str]:
+    """The lines of a command's stderr without its progress lines (and Dask's dashboard note)."""
+    return [
+        line
+        for line in text.splitlines()
+        if not PROGRESS_LINE.fullmatch(line) and not line.startswith("dask dashboard:")
+    ]

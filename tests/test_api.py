@@ -27,8 +27,14 @@ def test_the_doc_has_examples_of_every_function() -> None:
 
 def test_the_docs_examples_run(tmp_path, monkeypatch, capsys) -> None:
     monkeypatch.chdir(tmp_path)
-    namespace: dict = {}
-    for i, block in enumerate(python_blocks(DOC.read_text())):
+    namespace: dict = {"__name__": "__main__"}  # as a script run with python (the guard)
+    blocks = python_blocks(DOC.read_text())
+    # every block that starts a sweep, a study or a cluster runs under the guard a script needs
+    starts = ("run_sweep(", "run_optimisation(", "LocalCluster(")
+    for block in blocks:
+        if any(s in block for s in starts):
+            assert 'if __name__ == "__main__":' in block, block
+    for i, block in enumerate(blocks):
         exec(compile(block, f"docs/api.md block {i + 1}", "exec"), namespace)
     printed = capsys.readouterr().out
     assert "tiny.nc {'speed_rpm': 2, 'span_deg': 3" in printed

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+
 from groovewear.model import MATERIALS, Params, evaluate
 from groovewear.model.outputs import output_specs
 from groovewear.sweeps.cli import main
@@ -33,7 +34,9 @@ def run(capsys, *argv: str) -> tuple[int, str, str]:
 def test_empty_config_prints_every_output_with_its_unit(tmp_path, capsys) -> None:
     code, out, err = run(capsys, str(write(tmp_path, "")))
     assert code == 0, err
-    lines = out.splitlines()
+    point, lines = out.splitlines()[:2], out.splitlines()[2:]  # the point echoed first
+    assert point[0].startswith("point [operating]: speed_rpm = 6000, radial_load_N = 2000")
+    assert point[1].startswith("point [groove]: span_deg = 24,")
     assert lines[0] == "status: ok"
     specs = output_specs(profiles=False)
     assert len(lines) == 1 + len(specs)
@@ -55,7 +58,8 @@ def test_json_output_parses_and_matches_the_model(tmp_path, capsys) -> None:
     data = json.loads(out)
     assert data["status"] == "ok" and data["message"] == ""
     specs = output_specs(profiles=False)
-    assert set(data) == {"status", "message", *(s.name for s in specs)}
+    assert set(data) == {"point", "status", "message", *(s.name for s in specs)}
+    assert data["point"]["operating"]["speed_rpm"] == 3000
     expected = evaluate(
         Params().with_(operating={"speed": 3000.0}, numerics={"layers": 3, "cage_steps": 6})
     )
@@ -134,8 +138,8 @@ def test_infeasible_design_exits_0_with_the_reason(tmp_path, capsys) -> None:
     # a valid config whose ball reaches the recess floor: a result, not an input error
     code, out, _ = run(capsys, str(write(tmp_path, "[groove]\ndepth_mm = 0.01\n")), *FAST_SET)
     assert code == 0
-    assert out.splitlines()[0].startswith("status: infeasible (")
-    assert "floor" in out.splitlines()[0]
+    assert out.splitlines()[2].startswith("status: infeasible (")  # after the point's 2 lines
+    assert "floor" in out.splitlines()[2]
 
 
 #: a config file's text that evaluate refuses, and its message (a pattern)

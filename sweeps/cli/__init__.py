@@ -107,6 +107,8 @@ def main(argv: list[str] | None = None) -> int:
             if not was_reported(exc):
                 print(f"{prefix}: interrupted ({signal_of(exc).name})", file=sys.stderr)
             return stop_status(exc)
+        finally:
+            stops.COMMAND_ARGS.clear()  # a later call from Python gets the Python advice
 
 
 def _main(argv: list[str], command: str | None) -> int:

@@ -13,6 +13,7 @@ import sys
 from typing import Any
 
 import numpy as np
+
 from groovewear.model.outputs import output_specs
 from groovewear.sweeps.cli._options import add_command, add_overwrite_option, add_set_option
 from groovewear.sweeps.config import load_config
@@ -21,9 +22,13 @@ from groovewear.sweeps.outputs_guard import check_outputs
 
 HELP = "one design at one operating point"
 DESCRIPTION = """\
-Evaluate the wear model for one design at one operating point and print every output with its
-unit.
+Evaluate the wear model for one design at one operating point and print the point (its
+[operating] and [groove] values) and every output with its unit. A config with a [sweep] table
+is refused unless --point says which point: an index into the sweep (0 is its first point, in
+the order of the dataset's points) or "base", the config's own tables without the sweep.
 """
+#: ``--point`` value for the config's tables without its [sweep]
+BASE = "base"
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -38,6 +43,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "force per layer (turns profiles on)",
     )
     add_overwrite_option(p, "replace an existing --plot file")
+    p.add_argument(
+        "--point",
+        metavar="N|base",
+        help="for a config with a [sweep] table (required there): evaluate its point N (0 to "
+        "the number of points - 1; a --set of a key the sweep varies is overridden by the "
+        "point's value), or 'base' for the config's own tables without the sweep",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -45,9 +57,12 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         if not args.plot.lower().endswith(".png"):
             raise ConfigError(f"--plot {args.plot}: the plot file must end in .png")
-        check_outputs("evaluate", [("config", args.config)], [("--plot", args.plot)], args.overwrite)
+        check_outputs(
+            "evaluate", [("config", args.config)], [("--plot", args.plot)], args.overwrite
+        )
         overrides.append("model.profiles=true")
     config = load_config(args.config, overrides)
+    config, where = chosen_point(config, args.config, args.point)
     params = config.params
     fidelity = config.fidelity
     try:
@@ -62,9 +77,11 @@ def run(args: argparse.Namespace) -> int:
     values = result.to_dict()
     specs = output_specs(profiles=params.numerics.profiles, result_type=type(result), bands=True)
     values, specs = band_columns(values, specs)
+    point = point_values(config)
     if args.json:
-        print(json.dumps(_as_json(values, specs), indent=2))
+        print(json.dumps({"point": {**where, **point}, **_as_json(values, specs)}, indent=2))
     else:
+        print(format_point(where, point))
         print(format_table(values, specs))
     if args.plot:
         from groovewear.sweeps.plot import plot_point
@@ -72,6 +89,62 @@ def run(args: argparse.Namespace) -> int:
         plot_point(result, args.plot, params=params)
         print(f"plot written to {args.plot}", file=sys.stderr)
     return 0
+
+
+def chosen_point(config: Any, source: str, point: str | None) -> tuple[Any, dict[str, Any]]:
+    """The config to evaluate and where it came from (``{"sweep_index": i, "sweep_points": n}``
+    for a point of the [sweep], ``{}`` otherwise).
+
+    Raises
+    ------
+    ConfigError
+        A [sweep] table without ``--point``, ``--point`` out of range or not a number, or
+        ``--point`` for a config without a [sweep].
+    """
+    sweep_table = config.get("sweep")
+    if not sweep_table:
+        if point is not None and point != BASE:
+            raise ConfigError(f"--point {point}: {source} has no [sweep] table to choose from")
+        return config, {}
+    if point == BASE:
+        return config, {}
+    from groovewear.sweeps.grid import parse_sweep
+
+    sweep = parse_sweep(config, source)
+    n = sweep.n_points
+    if point is None:
+        raise ConfigError(
+            f"{source}: has a [sweep] table ({n} points), which evaluate does not run; pass "
+            f"--point N (0 to {n - 1}) to evaluate one of its points, or --point {BASE} for the "
+            "config without its sweep (groovewear sweep runs them all)"
+        )
+    try:
+        index = int(point)
+    except ValueError:
+        index = -1
+    if not 0 <= index < n:
+        raise ConfigError(
+            f"--point {point}: must be an index 0 to {n - 1} into {source}'s [sweep] or '{BASE}'"
+        )
+    return sweep.point_config(index), {"sweep_index": index, "sweep_points": n}
+
+
+def point_values(config: Any) -> dict[str, dict[str, Any]]:
+    """The evaluated point: the resolved [operating] and [groove] tables (user units)."""
+    resolved = config.resolved
+    return {table: dict(resolved.get(table, {})) for table in ("operating", "groove")}
+
+
+def format_point(where: dict[str, Any], point: dict[str, dict[str, Any]]) -> str:
+    """One line per table: ``point 3 of 36 of [sweep]`` (or ``point``), then its values."""
+    head = (
+        f"point {where['sweep_index']} of {where['sweep_points']} of [sweep]" if where else "point"
+    )
+    lines = []
+    for table, values in point.items():
+        items = ", ".join(f"{key} = {_fmt(value)}" for key, value in values.items())
+        lines.append(f"{head} [{table}]: {items}")
+    return "\n".join(lines)
 
 
 #: the suffixes of an uncertainty band's values, by the quantile (model.outputs.QUANTILES)
