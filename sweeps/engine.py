@@ -40,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from groovewear.sweeps.config import Config, as_config
 from groovewear.sweeps.dataset import (
     Layout,
@@ -537,6 +538,7 @@ def _compute(
 ) -> None:
     """Submit the batches with a bounded window and write each finished one to its part."""
     from dask.distributed import as_completed
+
     from groovewear.sweeps.progress import progress as progress_display
 
     sweep = plan.sweep
