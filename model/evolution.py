@@ -601,6 +601,13 @@ def _force_exponent(numerics: Any) -> float:
     return float(getattr(numerics, "rate_exponent", 3.0))
 
 
+def particle_kernel(k: int) -> np.ndarray:
+    """The chord of a particle's section, sqrt(1 - (i / (k + 1))^2) for i = -k..k: a removal
+    spread over one particle diameter (2 k + 1 grid points) with smooth edges."""
+    i = np.arange(-k, k + 1, dtype=float)
+    return np.sqrt(np.maximum(1.0 - (i / (k + 1.0)) ** 2, 0.0))
+
+
 def _deposit(
     end: _End, lo: int, weights: np.ndarray, volume: float, floor: float, particle: float
 ) -> None:
@@ -614,7 +621,7 @@ def _deposit(
     dx = end.x[1] - end.x[0]
     k = max(int(round(particle / (2.0 * dx))), 0)
     if k:
-        weights = np.convolve(weights, np.ones(2 * k + 1), mode="full")
+        weights = np.convolve(weights, particle_kernel(k), mode="full")
         lo -= k
         if lo < 0:
             weights = weights[-lo:]
@@ -1005,18 +1012,19 @@ class _March:
                 )
             # -- step control: deepening per pass at the worst point, and the geometry's speed
             deepen = 0.0
-            box = np.ones(2 * max(int(round(self.geom.d / (2.0 * self.dx))), 0) + 1)
+            box = particle_kernel(max(int(round(self.geom.d / (2.0 * self.dx))), 0))
+            box = box / box.sum()
             for j, (e, c) in enumerate(zip(self.ends, contacts, strict=True)):
                 cell = (e.x[1] - e.x[0]) * e.width
                 total = np.zeros(c.qs_weight.size + box.size - 1)
                 wq = c.qs_weight.sum()
                 if wq > 0:
                     rate = self.table.rate(j, r_eq[j], n) / wq
-                    total += rate * np.convolve(c.qs_weight, box) / box.size
+                    total += rate * np.convolve(c.qs_weight, box)
                 wi = c.impact_weight.sum()
                 if (j == 1 or not self.landing) and wi > 0:
                     rate = per_joule * energy[j] / wi
-                    total += rate * np.convolve(c.impact_weight, box) / box.size
+                    total += rate * np.convolve(c.impact_weight, box)
                 deepen = max(deepen, float(total.max(initial=0.0)) * self.Vc / cell)
             race_rate = float(self.race_curve.rate(n)[-1]) * h
             side_rate = float(np.max(self.side_curve.rate(n)[:2])) * self.Vc / side_area
@@ -1180,8 +1188,13 @@ class _March:
         for e in snap.ends:
             u = e["worn"]
             dx = e["x"][1] - e["x"][0]
+            # the profile in columns one particle long (the lattice's columns, section 11.1)
+            k = max(int(round(self.geom.d / dx)), 1)
+            cols_u = np.pad(u, (0, (-u.size) % k)).reshape(-1, k).mean(axis=1)
             deepest = max(deepest, float(u.max(initial=0.0)))
-            worn_area += float(np.count_nonzero(u >= damage.WORN_LAYERS * h)) * dx * e["width"]
+            worn_area += (
+                float(np.count_nonzero(cols_u >= damage.WORN_LAYERS * h)) * k * dx * e["width"]
+            )
             band = np.clip(u[:, None] - edges[None, :-1], 0.0, h)
             per_layer += band.sum(axis=0) * dx * e["width"] / self.Vc
         volume = (total - snap.landing) * self.Vc
