@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from groovewear.model import Params, calibration, damage, evaluate, laws, parameter_sets
 from groovewear.model.calibration import SurfaceTest, fit_surface_tests, predict
 from groovewear.model.outputs import output_specs
@@ -162,15 +163,19 @@ def _with_bounds(monkeypatch, law: str, key: str, bounds: tuple[float, float]) -
 
 
 def test_the_uncertainty_draws_are_truncated_to_the_registrys_bounds(monkeypatch) -> None:
+    # b, a drawn coordinate (m is held, model.laws: no variance): ln b = ln 1.52 +- 0.19
     numerics = Numerics(uncertainty_samples=256)
-    m = laws.get("rate-impact").keys.index("rate_exponent")
-    free = draw_values(law_distribution(numerics), 256, seed=1)[:, m]
-    assert free.max() > 3.6  # the shipped bounds let m spread well past 3.6 (m = 2.97 +- 1.7)
-    _with_bounds(monkeypatch, "rate-impact", "rate_exponent", (0.05, 3.6))
+    spec = laws.get("rate-impact")
+    k = spec.keys.index("impact_coefficient")
+    assert spec.default("impact_coefficient") < 1.7
+    free = draw_values(law_distribution(numerics), 256, seed=1)[:, k]
+    assert free.max() > 1.7  # the shipped bounds let b spread past 1.7
+    lower = spec.bounds[0][k]
+    _with_bounds(monkeypatch, "rate-impact", "impact_coefficient", (lower, math.log(1.7)))
     dist = law_distribution(numerics)
-    assert dist.upper[m] == 3.6
-    bounded = draw_values(dist, 256, seed=1)[:, m]
-    assert bounded.max() < 3.6 and bounded.min() > 0.05
+    assert dist.upper[k] == math.log(1.7)
+    bounded = draw_values(dist, 256, seed=1)[:, k]
+    assert bounded.max() < 1.7 and bounded.min() > 0.0
 
 
 def _synthetic_tests(values: tuple[float, float, float]) -> tuple[list[SurfaceTest], np.ndarray]:
