@@ -74,7 +74,7 @@ def patch_for(semi_x, semi_y, positions, geom, layers):
     return half_x, half_y, patch_around(half_x, half_y, layers, geom)
 
 
-@functools.lru_cache(maxsize=1024)
+@functools.lru_cache(maxsize=256)  # a few MB at most
 def _patch_axes(patch: Patch, geom: HcpGeometry) -> tuple[np.ndarray, ...]:
     """What the envelopes read of a patch's geometry, computed once per patch (the patches of
     a batch's points are few): |x| of its rows and |col| d of its columns (the tests of
@@ -87,7 +87,7 @@ def _patch_axes(patch: Patch, geom: HcpGeometry) -> tuple[np.ndarray, ...]:
     return out
 
 
-@functools.lru_cache(maxsize=1024)
+@functools.lru_cache(maxsize=256)
 def _window_rows(
     patch: Patch, geom: HcpGeometry, r_lo: int, r_hi: int, incline_radius: float | None
 ) -> tuple[np.ndarray, np.ndarray]:

@@ -18,6 +18,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
+
 from groovewear.model import _alloc, damage, laws
 from groovewear.model.bonds import bond_strength
 from groovewear.model.ends import contact_path, end_edges
@@ -138,8 +139,7 @@ class ForceField:
         draws = uncertainty.parameter_draws(self.params.numerics)
         law = laws.get(self.params.numerics.damage_law)
         if law.draws is not None:  # all draws at once (rate-impact: damage.rate_impact_draws)
-            columns = zip(*(law.values(d) for d in draws), strict=True)
-            drawn = law.resolve("draws")(self, cycles, *(np.array(c) for c in columns))
+            drawn = law.resolve("draws")(self, cycles, *_draw_columns(self.params.numerics))
             values = self._wear_values(drawn)
         else:  # one law evaluation per draw, each draw's powered columns not kept
             surface = None if self.surface is None else replace(self.surface, _cache={})
@@ -150,9 +150,42 @@ class ForceField:
                 if surface is not None:
                     surface._cache.clear()
             values = {name: np.array([r[name] for r in rows], float) for name in BAND_OUTPUTS}
-        out: dict = {f"{name}_band": uncertainty.band(v) for name, v in values.items()}
+        out: dict = _bands_of(values)
         out["draws"] = values
         return out
+
+
+@functools.lru_cache(maxsize=64)
+def _draw_columns(numerics: Any) -> tuple[np.ndarray, ...]:
+    """The law's parameters over the K draws of ``numerics`` (docs/model.md 13), one (K,) array
+    per parameter: the same for every point with these numerics, so built once. Read-only."""
+    from groovewear.model import uncertainty
+
+    law = laws.get(numerics.damage_law)
+    draws = uncertainty.parameter_draws(numerics)
+    columns = tuple(np.array(c) for c in zip(*(law.values(d) for d in draws), strict=True))
+    for c in columns:
+        c.setflags(write=False)
+    return columns
+
+
+def _bands_of(values: dict) -> dict:
+    """``<name>_band`` of every per-draw output (K,) or (K, n): ``uncertainty.band`` of each,
+    from one quantile call over all of them side by side (the quantiles of each column are
+    those of the column alone)."""
+    from groovewear.model import uncertainty
+
+    arrays = {name: np.asarray(v, float) for name, v in values.items()}
+    if not arrays:
+        return {}
+    K = next(iter(arrays.values())).shape[0]
+    flat = uncertainty.band(np.concatenate([a.reshape(K, -1) for a in arrays.values()], axis=1))
+    out, lo = {}, 0
+    for name, a in arrays.items():
+        width = a[0].size
+        out[f"{name}_band"] = flat[lo : lo + width].reshape(*a.shape[1:], flat.shape[-1])
+        lo += width
+    return out
 
 
 def _by_part(removed: damage.Removal | damage.DrawnRemoval) -> tuple[dict, Any, Any]:
