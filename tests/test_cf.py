@@ -420,4 +420,7 @@ def _interrupted_parts(config: Path, out: Path, parts: Path) -> None:
         arrays = engine.run_sweep_batch(
             plan.evaluator.evaluate_batch, *engine.batch_of(plan.sweep, lo, hi), plan.layout
         )
-        engine.append_record(parts, engine.write_part(parts, batch, lo, arrays, plan.layout))
+        # stamped as the engine stamps it (a resume recomputes a part without a stamp)
+        stamp = engine.PartStamp(plan.sha256, engine.points_sha256(plan.sweep, lo, hi))
+        part = engine.write_part(parts, batch, lo, arrays, plan.layout, stamp)
+        engine.append_record(parts, part)
