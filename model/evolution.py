@@ -584,6 +584,7 @@ class Snapshot:
     impact: np.ndarray  # (2,) particles
     ends: list[dict]
     side_depth: np.ndarray
+    side_volume: float  # volume removed from the side edges [m^3]
     landing: float  # particles of the entry's landing on the side edges (16.5), not marched
     drop: float
     margin: float
@@ -724,6 +725,7 @@ class _March:
         unit = damage.SurfaceColumns(np.zeros(0), np.zeros(0), np.zeros(0, np.int64), np.ones(2))
         self.impact_curve = _curve(ff, unit, self.n_max, 1)
         self.race_groups: tuple | None = None
+        self.side_across = 0.0
         # end edges
         self.table = _EndTable(ff, self.ctx, self.n_max, self.H)
         self.E0 = np.asarray(cols.impact_energy, float).copy()
@@ -962,6 +964,7 @@ class _March:
             + self.kin.weight * math.cos(p)
             for j, p in enumerate(self.azimuths)
         )
+        self.last_dist = dist
         return margin, loads, max(at_ends)
 
     # -- the march ---------------------------------------------------------------------------
@@ -975,6 +978,7 @@ class _March:
         parts = np.zeros(len(damage.PARTS))
         impact = np.zeros(2)
         side_depth = np.zeros(2)
+        side_volume = 0.0
         landing = 0.0
         snaps: dict[float, Snapshot] = {}
         drop = self.geo.drop
@@ -1051,6 +1055,7 @@ class _March:
             inc = self.side_curve.at(n1)[:2] - self.side_curve.at(n)[:2]
             parts[1:3] += inc
             side_depth += inc * self.Vc / side_area
+            side_volume += float(inc.sum()) * self.Vc
             joules = float(self.impact_curve.at(n1)[1] - self.impact_curve.at(n)[1])
             for j, (e, c) in enumerate(zip(self.ends, contacts, strict=True)):
                 reach = floor[j] + c.approach
@@ -1083,7 +1088,14 @@ class _March:
                     life = (n - margin / (margin - old_margin) * (n - old_n)) / f_p
                 margin_rate = (margin - old_margin) / (n - old_n) if n > old_n else 0.0
                 solved = (n, u_race, margin)
+                if (margin <= 0) != (old_margin <= 0):
+                    # the groove ball is loaded (or unloaded again): its side edges carry its
+                    # load from here on (17.2 step 5), rates from the law on their new columns
+                    cols = self.side_columns(self.last_dist)
+                    self.side_curve = _curve(self.ff, cols, self.n_max, 2)
+                    side_area = self.side_area()
             if at_target:
+                self._side_volume = side_volume
                 snaps[outputs[ti]] = self._snapshot(
                     n,
                     parts,
@@ -1101,12 +1113,67 @@ class _March:
                 ti += 1
         return snaps
 
+    def side_columns(self, dist: Any) -> damage.SurfaceColumns:
+        """The side edges' surface columns (groups 0: loaded, 1: other) on a ball-set load
+        distribution ``dist``: the contacts of docs/model.md 5 (``groove.edge_forces``,
+        ``groove.side_edge_shape``, truncated at H as in 16.2) and their rows' layer-1 peak
+        forces (``envelopes.surface_rows``), each row of an azimuth sample standing for
+        (arc length / d) particles: the arithmetic of ``wear.force_field``'s side edges, for a
+        groove ball the worn raceway has loaded (17.2, step 5)."""
+        from groovewear.model.envelopes import patch_for, surface_rows
+        from groovewear.model.groove import edge_forces, side_edge_shape
+
+        params, kin, geom = self.params, self.kin, self.geom
+        b = params.bearing
+        psi = dist.psi.ravel()
+        inside = dist.inside.ravel()
+        P = (
+            dist.Q.ravel()
+            + np.where(inside, kin.centrifugal_force_groove, kin.centrifugal_force)
+            + kin.weight * np.cos(psi)
+        )
+        groove_pos = inside & (P > 0)
+        N1, N2 = edge_forces(P[groove_pos], self.geo.edge_angle, b.contact_angle)
+        N = np.concatenate([N1, N2])
+        group = np.concatenate([np.zeros(N1.size, np.int64), np.ones(N2.size, np.int64)])
+        keep = N > 0
+        N, group = N[keep], group[keep]
+        if N.size == 0:
+            return damage.SurfaceColumns(
+                np.zeros(0), np.zeros(0), np.zeros(0, np.int64), np.zeros(2)
+            )
+        shape = side_edge_shape(params)
+        a, bb = shape.semi_axes(N)
+        p0 = shape.peak_pressure(N)
+        cap = np.ones(N.size)
+        lam = np.ones(N.size)
+        if math.isfinite(self.H):
+            over = p0 > self.H
+            cap = np.where(over, self.H / np.where(p0 > 0, p0, 1.0), 1.0)
+            lam = np.where(over, np.sqrt(2.0 / (3.0 * cap - cap**3)), 1.0)
+        sx, sy = (bb, a) if shape.major_along_rolling else (a, bb)
+        sx, sy = sx * lam, sy * lam
+        self.side_across = max(self.side_across, float(sx.max()))
+        positions = self.ctx.positions
+        frame = patch_for(sx, sy, positions, geom, params.numerics.layers)
+        kwargs = {"cap": cap} if math.isfinite(self.H) else {}
+        rows = surface_rows(sx, sy, p0, positions, None, geom, frame, **kwargs)
+        d_psi = 2.0 * math.pi / (b.balls * params.numerics.cage_steps)
+        weight_each = (b.pitch_diameter / 2.0 + self.R) * d_psi / geom.d
+        force = rows.ravel()
+        part = np.repeat(group, rows.shape[1])
+        keep = force > 0
+        return damage.SurfaceColumns(
+            force[keep], np.full(int(keep.sum()), weight_each), part[keep], np.zeros(2)
+        )
+
     def side_area(self) -> float:
         """The side edges' worn track: the groove's length times (pi / 2) the side contact's
         semi-axis across (one edge) [m^2]."""
         b, g = self.params.bearing, self.params.groove
         side = self.ff.envelopes.side
         across = float(np.max(side.semi_x)) if side.semi_x.size else self.geom.d / 2.0
+        across = max(across, self.side_across)
         return g.span * (b.pitch_diameter / 2.0 + self.R) * math.pi / 2.0 * across
 
     def _snapshot(
@@ -1149,6 +1216,7 @@ class _March:
             impact=impact.copy(),
             ends=ends,
             side_depth=side_depth.copy(),
+            side_volume=self._side_volume,
             landing=landing,
             drop=drop,
             margin=margin,

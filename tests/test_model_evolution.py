@@ -110,7 +110,7 @@ def test_mass_conservation(marched_bearing, field_bearing):
         end_volume = sum(
             float(e["worn"].sum()) * (e["x"][1] - e["x"][0]) * e["width"] for e in snap.ends
         )
-        side_volume = float(snap.side_depth.sum()) * state.side_area()
+        side_volume = snap.side_volume
         columns = (snap.parts[0] + snap.landing) * state.Vc  # raceway columns, entry landing
         volume = end_volume + side_volume + columns
         mass_mg = volume * field_bearing.params.ring.density * 1e6
