@@ -27,7 +27,7 @@ import optuna
 import pytest
 import xarray as xr
 from conftest import REPO, cli_env, groovewear_cmd, run_cli, run_cli_here, start_cli, wait_for
-from helpers import standin_study, toml_text
+from helpers import standin_study, toml_text, without_progress
 from optuna.storages.journal import JournalFileBackend
 from optuna.trial import TrialState
 
@@ -71,7 +71,7 @@ def _error_line(proc: subprocess.CompletedProcess, status: int) -> str:
     """The run exited with ``status`` and printed exactly one line on stderr, no traceback."""
     assert proc.returncode == status, proc.stderr
     assert "Traceback" not in proc.stderr
-    lines = proc.stderr.strip().splitlines()
+    lines = without_progress(proc.stderr)  # its progress lines aside
     assert len(lines) == 1, proc.stderr
     assert lines[0].startswith("groovewear optimise: ")
     return lines[0]
@@ -351,7 +351,7 @@ def test_full_disk_during_a_study_resumes_after_space_is_freed(tmp_path):
     proc = _run_on_a_full_disk(tmp_path, script)
     assert "Traceback" not in proc.stderr and "Warning" not in proc.stderr  # the rerun
     full_err = (tmp_path / "full.err").read_text()
-    assert full_err.strip().splitlines() == [
+    assert without_progress(full_err) == [
         f"groovewear optimise: {disk}/fault.journal: No space left on device (ENOSPC)"
     ]
     full = (tmp_path / "full.journal").read_bytes()
@@ -381,7 +381,7 @@ def test_full_disk_while_writing_the_results_keeps_the_earlier_ones(tmp_path):
         f'rm "{disk}/filler" && {cmd} --n-trials 8 && cp "{disk}/fault.nc" "{tmp_path}/last.nc"'
     )
     proc = _run_on_a_full_disk(tmp_path, script)
-    (line,) = (tmp_path / "full.err").read_text().strip().splitlines()
+    (line,) = without_progress((tmp_path / "full.err").read_text())
     assert re.fullmatch(
         rf"groovewear optimise: {disk}/fault\.nc: writing the results failed \(NetCDF: HDF "
         rf"error; \d+ KiB free on its file system\); the study is intact in {journal} and any "
@@ -582,7 +582,7 @@ def test_database_locked_by_another_program_during_a_study_exits_1(tmp_path):
         holder.close()
     assert proc.returncode == 1, err
     assert "Traceback" not in err
-    assert err.strip().splitlines() == [
+    assert without_progress(err) == [
         f"groovewear optimise: --storage {url}: the database failed during the study "
         "((sqlite3.OperationalError) database is locked); every trial it completed is kept: "
         "fix the cause and rerun the same command to resume"

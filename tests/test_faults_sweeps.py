@@ -25,6 +25,7 @@ import numpy as np
 import pytest
 import xarray as xr
 from conftest import cli_env, kill_9_when, part_files, run_cli, run_cli_here, start_cli, wait_for
+from helpers import without_progress
 
 from groovewear.sweeps.dataset import PART_RECORDS, assert_datasets_equal
 
@@ -129,7 +130,7 @@ def error_line(proc: subprocess.CompletedProcess, status: int) -> str:
     the exit status and that no traceback was printed."""
     assert proc.returncode == status, (proc.returncode, proc.stdout, proc.stderr)
     assert "Traceback" not in proc.stderr, proc.stderr
-    lines = [ln for ln in proc.stderr.splitlines() if not ln.startswith("dask dashboard:")]
+    lines = without_progress(proc.stderr)  # its progress lines and Dask's dashboard note aside
     assert len(lines) == 1, proc.stderr
     return lines[0]
 
