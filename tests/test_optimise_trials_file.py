@@ -10,7 +10,7 @@ import json
 import numpy as np
 import pytest
 import xarray as xr
-from conftest import run_cli
+from conftest import run_cli_here
 from helpers import standin_study, toml_text
 
 from groovewear.optimise import run_optimisation
@@ -54,7 +54,7 @@ def test_the_trials_file_has_a_status_per_trial(trials_file) -> None:
 
 def test_query_reads_the_trials_file(trials_file) -> None:
     folder, path, report = trials_file
-    proc = run_cli("query", str(path), "--var", "wear_mass_mg", "--format", "json", cwd=folder)
+    proc = run_cli_here("query", str(path), "--var", "wear_mass_mg", "--format", "json", cwd=folder)
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
     assert doc["units"] == {"trial": "1", "wear_mass_mg": "mg"}  # trial: an index, units 1 (CF)
@@ -62,7 +62,7 @@ def test_query_reads_the_trials_file(trials_file) -> None:
         assert [r["trial"] for r in doc["rows"]] == ds["trial"].values.tolist()
         assert [r["wear_mass_mg"] for r in doc["rows"]] == ds["wear_mass_mg"].values.tolist()
     # the best feasible trial, as the optimiser reported it
-    proc = run_cli(
+    proc = run_cli_here(
         "query", str(path), "--argmin", "wear_mass_mg", "--over", "trial", "--var", "span_deg",
         "--format", "csv", cwd=folder,
     )  # fmt: skip
@@ -82,7 +82,7 @@ def test_query_reads_the_trials_file(trials_file) -> None:
 def test_plot_reads_the_trials_file(trials_file) -> None:
     folder, path, _ = trials_file
     out = folder / "history.png"
-    proc = run_cli(
+    proc = run_cli_here(
         "plot", str(path), "--x", "trial", "--y", "wear_mass_mg", "--out", str(out), cwd=folder
     )
     assert proc.returncode == 0, proc.stderr
@@ -94,7 +94,7 @@ def test_plot_reads_the_trials_file(trials_file) -> None:
 
 def test_query_names_a_trial_variable_it_lacks(trials_file) -> None:
     folder, path, _ = trials_file
-    proc = run_cli("query", str(path), "--var", "speed_rpm", cwd=folder)
+    proc = run_cli_here("query", str(path), "--var", "speed_rpm", cwd=folder)
     assert proc.returncode == 2
     assert proc.stderr.startswith("groovewear query: --var speed_rpm: unknown variable; valid: ")
     assert proc.stderr.count("\n") == 1
@@ -105,7 +105,7 @@ def test_an_older_trials_file_is_refused_with_what_to_do(trials_file, tmp_path) 
     old = tmp_path / "old.nc"
     with xr.open_dataset(path) as ds:
         ds.drop_vars(["status", "message"]).to_netcdf(old)
-    proc = run_cli("query", str(old), cwd=folder)
+    proc = run_cli_here("query", str(old), cwd=folder)
     assert proc.returncode == 2
     assert proc.stderr == (
         f"groovewear query: {old}: the trials file of the optimisation study 'study' written "

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import xarray as xr
 import zarr
-from conftest import run_cli
+from conftest import run_cli, run_cli_here
 
 from groovewear.sweeps import stores
 from groovewear.sweeps.dataset import assert_datasets_equal
@@ -103,12 +103,17 @@ def _sweep_cli(config: Path, out: Path, *flags: str):
     return run_cli("sweep", str(config), "--output", str(out), "--workers", "1", *flags)
 
 
+def _refused(config: Path, out: Path, *flags: str):
+    """:func:`_sweep_cli` for a sweep refused before any work starts: in this process."""
+    return run_cli_here("sweep", str(config), "--output", str(out), "--workers", "1", *flags)
+
+
 def test_an_existing_store_is_kept_without_overwrite(tmp_path, write_config):
     config = write_config(SWEEP)
     out = tmp_path / "out.zarr"
     assert _sweep_cli(config, out).returncode == 0
     before = zarr.open_group(out, mode="r").attrs["created"]
-    again = _sweep_cli(config, out)
+    again = _refused(config, out)
     assert again.returncode == 2
     assert again.stderr.strip().splitlines() == [
         f"groovewear sweep: --output {out}: store exists; pass --overwrite to replace it "
@@ -121,7 +126,7 @@ def test_an_existing_store_is_kept_without_overwrite(tmp_path, write_config):
         assert "duration_h = 2" in ds.attrs["config"]
     assert not list(tmp_path.glob(".out.zarr.*"))
     # a resume into the finished store with another config is refused
-    refused = _sweep_cli(config, out, "--resume")
+    refused = _refused(config, out, "--resume")
     assert refused.returncode == 2
     assert "the store was written from another config" in refused.stderr
 
@@ -135,7 +140,7 @@ def test_a_zarr_path_that_is_no_store_is_refused(tmp_path, write_config, kind):
     else:
         out.mkdir()
         (out / "notes.txt").write_text("keep me")
-    result = _sweep_cli(config, out, "--overwrite")
+    result = _refused(config, out, "--overwrite")
     assert result.returncode == 2
     what = "a file" if kind == "file" else "a folder that is not a Zarr store"
     assert result.stderr.strip() == (
@@ -153,7 +158,7 @@ def test_a_resumed_store_equals_an_uninterrupted_one(tmp_path, write_config):
     assert _sweep_cli(config, whole).returncode == 0
     _interrupted_parts(config, cut, cut.with_name(cut.name + ".parts"))
     # another config is refused and the parts are kept
-    other = _sweep_cli(config, cut, "--resume", "--set", "operating.duration_h=2")
+    other = _refused(config, cut, "--resume", "--set", "operating.duration_h=2")
     assert other.returncode == 2
     assert "the config differs from the interrupted sweep's" in other.stderr
     resumed = _sweep_cli(config, cut, "--resume")
