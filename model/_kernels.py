@@ -232,10 +232,22 @@ def row_peaks_into(
     integrals along y over [offset - d/2 + v d/2, offset + d/2 + v d/2] of a chord that is
     symmetric about y = 0: each term is symmetric about offset -v d/2 and falls away from it,
     so outside the nodes' hull every term falls, and only the grid offsets from the one at or
-    below the hull to the one at or above it can hold the largest."""
+    below the hull to the one at or above it can hold the largest.
+
+    Rows mirrored about the contact's centre line (x_rows symmetric about 0 with the same row
+    factors, as on every patch of model/envelopes.py) carry the same peak: the field is
+    symmetric in x and y, and the Gauss-Legendre nodes and weights are symmetric, so row -x at
+    offset -o integrates the mirror image of row x at offset o. Only the rows at x >= 0 are
+    computed, the others copied (equal to rounding, about 1e-16 relative, to computing them).
+    """
     n = semi_x.shape[0]
     rows = x_rows.shape[0]
     nodes = t_k.shape[0]
+    first = rows // 2 if rows % 2 == 1 else 0  # rows below it are mirror images of rows above
+    for r in range(first):
+        if x_rows[r] != -x_rows[rows - 1 - r] or row_factor[r] != row_factor[rows - 1 - r]:
+            first = 0
+            break
     # per node of a row: v, its chord and the chord's constants, shared by the row's offsets
     # (the arithmetic of _offset_cell_force, each offset's sum over the nodes in node order)
     node_v = np.empty(nodes)
@@ -247,7 +259,7 @@ def row_peaks_into(
         sx = semi_x[i]
         sy = semi_y[i]
         s = cap[i]
-        for r in range(rows):
+        for r in range(first, rows):
             x = x_rows[r]
             mid, half = _row_chord(sx, x, row_spacing)
             if half == 0.0:
@@ -283,6 +295,8 @@ def row_peaks_into(
                     total += (w_k[k] * half) * sy * (g_hi - g_lo)
                 best = max(best, total * row_spacing)
             out[i, r] = (p0[i] * best) * row_factor[r]
+        for r in range(first):
+            out[i, r] = out[i, rows - 1 - r]
 
 
 # ---------------------------------------------------------------------------------------------
