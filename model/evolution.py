@@ -61,7 +61,7 @@ BLEND = 1.1
 #: step).
 SPREAD_EXPONENT = 1.0
 #: Ball positions over an end edge's window at which the foundation contact is solved.
-POSITIONS = 48
+POSITIONS = 24
 #: Depth below the raceway that marks a worn or rounded end edge for the recession [m].
 RECESSION_DEPTH = 1e-6
 #: Vickers hardness of the presets where the material carries none (before docs/model.md 16).
@@ -366,18 +366,23 @@ def _fixed_end_columns(ff: Any) -> list[damage.SurfaceColumns]:
 
 @nb.njit(cache=True)
 def _winkler_one(gaps: np.ndarray, load: float, k_dx: float) -> float:  # pragma: no cover
-    """Penetration delta with k dx sum_i max(delta - gap_i, 0) = load (sorted gaps) [m]."""
-    bound = load / k_dx + gaps.min()  # delta if one point carried it all: an upper bound
-    g = np.sort(gaps[gaps < bound])
-    c = 0.0
-    delta = g[0] + load / k_dx
-    for m in range(g.size):
-        c += g[m]
-        d = (load / k_dx + c) / (m + 1)
-        if m + 1 < g.size and d > g[m + 1]:
-            continue
-        delta = d
-        break
+    """Penetration delta with k dx sum_i max(delta - gap_i, 0) = load [m]: Newton's method
+    from above on that convex, piecewise linear function of delta, delta <- (load / (k dx) +
+    sum_{gap_i < delta} gap_i) / #{gap_i < delta}, which falls monotonically to the exact root in
+    a few passes (no sort)."""
+    L = load / k_dx
+    delta = gaps.min() + L  # all the load on the nearest point: an upper bound
+    for _ in range(200):
+        total = 0.0
+        count = 0
+        for g in gaps:
+            if g < delta:
+                total += g
+                count += 1
+        new = (L + total) / count
+        if new >= delta * (1.0 - 1e-15):
+            return new
+        delta = new
     return delta
 
 
@@ -1304,6 +1309,34 @@ def fixed_wear(ff: Any, duration: float) -> WearResult:
     return ff.wear(duration)
 
 
+def fixed_outputs(ff: Any, duration: float) -> dict:
+    """The outputs of docs/model.md 17.3 for the fixed geometry (``geometry_evolution =
+    false``): the new groove's, nothing recedes, flows or wears its margin; the groove works for
+    the whole duration if its margin is positive, else not at all."""
+    r_e = ff.params.groove.edge_radius
+    margin = float(ff.base.get("groove_clearance_margin_um", math.nan))
+    hours = duration / 3600.0
+    works = not margin <= 0.0  # a NaN or inf margin (no ball enters the groove) works
+    return dict(
+        edge_recession_mm=np.zeros(2),
+        edge_radius_final_mm=np.full(2, r_e * 1e3),
+        edge_plastic_depth_um=np.zeros(2),
+        edge_lip_volume_mm3=np.zeros(2),
+        groove_drop_final_um=float(ff.base.get("groove_drop_um", math.nan)),
+        unloading_margin_final_um=margin,
+        groove_life_h=hours if works else 0.0,
+        groove_loaded_h=0.0 if works else hours,
+    )
+
+
+def batch(field: Any, durations: Sequence[float]) -> list[WearResult]:
+    """The results of one force field at several durations: one march (docs/model.md 17) with
+    ``[model] geometry_evolution``, else the fixed geometry's per duration."""
+    if getattr(field.params.numerics, "geometry_evolution", False) and field.outcome is None:
+        return march(field, durations)
+    return [field.wear(t) for t in durations]
+
+
 def evolution_outputs(snap: Snapshot, duration: float) -> dict:
     """The outputs of docs/model.md 17.3 from a snapshot."""
     life = snap.life if not math.isnan(snap.life) else duration
@@ -1330,4 +1363,14 @@ def _subset(cols: damage.SurfaceColumns, sel: np.ndarray, part: Any) -> damage.S
     return damage.SurfaceColumns(cols.force[sel], cols.weight[sel], part, np.zeros(2))
 
 
-__all__ = ["EvolutionError", "Snapshot", "march", "ring_hardness", "shakedown_limit"]
+__all__ = [
+    "EvolutionError",
+    "Snapshot",
+    "batch",
+    "fixed_outputs",
+    "fixed_wear",
+    "march",
+    "quasi_static_contact",
+    "ring_hardness",
+    "shakedown_limit",
+]
