@@ -15,7 +15,7 @@ determined by those tests (see model.calibration).
 What it does not claim: on contacts truncated at the ring's hardness (docs/model.md 16.2) every
 fully plastic surface particle carries the same force H A_p (17 N on 45 steel, below F_b), so a
 threshold sheds all of them at once when it falls below that force: the fit reproduces test 1
-(-5 %) and over-predicts the other five 3.5-8 fold, with N_0 far below one pass and k_b at 50. A
+(-5 %) and over-predicts the other five 4.5-9 fold, with N_0 far below one pass and k_b at 50. A
 threshold criterion on per-particle forces is not a predictor of load or speed effects; the law
 is kept to reproduce paper A's own analysis. The uncertainties are those of the least-squares fit
 on log wear mass.

@@ -88,8 +88,9 @@ def part_split(base: Params, tests: list[WearTest]) -> tuple[list[dict[str, floa
     where = ", ".join(f"{r['test']}" for r in most) or "none"
     statement = (
         f"paper A: the loaded raceway wears most. The model: the raceway carries most of the wear "
-        f"at {len(most)} of {len(rows)} tests (tests {where}); elsewhere the groove exit's impact "
-        "does, whose energy grows with speed squared. On a ring whose raceway yields (its "
+        f"at {len(most)} of {len(rows)} tests (tests {where}); elsewhere the groove ends carry "
+        "more (the exit end edge with its impact most, whose energy grows with speed squared). "
+        "On a ring whose raceway yields (its "
         "elastic peak over the onset of flow, column 'yields', > 1) the truncated field spreads "
         "the load over a plastic plateau of area P / H, so the raceway's wear grows with load "
         "(docs/model.md 16.2, 16.6); paper A does not split its measured wear by location."
