@@ -167,6 +167,21 @@ def test_the_kind_of_progress_follows_stderr() -> None:
     assert progress_kind(False, Tty()) == "off"  # --quiet
 
 
+def test_a_notebook_gets_tqdm_auto(monkeypatch) -> None:
+    """In a Jupyter kernel (an IPython shell run by IPKernelApp) the progress is tqdm.auto's,
+    whatever stderr is (a kernel's stderr is not a terminal)."""
+    import types
+
+    from groovewear.sweeps import progress as module
+
+    shell = types.SimpleNamespace(config={"IPKernelApp": {}})
+    monkeypatch.setitem(sys.modules, "IPython", types.SimpleNamespace(get_ipython=lambda: shell))
+    assert module.progress_kind(True, io.StringIO()) == "notebook"
+    assert module.progress_kind(False, io.StringIO()) == "off"
+    monkeypatch.setitem(sys.modules, "IPython", types.SimpleNamespace(get_ipython=lambda: None))
+    assert module.progress_kind(True, io.StringIO()) == "lines"  # IPython in a terminal
+
+
 def test_run_sweep_shows_progress_by_default(tmp_path, monkeypatch, capsys, dask_client) -> None:
     """The Python API: progress=True by default (was fixed to False); under pytest stderr is
     not a terminal, so the plain lines."""
