@@ -598,6 +598,7 @@ class Snapshot:
     steps: int
     end_load: tuple[float, float]
     raceway_depth: float
+    history: np.ndarray  # (steps + 1, 2): time [s] and removed particles at every step
 
 
 def _force_exponent(numerics: Any) -> float:
@@ -985,6 +986,7 @@ class _March:
         side_depth = np.zeros(2)
         side_volume = 0.0
         landing = 0.0
+        history = [(0.0, 0.0)]
         snaps: dict[float, Snapshot] = {}
         drop = self.geo.drop
         margin, end_load, u_end = self.equilibrium(0.0, drop)
@@ -1079,6 +1081,7 @@ class _March:
                 loaded += (n1 - n) / f_p
             n = n1
             steps += 1
+            history.append((n / f_p, float(parts.sum() + impact.sum())))
             # -- the geometry for the next step (17.2 step 2): drop, and the equilibrium when
             # the worn depths have moved by more than the step's tolerance
             drop = self.geo.drop + float(side_depth.mean())
@@ -1101,6 +1104,7 @@ class _March:
                     side_area = self.side_area()
             if at_target:
                 self._side_volume = side_volume
+                self._history = np.array(history)
                 snaps[outputs[ti]] = self._snapshot(
                     n,
                     parts,
@@ -1172,6 +1176,9 @@ class _March:
             force[keep], np.full(int(keep.sum()), weight_each), part[keep], np.zeros(2)
         )
 
+    def _worn_geometry(self, snap: Snapshot) -> dict:
+        return _worn_geometry_of(self, snap)
+
     def side_area(self) -> float:
         """The side edges' worn track: the groove's length times (pi / 2) the side contact's
         semi-axis across (one edge) [m^2]."""
@@ -1230,6 +1237,7 @@ class _March:
             steps=steps,
             end_load=end_load,
             raceway_depth=u_race,
+            history=self._history,
         )
 
     # -- outputs -----------------------------------------------------------------------------
@@ -1295,9 +1303,32 @@ class _March:
             removal_per_pass_impact_exit=impact[1] * per_pass,
         )
         out.update(evolution_outputs(snap, duration))
+        out["worn_geometry"] = self._worn_geometry(snap)
         # the force field's outputs (docs/model.md 12) are the new groove's (t = 0)
         fixed = fixed_wear(ff, duration)
         return replace(fixed, **{k: v for k, v in out.items() if hasattr(fixed, k)})
+
+
+def _worn_geometry_of(state: _March, snap: Snapshot) -> dict:
+    """The profiles and the wear history of a snapshot for plots (``WearResult.worn_geometry``):
+    per end edge x [mm], the new and the worn surface height [um] over the part that changed
+    (plus a reach each side), and the wear mass [mg] against time [h]."""
+    ends = {}
+    for name, e in zip(("entry", "exit"), snap.ends, strict=True):
+        changed = np.nonzero(np.abs(e["surface"] - e["s0"]) > 0)[0]
+        last = int(changed[-1]) if changed.size else 0
+        stop = min(last + int(state.reach0 / (e["x"][1] - e["x"][0])) + 1, e["x"].size)
+        ends[name] = dict(
+            x_mm=e["x"][:stop] * 1e3,
+            new_um=e["s0"][:stop] * 1e6,
+            worn_um=e["surface"][:stop] * 1e6,
+        )
+    m_p_mg = state.ff.particle_mass * 1e6
+    return dict(
+        ends=ends,
+        time_h=snap.history[:, 0] / 3600.0,
+        wear_mass_mg=snap.history[:, 1] * m_p_mg,
+    )
 
 
 def fixed_wear(ff: Any, duration: float) -> WearResult:

@@ -206,3 +206,36 @@ def test_shakedown_limit_and_hardness():
     assert evolution.shakedown_limit(1.0, 1.0) == pytest.approx(0.9)
     assert evolution.shakedown_limit(1.0, 0.0) == pytest.approx(0.77)
     assert evolution.ring_hardness(STEEL_45) == pytest.approx(200 * 9.807e6)
+
+
+# --- the chain's hooks: [model] geometry_evolution (docs/model.md 17) -----------------------
+
+
+def test_evaluate_marches_with_geometry_evolution(field_45):
+    from groovewear.model import evaluate, evaluate_batch
+
+    params = STEEL_45.with_(numerics={"geometry_evolution": True})
+    direct = evolution.march(force_field(params), [HOUR, 2 * HOUR])
+    assert evaluate(params.with_(operating={"duration": HOUR})).wear_mass_mg == pytest.approx(
+        direct[0].wear_mass_mg, rel=1e-12
+    )
+    # the engine's batches: a point's durations come from one march
+    batch = evaluate_batch([params.with_(operating={"duration": t}) for t in (2 * HOUR, HOUR)])
+    assert [r.wear_mass_mg for r in batch] == [direct[1].wear_mass_mg, direct[0].wear_mass_mg]
+    # off: the fixed geometry, its worn-geometry outputs those of the new groove
+    fixed = evaluate(STEEL_45.with_(operating={"duration": HOUR}))
+    assert fixed.wear_mass_mg == pytest.approx(field_45.wear(HOUR).wear_mass_mg, rel=1e-15)
+    assert np.all(fixed.edge_recession_mm == 0.0)
+    assert fixed.edge_radius_final_mm.tolist() == [0.2, 0.2]
+    assert fixed.unloading_margin_final_um == fixed.groove_clearance_margin_um
+    assert fixed.groove_life_h == 1.0 and fixed.groove_loaded_h == 0.0
+
+
+def test_the_config_key():
+    from groovewear.sweeps.config import params_from_raw
+
+    on = params_from_raw({"model": {"geometry_evolution": True}})
+    assert on.numerics.geometry_evolution is True
+    assert params_from_raw({}).numerics.geometry_evolution is False
+    with pytest.raises(Exception, match="model.geometry_evolution: the threshold law"):
+        params_from_raw({"model": {"geometry_evolution": True, "damage_law": "threshold"}})
