@@ -9,10 +9,11 @@ import subprocess
 import sys
 import warnings
 
-import groovewear
 import optuna
 import pytest
 from optuna.exceptions import ExperimentalWarning
+
+import groovewear
 
 IMPORTS = (
     "groovewear.optimise",
@@ -87,9 +88,10 @@ def test_a_study_leaves_the_filters_and_the_users_optuna_still_warns(tmp_path):
 def test_the_journal_lock_is_optunas_base_class():
     """The one private Optuna import (optimise/_optuna.py) resolves on the installed Optuna,
     inside the bounds pyproject.toml declares (>= 5.0, < 6)."""
+    from optuna.storages.journal._file import BaseJournalFileLock as private
+
     from groovewear.optimise._journal import FlockJournalLock
     from groovewear.optimise._optuna import BaseJournalFileLock
-    from optuna.storages.journal._file import BaseJournalFileLock as private
 
     assert BaseJournalFileLock is private and issubclass(FlockJournalLock, private)
     major = int(optuna.__version__.split(".")[0])

@@ -16,15 +16,16 @@ import re
 from html.parser import HTMLParser
 from pathlib import Path
 
-import groovewear
 import numpy as np
 import pytest
 import xarray as xr
+from helpers import sampled_sweep, standin_study
+from test_query_data import write_standin_dataset
+
+import groovewear
 from groovewear.sweeps.cli import main
 from groovewear.sweeps.query import open_results
 from groovewear.sweeps.report import build_report, report
-from helpers import sampled_sweep, standin_study
-from test_query_data import write_standin_dataset
 
 pytestmark = [
     pytest.mark.filterwarnings("ignore::DeprecationWarning"),
@@ -392,3 +393,24 @@ def test_the_python_api_writes_the_same_report(files, tmp_path):
     text = out.read_text()
     assert sections(text) == ["run: grid.nc", "sweep grid.nc: wear_rate"]
     assert report is groovewear.report
+
+
+def test_the_uncertainty_band_is_shaded_around_each_line(files, tmp_path):
+    """A file with ``<var>_band`` (over ``quantile``: an analytic sweep with uncertainty_samples)
+    gets the 5-95 % band around each line of the facets."""
+    plain = xr.load_dataset(files["grid"])
+    wear = plain["wear_mass_mg"]
+    band = xr.concat([0.9 * wear, wear, 1.2 * wear], dim="quantile").transpose(..., "quantile")
+    plain["wear_mass_mg_band"] = band.assign_coords(quantile=[0.05, 0.5, 0.95])
+    path = tmp_path / "band.nc"
+    plain.to_netcdf(path)
+    page = build_report([path], validation=False)
+    assert "shaded: the uncertainty band wear_mass_mg_band" in page
+    traces = figures(page)["facets-wear_mass_mg"]
+    assert len(traces) == 2 * 2 * 3  # a band and a line per load, in each span's facet
+    shade, line = traces[0], traces[1]  # 1500 N at 16 degrees
+    assert shade["name"] == "radial_load_N = 1500 N: 0.05-0.95 band" and shade["fill"] == "toself"
+    at = plain.sel(radial_load_N=1500.0, span_deg=16.0)
+    hi, lo = 1.2 * at["wear_mass_mg"].values, 0.9 * at["wear_mass_mg"].values
+    np.testing.assert_allclose(array(shade["y"]), np.concatenate([hi, lo[::-1]]))
+    np.testing.assert_allclose(array(line["y"]), at["wear_mass_mg"].values)

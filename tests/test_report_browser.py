@@ -20,8 +20,9 @@ from pathlib import Path
 import matplotlib.image
 import numpy as np
 import pytest
-from groovewear.sweeps.report import build_report
 from test_report import figures, files  # noqa: F401  (the module's input files)
+
+from groovewear.sweeps.report import build_report
 
 pytestmark = [
     pytest.mark.browser,
