@@ -86,6 +86,14 @@ def classify(path: str | os.PathLike[str]) -> str:
 
     text = os.fspath(path)
     if is_url(text):
+        database = text.removeprefix("sqlite:///").split("?", 1)[0]
+        if (
+            text.startswith("sqlite:///")
+            and database != ":memory:"
+            and not Path(database).is_file()
+        ):
+            # opening it would make an empty database (and its folder): a report reads only
+            raise DatasetError(f"{text.split('?', 1)[0]}: no such study database")
         return "storage"
     p = Path(text)
     if p.suffix == ".journal":

@@ -361,6 +361,7 @@ def test_the_command_writes_the_report_and_refuses_to_overwrite_it(files, tmp_pa
             "{p}: not a readable netCDF file or Zarr store, nor a study journal",
         ),
         (lambda d: d, "{p}: is a folder, expected a results file or a Zarr store"),
+        (lambda d: f"sqlite:///{d}/new/study.db", "{p}: no such study database"),
     ],
 )
 def test_a_bad_input_is_one_line_naming_it_exit_2(make, message, tmp_path, capsys, files):
@@ -370,7 +371,7 @@ def test_a_bad_input_is_one_line_naming_it_exit_2(make, message, tmp_path, capsy
     err = capsys.readouterr().err
     assert err.count("\n") == 1
     assert err.startswith("groovewear report: " + message.format(p=path))
-    assert not out.exists()  # nothing written
+    assert not out.exists() and not (tmp_path / "new").exists()  # nothing written
 
 
 def test_bad_options_are_one_line_exit_2(files, tmp_path, capsys):
