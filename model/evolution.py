@@ -60,6 +60,9 @@ BLEND = 1.1
 #: point of a 5 um grid, a twentieth of a particle, and make the front's shape depend on the
 #: step).
 SPREAD_EXPONENT = 1.0
+#: The run-in rounds an end edge again once its equivalent radius has fallen below the shakedown
+#: radius by this factor (wear sharpens it a little every step).
+RUN_IN_HYSTERESIS = 1.02
 #: Ball positions over an end edge's window at which the foundation contact is solved.
 POSITIONS = 24
 #: Depth below the raceway that marks a worn or rounded end edge for the recession [m].
@@ -553,9 +556,18 @@ class _End:
     reach: float = 0.0  # the deepest reach of the ball used so far [m]
     local_approach: float = 0.0  # the largest contact penetration so far [m]
 
+    _surface: np.ndarray | None = None
+
     @property
     def surface(self) -> np.ndarray:
-        return self.s0 - self.worn - self.plastic
+        """s0 - u - u_p, cached until :meth:`changed` (do not modify the array)."""
+        if self._surface is None:
+            self._surface = self.s0 - self.worn - self.plastic
+        return self._surface
+
+    def changed(self) -> None:
+        """The removal or the run-in moved: the surface is computed again when next asked."""
+        self._surface = None
 
     def extend(self, length: float) -> None:
         if self.x[-1] >= length:
@@ -568,6 +580,7 @@ class _End:
         self.s0 = np.concatenate([self.s0, z])
         self.worn = np.concatenate([self.worn, z])
         self.plastic = np.concatenate([self.plastic, z])
+        self.changed()
 
 
 @dataclass
@@ -645,6 +658,7 @@ def _deposit(
             break
         put = np.minimum(left * w / total, room)
         end.worn[lo : lo + n] += put / cell
+        end.changed()
         room -= put
         left -= float(put.sum())
         w = np.where(room > 0, w, 0.0)
@@ -659,6 +673,7 @@ def _deposit(
         if k < take.size:
             put[-1] -= filled[min(k, filled.size - 1)] - left
         end.worn[take] += np.maximum(put, 0.0) / cell
+        end.changed()
 
 
 def march(ff: Any, durations: Sequence[float], tolerance: float = 1.0) -> list[WearResult]:
@@ -841,7 +856,7 @@ class _March:
             limit = shakedown_limit(self.H, aspect)
             if t.log_interp(t.p0[j], r) > limit * 1.001:
                 target = t.radius_at_p0(j, limit)
-                if target > r * 1.0001:
+                if target > r * RUN_IN_HYSTERESIS:
                     before = e.surface
                     dx = e.x[1] - e.x[0]
                     relief = float(before.max() - before.min())
@@ -850,15 +865,15 @@ class _March:
                     lo = max(c.support - 3 * ne, 0)
                     hi = min(c.support + 3 * ne + 1, before.size)
                     seg = np.ascontiguousarray(before[lo:hi])
-                    # before the grid's first point the recess; before a segment inside the
-                    # grid, its own first height (no edge effect)
-                    wall = -self.params.groove.depth if lo == 0 else float(seg[0])
-                    opened = _open_profile(seg, dx, target, ne, wall)
+                    # before the segment, its own first height: the run-in rounds what the ball
+                    # presses, not the recess wall's corner out of its reach
+                    opened = _open_profile(seg, dx, target, ne, float(seg[0]))
                     after = before.copy()
                     # the ball reaches no deeper than its reach: material below is not touched
                     after[lo:hi] = np.maximum(opened, np.minimum(seg, -floor))
                     flow = np.maximum(before - after, 0.0)
                     e.plastic += flow
+                    e.changed()
                     e.lip += float(flow.sum()) * dx * e.width
                     c = self._contacts(j, e, drop)
                     r = max(self._radius(j, c.delta), target)
