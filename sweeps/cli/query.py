@@ -27,9 +27,9 @@ from groovewear.sweeps.query import (
     combine_notes,
     default_variables,
     open_many,
-    reading,
     parse_selections,
     point_dims,
+    reading,
     select,
 )
 
