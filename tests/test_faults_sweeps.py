@@ -198,12 +198,16 @@ def assert_equals_clean(work: Path, out: Path) -> None:
 @pytest.fixture(scope="module")
 def live(work):
     """A slow sweep (0.25 s per point, ~20 s) writing ``live.nc``, running while the tests
-    below attack its output; the last of them checks what it wrote."""
+    below attack its output; the last of them checks what it wrote. Once its first part is
+    written it is stopped (SIGSTOP to its process group: it still holds its lock and its
+    parts) until that last test continues it, so that it outlasts the attacks however long a
+    loaded machine makes them."""
     out = work / "live.nc"
     proc = start_sweep(work, out, 0.25, subprocess.PIPE)
     try:
         wait_for(lambda: part_files(out) >= 1 or proc.poll() is not None, "the first part")
         assert proc.poll() is None, proc.communicate()
+        os.killpg(proc.pid, signal.SIGSTOP)
         yield proc, out
     finally:
         if proc.poll() is None:
@@ -240,6 +244,7 @@ def test_second_writer_is_refused_while_a_sweep_runs(live, work, extra):
 
 def test_live_sweep_finishes_unharmed(live, work):
     proc, out = live
+    os.killpg(proc.pid, signal.SIGCONT)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 0, stderr
     assert SUMMARY.search(stdout).groups()[:4] == ("80", "80", "0", "0")
