@@ -862,8 +862,8 @@ class _March:
                     relief = float(before.max() - before.min())
                     ne = max(int(math.ceil(math.sqrt(2.0 * target * min(relief, floor)) / dx)), 1)
                     # the run-in acts at the sharpest contact: around its support point
-                    lo = max(c.support - 3 * ne, 0)
-                    hi = min(c.support + 3 * ne + 1, before.size)
+                    lo = max(c.support - 2 * ne, 0)
+                    hi = min(c.support + 2 * ne + 1, before.size)
                     seg = np.ascontiguousarray(before[lo:hi])
                     # before the segment, its own first height: the run-in rounds what the ball
                     # presses, not the recess wall's corner out of its reach
