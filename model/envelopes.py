@@ -416,6 +416,9 @@ class UniformSet:
         # for step() to hand a representative's transfer to its copies without a Python loop
         rep_of = np.empty(n, dtype=np.int64)
         rep_of[desc] = self.order[group]
+        #: (n,) each contact's representative (itself for one of :attr:`order`): the array form
+        #: of :attr:`copies`
+        self.rep_of = rep_of
         self._copy_of = np.nonzero(rep_of != np.arange(n))[0]
         self._copy_rep = rep_of[self._copy_of]
         self._copies: dict[int, np.ndarray] | None = None
