@@ -10,19 +10,19 @@ t = 0 to the longest duration asked for:
   per azimuth sample, which the law gives at any time from the (reused) raceway field;
 - each step (17.2): plastic run-in of the end edges (shakedown), the geometry (drop, unloading
   margin from the ball-set equilibrium re-solved with the worn raceway, the end edges' contacts
-  and the exit's first contact on the worn profiles), the law's removal of each part on that
+  and the exit's impact on the worn profiles), the law's removal of each part on that
   geometry, the update of the profiles, and the groove's life;
 - the outputs (17.3) at every duration asked for, from one march.
 
 The per-pass removal comes from the model's own functions: the raceway and the side edges from
-the force field's surface columns through ``damage.removal``; the end edges' quasi-static
-removal from the columns of the end edges that ``ends.end_edges`` and
-``envelopes.end_envelopes`` give for a fillet of radius r, tabulated over r and interpolated at
-the worn profile's equivalent radius (an elastic-foundation contact on the profile); the impacts'
-from ``damage.removal``'s impact removal per joule, with the exit's normal energy from the first
-contact on the worn profile. Tables over the passes N make any law's removal an increment
-between two N (exact for a law linear in N, and telescoping to the fixed run's when nothing
-changes).
+the force field's surface columns through ``damage.removal``; the end edges' quasi-static removal
+from the columns of the end-edge contact on a fillet of radius r (``quasi_static_contact``, the
+arithmetic of ``ends.end_edges``, its layer-1 forces by ``envelopes.contact_envelopes`` along
+``ends.contact_path``), tabulated over r and interpolated at the worn profile's equivalent
+radius (an elastic-foundation contact on the profile); the impacts' from ``damage.removal``'s
+impact removal per joule, with the exit's normal energy from 16.5's pivot on the worn edge's
+radius. Tables over the passes N make any law's removal an increment between two N (exact for a
+law linear in N, and telescoping to the fixed run's when nothing changes).
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ GRID_STEP = 5e-6
 DEEPENING_FRACTION = 1.0 / 20.0
 GEOMETRY_STEP = 0.1e-6
 #: ... and the largest relative change of the exit's impact energy per step (ours: the energy
-#: follows the worn profile's first contact, and the removal there feeds back on it)
+#: follows the worn edge's equivalent radius)
 ENERGY_STEP = 0.02
 #: Shakedown limits of the peak pressure over the hardness (Johnson ch. 9, docs/model.md 17.2):
 #: a point contact (b/a = 1) and a line contact (b/a -> 0), linear in b/a between.
@@ -612,13 +612,6 @@ class Snapshot:
     end_load: tuple[float, float]
     raceway_depth: float
     history: np.ndarray  # (steps + 1, 2): time [s] and removed particles at every step
-
-
-def _force_exponent(numerics: Any) -> float:
-    """The law's exponent of the surface force (the spread of a removal over a footprint)."""
-    if numerics.damage_law == "weibull":
-        return float(numerics.weibull_exponent) / float(numerics.weibull_beta)
-    return float(getattr(numerics, "rate_exponent", 3.0))
 
 
 def particle_kernel(k: int) -> np.ndarray:
