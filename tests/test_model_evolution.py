@@ -239,3 +239,26 @@ def test_the_config_key():
     assert params_from_raw({}).numerics.geometry_evolution is False
     with pytest.raises(Exception, match="model.geometry_evolution: the threshold law"):
         params_from_raw({"model": {"geometry_evolution": True, "damage_law": "threshold"}})
+
+
+@pytest.mark.parametrize("ring", ["steel-45", "bearing-steel"])
+@pytest.mark.parametrize("edge_radius", [0.2e-3, 1.0e-3])
+def test_the_tables_contact_is_the_models_end_edge(ring, edge_radius):
+    """The march tabulates the end-edge contact over the fillet radius with
+    ``evolution.quasi_static_contact``: the same contact as ``ends.end_edges`` (section 6's
+    capped ellipse truncated at H, 16.2), at every radius."""
+    from groovewear.model.ends import end_edges
+    from groovewear.model.groove import groove_geometry
+    from groovewear.model.kinematics import kinematics
+    from groovewear.model.loads import ball_set_loads
+
+    params = Params(ring=MATERIALS[ring]).with_(groove={"edge_radius": edge_radius})
+    geo = groove_geometry(params)
+    ends = end_edges(
+        params, kinematics(params, drop=geo.drop), geo, ball_set_loads(params, geo.drop)
+    )
+    H = evolution.ring_hardness(params)
+    for end in ends:
+        sx, sy, p0, cap = evolution.quasi_static_contact(params, end.load, H)
+        assert (sx, sy, p0) == pytest.approx((end.semi_x, end.semi_y, end.p0), rel=1e-12)
+        assert min(cap, 1.0) == pytest.approx(min(end.cap, 1.0), rel=1e-12)
