@@ -63,6 +63,8 @@ SPREAD_EXPONENT = 1.0
 #: The run-in rounds an end edge again once its equivalent radius has fallen below the shakedown
 #: radius by this factor (wear sharpens it a little every step).
 RUN_IN_HYSTERESIS = 1.02
+#: A loaded groove ball's side-edge columns are rebuilt when the margin has moved by this [m].
+SIDE_REBUILD = 0.5e-6
 #: Ball positions over an end edge's window at which the foundation contact is solved.
 POSITIONS = 24
 #: Depth below the raceway that marks a worn or rounded end edge for the recession [m].
@@ -1007,6 +1009,7 @@ class _March:
         side_area = self.side_area()
         per_joule = float(self.impact_curve.rate(0.0)[1])
         last_energy, last_dn = 0.0, 0.0
+        side_margin = margin  # the margin the side edges' columns were built at
         ti = 0
         while ti < len(targets):
             floor = [
@@ -1104,12 +1107,16 @@ class _March:
                     life = (n - margin / (margin - old_margin) * (n - old_n)) / f_p
                 margin_rate = (margin - old_margin) / (n - old_n) if n > old_n else 0.0
                 solved = (n, u_race, margin)
-                if (margin <= 0) != (old_margin <= 0):
-                    # the groove ball is loaded (or unloaded again): its side edges carry its
-                    # load from here on (17.2 step 5), rates from the law on their new columns
+                loaded_now = margin <= 0
+                if loaded_now != (side_margin <= 0) or (
+                    loaded_now and abs(margin - side_margin) > SIDE_REBUILD
+                ):
+                    # the groove ball is loaded (or unloaded again), or its load has moved: its
+                    # side edges carry it (17.2 step 5), rates from the law on their new columns
                     cols = self.side_columns(self.last_dist)
                     self.side_curve = _curve(self.ff, cols, self.n_max, 2)
                     side_area = self.side_area()
+                    side_margin = margin
             if at_target:
                 self._side_volume = side_volume
                 self._history = np.array(history)
