@@ -171,10 +171,14 @@ def test_wear_is_not_linear_in_time(field_bearing, capsys):
 
 
 def test_several_durations_come_from_one_march(field_bearing):
+    """The durations of one march are its states on the way: the longer one equals a march to
+    it alone within the step control (the steps differ: the shorter duration ends one)."""
     one, two = evolution.march(field_bearing, [HOUR, 2 * HOUR])
+    (alone,) = evolution.march(field_bearing, [2 * HOUR])
     assert two.wear_mass_mg > one.wear_mass_mg > 0
     assert two.cycles == pytest.approx(2 * one.cycles, rel=1e-12)
-    assert two.groove_life_h == pytest.approx(2.0) or two.groove_life_h < 2.0
+    assert two.wear_mass_mg == pytest.approx(alone.wear_mass_mg, rel=1e-2)
+    assert two.groove_life_h == alone.groove_life_h == pytest.approx(2.0)
 
 
 def test_groove_life_is_where_the_margin_reaches_zero(field_45):
