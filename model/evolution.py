@@ -1004,7 +1004,7 @@ class _March:
         life = 0.0 if margin <= 0 else math.nan
         loaded = 0.0
         steps = 0
-        solved = (0.0, 0.0, margin)  # passes, raceway depth and margin at the last solve
+        solved = (0.0, 0.0, margin, drop)  # passes, raceway depth, margin, drop at the last solve
         margin_rate = 0.0
         side_area = self.side_area()
         per_joule = float(self.impact_curve.rate(0.0)[1])
@@ -1097,7 +1097,7 @@ class _March:
             # the worn depths have moved by more than the step's tolerance
             drop = self.geo.drop + float(side_depth.mean())
             u_race = float(self.race_curve.at(n)[-1]) * h
-            moved = max(abs(u_race - solved[1]), abs(drop - self.geo.drop - solved[0]))
+            moved = max(abs(u_race - solved[1]), abs(drop - solved[3]))
             at_target = n >= targets[ti]
             if moved > self.tol * GEOMETRY_STEP or at_target:
                 old_n, old_margin = solved[0], solved[2]
@@ -1106,7 +1106,7 @@ class _March:
                     # the groove stopped unloading its ball since the last solve (linear)
                     life = (n - margin / (margin - old_margin) * (n - old_n)) / f_p
                 margin_rate = (margin - old_margin) / (n - old_n) if n > old_n else 0.0
-                solved = (n, u_race, margin)
+                solved = (n, u_race, margin, drop)
                 loaded_now = margin <= 0
                 if loaded_now != (side_margin <= 0) or (
                     loaded_now and abs(margin - side_margin) > SIDE_REBUILD
