@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+
 from groovewear.sweeps.errors import DatasetError, GroovewearError, one_line
 from groovewear.sweeps.registry import EXTRA_DIMS, STATUS_OK
 from groovewear.sweeps.stores import is_zarr_store, open_raw, with_labels
@@ -210,6 +211,8 @@ def open_many(paths: Sequence[str | Path]) -> xr.Dataset:
         A file is refused by :func:`open_results`, or the files overlap or do not tile a
         regular grid.
     """
+    from groovewear.sweeps.combine import combine  # it builds on this module
+
     paths = [Path(p) for p in paths]
     if not paths:
         raise DatasetError("no results file given")
@@ -219,152 +222,12 @@ def open_many(paths: Sequence[str | Path]) -> xr.Dataset:
     try:
         for p in paths:
             datasets.append(open_results(p, chunks={}))
-        combined = _combine(datasets, paths)
+        combined = combine(datasets, paths)
     except DatasetError:
         for d in datasets:
             d.close()
         raise
     combined.set_close(lambda: [d.close() for d in datasets])
-    return combined
-
-
-def _combine(datasets: list[xr.Dataset], paths: list[Path]) -> xr.Dataset:
-    hashes = [str(d.attrs.get("config_sha256", "")) for d in datasets]
-    differences = config_differences(datasets, paths) if len(set(hashes)) > 1 else []
-    shapes = {point_dims(d) for d in datasets}
-    if len(shapes) == 1 and next(iter(shapes)) in (("sample",), ("point",)):
-        combined = _concat_points(datasets, paths, hashes)
-        if differences:
-            combined.attrs["source_config_differences"] = differences
-        return combined
-    if len({frozenset(shape) for shape in shapes}) > 1:
-        described = "; ".join(
-            f"{p.name}: {', '.join(point_dims(d)) or '(none)'}"
-            for p, d in zip(paths, datasets, strict=True)
-        )
-        raise DatasetError(
-            f"cannot combine files with different sweep axes ({described}); "
-            "combine sweeps over the same axes"
-        )
-    try:
-        combined = xr.combine_by_coords(
-            datasets,
-            compat="no_conflicts",
-            data_vars="all",
-            coords="different",
-            join="outer",
-            combine_attrs="drop_conflicts",
-        )
-    except (ValueError, KeyError) as exc:
-        names = ", ".join(str(p) for p in paths)
-        reason = str(exc).strip().splitlines()[0]
-        raise DatasetError(f"{names}: cannot combine along the coordinates ({reason})") from None
-    if not isinstance(combined, xr.Dataset):  # combine_by_coords may return a DataArray
-        combined = combined.to_dataset()
-    for dim in combined.dims:
-        if dim in combined.indexes and not combined.indexes[dim].is_unique:
-            index = combined.indexes[dim]
-            twice = _format_value(index[index.duplicated()][0])
-            names = ", ".join(str(p) for p in paths)
-            raise DatasetError(
-                f"{names}: the files overlap in {dim} (at {dim}={twice}); "
-                "combine files over disjoint coordinates"
-            )
-    combined.attrs["source_files"] = [str(p) for p in paths]
-    combined.attrs["source_config_sha256"] = hashes
-    if differences:
-        combined.attrs["source_config_differences"] = differences
-    combined.attrs["source"] = "groovewear"
-    return combined
-
-
-#: config tables that do not change what a point computes, or that describe the axes
-_NOT_COMPARED = ("sweep", "output", "execution", "optimise")
-
-
-def _flat(node: Any, prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, value in node.items():
-        path = f"{prefix}{key}"
-        if isinstance(value, dict):
-            out.update(_flat(value, path + "."))
-        else:
-            out[path] = value
-    return out
-
-
-def _swept_paths(config: dict[str, Any]) -> set[str]:
-    """Config paths that are axes (or sampled, or listed points) of a config's [sweep]."""
-    sweep = config.get("sweep", {})
-    paths: set[str] = set()
-    for point in sweep.get("points", []) or []:
-        for key, value in point.items():
-            if isinstance(value, dict) and "." not in key:
-                paths.update(f"{key}.{k}" for k in value)
-            else:
-                paths.add(key)
-    range_keys = {"start", "stop", "num", "step"}
-
-    def walk(node: dict[str, Any], prefix: str) -> None:
-        for key, value in node.items():
-            if isinstance(value, dict) and not set(value) & range_keys:
-                walk(value, f"{prefix}{key}.")
-            else:
-                paths.add(f"{prefix}{key}")
-
-    walk({k: v for k, v in sweep.items() if isinstance(v, dict)}, "")
-    return paths
-
-
-def config_differences(datasets: Sequence[xr.Dataset], paths: Sequence[Path]) -> list[str]:
-    """The config keys other than the sweep axes whose values differ between the files, as
-    ``"operating.duration_h (a.nc: 3, b.nc: 1)"`` (from each file's ``config`` attribute, the
-    resolved config; a key swept in any file is not compared)."""
-    import tomllib
-
-    flats: list[dict[str, Any]] = []
-    swept: set[str] = set()
-    for d in datasets:
-        try:
-            config = tomllib.loads(str(d.attrs.get("config", "")))
-        except tomllib.TOMLDecodeError:
-            config = {}
-        swept |= _swept_paths(config)
-        flats.append(_flat({k: v for k, v in config.items() if k not in _NOT_COMPARED}))
-    keys = sorted(set().union(*flats) - swept)
-    out = []
-    for key in keys:
-        values = [f.get(key, "(unset)") for f in flats]
-        if all(v == values[0] for v in values[1:]):
-            continue
-        shown = ", ".join(
-            f"{Path(p).name}: {_format_value(v) if not isinstance(v, str) else v}"
-            for p, v in zip(paths, values, strict=True)
-        )
-        out.append(f"{key} ({shown})")
-    return out
-
-
-def _concat_points(datasets: list[xr.Dataset], paths: list[Path], hashes: list[str]) -> xr.Dataset:
-    """Sampled designs (``sample`` / ``point`` numbered 0..n-1 in every file) are appended,
-    renumbered, with ``source_index`` saying which file each point came from."""
-    dim = point_dims(datasets[0])[0]
-    tagged = [
-        d.assign_coords(source_index=(dim, np.full(d.sizes[dim], i, dtype=np.int64)))
-        for i, d in enumerate(datasets)
-    ]
-    combined = xr.concat(
-        tagged, dim=dim, data_vars="all", join="outer", combine_attrs="drop_conflicts"
-    )
-    attrs = dict(combined[dim].attrs) if dim in combined.coords else {}
-    combined = combined.assign_coords({dim: (dim, np.arange(combined.sizes[dim]), attrs)})
-    combined["source_index"].attrs = {
-        "units": "1",
-        "long_name": "position of the point's file in the source_files attribute",
-    }
-    combined.attrs["source_files"] = [str(p) for p in paths]
-    combined.attrs["source_config_sha256"] = hashes
-    combined.attrs["source"] = "groovewear"
     return combined
 
 
@@ -443,7 +306,8 @@ def check_dim(ds: xr.Dataset, dim: str, option: str) -> None:
 # select
 
 
-def _format_value(value: Any) -> str:
+def format_value(value: Any) -> str:
+    """A coordinate value in a message: a float as ``%g``, anything else as ``str``."""
     if isinstance(value, float | np.floating):
         return f"{float(value):g}"
     return str(value)
@@ -454,7 +318,7 @@ def _describe_range(dim: str, values: np.ndarray, units: str = "") -> str:
         return f"valid {dim}: {_listing(str(v) for v in values)}"
     lo, hi = np.nanmin(values), np.nanmax(values)
     unit = f" {units}" if units and units != "1" else ""
-    return f"{dim} ranges {_format_value(lo)} to {_format_value(hi)}{unit} ({values.size} values)"
+    return f"{dim} ranges {format_value(lo)} to {format_value(hi)}{unit} ({values.size} values)"
 
 
 def _nearest_index(
@@ -483,7 +347,7 @@ def _nearest_index(
         if distance[index] <= spacing * (1 + 1e-9):
             return index, False
     raise DatasetError(
-        f"--sel {dim}={_format_value(target)}: out of range; {_describe_range(dim, values, units)}"
+        f"--sel {dim}={format_value(target)}: out of range; {_describe_range(dim, values, units)}"
     )
 
 
@@ -574,7 +438,7 @@ def select(ds: xr.Dataset, sel: Mapping[str, Any]) -> tuple[xr.Dataset, list[str
         )
         if not exact:
             notes.append(
-                f"note: {dim}={_format_value(raw)} -> nearest {_format_value(values[index])}"
+                f"note: {dim}={format_value(raw)} -> nearest {format_value(values[index])}"
             )
         indexers[dim] = index
     keep: dict[str, np.ndarray] = {}
