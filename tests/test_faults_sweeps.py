@@ -197,13 +197,13 @@ def assert_equals_clean(work: Path, out: Path) -> None:
 
 @pytest.fixture(scope="module")
 def live(work):
-    """A slow sweep (0.25 s per point, ~20 s) writing ``live.nc``, running while the tests
+    """A slow sweep (0.1 s per point, ~8 s) writing ``live.nc``, running while the tests
     below attack its output; the last of them checks what it wrote. Once its first part is
     written it is stopped (SIGSTOP to its process group: it still holds its lock and its
     parts) until that last test continues it, so that it outlasts the attacks however long a
     loaded machine makes them."""
     out = work / "live.nc"
-    proc = start_sweep(work, out, 0.25, subprocess.PIPE)
+    proc = start_sweep(work, out, 0.1, subprocess.PIPE)
     try:
         wait_for(lambda: part_files(out) >= 1 or proc.poll() is not None, "the first part")
         assert proc.poll() is None, proc.communicate()
