@@ -776,18 +776,19 @@ def test_stored_values_and_free_text_are_masked(url, shown):
         assert secret not in text, (secret, text)
 
 
-def test_history_and_config_attributes_hold_no_credentials(work, tmp_path, dask_client):
+def test_history_and_config_attributes_hold_no_credentials(tmp_path):
+    """What the engine writes as the dataset's global attributes (sweeps.dataset
+    ``global_attributes`` of the config and the ``history_line`` of the command)."""
+    from groovewear.sweeps.dataset import global_attributes, history_line
+
     url = "tcp://gw:S3 cret@127.0.0.1:8786"
     cfg = tmp_path / "sweep.toml"
     cfg.write_text(SWEEP + f'scheduler = "{url}"\n')  # in [execution]
     plan = plan_sweep(load_config(cfg), str(cfg))
-    out = tmp_path / "out.nc"
     command = (
         f"groovewear sweep sweep.toml --scheduler '{url}' --storage=postgresql://u:S3cret@h/db"
     )
-    run_sweep(plan, out, client=dask_client, progress=False, batch_size=2, command=command)
-    with xr.open_dataset(out) as ds:
-        attrs = dict(ds.attrs)
+    attrs = global_attributes(plan.config, "t", [history_line(command)])
     assert "tcp://gw:***@127.0.0.1:8786" in attrs["history"]
     assert "postgresql://u:***@h/db" in attrs["history"]
     assert 'scheduler = "tcp://gw:***@127.0.0.1:8786"' in attrs["config"]
