@@ -32,7 +32,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from groovewear.model import _kernels, damage, envelopes, outputs, wear  # noqa: E402
+from groovewear.model import _kernels, damage, end_fields, envelopes, outputs, wear  # noqa: E402
 from groovewear.sweeps import engine  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
@@ -90,12 +90,12 @@ def instrument() -> None:
         "contact_envelopes",
         "_cell_forces",
         "_cell_forces_into",
-        "_ends_together",
         "surface_rows",
         "patch_for",
         "loaded_window",
     ]:
         _patch(envelopes, name, f"envelopes.{name}")
+    _patch(end_fields, "_ends_together", "envelopes._ends_together")
     for name in ["cell_forces_into", "row_peaks_into", "envelopes", "envelopes_to", "shed_stats"]:
         _patch(_kernels, name, f"kernel.{name}")
     _patch(damage, "removal", "law.removal")

@@ -21,13 +21,9 @@ import numpy as np
 
 from groovewear.model import _alloc, damage, laws
 from groovewear.model.bonds import bond_strength
+from groovewear.model.end_fields import end_envelopes
 from groovewear.model.ends import contact_path, end_edges
-from groovewear.model.envelopes import (
-    Envelopes,
-    UniformSet,
-    end_envelopes,
-    surface_columns,
-)
+from groovewear.model.envelopes import Envelopes, UniformSet, surface_columns
 from groovewear.model.groove import edge_forces, groove_geometry, side_edge_shape
 from groovewear.model.hertz import truncations
 from groovewear.model.kinematics import kinematics
