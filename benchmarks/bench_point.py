@@ -26,6 +26,7 @@ import time  # noqa: E402
 
 from groovewear.model import Params, evaluate, force_field  # noqa: E402
 from groovewear.model.damage import LAWS  # noqa: E402
+from groovewear.model.parameters import MATERIALS  # noqa: E402
 
 
 def timed(params: Params, repeats: int) -> tuple[float, float, float]:
@@ -53,6 +54,11 @@ def main() -> None:
         ),
         "d 0.05 mm": base.with_(numerics={"particle_diameter": 0.05e-3}),
         "uncertainty_samples 64": base.with_(numerics={"uncertainty_samples": 64}),
+        "geometry_evolution (3 h marched)": base.with_(numerics={"geometry_evolution": True}),
+        "geometry_evolution, 45 steel": base.with_(
+            ring=MATERIALS["steel-45"], numerics={"geometry_evolution": True}
+        ),
+        "45 steel": base.with_(ring=MATERIALS["steel-45"]),
     }
     print(f"cores: {os.cpu_count()}, repeats: {args.repeats}")
     results = {}
@@ -77,6 +83,11 @@ def main() -> None:
     print(
         f"rate-impact / threshold law (min cpu): "
         f"{det / results['default point, threshold law']:.2f}x"
+    )
+    print(
+        f"geometry_evolution / fixed (min cpu, docs/model.md 17.6; issue 22: at most 5x): "
+        f"{results['geometry_evolution (3 h marched)'] / det:.1f}x at the defaults, "
+        f"{results['geometry_evolution, 45 steel'] / results['45 steel']:.1f}x on 45 steel"
     )
     for law in LAWS:
         print(f"{law + ' law on a stored force field':52s} min {law_time(base, law) * 1e6:7.1f} us")

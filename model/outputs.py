@@ -24,6 +24,10 @@ SIDES: tuple[str, str] = ("loaded", "other")
 #: designs share one coordinate.
 PSI_DEG: np.ndarray = np.arange(-180.0, 180.0, 0.5)
 
+#: Labels of the ``end`` dimension of the per-end-edge outputs of the worn geometry (docs/model.md
+#: 17.3): the groove's entry and exit end edges.
+ENDS: tuple[str, str] = ("entry", "exit")
+
 #: Regions of the groove pass (paper B's DEM split).
 REGIONS: tuple[str, str, str] = ("entry", "middle", "exit")
 
@@ -54,6 +58,7 @@ DIM_COORDS: dict[str, Any] = {
     "side": np.array(SIDES),
     "psi_deg": PSI_DEG,
     "region": np.array(REGIONS),
+    "end": np.array(ENDS),  # the worn geometry's end edges (docs/model.md 17.3)
     "pass_bin": None,  # the DEM's bins of the ball's travel (model.dem.outputs)
     "quantile": np.array(QUANTILES),  # the uncertainty bands' (docs/model.md 13)
 }
@@ -66,6 +71,7 @@ DIM_ATTRS: dict[str, dict[str, str]] = {
     "side": {"long_name": "groove side edge"},
     "psi_deg": {"units": "degree", "long_name": "azimuth around the raceway"},
     "region": {"long_name": "region of the groove pass"},
+    "end": {"long_name": "groove end edge"},
     "pass_bin": {"units": "1", "long_name": "bin of the ball's travel through the pass"},
     "quantile": {
         "units": "1",
@@ -286,6 +292,30 @@ class WearResult:
     ball_unloaded_in_groove: bool = output_field(
         "1", "ball carries no radial load anywhere inside the groove", dtype="bool"
     )
+    # the worn geometry at the end of the run (docs/model.md 17.3; with geometry_evolution
+    # false, the new groove's)
+    edge_recession_mm: Any = output_field(
+        "mm", "distance the worn end edge has receded into the ring", ("end",)
+    )
+    edge_radius_final_mm: Any = output_field(
+        "mm", "equivalent radius of the end edge's sharpest contact at the end of the run", ("end",)
+    )
+    edge_plastic_depth_um: Any = output_field(
+        "um", "deepest plastic run-in of the end edge (flow, no mass lost)", ("end",)
+    )
+    edge_lip_volume_mm3: Any = output_field(
+        "mm3", "volume the end edge's run-in pushed into a lip", ("end",)
+    )
+    groove_drop_final_um: float = output_field(
+        "um", "radial drop of a ball into the groove at the end of the run (side edges worn)"
+    )
+    unloading_margin_final_um: float = output_field(
+        "um", "unloading margin of the groove ball at the end of the run (< 0: loaded)"
+    )
+    groove_life_h: float = output_field(
+        "h", "first time the groove stopped unloading its ball (the duration if it never did)"
+    )
+    groove_loaded_h: float = output_field("h", "time the groove ball spent loaded in the run")
     # optional profiles around the raceway
     contact_load_N: Any = output_field("N", "outer contact load around the raceway", ("psi_deg",))
     contact_a_mm: Any = output_field(
@@ -312,11 +342,15 @@ class WearResult:
     #: or (K, 2) for the side edges, for statistics of sums over points (the optimiser's
     #: ``statistic``); None without uncertainty_samples
     draws: Any = field(default=None, repr=False, compare=False)
+    #: not an output: the worn geometry of a marched run (docs/model.md 17) for ``groovewear
+    #: evaluate --plot``: per end edge the profile (x [mm], the new and the worn surface [um])
+    #: and the wear mass against time; None without geometry_evolution
+    worn_geometry: Any = field(default=None, repr=False, compare=False)
 
     @classmethod
     def failed(cls, status: str, message: str, layers: int, profiles: bool = False) -> WearResult:
         """A result with every output missing (NaN), for an infeasible or failed point."""
-        sizes = {"layer": layers, "side": len(SIDES), "psi_deg": PSI_DEG.size}
+        sizes = {"layer": layers, "side": len(SIDES), "psi_deg": PSI_DEG.size, "end": len(ENDS)}
         return cls(status=status, message=message, **missing_arrays(cls, sizes, profiles))
 
     def to_dict(self, profiles: bool | None = None) -> dict[str, Any]:

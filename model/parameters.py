@@ -272,6 +272,9 @@ class Numerics:
     covariance_dof : int or None
         Degrees of freedom of the fit's residual variance (n tests - fitted parameters), of the
         multivariate t the draws come from; None: the shipped fit's.
+    geometry_evolution : bool
+        March the worn geometry over the run (docs/model.md 17, ``model.evolution``); False:
+        the groove's shape held for the whole duration (sections 5 to 12).
     """
 
     particle_diameter: float = D_REF
@@ -299,6 +302,7 @@ class Numerics:
     uncertainty_seed: int = 0
     covariance: tuple[tuple[float, ...], ...] | None = None
     covariance_dof: int | None = None
+    geometry_evolution: bool = False  # docs/model.md 17
 
     @property
     def impact_coefficient_used(self) -> float:

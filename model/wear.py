@@ -77,6 +77,10 @@ class ForceField:
         if self.outcome is not None:
             return self.outcome
         num = self.params.numerics
+        if num.geometry_evolution:  # the worn geometry marched (docs/model.md 17)
+            from groovewear.model import evolution
+
+            return evolution.march(self, [duration])[0]
         cycles = self.pass_frequency * duration
         removed = damage.removal(self, cycles, num)
         parts, impact_entry, impact_exit = _by_part(removed)
@@ -103,6 +107,7 @@ class ForceField:
             bond_strength_N=self.F_b,
             threshold_N=removed.reference_force,
             cycles=cycles,
+            **_fixed_geometry(self, duration),
         )
 
     def _wear_values(self, removed: damage.Removal | damage.DrawnRemoval) -> dict:
@@ -182,6 +187,14 @@ def _bands_of(values: dict) -> dict:
         out[f"{name}_band"] = flat[lo : lo + width].reshape(*a.shape[1:], flat.shape[-1])
         lo += width
     return out
+
+
+def _fixed_geometry(field: ForceField, duration: float) -> dict:
+    """The outputs of the worn geometry (docs/model.md 17.3) for the fixed one: the new
+    groove's (``evolution.fixed_outputs``)."""
+    from groovewear.model import evolution
+
+    return evolution.fixed_outputs(field, duration)
 
 
 def _by_part(removed: damage.Removal | damage.DrawnRemoval) -> tuple[dict, Any, Any]:
@@ -439,10 +452,14 @@ def evaluate_batch(points: Sequence[Params]) -> list[WearResult]:
         key = replace(params, operating=replace(params.operating, duration=0.0))
         groups.setdefault(key, []).append(i)
     out: list[WearResult | None] = [None] * len(points)
+    from groovewear.model import evolution
+
     for members in groups.values():
         field = force_field(points[members[0]])
-        for i in members:
-            out[i] = field.wear(points[i].operating.duration)
+        # one march for all the durations with geometry_evolution (docs/model.md 17)
+        results = evolution.batch(field, [points[i].operating.duration for i in members])
+        for i, result in zip(members, results, strict=True):
+            out[i] = result
     return out
 
 

@@ -439,6 +439,7 @@ def to_params(design: DesignConfig) -> Params:
             if m.covariance is None
             else tuple(tuple(float(v) for v in row) for row in m.covariance),
             covariance_dof=m.covariance_dof,
+            geometry_evolution=bool(m.geometry_evolution),
         ),
         dem=None if m.dem is None else to_dem_params(m.dem),
     )

@@ -347,6 +347,28 @@ def _spec_label(name: str) -> str:
     return f"{spec.long_name} [{spec.units}]"
 
 
+def _plot_worn(profiles: Any, history: Any, worn: dict) -> None:
+    """The worn geometry of a marched point (docs/model.md 17): each end edge's surface along
+    the groove's centreline, new and worn, and the wear mass against time."""
+    for (end, data), color in zip(worn["ends"].items(), ("tab:green", "tab:purple"), strict=True):
+        profiles.plot(data["x_mm"], data["new_um"], color=color, linestyle="--", linewidth=0.8)
+        profiles.plot(data["x_mm"], data["worn_um"], color=color, linewidth=1.2, label=end)
+    changed = [d["worn_um"][d["worn_um"] != d["new_um"]] for d in worn["ends"].values()]
+    low = min((float(c.min()) for c in changed if c.size), default=None)
+    if low is not None and low < 0:  # the worn part, not the recess wall's depth
+        profiles.set_ylim(1.5 * low, -0.15 * low)
+    profiles.set_xlabel("distance from the recess wall into the ring x [mm]")
+    profiles.set_ylabel("surface height, raceway = 0 [um]")
+    profiles.set_title("end edges, new (dashed) and worn (docs/model.md 17)", fontsize="medium")
+    profiles.legend(fontsize="small")
+    profiles.grid(True, alpha=0.3)
+    history.plot(worn["time_h"], worn["wear_mass_mg"], color="tab:blue", linewidth=1.2)
+    history.set_xlabel("time [h]")
+    history.set_ylabel(_spec_label("wear_mass_mg"))
+    history.set_title("wear over the run", fontsize="medium")
+    history.grid(True, alpha=0.3)
+
+
 def plot_point(result: WearResult, path: str, params: Params | None = None) -> None:
     """Two panels for one evaluated point: contact load around the raceway (paper A, Fig. 8)
     and the largest particle force per lattice layer (paper A, Fig. 12).
@@ -377,8 +399,13 @@ def plot_point(result: WearResult, path: str, params: Params | None = None) -> N
     load = np.asarray(result.contact_load_N, dtype=float)
     layer_force = np.asarray(result.max_force_per_layer_N, dtype=float)
     layers = np.arange(1, layer_force.size + 1)
-    fig = _figure(11.0, 4.2)
-    left, right = fig.subplots(1, 2, width_ratios=(1.6, 1.0))
+    worn = getattr(result, "worn_geometry", None)  # geometry_evolution (docs/model.md 17)
+    fig = _figure(11.0, 8.4 if worn is not None else 4.2)
+    if worn is not None:
+        (left, right), (profiles, history) = fig.subplots(2, 2, width_ratios=(1.6, 1.0))
+        _plot_worn(profiles, history, worn)
+    else:
+        left, right = fig.subplots(1, 2, width_ratios=(1.6, 1.0))
     left.plot(PSI_DEG, load, color="tab:blue", linewidth=1.2)
     if params is not None:
         centre = math.degrees(params.groove.center)

@@ -67,6 +67,7 @@ DIM_ATTRS: dict[str, dict[str, str]] = {
     "psi_deg": {"units": "degree", "long_name": "azimuth around the raceway"},
     "region": {"long_name": "region of the groove pass"},
     "pass_bin": {"units": "1", "long_name": "bin of the ball's travel over the groove"},
+    "end": {"long_name": "groove end edge"},
 }
 
 

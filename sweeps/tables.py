@@ -341,6 +341,9 @@ class ModelTable(_Table):
     covariance_coordinates: list[str] | None = None
     covariance: list[list[float]] | None = None
     covariance_dof: int | None = Field(None, ge=1, le=10000)
+    # docs/model.md 17: the worn geometry marched over the run; left out (None): false, and
+    # absent from the resolved config, so that the hash of every config before it stays
+    geometry_evolution: bool | None = None
     # "standin": the closed-form stand-in of model.standin, for testing sweeps and studies;
     # the evaluators are sweeps.evaluators' registry
     fidelity: Literal["analytic", "dem", "standin"] = "analytic"
@@ -355,6 +358,7 @@ class ModelTable(_Table):
     @model_validator(mode="after")
     def _uncertainty(self) -> ModelTable:
         check_uncertainty(self)
+        check_geometry_evolution(self)
         return self
 
     @property
@@ -362,6 +366,27 @@ class ModelTable(_Table):
         """The parameter draws K of the calibration's uncertainty (``uncertainty_samples``,
         0 when left out)."""
         return self.uncertainty_samples or _N.uncertainty_samples
+
+
+def check_geometry_evolution(m: ModelTable) -> None:
+    """``[model] geometry_evolution`` (docs/model.md 17) marches the surface laws' columns and
+    the analytic model's geometry. Raises ValueError naming the key."""
+    if not m.geometry_evolution:
+        return
+    from groovewear.model import laws
+
+    if not laws.get(m.damage_law).surface:
+        surface = [name for name in laws.names() if laws.get(name).surface]
+        raise ValueError(
+            f"model.geometry_evolution: the {m.damage_law} law does not act on the surface "
+            f"columns the march updates; use damage_law {' or '.join(map(repr, surface))}, "
+            "or geometry_evolution = false"
+        )
+    if m.fidelity != "analytic":
+        raise ValueError(
+            "model.geometry_evolution: the march is the analytic model's; "
+            f"fidelity {m.fidelity!r} needs geometry_evolution = false"
+        )
 
 
 def check_uncertainty(m: ModelTable) -> None:

@@ -134,7 +134,7 @@ def test_outputs_are_consistent_with_each_other() -> None:
         value = getattr(r, spec.name)
         if spec.dims == ("layer",):
             assert value.shape == (p.numerics.layers,), spec.name
-        elif spec.dims == ("side",):
+        elif spec.dims in (("side",), ("end",)):
             assert value.shape == (2,), spec.name
         elif spec.dtype == "f8":
             assert math.isfinite(value), spec.name
@@ -420,7 +420,10 @@ def test_output_specs_carry_what_a_dataset_writer_needs() -> None:
     assert len(names) == len(set(names))
     bands = {f"{name}_band" for name in BAND_OUTPUTS}
     assert (
-        set(names) == {f.name for f in fields(WearResult)} - {"status", "message", "draws"} - bands
+        set(names)
+        == {f.name for f in fields(WearResult)}
+        - {"status", "message", "draws", "worn_geometry"}
+        - bands
     )
     # the uncertainty bands (docs/model.md 13) only when asked for: the output's dims + quantile
     by_band = {s.name: s for s in output_specs(profiles=True, bands=True) if s.band}
