@@ -55,10 +55,10 @@ def main() -> None:
         "d 0.05 mm": base.with_(numerics={"particle_diameter": 0.05e-3}),
         "uncertainty_samples 64": base.with_(numerics={"uncertainty_samples": 64}),
         "geometry_evolution (3 h marched)": base.with_(numerics={"geometry_evolution": True}),
-        "geometry_evolution, 45 steel": base.with_(
-            ring=MATERIALS["steel-45"], numerics={"geometry_evolution": True}
+        "geometry_evolution, 45 steel": Params(ring=MATERIALS["steel-45"]).with_(
+            numerics={"geometry_evolution": True}
         ),
-        "45 steel": base.with_(ring=MATERIALS["steel-45"]),
+        "45 steel": Params(ring=MATERIALS["steel-45"]),
     }
     print(f"cores: {os.cpu_count()}, repeats: {args.repeats}")
     results = {}

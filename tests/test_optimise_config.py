@@ -120,8 +120,8 @@ BAD = [
         "unknown objective",
         ("n_trials = 5", 'n_trials = 5\nobjective = "wear_mg"'),
         r"optimise\.objective: unknown objective 'wear_mg'; allowed: the scalar outputs "
-        r"wear_mass_mg, wear_mass_raceway_mg, .*, groove_clearance_margin_um, or "
-        r"clearance_margin_um$",
+        r"wear_mass_mg, wear_mass_raceway_mg, .*, groove_clearance_margin_um, .*groove_life_h, "
+        r".*or clearance_margin_um$",
     ),
     (
         "unknown direction",
