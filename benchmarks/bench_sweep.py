@@ -196,6 +196,7 @@ def _report(name: str, plan, batch_size: int, repeat: int) -> dict[str, float]:
 def _idle_cpu(seconds: float = 5.0) -> None:
     """CPU share of one core an idle 2-worker cluster takes (client process, each worker)."""
     import psutil
+
     from groovewear.sweeps.cluster import open_client
 
     me = psutil.Process()

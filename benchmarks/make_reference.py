@@ -14,6 +14,7 @@ import subprocess
 from pathlib import Path
 
 import numpy as np
+
 from groovewear.model import Params, evaluate
 from groovewear.model.parameters import MATERIALS
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from groovewear.model.constants import D_REF, HV_REF
 from groovewear.model.lattice import HcpGeometry
 from groovewear.model.parameters import Material, Numerics

@@ -24,11 +24,12 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy.optimize import minimize
+
 from groovewear.model import laws
 from groovewear.model.bonds import fatigue_threshold, impact_coefficient_factor
 from groovewear.model.parameters import Params
 from groovewear.model.wear import ForceField, force_field
-from scipy.optimize import minimize
 
 
 @dataclass(frozen=True)

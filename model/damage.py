@@ -28,10 +28,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy.special import gamma as gamma_function
+
 from groovewear.model import _kernels, laws
 from groovewear.model.bonds import fatigue_threshold, impact_coefficient_factor
 from groovewear.model.parameters import Numerics
-from scipy.special import gamma as gamma_function
 
 #: Parts of the surface: raceway contacts, the groove's loaded and other side edge, the entry and
 #: the exit end edge.

@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from groovewear.model.constants import GRAVITY
 from groovewear.model.groove import (
     GrooveGeometry,

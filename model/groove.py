@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from groovewear.model.hertz import ContactShape, contact_shape
 from groovewear.model.parameters import Params
 

@@ -15,9 +15,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from groovewear.model.parameters import Material
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
+
+from groovewear.model.parameters import Material
 
 # k = a/b is found on [1, K_MAX]; F(rho) -> 1 as k -> infinity (line contact).
 _K_MAX = 1.0e4

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from groovewear.model.constants import GRAVITY
 from groovewear.model.parameters import Params
 

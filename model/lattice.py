@@ -22,6 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from groovewear.model import _kernels
 
 SQRT3_2 = math.sqrt(3.0) / 2.0

@@ -19,10 +19,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.optimize import brentq
+
 from groovewear.model.groove import groove_geometry
 from groovewear.model.outputs import PSI_DEG, WearResult
 from groovewear.model.parameters import Params
-from scipy.optimize import brentq
 
 APPROACH_UM = 20.0
 OPTIMUM = {"span_deg": 20.0, "width_mm": 2.5, "edge_radius_mm": 0.3}

@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
+
 from groovewear.model import laws
 
 if TYPE_CHECKING:

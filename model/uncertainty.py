@@ -25,6 +25,7 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+
 from groovewear.model import laws
 from groovewear.model.outputs import QUANTILES
 from groovewear.model.parameters import Numerics

@@ -35,10 +35,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from optuna.storages.journal import JournalFileBackend
+
 from groovewear.optimise._optuna import BaseJournalFileLock
 from groovewear.sweeps.errors import ConfigError
 from groovewear.sweeps.stops import deferred
-from optuna.storages.journal import JournalFileBackend
 
 #: suffix of the flock file that serialises the writers of a journal
 WRITE_LOCK_SUFFIX = ".write-lock"

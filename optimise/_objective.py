@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
 from groovewear.model.outputs import WearResult
 from groovewear.model.parameters import Params
 from groovewear.optimise._space import MARGIN_OBJECTIVE, Condition, OptimiseConfig

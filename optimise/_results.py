@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 import optuna
+from optuna.trial import FrozenTrial, TrialState
+
 from groovewear.model.outputs import OutputSpec, output_specs
 from groovewear.optimise._objective import Evaluation, evaluate_design, evaluator_for
 from groovewear.optimise._space import MARGIN_OBJECTIVE, OptimiseConfig, scalar_outputs
@@ -26,7 +28,6 @@ from groovewear.sweeps.registry import (
     STATUS_OK,
     units_of,
 )
-from optuna.trial import FrozenTrial, TrialState
 
 #: CF flag values of the ``state`` variable (optuna's TrialState numbering)
 STATE_FLAGS = {s.name.lower(): int(s.value) for s in TrialState}

@@ -12,16 +12,17 @@ from pathlib import Path
 from typing import Any
 
 import optuna
-from groovewear.model.outputs import output_specs
-from groovewear.sweeps.config import DESIGN_TABLES, Config, DesignConfig, as_config
-from groovewear.sweeps.errors import ConfigError
-from groovewear.sweeps.outputs_guard import check_study_name
 from optuna.distributions import (
     BaseDistribution,
     CategoricalDistribution,
     FloatDistribution,
     IntDistribution,
 )
+
+from groovewear.model.outputs import output_specs
+from groovewear.sweeps.config import DESIGN_TABLES, Config, DesignConfig, as_config
+from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.outputs_guard import check_study_name
 
 SAMPLERS: tuple[str, ...] = ("tpe", "nsga2", "gp", "cmaes", "random")
 #: samplers that search a Pareto front (several objectives)

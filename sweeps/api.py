@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 import xarray as xr
+
 from groovewear.optimise import Report, run_optimisation
 from groovewear.sweeps.config import Config, get_path, load_config, parse_override, set_path
 from groovewear.sweeps.errors import ConfigError

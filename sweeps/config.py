@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 import tomli_w
+
 from groovewear.model.parameters import (
     MATERIALS,
     Bearing,

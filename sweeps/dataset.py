@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
 from groovewear.sweeps.errors import one_line
 from groovewear.sweeps.grid import Sweep
 from groovewear.sweeps.layout import Layout, dim_coord, make_layout, pack_results
@@ -449,6 +450,7 @@ def assert_datasets_equal(
         With xarray's description of the first difference.
     """
     import xarray as xr
+
     from groovewear.sweeps.stores import open_raw
 
     def load(x: Any) -> xr.Dataset:

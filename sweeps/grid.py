@@ -41,6 +41,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
+
 from groovewear.sweeps.config import DESIGN_TABLES, Config, ConfigError, as_config, get_path
 from groovewear.sweeps.registry import RESERVED_DIMS, key_attrs, long_name_of, units_of
 

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
 from groovewear.sweeps.registry import (
     STATUS_CODES,
     STATUS_ERROR,

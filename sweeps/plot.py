@@ -21,12 +21,13 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
 from groovewear.model.outputs import PSI_DEG, WearResult, output_specs
 from groovewear.model.parameters import Params
 from groovewear.sweeps.errors import PlotError
 from groovewear.sweeps.query import check_variables, select, status_mask
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 __all__ = ["PlotError", "axis_label", "plot_heatmap", "plot_line", "plot_point"]
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+
 from groovewear.model import laws
 from groovewear.model.outputs import DIM_COORDS, STATUS_CODES, OutputSpec, output_specs
 

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+
 from groovewear.sweeps.errors import ConfigError, DatasetError
 
 __all__ = [

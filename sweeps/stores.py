@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
 from groovewear.sweeps.errors import ConfigError
 
 if TYPE_CHECKING:  # the read side (query, plot) imports this module: keep it light
@@ -185,6 +186,7 @@ def assemble_zarr(
     import dask.array as da
     import xarray as xr
     import zarr
+
     from groovewear.sweeps.dataset import (
         MESSAGE_ATTRS,
         STATUS_ATTRS,

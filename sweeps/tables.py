@@ -15,10 +15,11 @@ from __future__ import annotations
 import math
 from typing import Any, Literal
 
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
 from groovewear.model import laws
 from groovewear.model.parameters import MATERIALS, Bearing, Groove, Numerics, Operating
 from groovewear.sweeps.errors import ConfigError
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 __all__ = [
     "ALL_TABLES",

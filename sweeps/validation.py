@@ -8,6 +8,7 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
+
 from groovewear.model import evaluate as _evaluate
 from groovewear.model.calibration import WearTest, fit_law, test_params
 from groovewear.model.outputs import PSI_DEG

@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 import xarray as xr
 from conftest import run_cli
+
 from groovewear.sweeps import engine
 from groovewear.sweeps.cli import main
 from groovewear.sweeps.config import load_config, strip_secrets

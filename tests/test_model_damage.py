@@ -227,7 +227,7 @@ def test_row_peaks_equal_the_layer_one_envelope(load: float, substeps: int) -> N
 def test_every_law_fills_every_output(law: str) -> None:
     r = evaluate(light(law, {"profiles": True}))
     assert r.status == "ok", r.message
-    sizes = {"layer": LIGHT["layers"], "side": len(SIDES), "psi_deg": PSI_DEG.size}
+    sizes = {"layer": LIGHT["layers"], "side": len(SIDES), "psi_deg": PSI_DEG.size, "end": 2}
     specs = output_specs(profiles=True)
     assert {"wear_mass_entry_mg", "wear_mass_exit_mg", "wear_depth_mean_um"} <= {
         s.name for s in specs

@@ -14,6 +14,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import xarray as xr
+
 from groovewear.model import bonds, damage, evaluate
 from groovewear.model.bonds import (
     bond_strength,

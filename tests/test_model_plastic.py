@@ -14,6 +14,12 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import quad, solve_ivp
+from scipy.optimize import brentq
+from scipy.special import ellipe, ellipk
+
 from groovewear.model import ends, hertz, impacts
 from groovewear.model.constants import GRAVITY, HV_TO_PA
 from groovewear.model.groove import end_edge_shape, groove_geometry, side_edge_shape
@@ -28,11 +34,6 @@ from groovewear.model.loads import ball_set_loads, raceway_load_at
 from groovewear.model.outputs import output_specs
 from groovewear.model.parameters import MATERIALS, Material, Params
 from groovewear.model.wear import evaluate
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from scipy.integrate import quad, solve_ivp
-from scipy.optimize import brentq
-from scipy.special import ellipe, ellipk
 
 D = 0.1e-3  # [m] paper A's particle diameter
 GEOM = HcpGeometry(D)

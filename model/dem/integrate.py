@@ -16,6 +16,7 @@ Gershgorin's theorem over the bonded lattice's translational and rotational stif
 from __future__ import annotations
 
 import numpy as np
+
 from groovewear.model.dem.bonds import bond_energy
 from groovewear.model.dem.kernels import _forces, run_chunk
 from groovewear.model.dem.state import (

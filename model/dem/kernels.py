@@ -13,6 +13,7 @@ import math
 
 import numba as nb
 import numpy as np
+
 from groovewear.model.dem.bonds import bond_forces
 from groovewear.model.dem.contacts import hertz_mindlin
 from groovewear.model.dem.state import (

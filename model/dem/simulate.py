@@ -8,6 +8,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+
 from groovewear.model.dem import state as st
 from groovewear.model.dem.bonds import Bonds, BondSpec, bond_pairs, make_bonds
 from groovewear.model.dem.integrate import (

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
+from scipy.spatial import cKDTree
+
 from groovewear.model.dem.bonds import (
     S_OMEGA,
     S_POS,
@@ -33,7 +35,6 @@ from groovewear.model.dem.contacts import (
     effective_shear_modulus,
     tsuji_alpha,
 )
-from scipy.spatial import cKDTree
 
 # indices of the ball-load vector handed to the kernel
 L_MODE, L_Q0, L_TRAMP, L_T, L_KI = 0, 1, 2, 3, 4

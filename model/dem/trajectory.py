@@ -30,6 +30,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from groovewear.model.groove import GrooveGeometry, groove_geometry
 from groovewear.model.hertz import combined_stiffness, inner_race_shape, outer_race_shape
 from groovewear.model.kinematics import Kinematics, kinematics

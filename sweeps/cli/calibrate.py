@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+
 from groovewear.model import laws
 from groovewear.model.calibration import LawFit, WearTest, fit_law
 from groovewear.sweeps.cli._options import (

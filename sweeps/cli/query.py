@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+
 from groovewear.sweeps.cli._options import add_command, add_results_options
 from groovewear.sweeps.errors import DatasetError
 from groovewear.sweeps.query import (
