@@ -3,6 +3,7 @@ kept, the DEM table resolved; the registries of sweeps/registry.py."""
 
 from __future__ import annotations
 
+import hashlib
 import tomllib
 
 import numpy as np
@@ -10,7 +11,7 @@ import pytest
 from helpers import standin_study, toml_text
 
 from groovewear.sweeps import config as config_mod
-from groovewear.sweeps.config import Config, load_config
+from groovewear.sweeps.config import Config, load_config, to_toml
 from groovewear.sweeps.errors import ConfigError
 from groovewear.sweeps.tables import DesignConfig, construct_checked
 
@@ -84,10 +85,18 @@ def test_the_config_is_frozen_and_its_tables_are_copies():
 
 
 def test_the_hash_keeps_its_definition():
-    """config_sha256 of files written before must still match (a resume compares them)."""
+    """config_sha256 is the sha256 of the resolved TOML without [output] and [execution] (a
+    resume compares it). Its value for the default config moved with the defaults of
+    docs/model.md 16 and 17 (the refitted laws, the materials' hardness, geometry_evolution):
+    a sweep interrupted before them is refused on resume ("config differs"), as it must be,
+    since its points were computed by the elastic model."""
     assert load_config(None).sha256 == (
-        "d780b172677bb14eba20c121f185ef2170ffa49974a049d4e3d0be069f50eaaf"
+        "29d0fa54536ac20cf716d61be9c6ea495b0ba2d867dca87ed671813095dc4d5d"
     )
+    resolved = {
+        k: v for k, v in load_config(None).resolved.items() if k not in ("output", "execution")
+    }
+    assert load_config(None).sha256 == hashlib.sha256(to_toml(resolved).encode()).hexdigest()
     # [output] and [execution] are not hashed; the stored TOML is the resolved config
     config = load_config(None, ["output.path=x.nc", "execution.workers=4"])
     assert config.sha256 == load_config(None).sha256
