@@ -112,7 +112,7 @@ def test_select_exact_nearest_and_strings(grid_file, opened):
         select(ds, {"side": "left"})
     with pytest.raises(
         DatasetError,
-        match=r"--sel load: unknown dimension; valid: speed_rpm, radial_load_N, span_deg, layer, side$",
+        match=r"--sel load: unknown dimension; valid: speed_rpm, radial_load_N, span_deg, layer, side, end$",
     ):
         select(ds, {"load": 1})
     with pytest.raises(DatasetError, match=r"--sel span_deg=wide: not a number"):
@@ -389,7 +389,7 @@ def test_per_layer_variable_gives_one_row_per_layer(grid_file, capsys):
     [
         (
             ["--sel", "load=1"],
-            r"--sel load: unknown dimension; valid: speed_rpm, radial_load_N, span_deg, layer, side$",
+            r"--sel load: unknown dimension; valid: speed_rpm, radial_load_N, span_deg, layer, side, end$",
         ),
         (
             ["--sel", "speed_rpm=9000"],

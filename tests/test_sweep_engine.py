@@ -121,6 +121,7 @@ def test_file_layout_read_with_the_netcdf4_library(tmp_path, dask_client):
             "width_mm": 3,
             "layer": 12,
             "side": 2,
+            "end": 2,
         }
         speed = nc["speed_rpm"]
         assert speed.units == "rpm"
