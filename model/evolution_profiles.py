@@ -1,0 +1,348 @@
+"""The end edges' worn profiles (docs/model.md 17.1, 17.2): their state, the ball's contacts on a
+profile by an elastic foundation and the plastic run-in's rounding (compiled), the spread of a
+removal over its footprint, and the outputs of the march's geometry (``model.evolution``)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numba as nb
+import numpy as np
+
+#: Depth below the raceway that marks a worn or rounded end edge for the recession [m].
+RECESSION_DEPTH = 1e-6
+
+# ---------------------------------------------------------------------------------------------
+# contact on a worn profile (elastic foundation), compiled
+
+
+@nb.njit(cache=True)
+def _winkler_one(gaps: np.ndarray, load: float, k_dx: float) -> float:  # pragma: no cover
+    """Penetration delta with k dx sum_i max(delta - gap_i, 0) = load [m]: Newton's method
+    from above on that convex, piecewise linear function of delta, delta <- (load / (k dx) +
+    sum_{gap_i < delta} gap_i) / #{gap_i < delta}, which falls monotonically to the exact root in
+    a few passes (no sort)."""
+    L = load / k_dx
+    delta = gaps.min() + L  # all the load on the nearest point: an upper bound
+    for _ in range(200):
+        total = 0.0
+        count = 0
+        for g in gaps:
+            if g < delta:
+                total += g
+                count += 1
+        new = (L + total) / count
+        if new >= delta * (1.0 - 1e-15):
+            return new
+        delta = new
+    return delta
+
+
+@nb.njit(cache=True)
+def _profile_contacts(
+    xs: np.ndarray,
+    ss: np.ndarray,
+    R: float,
+    Z0: float,
+    avail: float,
+    K_n: float,
+    body: float,
+    impact_force: float,
+    k_dx: float,
+    exponent: float,
+    positions: int,
+    qs_out: np.ndarray,
+    imp_out: np.ndarray,
+) -> tuple:  # pragma: no cover - compiled
+    """The ball rolling over a profile ss(xs) (heights above the raceway, x into the ring),
+    coming from the groove with its centre at Z0 (docs/model.md 17.2, step 2). It first meets
+    the profile at X_0 = min_i [x_i - sqrt(R^2 - (Z0 - s_i)^2)] (the impact); at ``positions``
+    ball positions X from there to the window's end its centre height is Zc(X) = max(Z0,
+    max_i s_i + sqrt(R^2 - (x_i - X)^2)) (it rests where the profile holds it up; no derivative
+    of the grid). At each position resting on the end edge an elastic foundation under the ball
+    carries the ball-set load at that descent d = R - Zc, K_n max(avail - d, 0)^(3/2) + body
+    (docs/model.md 3: the ball's approach ``avail`` less its descent; penetration delta,
+    pressure k (delta - gap)); at the first contact, the impact force. Fills ``qs_out`` and
+    ``imp_out`` with the largest foundation pressure to ``exponent`` over the positions (the
+    spread of the removals). Returns (the largest quasi-static delta, its support index, the
+    largest delta of any contact)."""
+    n = xs.size
+    dx = xs[1] - xs[0]
+    for i in range(n):
+        qs_out[i] = 0.0
+        imp_out[i] = 0.0
+    x_first = 1e30
+    for i in range(n):
+        dz = Z0 - ss[i]
+        if dz < R:
+            xf = xs[i] - math.sqrt(R * R - dz * dz)
+            if xf < x_first:
+                x_first = xf
+    if x_first > 1e29:
+        return 0.0, 0, 0.0
+    # a point farther from the ball's axis than sqrt(2 R relief) cannot hold it above Z0
+    relief = max(ss.max() - (Z0 - R), 0.0) + 1e-9
+    span = min(math.sqrt(2.0 * R * relief) + 2.0 * dx, R)
+    step = max((xs[n - 1] - x_first) / max(positions - 1, 1), dx)
+    gaps = np.empty(n)
+    d_sharp = 0.0
+    s_sharp = 0
+    d_max = 0.0
+    for k in range(positions):
+        X = x_first + k * step
+        if X > xs[n - 1]:
+            break
+        best = Z0
+        arg = -1
+        i0 = max(int((X - span - xs[0]) / dx), 0)
+        for i in range(i0, n):
+            d = xs[i] - X
+            if d >= span:
+                break
+            if d > -span:
+                z = ss[i] + math.sqrt(R * R - d * d)
+                if z > best:
+                    best = z
+                    arg = i
+        if k == 0:
+            P = impact_force
+        elif arg >= 0 and ss[arg] < -1e-12:
+            P = K_n * max(avail - (R - best), 0.0) ** 1.5 + body
+        else:
+            continue
+        if P <= 0:
+            continue
+        lo_i, hi_i = n, 0
+        for i in range(i0, n):
+            d = xs[i] - X
+            if d >= span:
+                break
+            if d > -span:
+                gaps[i] = max(best - math.sqrt(R * R - d * d) - ss[i], 0.0)
+                lo_i = min(lo_i, i)
+                hi_i = i + 1
+        if hi_i <= lo_i:
+            continue
+        delta = _winkler_one(gaps[lo_i:hi_i], P, k_dx)
+        d_max = max(d_max, delta)
+        if k > 0 and delta > d_sharp:
+            d_sharp = delta
+            s_sharp = arg
+        for i in range(lo_i, hi_i):
+            p = delta - gaps[i]
+            if p > 0:
+                w = p**exponent
+                if k == 0:
+                    if w > imp_out[i]:
+                        imp_out[i] = w
+                elif w > qs_out[i]:
+                    qs_out[i] = w
+    return d_sharp, s_sharp, d_max
+
+
+@nb.njit(cache=True)
+def _open_profile(s: np.ndarray, dx: float, r: float, ne: int, wall: float) -> np.ndarray:
+    """The profile s rounded by a disc of radius r (a morphological opening of the ring's
+    material: every convex corner sharper than r becomes an arc of radius r; the arc is cut at
+    ne grid steps, beyond which it lies deeper than the profile's relief); before the first
+    point the height ``wall`` (the recess, or the profile's own first height inside the grid)."""  # pragma: no cover - compiled
+    n = s.size
+    arc = np.empty(2 * ne + 1)
+    for k in range(-ne, ne + 1):
+        arc[k + ne] = math.sqrt(max(r * r - (k * dx) ** 2, 0.0))
+    centre = np.empty(n)
+    for c in range(n):
+        low = 1e30
+        for k in range(-ne, ne + 1):
+            i = c + k
+            v = (s[i] if i < n else s[n - 1]) if i >= 0 else wall
+            v -= arc[k + ne]
+            if v < low:
+                low = v
+        centre[c] = low
+    out = np.empty(n)
+    for i in range(n):
+        high = -1e30
+        for k in range(-ne, ne + 1):
+            c = i - k
+            if c < 0 or c >= n:
+                continue
+            v = centre[c] + arc[k + ne]
+            if v > high:
+                high = v
+        out[i] = min(high, s[i])
+    return out
+
+
+@dataclass
+class _End:
+    """One end edge's state (docs/model.md 17.1): the profile along the groove's centreline."""
+
+    x: np.ndarray
+    s0: np.ndarray  # the new groove's profile (fillet, then raceway) [m]
+    worn: np.ndarray  # removal depth u(x) [m]
+    plastic: np.ndarray  # plastic run-in depth [m]
+    width: float  # effective footprint width across, (pi / 2) a: volume = sum u dx width [m]
+    lip: float = 0.0  # volume pushed into a lip by the run-in [m^3]
+    radius: float = 0.0  # equivalent radius of the sharpest contact [m]
+    reach: float = 0.0  # the deepest reach of the ball used so far [m]
+    local_approach: float = 0.0  # the largest contact penetration so far [m]
+
+    _surface: np.ndarray | None = None
+
+    @property
+    def surface(self) -> np.ndarray:
+        """s0 - u - u_p, cached until :meth:`changed` (do not modify the array)."""
+        if self._surface is None:
+            self._surface = self.s0 - self.worn - self.plastic
+        return self._surface
+
+    def changed(self) -> None:
+        """The removal or the run-in moved: the surface is computed again when next asked."""
+        self._surface = None
+
+    def extend(self, length: float) -> None:
+        if self.x[-1] >= length:
+            return
+        dx = self.x[1] - self.x[0]
+        k = int(math.ceil((length - self.x[-1]) / dx)) + 8
+        extra = self.x[-1] + dx * np.arange(1, k + 1)
+        z = np.zeros(k)
+        self.x = np.concatenate([self.x, extra])
+        self.s0 = np.concatenate([self.s0, z])
+        self.worn = np.concatenate([self.worn, z])
+        self.plastic = np.concatenate([self.plastic, z])
+        self.changed()
+
+
+@dataclass
+class _Contact:
+    lo: int  # window start on the grid
+    qs_weight: np.ndarray  # spread of the quasi-static removal over the window
+    impact_weight: np.ndarray  # spread of the impact removal
+    delta: float  # the sharpest quasi-static contact's penetration [m]
+    support: int  # its support point (grid index)
+    approach: float  # the largest penetration of any contact [m]
+
+
+def particle_kernel(k: int) -> np.ndarray:
+    """The chord of a particle's section, sqrt(1 - (i / (k + 1))^2) for i = -k..k: a removal
+    spread over one particle diameter (2 k + 1 grid points) with smooth edges."""
+    i = np.arange(-k, k + 1, dtype=float)
+    return np.sqrt(np.maximum(1.0 - (i / (k + 1.0)) ** 2, 0.0))
+
+
+def _deposit(
+    end: _End, lo: int, weights: np.ndarray, volume: float, floor: float, particle: float
+) -> None:
+    """Spread ``volume`` [m^3] over the window starting at ``lo`` in proportion to ``weights``
+    averaged over one particle diameter (the lattice removes whole particles: no removal is
+    narrower than a particle, docs/model.md 17.2 step 4), no point deeper than ``floor`` below
+    the raceway (the ball's reach); what does not fit goes to the points with room, nearest the
+    footprint first (the receding front)."""
+    if volume <= 0 or weights.sum() <= 0:
+        return
+    dx = end.x[1] - end.x[0]
+    k = max(int(round(particle / (2.0 * dx))), 0)
+    if k:
+        weights = np.convolve(weights, particle_kernel(k), mode="full")
+        lo -= k
+        if lo < 0:
+            weights = weights[-lo:]
+            lo = 0
+        end.extend(end.x[0] + (lo + weights.size + 1) * dx)
+    cell = dx * end.width
+    n = weights.size
+    room = np.maximum(end.surface[lo : lo + n] + floor, 0.0) * cell
+    w = np.where(room > 0, weights, 0.0)
+    left = volume
+    for _ in range(6):
+        total = float(w.sum())
+        if total <= 0 or left <= volume * 1e-13:
+            break
+        put = np.minimum(left * w / total, room)
+        end.worn[lo : lo + n] += put / cell
+        end.changed()
+        room -= put
+        left -= float(put.sum())
+        w = np.where(room > 0, w, 0.0)
+    if left > volume * 1e-13:  # the rest into the front, beyond the footprint
+        room_all = np.maximum(end.surface + floor, 0.0) * cell
+        centre = lo + float(np.dot(np.arange(n), weights) / weights.sum())
+        order = np.argsort(np.abs(np.arange(end.x.size) - centre), kind="stable")
+        filled = np.cumsum(room_all[order])
+        k = int(np.searchsorted(filled, left))
+        take = order[: k + 1]
+        put = room_all[take].copy()
+        if k < take.size:
+            put[-1] -= filled[min(k, filled.size - 1)] - left
+        end.worn[take] += np.maximum(put, 0.0) / cell
+        end.changed()
+
+
+def _recession(x: np.ndarray, s: np.ndarray) -> float:
+    """Position of the end edge: the farthest point below the raceway by RECESSION_DEPTH [m]."""
+    below = np.nonzero(s < -RECESSION_DEPTH)[0]
+    return float(x[below[-1]]) if below.size else 0.0
+
+
+def _worn_geometry_of(state: Any, snap: Any) -> dict:
+    """The profiles and the wear history of a snapshot for plots (``WearResult.worn_geometry``):
+    per end edge x [mm], the new and the worn surface height [um] over the part that changed
+    (plus a reach each side), and the wear mass [mg] against time [h]."""
+    ends = {}
+    for name, e in zip(("entry", "exit"), snap.ends, strict=True):
+        changed = np.nonzero(np.abs(e["surface"] - e["s0"]) > 0)[0]
+        last = int(changed[-1]) if changed.size else 0
+        stop = min(last + int(state.reach0 / (e["x"][1] - e["x"][0])) + 1, e["x"].size)
+        ends[name] = dict(
+            x_mm=e["x"][:stop] * 1e3,
+            new_um=e["s0"][:stop] * 1e6,
+            worn_um=e["surface"][:stop] * 1e6,
+        )
+    m_p_mg = state.ff.particle_mass * 1e6
+    return dict(
+        ends=ends,
+        time_h=snap.history[:, 0] / 3600.0,
+        wear_mass_mg=snap.history[:, 1] * m_p_mg,
+    )
+
+
+def fixed_outputs(ff: Any, duration: float) -> dict:
+    """The outputs of docs/model.md 17.3 for the fixed geometry (``geometry_evolution =
+    false``): the new groove's, nothing recedes, flows or wears its margin; the groove works for
+    the whole duration if its margin is positive, else not at all."""
+    r_e = ff.params.groove.edge_radius
+    margin = float(ff.base.get("groove_clearance_margin_um", math.nan))
+    hours = duration / 3600.0
+    works = not margin <= 0.0  # a NaN or inf margin (no ball enters the groove) works
+    return dict(
+        edge_recession_mm=np.zeros(2),
+        edge_radius_final_mm=np.full(2, r_e * 1e3),
+        edge_plastic_depth_um=np.zeros(2),
+        edge_lip_volume_mm3=np.zeros(2),
+        groove_drop_final_um=float(ff.base.get("groove_drop_um", math.nan)),
+        unloading_margin_final_um=margin,
+        groove_life_h=hours if works else 0.0,
+        groove_loaded_h=0.0 if works else hours,
+    )
+
+
+def evolution_outputs(snap: Any, duration: float) -> dict:
+    """The outputs of docs/model.md 17.3 from a snapshot."""
+    life = snap.life if not math.isnan(snap.life) else duration
+    return dict(
+        edge_recession_mm=np.array([e["recession"] for e in snap.ends]) * 1e3,
+        edge_radius_final_mm=np.array([e["radius"] for e in snap.ends]) * 1e3,
+        edge_plastic_depth_um=np.array([e["plastic_depth"] for e in snap.ends]) * 1e6,
+        edge_lip_volume_mm3=np.array([e["lip"] for e in snap.ends]) * 1e9,
+        groove_drop_final_um=snap.drop * 1e6,
+        unloading_margin_final_um=snap.margin * 1e6,
+        groove_life_h=min(life, duration) / 3600.0,
+        groove_loaded_h=snap.loaded / 3600.0,
+    )
+
+
+__all__ = ["RECESSION_DEPTH", "evolution_outputs", "fixed_outputs", "particle_kernel"]

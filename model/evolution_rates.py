@@ -1,0 +1,445 @@
+"""The march's rates (docs/model.md 17.2, step 3): any damage law's removal against the passes,
+the ring's hardness and shakedown limit (16.1, 17.2 step 1), the end edges' quasi-static contact
+tabulated over the fillet radius, and the raceway's and the side edges' columns for the worn
+equilibrium (``model.evolution``)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from groovewear.model import damage
+
+#: Shakedown limits of the peak pressure over the hardness (Johnson ch. 9, docs/model.md 17.2):
+#: a point contact (b/a = 1) and a line contact (b/a -> 0), linear in b/a between.
+SHAKEDOWN_POINT = 0.9
+SHAKEDOWN_LINE = 0.77
+#: An end edge has blended into the raceway (docs/model.md 17.2, step 1) at the radius where
+#: its elastic peak pressure is within this factor of a flat edge's (r -> inf).
+BLEND = 1.1
+#: Vickers hardness of the presets where the material carries none (before docs/model.md 16).
+_FALLBACK_HV = {"steel-45": 200.0, "bearing-steel": 750.0, "si3n4": 1500.0}
+_HV_TO_PA = 9.807e6
+
+
+@dataclass
+class _Context:
+    params: Any
+    kin: Any
+    geo: Any
+    loads: Any
+    outer: Any
+    geom: Any
+    step: float
+    positions: np.ndarray
+    end_load0: tuple[float, float]
+
+
+# ---------------------------------------------------------------------------------------------
+# the law's removal as a function of the passes, for any law
+
+
+@dataclass
+class _Curve:
+    """A law's removal of some columns against the passes N, piecewise linear between the
+    tabulated N (exact for a law linear in N: two nodes)."""
+
+    N: np.ndarray
+    values: np.ndarray  # (len(N), k)
+
+    def at(self, n: float) -> np.ndarray:
+        N = self.N
+        if n <= N[0]:
+            return self.values[0]
+        if n >= N[-1]:
+            slope = (self.values[-1] - self.values[-2]) / (N[-1] - N[-2])
+            return self.values[-1] + slope * (n - N[-1])
+        i = int(np.searchsorted(N, n, side="right")) - 1
+        t = (n - N[i]) / (N[i + 1] - N[i])
+        return self.values[i] + t * (self.values[i + 1] - self.values[i])
+
+    def rate(self, n: float) -> np.ndarray:
+        """d values / dN on the segment holding n (per pass)."""
+        N = self.N
+        i = int(np.clip(np.searchsorted(N, n, side="right") - 1, 0, N.size - 2))
+        return (self.values[i + 1] - self.values[i]) / (N[i + 1] - N[i])
+
+
+def _law_values(ff: Any, cols: damage.SurfaceColumns, cycles: float, n_groups: int) -> np.ndarray:
+    """(parts by group, impact entry, impact exit, deepest column's layers) of the configured
+    law on ``cols`` after
+    ``cycles`` passes; ``cols.part`` holds group indices 0..n_groups-1 (the law's per-part sum
+    is a bincount over them)."""
+    field_ = replace(ff, surface=cols)
+    removal = damage.removal(field_, cycles, ff.params.numerics)
+    parts = np.zeros(max(n_groups, len(damage.PARTS)))
+    got = np.asarray(removal.parts, float)
+    if got.size < n_groups:  # a law that sums only the named parts: one group at a time
+        for g in range(n_groups):
+            sel = cols.part == g
+            one = damage.SurfaceColumns(
+                cols.force[sel],
+                cols.weight[sel],
+                np.zeros(int(sel.sum()), np.int64),
+                cols.impact_energy,
+            )
+            parts[g] = damage.removal(replace(ff, surface=one), cycles, ff.params.numerics).parts[0]
+    else:
+        parts[: got.size] = got
+    return np.concatenate(
+        [parts[:n_groups], np.asarray(removal.impact, float), [float(removal.deepest)]]
+    )
+
+
+def _curve(ff: Any, cols: damage.SurfaceColumns, n_max: float, n_groups: int) -> _Curve:
+    """The law's removal of ``cols`` from N = 0 to ``n_max``: nodes 0, 1, n_max when the law is
+    linear in N (checked: the removal at n_max is n_max times that at 1), else 48 log-spaced."""
+    n_max = max(float(n_max), 4.0)
+    full = _law_values(ff, cols, n_max, n_groups)
+    one = _law_values(ff, cols, 1.0, n_groups)
+    scale = max(float(np.abs(full).max()), 1e-300)
+    linear = bool(np.all(np.abs(full - n_max * one) <= 1e-9 * scale))
+    if linear:
+        return _Curve(np.array([0.0, 1.0, n_max]), np.stack([np.zeros_like(one), one, full]))
+    nodes = np.concatenate([[0.0], np.geomspace(1.0, n_max, 48)])
+    values = [np.zeros_like(one)] + [_law_values(ff, cols, n, n_groups) for n in nodes[1:]]
+    return _Curve(nodes, np.stack(values))
+
+
+# ---------------------------------------------------------------------------------------------
+# materials (docs/model.md 16.1, read defensively)
+
+
+def ring_hardness(params: Any) -> float:
+    """The ring's hardness H [Pa]: ``Material.hardness`` where the material has one, else its
+    ``hardness_HV``, else the preset's handbook value (docs/model.md 16.1); inf if none."""
+    ring = params.ring
+    H = getattr(ring, "hardness", None)
+    if H is not None:
+        return float(H)
+    HV = getattr(ring, "hardness_HV", None) or _FALLBACK_HV.get(ring.name)
+    return _HV_TO_PA * float(HV) if HV is not None else math.inf
+
+
+def shakedown_limit(H: float, aspect: float) -> float:
+    """Shakedown limit of the peak pressure [Pa]: 0.9 H for a point contact (b/a = 1), 0.77 H
+    for a line contact (b/a -> 0), linear in b/a between (docs/model.md 17.2, Johnson ch. 9)."""
+    a = min(max(aspect, 0.0), 1.0)
+    return H * (SHAKEDOWN_LINE + (SHAKEDOWN_POINT - SHAKEDOWN_LINE) * a)
+
+
+# ---------------------------------------------------------------------------------------------
+# end-edge tables over the fillet radius
+
+
+def quasi_static_contact(params: Any, load: float, H: float) -> tuple[float, float, float, float]:
+    """(semi_x, semi_y, p0, cap) of the quasi-static end-edge contact of a fillet of radius
+    ``params.groove.edge_radius`` under ``load`` (docs/model.md 6, 16.2): the Hertz ellipse of
+    ``groove.end_edge_shape`` capped at a = w/2 with p0 raised to carry the load, truncated at H
+    (the capped semi-axis stays, the other grows by lambda^2). The same arithmetic as
+    ``ends.end_edges``'s quasi-static contact."""
+    from groovewear.model.groove import end_edge_shape
+
+    shape = end_edge_shape(params)
+    a_e, b_e = (float(v) for v in shape.semi_axes(max(load, 0.0)))
+    a_cap = min(a_e, params.groove.width / 2.0)
+    p0 = 3.0 * load / (2.0 * math.pi * a_cap * b_e) if load > 0 else 0.0
+    if math.isfinite(H) and p0 > H:
+        cap = H / p0
+        lam = math.sqrt(2.0 / (3.0 * cap - cap**3))
+    else:
+        cap, lam = (H / p0 if p0 > 0 else math.inf), 1.0
+    if a_cap < a_e:
+        return a_cap, b_e * lam**2, p0, cap
+    return a_cap * lam, b_e * lam, p0, cap
+
+
+class _EndTable:
+    """The end edges' quasi-static contacts for fillet radii r_e 2^(k/2) up to r_max (where an
+    end edge has blended into the raceway, :data:`BLEND`), computed when first needed: the
+    contact of :func:`quasi_static_contact` moved along ``ends.contact_path`` over the lattice
+    alignments, its layer-1 peak forces from ``envelopes.contact_envelopes`` (section 8) and
+    the law's removal of those columns against N. Radius r_e is the force field's own columns."""
+
+    def __init__(self, ff: Any, ctx: _Context, n_max: float, H: float):
+        params = ctx.params
+        self.ff, self.ctx, self.n_max, self.H = ff, ctx, n_max, H
+        r_e = params.groove.edge_radius
+        P = max(ctx.end_load0)
+
+        def p0_end(r: float) -> float:
+            return quasi_static_contact(params.with_(groove={"edge_radius": r}), P, math.inf)[2]
+
+        flat = p0_end(1.0)
+        r_max = r_e
+        if p0_end(r_e) > BLEND * flat:
+            lo, hi = r_e, r_e * 2.0
+            while p0_end(hi) > BLEND * flat and hi < 1.0:
+                lo, hi = hi, hi * 2.0
+            for _ in range(30):
+                mid = math.sqrt(lo * hi)
+                lo, hi = (mid, hi) if p0_end(mid) > BLEND * flat else (lo, mid)
+            r_max = hi
+        radii = [r_e]
+        while radii[-1] * math.sqrt(2.0) < r_max * 0.999:
+            radii.append(radii[-1] * math.sqrt(2.0))
+        if r_max > radii[-1] * 1.0001:
+            radii.append(r_max)
+        self.radius = np.array(radii)
+        self.log_r = np.log(self.radius)
+        self.r_max = float(radii[-1])
+        # elastic peak pressure and aspect of every tabulated radius (cheap: Hertz only)
+        self.p0 = np.zeros((2, self.radius.size))
+        self.aspect = np.zeros((2, self.radius.size))
+        self.semi_x = np.zeros((2, self.radius.size))
+        for k, r in enumerate(radii):
+            pr = params.with_(groove={"edge_radius": r})
+            for j in range(2):
+                sx, sy, p0, _ = quasi_static_contact(pr, ctx.end_load0[j], math.inf)
+                self.p0[j, k], self.aspect[j, k], self.semi_x[j, k] = p0, sy / sx, sx
+        self._curves: dict[int, list[_Curve]] = {}
+
+    def curves(self, k: int) -> list[_Curve]:
+        """The law's quasi-static removal of each end's columns at radius k against N."""
+        if k not in self._curves:
+            ff = self.ff
+            if k == 0:
+                cols = _fixed_end_columns(ff)
+            else:
+                cols = self._columns(float(self.radius[k]))
+            self._curves[k] = [_curve(ff, c, self.n_max, 1) for c in cols]
+        return self._curves[k]
+
+    def _columns(self, r: float) -> list[damage.SurfaceColumns]:
+        from groovewear.model.ends import contact_path
+        from groovewear.model.envelopes import contact_envelopes
+
+        ctx = self.ctx
+        pr = ctx.params.with_(groove={"edge_radius": r})
+        path = contact_path(pr, ctx.geo.drop, ctx.step)
+        align = ctx.positions
+        n = align.size
+        out: list[damage.SurfaceColumns] = []
+        done: dict[tuple, damage.SurfaceColumns] = {}
+        for j in range(2):
+            contact = quasi_static_contact(pr, ctx.end_load0[j], self.H)
+            if contact in done:
+                out.append(done[contact])
+                continue
+            sx, sy, p0, cap = contact
+            if p0 <= 0:
+                cols = damage.SurfaceColumns(
+                    np.zeros(0), np.zeros(0), np.zeros(0, np.int64), np.zeros(2)
+                )
+            else:
+                kwargs = {"cap": np.full(n, min(cap, 1.0))} if math.isfinite(self.H) else {}
+                env, _, _ = contact_envelopes(
+                    np.full(n, sx),
+                    np.full(n, sy),
+                    np.full(n, p0),
+                    align[:, None] + path[None, :],
+                    None,
+                    ctx.geom,
+                    1,
+                    reduce_cols=False,
+                    **kwargs,
+                )
+                force = env[:, 0, 0].ravel()
+                keep = force > 0
+                m = int(keep.sum())
+                cols = damage.SurfaceColumns(
+                    force[keep], np.full(m, 1.0 / n), np.zeros(m, np.int64), np.zeros(2)
+                )
+            done[contact] = cols
+            out.append(cols)
+        return out
+
+    def weights(self, r: float) -> tuple[int, float]:
+        """Bracketing index and weight in log r."""
+        lr = self.log_r
+        if lr.size == 1:
+            return 0, 0.0
+        x = math.log(min(max(r, self.radius[0]), self.radius[-1]))
+        i = min(max(int(np.searchsorted(lr, x, side="right")) - 1, 0), lr.size - 2)
+        return i, (x - lr[i]) / (lr[i + 1] - lr[i])
+
+    def log_interp(self, arr: np.ndarray, r: float) -> float:
+        i, t = self.weights(r)
+        if arr.size == 1:
+            return float(arr[0])
+        lo, hi = float(arr[i]), float(arr[i + 1])
+        if lo > 0 and hi > 0:
+            return math.exp((1 - t) * math.log(lo) + t * math.log(hi))
+        return (1 - t) * lo + t * hi
+
+    def removal(self, end: int, r: float, n0: float, n1: float) -> float:
+        """The quasi-static removal of an end edge of radius r between N = n0 and n1, log-log
+        interpolated between the tabulated radii."""
+        i, t = self.weights(r)
+        lo = self.curves(i)[end]
+        inc_lo = float(lo.at(n1)[0] - lo.at(n0)[0])
+        if t <= 0.0:
+            return inc_lo
+        hi = self.curves(i + 1)[end]
+        inc_hi = float(hi.at(n1)[0] - hi.at(n0)[0])
+        if inc_lo > 0 and inc_hi > 0:
+            return math.exp((1 - t) * math.log(inc_lo) + t * math.log(inc_hi))
+        return (1 - t) * inc_lo + t * inc_hi
+
+    def rate(self, end: int, r: float, n: float) -> float:
+        """Per pass, the larger of the two bracketing radii's (for the step control)."""
+        i, t = self.weights(r)
+        rate = float(self.curves(i)[end].rate(n)[0])
+        if t > 0.0:
+            rate = max(rate, float(self.curves(i + 1)[end].rate(n)[0]))
+        return rate
+
+    def radius_at_p0(self, end: int, limit: float) -> float:
+        """The radius at which the elastic peak pressure falls to ``limit`` (log-log
+        interpolation; r_max if no tabulated radius gets there)."""
+        p = self.p0[end]
+        if p[0] <= limit:
+            return float(self.radius[0])
+        if p[-1] > limit:
+            return self.r_max
+        k = int(np.argmax(p <= limit))
+        lr = self.log_r[k - 1 : k + 1]
+        lp = np.log(p[k - 1 : k + 1])
+        return float(np.exp(lr[0] + (math.log(limit) - lp[0]) * (lr[1] - lr[0]) / (lp[1] - lp[0])))
+
+
+def _fixed_end_columns(ff: Any) -> list[damage.SurfaceColumns]:
+    """The force field's own end-edge columns (its fillet of radius r_e), group 0."""
+    cols = ff.surface
+    out = []
+    for name in ("entry", "exit"):
+        sel = cols.part == damage.PARTS.index(name)
+        out.append(
+            damage.SurfaceColumns(
+                cols.force[sel], cols.weight[sel], np.zeros(int(sel.sum()), np.int64), np.zeros(2)
+            )
+        )
+    return out
+
+
+def _subset(cols: damage.SurfaceColumns, sel: np.ndarray, part: Any) -> damage.SurfaceColumns:
+    part = np.broadcast_to(np.asarray(part, np.int64), (int(sel.sum()),)).copy()
+    return damage.SurfaceColumns(cols.force[sel], cols.weight[sel], part, np.zeros(2))
+
+
+def raceway_groups(state: Any) -> tuple:
+    """Raceway columns grouped by representative contact (an azimuth sample and its mirror
+    images) with their rows' layer-1 peak forces (``envelopes.surface_rows``), for the worn
+    depth under each raceway ball position."""
+    from groovewear.model.envelopes import surface_rows
+
+    ff = state.ff
+    race_set = ff.envelopes.raceway
+    dist = state.loads.distribution
+    psi = dist.psi.ravel()
+    inside = dist.inside.ravel()
+    kin = state.kin
+    P = (
+        dist.Q.ravel()
+        + np.where(inside, kin.centrifugal_force_groove, kin.centrifugal_force)
+        + kin.weight * np.cos(psi)
+    )
+    race = (~inside) & (P > 0)
+    index = np.nonzero(race)[0]
+    n = race_set.semi_x.size
+    if n == 0:
+        return index, psi[race], None, None, None, 0
+    reps = race_set.order
+    kwargs = {"cap": race_set.cap[reps]} if hasattr(race_set, "cap") else {}
+    rows = surface_rows(
+        race_set.semi_x[reps],
+        race_set.semi_y[reps],
+        race_set.p0[reps],
+        race_set.args[0],
+        race_set.args[1],
+        race_set.args[2],
+        race_set.frame,
+        **kwargs,
+    )
+    rep_of = np.arange(n)
+    for r, others in race_set.copies.items():
+        rep_of[np.asarray(others, dtype=np.int64)] = r
+    rank = np.full(n, -1)
+    rank[reps] = np.arange(reps.size)
+    group = np.repeat(np.arange(reps.size), rows.shape[1])
+    force = rows.ravel()
+    keep = force > 0
+    cols = damage.SurfaceColumns(
+        force[keep], np.ones(int(keep.sum())), group[keep].astype(np.int64), np.zeros(2)
+    )
+    curve = _curve(ff, cols, state.n_max, reps.size)
+    loaded_rows = np.maximum((rows > 0).sum(axis=1), 1).astype(float)
+    return index, psi[race], rank[rep_of], curve, loaded_rows, reps.size
+
+
+def side_columns(state: Any, dist: Any) -> damage.SurfaceColumns:
+    """The side edges' surface columns (groups 0: loaded, 1: other) on a ball-set load
+    distribution ``dist``: the contacts of docs/model.md 5 (``groove.edge_forces``,
+    ``groove.side_edge_shape``, truncated at H as in 16.2) and their rows' layer-1 peak
+    forces (``envelopes.surface_rows``), each row of an azimuth sample standing for
+    (arc length / d) particles: the arithmetic of ``wear.force_field``'s side edges, for a
+    groove ball the worn raceway has loaded (17.2, step 5)."""
+    from groovewear.model.envelopes import patch_for, surface_rows
+    from groovewear.model.groove import edge_forces, side_edge_shape
+
+    params, kin, geom = state.params, state.kin, state.geom
+    b = params.bearing
+    psi = dist.psi.ravel()
+    inside = dist.inside.ravel()
+    P = (
+        dist.Q.ravel()
+        + np.where(inside, kin.centrifugal_force_groove, kin.centrifugal_force)
+        + kin.weight * np.cos(psi)
+    )
+    groove_pos = inside & (P > 0)
+    N1, N2 = edge_forces(P[groove_pos], state.geo.edge_angle, b.contact_angle)
+    N = np.concatenate([N1, N2])
+    group = np.concatenate([np.zeros(N1.size, np.int64), np.ones(N2.size, np.int64)])
+    keep = N > 0
+    N, group = N[keep], group[keep]
+    if N.size == 0:
+        return damage.SurfaceColumns(np.zeros(0), np.zeros(0), np.zeros(0, np.int64), np.zeros(2))
+    shape = side_edge_shape(params)
+    a, bb = shape.semi_axes(N)
+    p0 = shape.peak_pressure(N)
+    cap = np.ones(N.size)
+    lam = np.ones(N.size)
+    if math.isfinite(state.H):
+        over = p0 > state.H
+        cap = np.where(over, state.H / np.where(p0 > 0, p0, 1.0), 1.0)
+        lam = np.where(over, np.sqrt(2.0 / (3.0 * cap - cap**3)), 1.0)
+    sx, sy = (bb, a) if shape.major_along_rolling else (a, bb)
+    sx, sy = sx * lam, sy * lam
+    state.side_across = max(state.side_across, float(sx.max()))
+    positions = state.ctx.positions
+    frame = patch_for(sx, sy, positions, geom, params.numerics.layers)
+    kwargs = {"cap": cap} if math.isfinite(state.H) else {}
+    rows = surface_rows(sx, sy, p0, positions, None, geom, frame, **kwargs)
+    d_psi = 2.0 * math.pi / (b.balls * params.numerics.cage_steps)
+    weight_each = (b.pitch_diameter / 2.0 + state.R) * d_psi / geom.d
+    force = rows.ravel()
+    part = np.repeat(group, rows.shape[1])
+    keep = force > 0
+    return damage.SurfaceColumns(
+        force[keep], np.full(int(keep.sum()), weight_each), part[keep], np.zeros(2)
+    )
+
+
+__all__ = [
+    "BLEND",
+    "SHAKEDOWN_LINE",
+    "SHAKEDOWN_POINT",
+    "quasi_static_contact",
+    "raceway_groups",
+    "ring_hardness",
+    "shakedown_limit",
+    "side_columns",
+]
