@@ -43,9 +43,9 @@ from groovewear.model.constants import BOND_STRENGTH_REF
 #: nothing outside 2000-3000 N and 3000-6000 rpm, nor for another ring material (the hardness
 #: scaling of docs/model.md 16.4 is an assumption).
 PAPER_A_RATE_IMPACT: dict[str, float | str] = {
-    "rate_coefficient": 1.361e-05,
+    "rate_coefficient": 1.3607e-05,
     "rate_exponent": 9.0,
-    "impact_coefficient": 1.5093,
+    "impact_coefficient": 1.5088,
     "rate_coefficient_std": 3.17e-06,
     "rate_exponent_std": 0.0,
     "impact_coefficient_std": 0.296,
@@ -76,12 +76,12 @@ PAPER_A_RATE_IMPACT_COVARIANCE: dict[str, Any] = {
 #: drives the impact coefficient to zero: the accelerating renewal carries the speed effect alone.
 #: Every test within 11.7 %, leave-one-out within 14.9 % (b held at 0 in the leave-one-out fits).
 PAPER_A_WEIBULL: dict[str, float | str] = {
-    "weibull_n0": 5.9425e06,
+    "weibull_n0": 5.9451e06,
     "weibull_beta": 2.5,
-    "weibull_exponent": 2.0609,
+    "weibull_exponent": 2.0596,
     "impact_coefficient": 0.0,
     "weibull_n0_std": 1.08e07,
-    "weibull_exponent_std": 5.23,
+    "weibull_exponent_std": 5.25,
     "rms_log_error": 0.088,
     "source": "groovewear calibrate --law weibull on paper A Tables 1 and 3",
 }
@@ -94,9 +94,9 @@ PAPER_A_WEIBULL: dict[str, float | str] = {
 PAPER_A_WEIBULL_COVARIANCE: dict[str, Any] = {
     "coordinates": ("ln_weibull_n0", "weibull_beta", "weibull_exponent", "ln_impact_coefficient"),
     "covariance": (
-        (3.30275, 0.0, -9.51287, 0.0),
+        (3.31665, 0.0, -9.55213, 0.0),
         (0.0, 0.0, 0.0, 0.0),
-        (-9.51287, 0.0, 27.4026, 0.0),
+        (-9.55213, 0.0, 27.5135, 0.0),
         (0.0, 0.0, 0.0, 0.0),
     ),
     "dof": 4,

@@ -57,8 +57,10 @@ def test_damage_of_a_hand_computed_bond_history():
     D = bond_damage(b.sigma_max, b.tau_max, b.sigma_c, b.tau_c, m)[0]
     expected = (310.5e6 / 2.0e9) ** m + (165.6e6 / 1.5e9) ** m
     assert D == pytest.approx(expected, rel=1e-9)
-    # by hand at m = 2.9678: 0.15525^m = 3.98e-3, 0.1104^m = 1.45e-3
-    assert D == pytest.approx(5.43e-3, rel=0.01)
+    # by hand at the shipped m = 9 (docs/model.md 16.6's refit): 0.15525^9 = 5.24e-8,
+    # 0.1104^9 = 2.44e-9
+    assert m == 9.0
+    assert D == pytest.approx(5.48e-8, rel=0.01)
 
 
 def test_compression_does_no_damage_and_strength_is_one_pass():
