@@ -37,16 +37,8 @@ def _truncated_antiderivative(c2: float, c: float, t: float, s: float) -> float:
     """Antiderivative of min(sqrt(c^2 - t^2), s) with t clipped to [-c, c]: the chord of the
     truncated Hertz field (docs/model.md 16.2), flat at s where sqrt(c^2 - t^2) > s, i.e. for
     |t| < t_s = sqrt(c^2 - s^2). With s >= c (no truncation on this chord) it is G itself."""
-    if s >= c:
-        return _antiderivative(c2, c, t)
-    t = min(max(t, -c), c)
-    t_s = math.sqrt(c2 - s * s)
-    g_s = _antiderivative(c2, c, t_s)
-    if t <= -t_s:
-        return _antiderivative(c2, c, t)
-    if t < t_s:
-        return -g_s + s * (t + t_s)
-    return _antiderivative(c2, c, t) - 2.0 * g_s + 2.0 * s * t_s
+    t_s, g_s = _chord_constants(c2, c, s)
+    return _chord_edge(c2, c, t, s, t_s, g_s)
 
 
 @nb.njit(cache=True)

@@ -100,6 +100,20 @@ def sampled_sweep(mode: str, samples: int, seed: int, table: str, **ranges: tupl
 
 
 #: a progress line of a sweep or study whose stderr is not a terminal (sweeps/progress.py)
+#: The fault tests' sweep: 5 speeds x 8 spans x 2 widths = 80 stand-in points in 20 batches of 4
+FAULT_SWEEP = """
+[model]
+fidelity = "standin"
+[sweep.operating]
+speed_rpm = {start = 2000, stop = 6000, step = 1000}
+[sweep.groove]
+span_deg = {start = 12, stop = 40, step = 4}
+width_mm = [1.5, 2.5]
+[execution]
+batch_size = 4
+"""
+
+
 PROGRESS_LINE = re.compile(
     r"groovewear (sweep|optimise): [\d,]+ of [\d,]+ (points|trials) \(\d+ %\).*"
 )

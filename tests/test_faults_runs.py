@@ -30,24 +30,13 @@ from pathlib import Path
 import pytest
 import xarray as xr
 from conftest import cli_env, part_files, run_cli, wait_for
-from helpers import PROGRESS_LINE, standin_study, toml_text, without_progress
+from helpers import FAULT_SWEEP, PROGRESS_LINE, standin_study, toml_text, without_progress
 
 from groovewear.sweeps.dataset import assert_datasets_equal
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 
-# 5 speeds x 8 spans x 2 widths = 80 points in 20 batches of 4 (as tests/test_faults_sweeps.py)
-SWEEP = """
-[model]
-fidelity = "standin"
-[sweep.operating]
-speed_rpm = {start = 2000, stop = 6000, step = 1000}
-[sweep.groove]
-span_deg = {start = 12, stop = 40, step = 4}
-width_mm = [1.5, 2.5]
-[execution]
-batch_size = 4
-"""
+SWEEP = FAULT_SWEEP
 N_POINTS, N_BATCHES = 80, 20
 LINE = re.compile(
     r"groovewear sweep: (\d+) of 80 points \((\d+) %\)(?:, ([\d.e+]+) points/s, ETA (\d\d:\d\d))?"

@@ -25,24 +25,13 @@ import numpy as np
 import pytest
 import xarray as xr
 from conftest import cli_env, kill_9_when, part_files, run_cli, run_cli_here, start_cli, wait_for
-from helpers import without_progress
+from helpers import FAULT_SWEEP, without_progress
 
 from groovewear.sweeps.dataset import PART_RECORDS, assert_datasets_equal
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 
-# 5 speeds x 8 spans x 2 widths = 80 points in 20 batches of 4
-SWEEP = """
-[model]
-fidelity = "standin"
-[sweep.operating]
-speed_rpm = {start = 2000, stop = 6000, step = 1000}
-[sweep.groove]
-span_deg = {start = 12, stop = 40, step = 4}
-width_mm = [1.5, 2.5]
-[execution]
-batch_size = 4
-"""
+SWEEP = FAULT_SWEEP
 N_BATCHES = 20
 SUMMARY = re.compile(
     r"wrote .*: (\d+) points: (\d+) ok, (\d+) infeasible, (\d+) failed; "
