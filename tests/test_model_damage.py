@@ -573,8 +573,8 @@ def test_removal_per_pass_is_the_rate_impact_sum_over_the_parts_columns() -> Non
     # other's; the exit's impact is the harder
     per_pass = [getattr(r, name) for name in PER_PASS.values()]
     np.testing.assert_allclose(
-        per_pass, [1.13443e-5, 5.76495e-5, 3.56556e-11, 9.50409e-14], rtol=1e-5
-    )
+        per_pass, [1.134419e-5, 5.764945e-5, 3.564775e-11, 9.502000e-14], rtol=1e-5
+    )  # at the shipped a = 1.3607e-5 (the side edges' values are proportional to it)
     assert r.removal_per_pass_impact_exit > r.removal_per_pass_impact_entry > 0.0
     for end in ("entry", "exit"):
         share = getattr(r, f"removal_per_pass_impact_{end}") / getattr(r, f"removal_per_pass_{end}")

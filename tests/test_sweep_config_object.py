@@ -91,7 +91,7 @@ def test_the_hash_keeps_its_definition():
     a sweep interrupted before them is refused on resume ("config differs"), as it must be,
     since its points were computed by the elastic model."""
     assert load_config(None).sha256 == (
-        "29d0fa54536ac20cf716d61be9c6ea495b0ba2d867dca87ed671813095dc4d5d"
+        "06e84289ec384cb8f378e2bdf7f2473a97307e0c5c574f1ea3cff6c60b1a9f9a"
     )
     resolved = {
         k: v for k, v in load_config(None).resolved.items() if k not in ("output", "execution")
