@@ -12,6 +12,8 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from groovewear.sweeps.plot import axis_label as long_label  # "long name [units]": plot's one
+
 __all__ = [
     "PLOTLY_CONFIG",
     "Section",
@@ -76,12 +78,6 @@ def figure_html(fig: Any, name: str, **extra: Any) -> str:
         fig, full_html=False, include_plotlyjs=False, config=PLOTLY_CONFIG, div_id=name
     )
     return f'<div class="figure" data-figure="{esc(name)}">{div}</div>'
-
-
-def long_label(da: xr.DataArray | xr.Variable, name: str) -> str:
-    long_name = da.attrs.get("long_name") or name
-    units = da.attrs.get("units", "")
-    return f"{long_name} [{units}]" if units and units != "1" else str(long_name)
 
 
 def short_label(da: xr.DataArray | xr.Variable, name: str) -> str:
