@@ -33,19 +33,12 @@ def _antiderivative(c2: float, c: float, t: float) -> float:
 
 
 @nb.njit(cache=True)
-def _truncated_antiderivative(c2: float, c: float, t: float, s: float) -> float:
-    """Antiderivative of min(sqrt(c^2 - t^2), s) with t clipped to [-c, c]: the chord of the
-    truncated Hertz field (docs/model.md 16.2), flat at s where sqrt(c^2 - t^2) > s, i.e. for
-    |t| < t_s = sqrt(c^2 - s^2). With s >= c (no truncation on this chord) it is G itself."""
-    t_s, g_s = _chord_constants(c2, c, s)
-    return _chord_edge(c2, c, t, s, t_s, g_s)
-
-
-@nb.njit(cache=True)
 def _chord_edge(c2: float, c: float, t: float, s: float, t_s: float, g_s: float) -> float:
-    """:func:`_truncated_antiderivative` with the chord's truncation constants given: t_s =
-    sqrt(c^2 - s^2) and g_s = G(t_s) (read only where s < c), so that the kernels compute them
-    once per chord instead of once per cell edge. The same arithmetic, the same values."""
+    """Antiderivative of min(sqrt(c^2 - t^2), s) with t clipped to [-c, c]: the chord of the
+    truncated Hertz field (docs/model.md 16.2), flat at s for |t| < t_s = sqrt(c^2 - s^2),
+    with the chord's constants t_s and g_s = G(t_s) given (:func:`_chord_constants`, read only
+    where s < c) so that the kernels compute them once per chord, not once per cell edge. With
+    s >= c (no truncation on this chord) it is G itself (model/lattice.py has it in numpy)."""
     if s >= c:
         return _antiderivative(c2, c, t)
     t = min(max(t, -c), c)
@@ -73,6 +66,38 @@ def _row_chord(sx: float, x: float, row_spacing: float) -> tuple[float, float]:
     v_lo = max(-0.5, (-sx - x) / row_spacing)
     v_hi = min(0.5, (sx - x) / row_spacing)
     return (v_hi + v_lo) / 2.0, max(v_hi - v_lo, 0.0) / 2.0
+
+
+@nb.njit(cache=True)
+def _row_nodes(
+    x: float,
+    sx: float,
+    s: float,
+    mid: float,
+    half: float,
+    row_spacing: float,
+    t_k: np.ndarray,
+    node_v: np.ndarray,
+    node_c2: np.ndarray,
+    node_c: np.ndarray,
+    node_ts: np.ndarray,
+    node_gs: np.ndarray,
+) -> None:
+    """Per Gauss-Legendre node of the row at x (across it, v = mid + half t_k): v, the chord
+    c^2 = 1 - (x + v h_r)^2 / sx^2 of the field there, c, and the chord's truncation constants
+    (:func:`_chord_constants`), none of which depend on the ball position or the cell offset:
+    computed once per row (c is left unset where c^2 = 0)."""
+    for k in range(t_k.shape[0]):
+        v = mid + half * t_k[k]
+        u = (x + v * row_spacing) / sx
+        c2 = max(1.0 - u * u, 0.0)
+        node_v[k] = v
+        node_c2[k] = c2
+        if c2 == 0.0:
+            continue
+        c = math.sqrt(c2)
+        node_c[k] = c
+        node_ts[k], node_gs[k] = _chord_constants(c2, c, s)
 
 
 @nb.njit(cache=True)
@@ -113,6 +138,7 @@ def cell_forces_into(
     G = np.empty(cols + 1)
     # per Gauss-Legendre node of a row: its chord and that chord's constants, which do not
     # depend on the ball position (computed once per row, not once per position)
+    node_v = np.empty(nodes)
     node_c2 = np.empty(nodes)
     node_c = np.empty(nodes)
     node_ts = np.empty(nodes)
@@ -130,17 +156,13 @@ def cell_forces_into(
             if half == 0.0:
                 continue
             scale = row_factor[r]
+            _row_nodes(
+                x, sx, s, mid, half, row_spacing, t_k, node_v, node_c2, node_c, node_ts, node_gs
+            )
             for k in range(nodes):
-                v = mid + half * t_k[k]
-                xs = x + v * row_spacing
-                u = xs / sx
-                c2 = max(1.0 - u * u, 0.0)
-                node_c2[k] = c2
-                if c2 == 0.0:
+                if node_c2[k] == 0.0:
                     continue
-                c = math.sqrt(c2)
-                node_c[k] = c
-                node_ts[k], node_gs[k] = _chord_constants(c2, c, s)
+                c2, c = node_c2[k], node_c[k]
                 node_lo[k] = _chord_edge(c2, c, -c, s, node_ts[k], node_gs[k])
                 node_hi[k] = _chord_edge(c2, c, c, s, node_ts[k], node_gs[k])
             for p in range(positions):
@@ -150,7 +172,7 @@ def cell_forces_into(
                     c2 = node_c2[k]
                     if c2 == 0.0:
                         continue
-                    v = mid + half * t_k[k]
+                    v = node_v[k]
                     c = node_c[k]
                     t_s, g_s = node_ts[k], node_gs[k]
                     g_lo, g_hi = node_lo[k], node_hi[k]
@@ -168,38 +190,6 @@ def cell_forces_into(
                         row_out[e] += coef * (G[e + 1] - G[e])
                 for e in range(cols):
                     row_out[e] = ((p0[i] * row_out[e]) * row_spacing) * scale
-
-
-@nb.njit(cache=True)
-def _offset_cell_force(
-    sx: float,
-    sy: float,
-    s: float,
-    x: float,
-    mid: float,
-    half: float,
-    offset: float,
-    row_spacing: float,
-    d: float,
-    t_k: np.ndarray,
-    w_k: np.ndarray,
-) -> float:
-    """The integral of min(sqrt(1 - x^2/sx^2 - y^2/sy^2), s) over the cell of :func:`cell_forces_into`
-    in the row at x, centred at y = offset from the contact centre (times p0 and the row
-    factor: the caller's)."""
-    total = 0.0
-    for k in range(t_k.shape[0]):
-        v = mid + half * t_k[k]
-        u = (x + v * row_spacing) / sx
-        c2 = max(1.0 - u * u, 0.0)
-        if c2 == 0.0:
-            continue
-        c = math.sqrt(c2)
-        e0 = offset - d / 2.0 + v * d / 2.0
-        g_hi = _truncated_antiderivative(c2, c, (e0 + d) / sy, s)
-        g_lo = _truncated_antiderivative(c2, c, e0 / sy, s)
-        total += (w_k[k] * half) * sy * (g_hi - g_lo)
-    return total * row_spacing
 
 
 @nb.njit(cache=True)
@@ -241,7 +231,7 @@ def row_peaks_into(
             first = 0
             break
     # per node of a row: v, its chord and the chord's constants, shared by the row's offsets
-    # (the arithmetic of _offset_cell_force, each offset's sum over the nodes in node order)
+    # (each offset's sum over the nodes in node order)
     node_v = np.empty(nodes)
     node_c2 = np.empty(nodes)
     node_c = np.empty(nodes)
@@ -261,17 +251,9 @@ def row_peaks_into(
             # falls outside it, so the grid offsets that bracket the hull hold the largest
             k_lo = math.floor(-(mid + half) * d / 2.0 / step + 1e-9)
             k_hi = math.ceil(-(mid - half) * d / 2.0 / step - 1e-9)
-            for k in range(nodes):
-                v = mid + half * t_k[k]
-                u = (x + v * row_spacing) / sx
-                c2 = max(1.0 - u * u, 0.0)
-                node_v[k] = v
-                node_c2[k] = c2
-                if c2 == 0.0:
-                    continue
-                c = math.sqrt(c2)
-                node_c[k] = c
-                node_ts[k], node_gs[k] = _chord_constants(c2, c, s)
+            _row_nodes(
+                x, sx, s, mid, half, row_spacing, t_k, node_v, node_c2, node_c, node_ts, node_gs
+            )
             best = 0.0
             for kk in range(k_lo, k_hi + 1):
                 offset = kk * step
