@@ -181,6 +181,21 @@ def contact_path(params: Params, drop: float, step: float) -> np.ndarray:
     return np.arange(0.0, params.groove.edge_radius * climb_angle + step / 2, step)
 
 
+def capped_contact(
+    a_e: float, b_e: float, load: float, width: float, H: float
+) -> tuple[float, float, float, float]:
+    """(semi_x, semi_y, p0, cap) of an end-edge contact (docs/model.md 6, 16.2): the Hertz
+    ellipse (a_e, b_e) under ``load`` capped at a = w/2 (the ellipse cannot be longer than the
+    edge) with p0 raised so that the pressure still integrates to the load, then truncated at
+    H (``hertz.truncation``: the capped semi-axis stays, the other grows by lambda^2)."""
+    a_cap = min(a_e, width / 2.0)
+    p0 = 3.0 * load / (2.0 * math.pi * a_cap * b_e) if load > 0 else 0.0
+    s, lam = truncation(p0, H)
+    if a_cap < a_e:
+        return a_cap, b_e * lam**2, p0, s
+    return a_cap * lam, b_e * lam, p0, s
+
+
 def end_edges(
     params: Params, kin: Kinematics, geo: GrooveGeometry, loads: BallSetLoads
 ) -> tuple[EndEdge, EndEdge]:
@@ -205,13 +220,7 @@ def end_edges(
         Q_end = raceway_load_at(psi_end, dist, K_n, b.clearance)
         P_end = Q_end + kin.centrifugal_force + kin.weight * math.cos(psi_end)
         a_e, b_e = (float(s) for s in shape.semi_axes(P_end))
-        a_cap = min(a_e, g.width / 2.0)  # the ellipse cannot be longer than the edge
-        p0_e = 3.0 * P_end / (2.0 * math.pi * a_cap * b_e) if P_end > 0 else 0.0
-        s, lam = truncation(p0_e, H)
-        if a_cap < a_e:  # 16.2: the capped semi-axis stays, the other grows by lambda^2
-            sx, sy = a_cap, b_e * lam**2
-        else:
-            sx, sy = a_cap * lam, b_e * lam
+        sx, sy, p0_e, s = capped_contact(a_e, b_e, P_end, g.width, H)
         extra: dict = {}
         if name == "exit":
             v = exit_speed(params, kin, geo.drop)
@@ -250,6 +259,7 @@ __all__ = [
     "END_NAMES",
     "EndEdge",
     "EntryPath",
+    "capped_contact",
     "contact_path",
     "end_edges",
     "entry_path",

@@ -20,9 +20,6 @@ SHAKEDOWN_LINE = 0.77
 #: An end edge has blended into the raceway (docs/model.md 17.2, step 1) at the radius where
 #: its elastic peak pressure is within this factor of a flat edge's (r -> inf).
 BLEND = 1.1
-#: Vickers hardness of the presets where the material carries none (before docs/model.md 16).
-_FALLBACK_HV = {"steel-45": 200.0, "bearing-steel": 750.0, "si3n4": 1500.0}
-_HV_TO_PA = 9.807e6
 
 
 @dataclass
@@ -114,14 +111,8 @@ def _curve(ff: Any, cols: damage.SurfaceColumns, n_max: float, n_groups: int) ->
 
 
 def ring_hardness(params: Any) -> float:
-    """The ring's hardness H [Pa]: ``Material.hardness`` where the material has one, else its
-    ``hardness_HV``, else the preset's handbook value (docs/model.md 16.1); inf if none."""
-    ring = params.ring
-    H = getattr(ring, "hardness", None)
-    if H is not None:
-        return float(H)
-    HV = getattr(ring, "hardness_HV", None) or _FALLBACK_HV.get(ring.name)
-    return _HV_TO_PA * float(HV) if HV is not None else math.inf
+    """The ring's hardness H [Pa]: ``Material.hardness`` (docs/model.md 16.1)."""
+    return float(params.ring.hardness)
 
 
 def shakedown_limit(H: float, aspect: float) -> float:
@@ -139,22 +130,14 @@ def quasi_static_contact(params: Any, load: float, H: float) -> tuple[float, flo
     """(semi_x, semi_y, p0, cap) of the quasi-static end-edge contact of a fillet of radius
     ``params.groove.edge_radius`` under ``load`` (docs/model.md 6, 16.2): the Hertz ellipse of
     ``groove.end_edge_shape`` capped at a = w/2 with p0 raised to carry the load, truncated at H
-    (the capped semi-axis stays, the other grows by lambda^2). The same arithmetic as
-    ``ends.end_edges``'s quasi-static contact."""
+    (the capped semi-axis stays, the other grows by lambda^2): ``ends.capped_contact``, the
+    arithmetic of ``ends.end_edges``'s quasi-static contact."""
+    from groovewear.model.ends import capped_contact
     from groovewear.model.groove import end_edge_shape
 
     shape = end_edge_shape(params)
     a_e, b_e = (float(v) for v in shape.semi_axes(max(load, 0.0)))
-    a_cap = min(a_e, params.groove.width / 2.0)
-    p0 = 3.0 * load / (2.0 * math.pi * a_cap * b_e) if load > 0 else 0.0
-    if math.isfinite(H) and p0 > H:
-        cap = H / p0
-        lam = math.sqrt(2.0 / (3.0 * cap - cap**3))
-    else:
-        cap, lam = (H / p0 if p0 > 0 else math.inf), 1.0
-    if a_cap < a_e:
-        return a_cap, b_e * lam**2, p0, cap
-    return a_cap * lam, b_e * lam, p0, cap
+    return capped_contact(a_e, b_e, load, params.groove.width, H)
 
 
 class _EndTable:
@@ -353,7 +336,6 @@ def raceway_groups(state: Any) -> tuple:
     if n == 0:
         return index, psi[race], None, None, None, 0
     reps = race_set.order
-    kwargs = {"cap": race_set.cap[reps]} if hasattr(race_set, "cap") else {}
     rows = surface_rows(
         race_set.semi_x[reps],
         race_set.semi_y[reps],
@@ -362,11 +344,8 @@ def raceway_groups(state: Any) -> tuple:
         race_set.args[1],
         race_set.args[2],
         race_set.frame,
-        **kwargs,
+        cap=race_set.cap[reps],
     )
-    rep_of = np.arange(n)
-    for r, others in race_set.copies.items():
-        rep_of[np.asarray(others, dtype=np.int64)] = r
     rank = np.full(n, -1)
     rank[reps] = np.arange(reps.size)
     group = np.repeat(np.arange(reps.size), rows.shape[1])
@@ -377,7 +356,7 @@ def raceway_groups(state: Any) -> tuple:
     )
     curve = _curve(ff, cols, state.n_max, reps.size)
     loaded_rows = np.maximum((rows > 0).sum(axis=1), 1).astype(float)
-    return index, psi[race], rank[rep_of], curve, loaded_rows, reps.size
+    return index, psi[race], rank[race_set.rep_of], curve, loaded_rows, reps.size
 
 
 def side_columns(state: Any, dist: Any) -> damage.SurfaceColumns:
