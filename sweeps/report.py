@@ -249,6 +249,7 @@ def build_report(
         No input given; plotly not installed.
     """
     from groovewear.sweeps.query import open_results, reading
+    from groovewear.sweeps.stores import open_raw
 
     if not paths:
         raise ConfigError("report: name at least one results file, study storage or indices file")
@@ -276,12 +277,7 @@ def build_report(
             sections += study_sections(data, shown)
             continue
         if kind == "sensitivity":
-            with (
-                reading(source),
-                xr.open_dataset(source)
-                if not Path(source).is_dir()
-                else xr.open_zarr(source) as ds,
-            ):
+            with reading(source), open_raw(Path(source)) as ds:  # a netCDF file or a store
                 ds = ds.load()
             extra = {k: ds.attrs[k] for k in ("design", "bootstrap_resamples") if k in ds.attrs}
             sections.append(Section(f"run: {name}", [_run_section(source, kind, ds, extra)]))
