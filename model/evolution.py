@@ -402,6 +402,7 @@ class _March:
         per_joule = float(self.impact_curve.rate(0.0)[1])
         last_energy, last_dn = 0.0, 0.0
         side_margin = margin  # the margin the side edges' columns were built at
+        pivot0 = self._pivot(self.r_e, self.geo.drop)  # the new exit's (16.5)
         ti = 0
         while ti < len(targets):
             floor = [
@@ -416,14 +417,12 @@ class _March:
             # pivots onto the shoulder, R + r from its centre, after the drop Delta_eff
             energy = np.array(
                 [
-                    self.E0[0] * (drop / self.geo.drop),
-                    self.E0[1] * self._pivot(r_eq[1], drop) / self._pivot(self.r_e, self.geo.drop),
+                    self.E0[0] * (drop / self.geo.drop)
+                    if self.landing
+                    else self.E0[0] * self._pivot(r_eq[0], drop) / pivot0,
+                    self.E0[1] * self._pivot(r_eq[1], drop) / pivot0,
                 ]
             )
-            if not self.landing:
-                energy[0] = (
-                    self.E0[0] * self._pivot(r_eq[0], drop) / self._pivot(self.r_e, self.geo.drop)
-                )
             # -- step control: deepening per pass at the worst point, and the geometry's speed
             deepen = 0.0
             box = particle_kernel(max(int(round(self.geom.d / (2.0 * self.dx))), 0))
@@ -669,7 +668,7 @@ def fixed_wear(ff: Any, duration: float) -> WearResult:
     """The fixed geometry's result (docs/model.md 11, 12) of a force field, whatever its
     ``geometry_evolution``."""
     num = ff.params.numerics
-    if getattr(num, "geometry_evolution", False):
+    if num.geometry_evolution:
         ff = replace(ff, params=replace(ff.params, numerics=replace(num, geometry_evolution=False)))
     return ff.wear(duration)
 
@@ -677,7 +676,7 @@ def fixed_wear(ff: Any, duration: float) -> WearResult:
 def batch(field: Any, durations: Sequence[float]) -> list[WearResult]:
     """The results of one force field at several durations: one march (docs/model.md 17) with
     ``[model] geometry_evolution``, else the fixed geometry's per duration."""
-    if getattr(field.params.numerics, "geometry_evolution", False) and field.outcome is None:
+    if field.params.numerics.geometry_evolution and field.outcome is None:
         return march(field, durations)
     return [field.wear(t) for t in durations]
 
