@@ -403,6 +403,9 @@ class _March:
         last_energy, last_dn = 0.0, 0.0
         side_margin = margin  # the margin the side edges' columns were built at
         pivot0 = self._pivot(self.r_e, self.geo.drop)  # the new exit's (16.5)
+        # a removal spread over one particle diameter (the step control's worst point)
+        box = particle_kernel(max(int(round(self.geom.d / (2.0 * self.dx))), 0))
+        box = box / box.sum()
         ti = 0
         while ti < len(targets):
             floor = [
@@ -425,8 +428,6 @@ class _March:
             )
             # -- step control: deepening per pass at the worst point, and the geometry's speed
             deepen = 0.0
-            box = particle_kernel(max(int(round(self.geom.d / (2.0 * self.dx))), 0))
-            box = box / box.sum()
             for j, (e, c) in enumerate(zip(self.ends, contacts, strict=True)):
                 cell = (e.x[1] - e.x[0]) * e.width
                 total = np.zeros(c.qs_weight.size + box.size - 1)
