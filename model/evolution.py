@@ -510,21 +510,22 @@ class _March:
                     side_area = self.side_area()
                     side_margin = margin
             if at_target:
-                self._side_volume = side_volume
-                self._history = np.array(history)
-                snaps[outputs[ti]] = self._snapshot(
-                    n,
-                    parts,
-                    impact,
-                    side_depth,
-                    landing,
-                    drop,
-                    margin,
-                    life,
-                    loaded,
-                    steps,
-                    end_load,
-                    u_race,
+                snaps[outputs[ti]] = Snapshot(
+                    cycles=n,
+                    parts=parts.copy(),
+                    impact=impact.copy(),
+                    ends=self._end_snapshots(),
+                    side_depth=side_depth.copy(),
+                    side_volume=side_volume,
+                    landing=landing,
+                    drop=drop,
+                    margin=margin,
+                    life=life,
+                    loaded=loaded,
+                    steps=steps,
+                    end_load=end_load,
+                    raceway_depth=u_race,
+                    history=np.array(history),
                 )
                 ti += 1
         return snaps
@@ -544,21 +545,8 @@ class _March:
         across = max(across, self.side_across)
         return g.span * (b.pitch_diameter / 2.0 + self.R) * math.pi / 2.0 * across
 
-    def _snapshot(
-        self,
-        n,
-        parts,
-        impact,
-        side_depth,
-        landing,
-        drop,
-        margin,
-        life,
-        loaded,
-        steps,
-        end_load,
-        u_race,
-    ) -> Snapshot:
+    def _end_snapshots(self) -> list[dict]:
+        """The end edges' profiles and state at a snapshot (copies)."""
         ends = []
         for e in self.ends:
             s = e.surface
@@ -578,23 +566,7 @@ class _March:
                     local_approach=e.local_approach,
                 )
             )
-        return Snapshot(
-            cycles=n,
-            parts=parts.copy(),
-            impact=impact.copy(),
-            ends=ends,
-            side_depth=side_depth.copy(),
-            side_volume=self._side_volume,
-            landing=landing,
-            drop=drop,
-            margin=margin,
-            life=life,
-            loaded=loaded,
-            steps=steps,
-            end_load=end_load,
-            raceway_depth=u_race,
-            history=self._history,
-        )
+        return ends
 
     # -- outputs -----------------------------------------------------------------------------
 
