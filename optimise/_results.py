@@ -19,7 +19,7 @@ from groovewear.model.outputs import OutputSpec, output_specs
 from groovewear.optimise._objective import Evaluation, evaluate_design, evaluator_for
 from groovewear.optimise._space import MARGIN_OBJECTIVE, OptimiseConfig, scalar_outputs
 from groovewear.sweeps.config import Config
-from groovewear.sweeps.dataset import global_attributes, history_line
+from groovewear.sweeps.dataset import command_line, global_attributes, history_line
 from groovewear.sweeps.registry import (
     STATUS_ERROR,
     STATUS_FLAG_MEANINGS,
@@ -123,14 +123,7 @@ def _var_names(cfg: OptimiseConfig) -> dict[str, str]:
 def history_command() -> str:
     """This run's command for the trials file's ``history``: the command line when the process
     is ``groovewear`` (or ``python -m groovewear``), else the Python call."""
-    import shlex
-    import sys
-
-    program = Path(sys.argv[0]).name if sys.argv and sys.argv[0] else ""
-    parent = Path(sys.argv[0]).parent.name if sys.argv and sys.argv[0] else ""
-    if program == "groovewear" or (program == "__main__.py" and parent in ("groovewear", "cli")):
-        return shlex.join(["groovewear", *sys.argv[1:]])
-    return "groovewear.run_optimisation(...)"
+    return command_line() or "groovewear.run_optimisation(...)"
 
 
 def build_dataset(

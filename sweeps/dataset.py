@@ -54,6 +54,7 @@ __all__ = [  # the layout and the part files re-exported: the dataset's API befo
     "append_record",
     "assemble",
     "assert_datasets_equal",
+    "command_line",
     "dim_coord",
     "done_batches",
     "global_attributes",
@@ -103,6 +104,19 @@ def global_attributes(
 def utc_now() -> str:
     """The time now, as CF and ISO 8601 write it in UTC: ``2026-12-15T17:30:00Z``."""
     return _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def command_line() -> str | None:
+    """This process's ``groovewear`` command line (run as ``groovewear`` or ``python -m
+    groovewear``), for a file's ``history``; None when groovewear is called from Python."""
+    import shlex
+    import sys
+
+    program = Path(sys.argv[0]).name if sys.argv and sys.argv[0] else ""
+    parent = Path(sys.argv[0]).parent.name if sys.argv and sys.argv[0] else ""
+    if program == "groovewear" or (program == "__main__.py" and parent in ("groovewear", "cli")):
+        return shlex.join(["groovewear", *sys.argv[1:]])
+    return None
 
 
 def history_line(command: str) -> str:

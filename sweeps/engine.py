@@ -376,12 +376,11 @@ def _report_stop(exc: KeyboardInterrupt, output: Path) -> None:
 def history_command(plan: Plan, output: Path, resume: bool, overwrite: bool) -> str:
     """The command of this run for the ``history`` attribute: the command line when the
     process is ``groovewear`` (or ``python -m groovewear``), else the Python call."""
-    import shlex
+    from groovewear.sweeps.dataset import command_line
 
-    program = Path(sys.argv[0]).name if sys.argv and sys.argv[0] else ""
-    parent = Path(sys.argv[0]).parent.name if sys.argv and sys.argv[0] else ""
-    if program == "groovewear" or (program == "__main__.py" and parent in ("groovewear", "cli")):
-        return shlex.join(["groovewear", *sys.argv[1:]])
+    line = command_line()
+    if line is not None:
+        return line
     flags = ", resume=True" if resume else ", overwrite=True" if overwrite else ""
     return f"groovewear.sweeps.engine.run_sweep({plan.source!r}, output={str(output)!r}{flags})"
 

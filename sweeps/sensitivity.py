@@ -327,7 +327,7 @@ def write_indices(indices: xr.Dataset, path: str | Path, command: str | None = N
     sweep files' ``side``; :func:`groovewear.sweeps.stores.with_labels` turns them back into
     the coordinates), text as char arrays, and a ``history`` line of ``command`` (default: the
     command line, or this call)."""
-    from groovewear.sweeps.dataset import history_line
+    from groovewear.sweeps.dataset import command_line, history_line
 
     out = indices.copy()
     for dim, what in (("output", "analysed output"), ("input", "sensitivity input")):
@@ -343,7 +343,7 @@ def write_indices(indices: xr.Dataset, path: str | Path, command: str | None = N
             }
         )
     if command is None:
-        command = _command_line() or f"groovewear.sweeps.sensitivity.write_indices({str(path)!r})"
+        command = command_line() or f"groovewear.sweeps.sensitivity.write_indices({str(path)!r})"
     line = history_line(command)
     previous = out.attrs.get("history")
     out.attrs["history"] = f"{previous}\n{line}" if previous else line
@@ -357,18 +357,6 @@ def write_indices(indices: xr.Dataset, path: str | Path, command: str | None = N
                 "_FillValue": None,
             }
     out.to_netcdf(path, encoding=encoding)
-
-
-def _command_line() -> str | None:
-    """The command line when the process is ``groovewear`` (``python -m groovewear``)."""
-    import shlex
-    import sys
-
-    program = Path(sys.argv[0]).name if sys.argv and sys.argv[0] else ""
-    parent = Path(sys.argv[0]).parent.name if sys.argv and sys.argv[0] else ""
-    if program == "groovewear" or (program == "__main__.py" and parent in ("groovewear", "cli")):
-        return shlex.join(["groovewear", *sys.argv[1:]])
-    return None
 
 
 def plot_indices(indices: xr.Dataset, path: str) -> None:
