@@ -324,12 +324,7 @@ def raceway_groups(state: Any) -> tuple:
     dist = state.loads.distribution
     psi = dist.psi.ravel()
     inside = dist.inside.ravel()
-    kin = state.kin
-    P = (
-        dist.Q.ravel()
-        + np.where(inside, kin.centrifugal_force_groove, kin.centrifugal_force)
-        + kin.weight * np.cos(psi)
-    )
+    P = _outer_loads(dist, state.kin)
     race = (~inside) & (P > 0)
     index = np.nonzero(race)[0]
     n = race_set.semi_x.size
@@ -359,6 +354,17 @@ def raceway_groups(state: Any) -> tuple:
     return index, psi[race], rank[race_set.rep_of], curve, loaded_rows, reps.size
 
 
+def _outer_loads(dist: Any, kin: Any) -> np.ndarray:
+    """The outer contact load of every ball position of ``dist`` (flat), A(16), A(17): the
+    raceway load plus the centrifugal force (groove balls orbit at omega_cg) and the weight,
+    as in ``wear.force_field``."""
+    return (
+        dist.Q.ravel()
+        + np.where(dist.inside.ravel(), kin.centrifugal_force_groove, kin.centrifugal_force)
+        + kin.weight * np.cos(dist.psi.ravel())
+    )
+
+
 def side_columns(state: Any, dist: Any) -> damage.SurfaceColumns:
     """The side edges' surface columns (groups 0: loaded, 1: other) on a ball-set load
     distribution ``dist``: the contacts of docs/model.md 5 (``groove.edge_forces``,
@@ -368,16 +374,12 @@ def side_columns(state: Any, dist: Any) -> damage.SurfaceColumns:
     groove ball the worn raceway has loaded (17.2, step 5)."""
     from groovewear.model.envelopes import patch_for, surface_rows
     from groovewear.model.groove import edge_forces, side_edge_shape
+    from groovewear.model.hertz import truncations
 
     params, kin, geom = state.params, state.kin, state.geom
     b = params.bearing
-    psi = dist.psi.ravel()
     inside = dist.inside.ravel()
-    P = (
-        dist.Q.ravel()
-        + np.where(inside, kin.centrifugal_force_groove, kin.centrifugal_force)
-        + kin.weight * np.cos(psi)
-    )
+    P = _outer_loads(dist, kin)
     groove_pos = inside & (P > 0)
     N1, N2 = edge_forces(P[groove_pos], state.geo.edge_angle, b.contact_angle)
     N = np.concatenate([N1, N2])
@@ -389,12 +391,7 @@ def side_columns(state: Any, dist: Any) -> damage.SurfaceColumns:
     shape = side_edge_shape(params)
     a, bb = shape.semi_axes(N)
     p0 = shape.peak_pressure(N)
-    cap = np.ones(N.size)
-    lam = np.ones(N.size)
-    if math.isfinite(state.H):
-        over = p0 > state.H
-        cap = np.where(over, state.H / np.where(p0 > 0, p0, 1.0), 1.0)
-        lam = np.where(over, np.sqrt(2.0 / (3.0 * cap - cap**3)), 1.0)
+    cap, lam = truncations(p0, state.H)
     sx, sy = (bb, a) if shape.major_along_rolling else (a, bb)
     sx, sy = sx * lam, sy * lam
     state.side_across = max(state.side_across, float(sx.max()))
