@@ -266,11 +266,14 @@ def read_stamp(path: Path) -> dict[str, Any]:
     return stamp
 
 
-def stamp_problem(path: Path, expected: Expected) -> str | None:
+def stamp_problem(
+    path: Path, expected: Expected, found: dict[str, Any] | None = None
+) -> str | None:
     """Why a part that reads is not the part of ``expected``'s batch of this run (None when it
-    is): another batch, other points, another config, data that do not match its own checksum."""
+    is): another batch, other points, another config, data that do not match its own checksum.
+    ``found``: the part's :func:`read_stamp`, when the caller has read it already."""
     try:
-        found = read_stamp(path)
+        found = read_stamp(path) if found is None else found
     except Exception as exc:  # zipfile, numpy and the OS each raise their own types
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
         return f"is unreadable ({type(exc).__name__}{': ' + first if first else ''})"
@@ -296,13 +299,18 @@ def stamp_problem(path: Path, expected: Expected) -> str | None:
 
 
 def verify_parts(
-    parts_dir: Path, n_batches: int, expect: Callable[[int], Expected] | None = None
+    parts_dir: Path,
+    n_batches: int,
+    expect: Callable[[int], Expected] | None = None,
+    stamps: Mapping[str, dict[str, Any]] | None = None,
 ) -> tuple[set[int], list[str]]:
     """The batches of ``parts_dir`` whose part files can be used, and a warning for each part
     that cannot (which is removed, so that its batch is computed again): checked against its
     record (size, sha256), then, with ``expect`` (batch -> :class:`Expected`), its own stamp
-    against the run's plan (:func:`stamp_problem`)."""
+    against the run's plan (:func:`stamp_problem`; ``stamps``: the parts' :func:`read_stamp`
+    by file name, those the caller has read already, so that no part is read twice)."""
     records = read_records(parts_dir)
+    stamps = stamps or {}
     done, warnings = set(), []
     for batch in sorted(done_batches(parts_dir)):
         if batch >= n_batches:
@@ -310,7 +318,7 @@ def verify_parts(
         path = parts_dir / part_name(batch)
         problem = part_problem(path, records.get(path.name))
         if problem is None and expect is not None:
-            problem = stamp_problem(path, expect(batch))
+            problem = stamp_problem(path, expect(batch), stamps.get(path.name))
         if problem is None:
             done.add(batch)
             continue

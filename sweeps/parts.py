@@ -154,17 +154,21 @@ def manifest_problem(manifest: dict[str, Any], n_points: int) -> str | None:
     return None
 
 
-def sizes_of_parts(parts: Path, sha256: str, n_points: int) -> tuple[dict[int, int], set[str]]:
+def sizes_of_parts(
+    parts: Path, sha256: str, n_points: int
+) -> tuple[dict[int, int], set[str], dict[str, dict[str, Any]]]:
     """The batch sizes the stamped parts of this config imply (size -> number of parts: a
     part of batch b > 0 starting at point s implies s / b; batch 0 its point count, when it is
-    not the whole sweep), and the other configs' hashes found in parts."""
+    not the whole sweep), the other configs' hashes found in parts, and the stamps read (by
+    file name, for :func:`verify_parts`)."""
     from groovewear.sweeps.partfiles import read_stamp
 
     sizes: dict[int, int] = {}
     others: set[str] = set()
+    stamps: dict[str, dict[str, Any]] = {}
     for path in sorted(parts.glob("batch-*.npz")):
         try:
-            stamp = read_stamp(path)
+            stamp = stamps[path.name] = read_stamp(path)
         except Exception:  # unreadable: verify_parts words it
             continue
         if stamp["config_sha256"] is None or not stamp["content_ok"]:
@@ -180,7 +184,7 @@ def sizes_of_parts(parts: Path, sha256: str, n_points: int) -> tuple[dict[int, i
         else:
             continue
         sizes[size] = sizes.get(size, 0) + 1
-    return sizes, others
+    return sizes, others, stamps
 
 
 def write_json(path: Path, data: dict[str, Any]) -> None:
@@ -239,8 +243,9 @@ def resume_state(
             raise ConfigError(f"--resume {output}: the interrupted sweep had another grid")
         reason = manifest_problem(manifest, n_points)
     size = None if manifest is None or reason else int(manifest["batch_size"])
+    stamps: dict[str, dict[str, Any]] = {}
     if expect is not None:
-        sizes, others = sizes_of_parts(parts, sha256, n_points)
+        sizes, others, stamps = sizes_of_parts(parts, sha256, n_points)
         agreed = max(sizes, key=sizes.get) if sizes else None
         if size is not None and agreed is not None and agreed != size:
             reason = f"says batch_size {size}, its parts were computed with {agreed}"
@@ -271,7 +276,7 @@ def resume_state(
         )
     total = math.ceil(n_points / size)
     check = None if expect is None else (lambda batch: expect(batch, size))
-    done, warnings = verify_parts(parts, total, check)
+    done, warnings = verify_parts(parts, total, check, stamps)
     for warning in warnings:
         print(f"groovewear sweep: {warning}", file=sys.stderr)
     if done:
