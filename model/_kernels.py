@@ -494,6 +494,112 @@ def envelopes_to(
 
 
 # ---------------------------------------------------------------------------------------------
+# the ball-set equilibrium (docs/model.md 3): the arithmetic of model/loads.py's numpy
+# residual and safeguarded Newton step, element by element in the same order, so that the
+# iterates are bitwise those of the array expressions (the power delta^(3/2) stays numpy's)
+
+
+@nb.njit(cache=True)
+def _row_sum(a: np.ndarray, i: int) -> float:
+    """numpy's sum of row i of a C-contiguous (m, n) array (``a.sum(axis=1)[i]``): its pairwise
+    summation, which below 128 terms is eight running sums combined pairwise, then the rest."""
+    n = a.shape[1]
+    if n < 8:
+        res = 0.0
+        for j in range(n):
+            res += a[i, j]
+        return res
+    r0, r1, r2, r3 = a[i, 0], a[i, 1], a[i, 2], a[i, 3]
+    r4, r5, r6, r7 = a[i, 4], a[i, 5], a[i, 6], a[i, 7]
+    j = 8
+    while j < n - (n % 8):
+        r0 += a[i, j]
+        r1 += a[i, j + 1]
+        r2 += a[i, j + 2]
+        r3 += a[i, j + 3]
+        r4 += a[i, j + 4]
+        r5 += a[i, j + 5]
+        r6 += a[i, j + 6]
+        r7 += a[i, j + 7]
+        j += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while j < n:
+        res += a[i, j]
+        j += 1
+    return res
+
+
+@nb.njit(cache=True)
+def ball_approach(
+    delta_r: np.ndarray, cos_psi: np.ndarray, offset: np.ndarray, pos: np.ndarray
+) -> None:
+    """pos = max(delta_r[:, None] cos(psi) - offset, 0): each ball's compression
+    (docs/model.md 3, delta_j), into ``pos`` (steps, Z)."""
+    for i in range(cos_psi.shape[0]):
+        for j in range(cos_psi.shape[1]):
+            pos[i, j] = max(delta_r[i] * cos_psi[i, j] - offset[i, j], 0.0)
+
+
+@nb.njit(cache=True)
+def load_residual(
+    powered: np.ndarray,
+    pos: np.ndarray,
+    cos_psi: np.ndarray,
+    K_n: float,
+    cos_a: float,
+    radial_load: float,
+    r: np.ndarray,
+    dr: np.ndarray,
+    terms: np.ndarray,
+) -> None:
+    """The equilibrium's residual sum_j Q_j cos(psi_j) cos(alpha) - Fr and its derivative in
+    delta_r per cage angle, into ``r`` and ``dr`` (steps,), from ``powered`` = pos^(3/2) and
+    ``pos`` (steps, Z); ``terms`` (steps, Z) is scratch. Q = K_n pos^(3/2), dQ = 1.5 K_n
+    sqrt(pos) cos(psi), each sum numpy's (:func:`_row_sum`)."""
+    m, n = cos_psi.shape
+    for i in range(m):
+        for j in range(n):
+            terms[i, j] = (K_n * powered[i, j]) * cos_psi[i, j]
+    for i in range(m):
+        r[i] = _row_sum(terms, i) * cos_a - radial_load
+    k = 1.5 * K_n
+    for i in range(m):
+        for j in range(n):
+            terms[i, j] = ((k * math.sqrt(pos[i, j])) * cos_psi[i, j]) * cos_psi[i, j]
+    for i in range(m):
+        dr[i] = _row_sum(terms, i) * cos_a
+
+
+@nb.njit(cache=True, error_model="numpy")
+def newton_step(
+    x: np.ndarray,
+    r: np.ndarray,
+    dr: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    x_new: np.ndarray,
+) -> bool:
+    """One safeguarded Newton step per cage angle (model/loads.py): the bracket [lo, hi]
+    narrowed to x by the residual's sign (in place), the Newton iterate where it falls inside
+    it and dr > 0, the bracket's midpoint otherwise, into ``x_new``. True when every step is
+    within 1e-15 + 1e-13 |x|."""
+    done = True
+    for i in range(x.shape[0]):
+        if r[i] < 0:
+            lo[i] = x[i]
+        if r[i] > 0:
+            hi[i] = x[i]
+        newton = x[i] - r[i] / dr[i]
+        if dr[i] > 0 and newton > lo[i] and newton < hi[i]:
+            x_new[i] = newton
+        else:
+            x_new[i] = 0.5 * (lo[i] + hi[i])
+        if not abs(x_new[i] - x[i]) <= 1e-15 + 1e-13 * abs(x[i]):
+            done = False
+    return done
+
+
+# ---------------------------------------------------------------------------------------------
 # bonds (docs/model.md 12)
 
 

@@ -11,11 +11,13 @@ sum_j Q_j cos(psi_j) cos(alpha) = Fr. The cage angle psi_0 is stepped over one b
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from groovewear.model import _kernels
 from groovewear.model.parameters import Params
 
 
@@ -85,18 +87,21 @@ def load_distribution(
         clearance like the drop (docs/model.md 17.2: the equilibrium on the worn profile);
         None: the new raceway
     """
-    psi0 = np.arange(steps) * (2.0 * np.pi / balls) / steps
-    psi = wrap_angle(psi0[:, None] + 2.0 * np.pi * np.arange(balls)[None, :] / balls)
-    inside = in_groove(psi, groove_center, groove_span)
+    psi, inside, cos_psi = _azimuths(balls, steps, groove_center, groove_span)
     offset = clearance / 2.0 + np.where(inside, drop, 0.0)
     if worn is not None:
         offset = offset + worn
-    cos_psi = np.cos(psi)
     cos_a = math.cos(contact_angle)
+    # the residual's arithmetic compiled (model/_kernels.py, the same operations in the same
+    # order as _ball_loads and numpy's row sums: bitwise the same iterates); the power
+    # delta^(3/2) stays numpy's
+    pos, terms = np.empty_like(cos_psi), np.empty_like(cos_psi)
 
     def residual(dr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        Q, dQ = _ball_loads(dr, cos_psi, offset, K_n)
-        return (Q * cos_psi).sum(axis=1) * cos_a - radial_load, (dQ * cos_psi).sum(axis=1) * cos_a
+        _kernels.ball_approach(dr, cos_psi, offset, pos)
+        r, d = np.empty(steps), np.empty(steps)
+        _kernels.load_residual(pos**1.5, pos, cos_psi, K_n, cos_a, radial_load, r, d, terms)
+        return r, d
 
     # bracket: residual(lo) = -Fr < 0; grow hi until the load is carried
     lo = np.full(steps, clearance / 2.0)
@@ -110,20 +115,31 @@ def load_distribution(
         raise ValueError("no ring displacement carries the radial load (all balls in the groove?)")
     # safeguarded Newton: bisection whenever the Newton step leaves the bracket
     x = 0.5 * (lo + hi)
+    x_new = np.empty(steps)
     for _ in range(100):
         r, dr = residual(x)
-        lo = np.where(r < 0, x, lo)
-        hi = np.where(r > 0, x, hi)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            newton = x - r / dr
-        ok = (dr > 0) & (newton > lo) & (newton < hi)
-        x_new = np.where(ok, newton, 0.5 * (lo + hi))
-        if np.all(np.abs(x_new - x) <= 1e-15 + 1e-13 * np.abs(x)):
-            x = x_new
+        # lo, hi narrowed in place; x_new the Newton step, or bisection outside the bracket
+        done = _kernels.newton_step(x, r, dr, lo, hi, x_new)
+        x, x_new = x_new, x
+        if done:
             break
-        x = x_new
     Q, _ = _ball_loads(x, cos_psi, offset, K_n)
-    return LoadDistribution(psi=psi, Q=Q, delta_r=x, inside=inside)
+    return LoadDistribution(psi=psi.copy(), Q=Q, delta_r=x, inside=inside.copy())
+
+
+@functools.lru_cache(maxsize=256)
+def _azimuths(
+    balls: int, steps: int, groove_center: float, groove_span: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(psi, inside, cos psi), each (steps, Z): the ball azimuths of every cage configuration,
+    whether each lies in the groove, and their cosines; the same for every load and drop, so
+    computed once per ball set, cage steps and groove (a batch's points share them). Read-only."""
+    psi0 = np.arange(steps) * (2.0 * np.pi / balls) / steps
+    psi = wrap_angle(psi0[:, None] + 2.0 * np.pi * np.arange(balls)[None, :] / balls)
+    out = (psi, in_groove(psi, groove_center, groove_span), np.cos(psi))
+    for a in out:
+        a.setflags(write=False)
+    return out
 
 
 def raceway_load_at(psi: float, dist: LoadDistribution, K_n: float, clearance: float) -> float:
