@@ -1,7 +1,9 @@
 """Combining several results files into one dataset, for
 :func:`groovewear.sweeps.query.open_many`: sweeps over disjoint coordinates with
 :func:`xarray.combine_by_coords`, sampled designs appended and renumbered, and the config keys
-(other than the sweep axes) whose values differ between the files."""
+(other than the sweep axes) whose values differ between the files; and the two helpers both
+modules use (:func:`point_dims`, :func:`format_value`), here so that query imports combine and
+not the other way round."""
 
 from __future__ import annotations
 
@@ -13,9 +15,20 @@ import numpy as np
 import xarray as xr
 
 from groovewear.sweeps.errors import DatasetError
-from groovewear.sweeps.query import format_value, point_dims
 
-__all__ = ["combine", "config_differences"]
+__all__ = ["combine", "config_differences", "format_value", "point_dims"]
+
+
+def point_dims(ds: xr.Dataset) -> tuple[str, ...]:
+    """The dimensions of the points (sweep axes, ``sample`` or ``point``): those of ``status``."""
+    return tuple(ds["status"].dims)
+
+
+def format_value(value: Any) -> str:
+    """A coordinate value in a message: a float as ``%g``, anything else as ``str``."""
+    if isinstance(value, float | np.floating):
+        return f"{float(value):g}"
+    return str(value)
 
 
 def combine(datasets: list[xr.Dataset], paths: list[Path]) -> xr.Dataset:

@@ -1,29 +1,27 @@
-"""The results dataset: packing results into arrays, part files, and the final netCDF file.
+"""The results dataset's metadata: its global attributes and history, its coordinate variables,
+and the attributes of ``status``, ``message`` and every output.
 
-Workers turn a batch of result objects into arrays (:func:`pack_results`); the client writes
-each batch to a part file (:func:`write_part`, atomically) and at the end assembles the parts into
-one compressed CF netCDF file (:func:`assemble`): one dimension per sweep axis (or ``sample`` /
-``point``), then the outputs' own dimensions (``layer``, ``side``, ``psi_deg``, ...). The file is
-written with the netCDF4 library and reads with plain ``xarray.open_dataset``.
+Workers turn a batch of result objects into arrays (:func:`sweeps.layout.pack_results`); the
+client writes each batch to a part file (:func:`sweeps.partfiles.write_part`, atomically) and at
+the end :mod:`sweeps.writers` assembles the parts into one compressed CF netCDF file or a Zarr
+store with this module's metadata: one dimension per sweep axis (or ``sample`` / ``point``),
+then the outputs' own dimensions (``layer``, ``side``, ``psi_deg``, ...).
 
 The layout and the packing are :mod:`sweeps.layout`'s, the part files :mod:`sweeps.partfiles`'
-(both re-exported here); this module writes the final file and compares datasets.
+(both re-exported here); this module also compares datasets.
 """
 
 from __future__ import annotations
 
-import contextlib
 import datetime as _dt
 import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from groovewear.sweeps.errors import one_line
-from groovewear.sweeps.grid import Sweep
 from groovewear.sweeps.layout import Layout, dim_coord, make_layout, pack_results
 from groovewear.sweeps.partfiles import (
     PART_RECORDS,
@@ -44,7 +42,7 @@ from groovewear.sweeps.registry import (
     OutputSpec,
     dim_attrs,
 )
-from groovewear.sweeps.stores import LABEL_SUFFIX, netcdf_lock
+from groovewear.sweeps.stores import LABEL_SUFFIX
 
 __all__ = [  # the layout and the part files re-exported: the dataset's API before the split
     "PART_RECORDS",
@@ -52,7 +50,6 @@ __all__ = [  # the layout and the part files re-exported: the dataset's API befo
     "Layout",
     "PartRecord",
     "append_record",
-    "assemble",
     "assert_datasets_equal",
     "command_line",
     "dim_coord",
@@ -68,16 +65,13 @@ __all__ = [  # the layout and the part files re-exported: the dataset's API befo
     "write_part",
 ]
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # (grid's designs come from sensitivity, which writes history lines)
     from groovewear.sweeps.config import Config
-
-#: bytes of full-size arrays held at once while assembling the final file
-ASSEMBLY_BUDGET = 256 * 2**20
-COMPRESSION = {"compression": "zlib", "complevel": 4, "shuffle": True}
+    from groovewear.sweeps.grid import Sweep
 
 
 # --------------------------------------------------------------------------------------------
-# the final file
+# the dataset's metadata
 
 
 def global_attributes(
@@ -233,216 +227,6 @@ STATUS_ATTRS: dict[str, Any] = {
 MESSAGE_ATTRS: dict[str, Any] = {
     "long_name": "reason for an infeasible or failed point (empty when ok)",
 }
-
-
-@dataclass
-class PartsIndex:
-    """What the first pass over the part files gives: every point's ``status`` and
-    ``message`` (flat, in point order) and the length of every output dimension."""
-
-    status: np.ndarray
-    message: np.ndarray
-    sizes: dict[str, int]
-    parts: list[Path]
-
-
-def read_parts_index(
-    parts_dir: Path, sweep: Sweep, layout: Layout, n_batches: int, batch_size: int
-) -> PartsIndex:
-    """Status, message and the dims' lengths from the part files (:func:`assemble`'s and
-    :func:`sweeps.stores.assemble_zarr`'s first pass).
-
-    Raises
-    ------
-    RuntimeError
-        A part file is missing.
-    """
-    n = sweep.n_points
-    parts = [parts_dir / part_name(b) for b in range(n_batches)]
-    missing = [p.name for p in parts if not p.is_file()]
-    if missing:
-        raise RuntimeError(f"{parts_dir}: missing part files {missing[:3]}")
-    sizes = dict(layout.dim_sizes)
-    status = np.empty(n, dtype=np.int8)
-    message = np.empty(n, dtype=object)
-    for b, path in enumerate(parts):
-        with _read_part(path) as part:
-            lo = b * batch_size
-            k = len(part["status"])
-            if k != min(batch_size, n - lo):  # never a file with another batch's points
-                raise RuntimeError(
-                    f"{path}: holds {k} points, batch {b} has {min(batch_size, n - lo)}; "
-                    "rerun with --resume to compute it again"
-                )
-            status[lo : lo + k] = part["status"]
-            message[lo : lo + k] = part["message"].tolist()
-            names, lengths = part["dim_names"].tolist(), part["dim_sizes"].tolist()
-            for dim, length in zip(names, lengths, strict=True):
-                if dim not in layout.dim_sizes:
-                    sizes[dim] = max(sizes.get(dim, 0), length)
-    for dim in extra_dims(layout):
-        sizes.setdefault(dim, 0)
-    return PartsIndex(status, message, sizes, parts)
-
-
-@contextlib.contextmanager
-def _read_part(path: Path) -> Iterator[Any]:
-    """A part file opened with :func:`numpy.load`; a part that does not read (damaged after
-    it was checked) raises RuntimeError naming it, as one line."""
-    try:
-        with np.load(path) as part:
-            yield part
-    except (RuntimeError, OSError):
-        raise
-    except Exception as exc:  # zipfile, numpy: BadZipFile, ValueError, EOFError, KeyError
-        raise RuntimeError(
-            f"{path}: unreadable part ({one_line(exc, with_type=True)}); rerun with --resume "
-            "to compute it again"
-        ) from exc
-
-
-def output_groups(
-    index: PartsIndex, layout: Layout, batch_size: int
-) -> Iterator[dict[str, np.ndarray]]:
-    """The outputs' full arrays (points first, flat), a group at a time: each group's arrays
-    take at most :data:`ASSEMBLY_BUDGET` bytes (one output more than that goes alone)."""
-    n, sizes = index.status.size, index.sizes
-    for group in _groups(layout.specs, n, sizes):
-        full = {
-            s.name: np.full(
-                (n, *(sizes[d] for d in s.dims)),
-                0 if s.dtype == "bool" else np.nan,
-                dtype=np.int8 if s.dtype == "bool" else float,
-            )
-            for s in group
-        }
-        for b, path in enumerate(index.parts):
-            with _read_part(path) as part:
-                lo = b * batch_size
-                for s in group:
-                    arr = part[s.name]
-                    full[s.name][
-                        (slice(lo, lo + arr.shape[0]), *(slice(0, m) for m in arr.shape[1:]))
-                    ] = arr
-        yield full
-        del full
-
-
-def _write_coord(nc: Any, coord: CoordVar) -> None:
-    if coord.is_text:
-        _write_text(nc, coord.name, coord.dims, coord.values, coord.attrs)
-        return
-    values = np.asarray(coord.values)
-    dtype = "i8" if values.dtype.kind in "iub" else "f8"
-    var = nc.createVariable(coord.name, dtype, coord.dims)
-    var[:] = values.astype(dtype)
-    for key, value in coord.attrs.items():
-        var.setncattr(key, value)
-
-
-def _write_text(
-    nc: Any, name: str, dims: tuple[str, ...], values: np.ndarray, attrs: dict, **kwargs: Any
-) -> Any:
-    """A text variable as a CF char array (its UTF-8 bytes over the last dimension
-    ``<name>_strlen``, ``_Encoding = "utf-8"``): what CF 1.0 to 1.10 and every checker read;
-    xarray reads it back as strings. Returns the variable."""
-    import netCDF4
-
-    encoded = [str(v).encode("utf-8") for v in np.asarray(values, dtype=object).ravel()]
-    width = max([1, *(len(e) for e in encoded)])
-    strlen = f"{name}_strlen"
-    nc.createDimension(strlen, width)
-    var = nc.createVariable(name, "S1", (*dims, strlen), **kwargs)
-    var.set_auto_chartostring(False)
-    chars = netCDF4.stringtochar(np.array(encoded, dtype=f"S{width}"))
-    var[...] = chars.reshape((*np.shape(values), width))
-    var.setncattr("_Encoding", "utf-8")
-    for key, value in attrs.items():
-        var.setncattr(key, value)
-    return var
-
-
-def assemble(
-    parts_dir: Path,
-    target: Path,
-    sweep: Sweep,
-    layout: Layout,
-    n_batches: int,
-    batch_size: int,
-    attrs: dict[str, str],
-) -> np.ndarray:
-    """Assemble the part files into ``target`` (compressed netCDF4); returns the status array.
-
-    Memory: full arrays of at most :data:`ASSEMBLY_BUDGET` bytes are held at once (outputs are
-    read from the parts group by group, :func:`output_groups`).
-    """
-    import netCDF4
-
-    index = read_parts_index(parts_dir, sweep, layout, n_batches, batch_size)
-    sizes = index.sizes
-    sweep_dims = sweep.dims
-    grid_shape = sweep.shape
-    coords = coordinate_variables(sweep, layout, sizes)
-    specs = {s.name: s for s in layout.specs}
-
-    # under xarray's netCDF lock: no other thread may be in HDF5 meanwhile (stores.netcdf_lock)
-    with netcdf_lock(), netCDF4.Dataset(target, "w", format="NETCDF4") as nc:
-        for key, value in attrs.items():
-            nc.setncattr(key, value)
-        for dim, size in zip(sweep_dims, grid_shape, strict=True):
-            nc.createDimension(dim, size)
-        for dim in extra_dims(layout):
-            nc.createDimension(dim, sizes[dim])
-        for coord in coords:
-            _write_coord(nc, coord)
-
-        # status and message
-        point_coords = auxiliary_coordinates(coords, sweep_dims)
-        var = nc.createVariable("status", "i1", sweep_dims, **COMPRESSION)
-        for key, value in STATUS_ATTRS.items():
-            var.setncattr(key, value)
-        if point_coords:
-            var.setncattr("coordinates", point_coords)
-        var[...] = index.status.reshape(grid_shape)
-        var = _write_text(
-            nc, "message", sweep_dims, index.message.reshape(grid_shape), {}, **COMPRESSION
-        )
-        for key, value in MESSAGE_ATTRS.items():
-            var.setncattr(key, value)
-        if point_coords:
-            var.setncattr("coordinates", point_coords)
-
-        # outputs, in groups that fit the memory budget
-        for full in output_groups(index, layout, batch_size):
-            for name, values in full.items():
-                s = specs[name]
-                dims = (*sweep_dims, *s.dims)
-                if s.dtype == "bool":
-                    var = nc.createVariable(s.name, "i1", dims, **COMPRESSION)
-                else:
-                    var = nc.createVariable(s.name, "f8", dims, fill_value=np.nan, **COMPRESSION)
-                for key, value in output_attrs(s).items():
-                    var.setncattr(key, value)
-                aux = auxiliary_coordinates(coords, dims)
-                if aux:
-                    var.setncattr("coordinates", aux)
-                var[...] = values.reshape((*grid_shape, *values.shape[1:]))
-    with open(target, "rb") as fh:
-        os.fsync(fh.fileno())
-    return index.status
-
-
-def _groups(specs: Sequence[OutputSpec], n: int, sizes: dict[str, int]) -> list[list[OutputSpec]]:
-    groups: list[list[OutputSpec]] = [[]]
-    used = 0
-    for s in specs:
-        nbytes = 8 * n * int(np.prod([sizes[d] for d in s.dims]))
-        if groups[-1] and used + nbytes > ASSEMBLY_BUDGET:
-            groups.append([])
-            used = 0
-        groups[-1].append(s)
-        used += nbytes
-    return [g for g in groups if g]
 
 
 # --------------------------------------------------------------------------------------------

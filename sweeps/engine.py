@@ -45,7 +45,6 @@ from groovewear.sweeps.config import Config, as_config
 from groovewear.sweeps.dataset import (
     Layout,
     append_record,
-    assemble,
     done_batches,
     global_attributes,
     history_line,
@@ -77,7 +76,8 @@ from groovewear.sweeps.parts import (  # noqa: F401  (check_output: re-exported)
     start_parts,
 )
 from groovewear.sweeps.registry import STATUS_ERROR, STATUS_INFEASIBLE, STATUS_OK
-from groovewear.sweeps.stores import assemble_zarr, is_zarr, remove_output, replace_output
+from groovewear.sweeps.stores import is_zarr, remove_output, replace_output
+from groovewear.sweeps.writers import assemble, assemble_zarr
 
 #: largest automatic batch [points]; at ~50 ms per analytic point a batch takes a few seconds
 MAX_AUTO_BATCH = 64

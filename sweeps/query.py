@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from groovewear.sweeps.combine import combine, format_value, point_dims
 from groovewear.sweeps.errors import DatasetError, GroovewearError, one_line
 from groovewear.sweeps.registry import EXTRA_DIMS, STATUS_OK
 from groovewear.sweeps.stores import is_zarr_store, open_raw, with_labels
@@ -39,7 +40,6 @@ __all__ = [
     "open_many",
     "open_results",
     "reading",
-    "point_dims",
     "select",
     "status_mask",
 ]
@@ -211,8 +211,6 @@ def open_many(paths: Sequence[str | Path]) -> xr.Dataset:
         A file is refused by :func:`open_results`, or the files overlap or do not tile a
         regular grid.
     """
-    from groovewear.sweeps.combine import combine  # it builds on this module
-
     paths = [Path(p) for p in paths]
     if not paths:
         raise DatasetError("no results file given")
@@ -252,11 +250,6 @@ def combine_notes(ds: xr.Dataset) -> list[str]:
 
 # --------------------------------------------------------------------------------------------
 # structure
-
-
-def point_dims(ds: xr.Dataset) -> tuple[str, ...]:
-    """The dimensions of the points (sweep axes, ``sample`` or ``point``): those of ``status``."""
-    return tuple(ds["status"].dims)
 
 
 def status_mask(ds: xr.Dataset) -> xr.DataArray:
@@ -304,13 +297,6 @@ def check_dim(ds: xr.Dataset, dim: str, option: str) -> None:
 
 # --------------------------------------------------------------------------------------------
 # select
-
-
-def format_value(value: Any) -> str:
-    """A coordinate value in a message: a float as ``%g``, anything else as ``str``."""
-    if isinstance(value, float | np.floating):
-        return f"{float(value):g}"
-    return str(value)
 
 
 def _describe_range(dim: str, values: np.ndarray, units: str = "") -> str:

@@ -38,7 +38,7 @@ MAX_STEPS = 60
 
 
 def _sweep_var(ds: xr.Dataset, var: str | None, source: str) -> str:
-    from groovewear.sweeps.query import point_dims
+    from groovewear.sweeps.combine import point_dims
 
     dims = set(point_dims(ds))
     scalars = [
@@ -250,7 +250,8 @@ def _sampled(ds: xr.Dataset, var: str, masked: xr.DataArray, dim: str) -> str:
 def sweep_sections(ds: xr.Dataset, source: str, var: str | None = None) -> list[Section]:
     """The sections of a sweep file: heat map, line facets, argmin table (a grid), or the
     output over each input (a sampled design)."""
-    from groovewear.sweeps.query import point_dims, status_mask
+    from groovewear.sweeps.combine import point_dims
+    from groovewear.sweeps.query import status_mask
 
     name = _sweep_var(ds, var, source)
     dims = list(point_dims(ds))

@@ -1,44 +1,33 @@
 """Where a results dataset lives: one netCDF file, or a Zarr store (an output path ending in
 ``.zarr``), and the labels of word-valued dimensions.
 
-- :func:`is_zarr` tells the two apart by the path's suffix; :func:`assemble_zarr` writes the
-  part files of a sweep into a Zarr store (format 3, consolidated metadata) with the netCDF
-  file's variables, coordinates and attributes, each variable chunked along the sweep
-  dimensions (:func:`zarr_chunks`) and whole along the outputs' own dimensions.
+- :func:`is_zarr` tells the two apart by the path's suffix (both are written by
+  :mod:`sweeps.writers`); :func:`replace_output` publishes a finished one, :func:`remove_output`
+  removes it.
 - :func:`open_raw` opens either as plain xarray does; :func:`with_labels` gives a dimension
   stored as an index with a ``<dim>_label`` variable (``side``, ``region``) its words back as
   coordinate, which is how groovewear's query and plot see it (``--sel side=loaded``), old
   files with the words as the coordinate itself included.
 
-The Zarr store is written by the same two passes over the part files as the netCDF file
-(:func:`sweeps.dataset.read_parts_index`, :func:`sweeps.dataset.output_groups`), so it holds at
-most :data:`sweeps.dataset.ASSEMBLY_BUDGET` bytes of arrays at once; the parts folder, the
-manifest, the lock and the checks of ``--resume`` / ``--overwrite`` are the netCDF file's.
+A Zarr store has the parts folder, the manifest, the lock and the checks of ``--resume`` /
+``--overwrite`` of a netCDF file.
 """
 
 from __future__ import annotations
 
-import math
 import os
 import shutil
-import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from groovewear.sweeps.errors import ConfigError
-
-if TYPE_CHECKING:  # the read side (query, plot) imports this module: keep it light
-    from groovewear.sweeps.dataset import Layout
-    from groovewear.sweeps.grid import Sweep
+from groovewear.sweeps.errors import ConfigError  # (light: query and plot import this module)
 
 __all__ = [
     "LABEL_SUFFIX",
-    "ZARR_CHUNK_BYTES",
     "ZARR_SUFFIX",
-    "assemble_zarr",
     "check_zarr_output",
     "is_zarr",
     "is_zarr_store",
@@ -48,16 +37,12 @@ __all__ = [
     "remove_output",
     "replace_output",
     "with_labels",
-    "zarr_chunks",
 ]
 
 #: the label variable of a dimension whose values are words (``side`` -> ``side_label``)
 LABEL_SUFFIX = "_label"
 #: an output path with this suffix is written as a Zarr store (a folder), any other as netCDF
 ZARR_SUFFIX = ".zarr"
-#: the uncompressed size a Zarr chunk aims at [bytes]: along the sweep dimensions a variable is
-#: cut into chunks of about this size (the outputs' own dimensions stay whole)
-ZARR_CHUNK_BYTES = 8 * 2**20
 
 
 def is_zarr(path: str | os.PathLike) -> bool:
@@ -141,123 +126,7 @@ def with_labels(ds: Any) -> Any:
 
 
 # --------------------------------------------------------------------------------------------
-# writing
-
-
-def zarr_chunks(shape: Sequence[int], n_sweep_dims: int, itemsize: int) -> tuple[int, ...]:
-    """Chunk shape of a variable whose first ``n_sweep_dims`` dimensions are the sweep's:
-    whole along the rest, and along the sweep dimensions as many points as fit in
-    :data:`ZARR_CHUNK_BYTES`, taken in C order (the last sweep dimension whole first, then
-    rows of it, ...), so that a chunk is one contiguous run of points."""
-    shape = tuple(int(n) for n in shape)
-    per_point = itemsize * math.prod(shape[n_sweep_dims:])
-    budget = max(1, ZARR_CHUNK_BYTES // max(1, per_point))
-    chunks = list(shape)
-    for k in range(n_sweep_dims - 1, -1, -1):
-        size = max(1, shape[k])
-        if budget >= size:
-            budget //= size
-            continue
-        chunks[k] = max(1, budget)
-        for j in range(k):
-            chunks[j] = 1
-        break
-    return tuple(max(1, c) for c in chunks)
-
-
-def assemble_zarr(
-    parts_dir: Path,
-    target: Path,
-    sweep: Sweep,
-    layout: Layout,
-    n_batches: int,
-    batch_size: int,
-    attrs: dict[str, str],
-) -> np.ndarray:
-    """Assemble the part files into the Zarr store ``target`` (a new folder); returns the
-    status array.
-
-    The store has the variables, coordinates and attributes of :func:`sweeps.dataset.assemble`'s
-    netCDF file (the labels and messages as strings): xarray writes the coordinates, ``status``,
-    ``message`` and the outputs' metadata, then the outputs are written group by group into
-    their arrays, at most :data:`sweeps.dataset.ASSEMBLY_BUDGET` bytes at a time. Every file of
-    the store is synced before this returns.
-    """
-    import dask.array as da
-    import xarray as xr
-    import zarr
-
-    from groovewear.sweeps.dataset import (
-        MESSAGE_ATTRS,
-        STATUS_ATTRS,
-        coordinate_variables,
-        output_attrs,
-        output_groups,
-        read_parts_index,
-    )
-
-    index = read_parts_index(parts_dir, sweep, layout, n_batches, batch_size)
-    sizes = index.sizes
-    sweep_dims, grid_shape = sweep.dims, sweep.shape
-    coords = coordinate_variables(sweep, layout, sizes)
-    n_sweep = len(sweep_dims)
-
-    variables: dict[str, Any] = {}
-    encoding: dict[str, dict[str, Any]] = {}
-    variables["status"] = xr.Variable(
-        sweep_dims, index.status.reshape(grid_shape), dict(STATUS_ATTRS)
-    )
-    encoding["status"] = {"chunks": zarr_chunks(grid_shape, n_sweep, 1)}
-    variables["message"] = xr.Variable(
-        sweep_dims, index.message.reshape(grid_shape), dict(MESSAGE_ATTRS)
-    )
-    encoding["message"] = {"chunks": zarr_chunks(grid_shape, n_sweep, 64)}
-    for spec in layout.specs:
-        shape = (*grid_shape, *(sizes[d] for d in spec.dims))
-        dtype = np.int8 if spec.dtype == "bool" else np.float64
-        chunks = zarr_chunks(shape, n_sweep, np.dtype(dtype).itemsize)
-        placeholder = da.zeros(shape, dtype=dtype, chunks=chunks)
-        variables[spec.name] = xr.Variable(
-            (*sweep_dims, *spec.dims), placeholder, output_attrs(spec)
-        )
-        encoding[spec.name] = {"chunks": chunks}
-        if spec.dtype != "bool":
-            encoding[spec.name]["_FillValue"] = np.nan
-    ds = xr.Dataset(
-        variables,
-        coords={c.name: xr.Variable(c.dims, c.values, dict(c.attrs)) for c in coords},
-        attrs=dict(attrs),
-    )
-    for c in coords:  # CF 2.5.1: a coordinate variable has no _FillValue (xarray's NaN default)
-        encoding[c.name] = {"chunks": (max(1, len(c.values)),), "_FillValue": None}
-    with warnings.catch_warnings():
-        # zarr says consolidated metadata is not yet in the format 3 specification; readers
-        # that do not know it read the store's own metadata instead
-        warnings.filterwarnings("ignore", message=".*[Cc]onsolidated metadata", category=Warning)
-        ds.to_zarr(target, mode="w-", compute=False, encoding=encoding, zarr_format=3)
-    del ds, variables
-
-    group = zarr.open_group(target, mode="r+", zarr_format=3)
-    for full in output_groups(index, layout, batch_size):
-        for name, values in full.items():
-            group[name][...] = values.reshape((*grid_shape, *values.shape[1:]))
-        del full
-    _fsync_tree(target)
-    return index.status
-
-
-def _fsync_tree(root: Path) -> None:
-    """fsync every file and folder of a store (so that the rename that publishes it comes
-    after its data on disk)."""
-    for folder, _dirs, files in os.walk(root):
-        for name in files:
-            with open(os.path.join(folder, name), "rb") as fh:
-                os.fsync(fh.fileno())
-        fd = os.open(folder, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+# publishing
 
 
 def remove_output(path: Path) -> None:

@@ -590,7 +590,7 @@ def test_resume_by_the_command_line_rebuilds_an_edited_manifest(work, tmp_path):
 
 def test_assembly_names_a_part_that_does_not_read(work, tmp_path):
     """A part damaged after it was checked: one line naming it, never a BadZipFile traceback."""
-    from groovewear.sweeps.dataset import assemble, read_parts_index
+    from groovewear.sweeps.writers import assemble, read_parts_index
 
     out, parts = copy_parts(work, tmp_path)
     plan = plan_sweep(load_config(work / "sweep.toml"), str(work / "sweep.toml"))

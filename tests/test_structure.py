@@ -138,6 +138,27 @@ def test_the_models_modules_depend_on_each_other_without_a_cycle() -> None:
     assert _cycles(graph) == []
 
 
+@pytest.mark.parametrize("package", ["groovewear.sweeps", "groovewear.optimise"])
+def test_the_sweeps_and_optimise_modules_depend_on_each_other_without_a_cycle(
+    package: str,
+) -> None:
+    """As for the model, imports inside functions counted: the netCDF and Zarr writers are one
+    module (sweeps.writers) over the dataset's metadata and the stores (the Zarr writer in
+    stores once imported dataset inside a function, and dataset imported stores), query
+    imports combine and not back, the dataset module needs the grid only for type hints."""
+    modules = {n: p for n, p in MODULES.items() if n.startswith(package + ".")}
+    graph = {
+        name: {m for m in _top_level_imports(name, path, True) if m in modules}
+        for name, path in modules.items()
+    }
+    if package == "groovewear.sweeps":  # the walk sees the late imports
+        assert "groovewear.sweeps.sensitivity" in graph["groovewear.sweeps.grid"]
+        assert {"groovewear.sweeps.dataset", "groovewear.sweeps.stores"} <= graph[
+            "groovewear.sweeps.writers"
+        ]
+    assert _cycles(graph) == []
+
+
 @pytest.mark.parametrize(
     ("lower", "upper"),
     [("groovewear.model", "groovewear.sweeps"), ("groovewear.model", "groovewear.optimise")],

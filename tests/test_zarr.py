@@ -14,7 +14,7 @@ import xarray as xr
 import zarr
 from conftest import run_cli, run_cli_here
 
-from groovewear.sweeps import stores
+from groovewear.sweeps import stores, writers
 from groovewear.sweeps.dataset import assert_datasets_equal
 from groovewear.sweeps.engine import plan_sweep, run_sweep
 from groovewear.sweeps.query import open_many, open_results
@@ -36,16 +36,16 @@ batch_size = 4
 
 
 def test_zarr_chunks_take_points_in_c_order_within_the_budget(monkeypatch):
-    monkeypatch.setattr(stores, "ZARR_CHUNK_BYTES", 8 * 6)  # 6 float64 points a chunk
-    assert stores.zarr_chunks((4, 3), 2, 8) == (2, 3)
-    assert stores.zarr_chunks((4, 3, 2), 2, 8) == (1, 3, 2)  # 2 values a point: 3 points
-    assert stores.zarr_chunks((4, 3, 7), 2, 8) == (1, 1, 7)  # a point over budget: one
-    assert stores.zarr_chunks((5,), 1, 8) == (5,)
-    assert stores.zarr_chunks((13,), 1, 8) == (6,)
+    monkeypatch.setattr(writers, "ZARR_CHUNK_BYTES", 8 * 6)  # 6 float64 points a chunk
+    assert writers.zarr_chunks((4, 3), 2, 8) == (2, 3)
+    assert writers.zarr_chunks((4, 3, 2), 2, 8) == (1, 3, 2)  # 2 values a point: 3 points
+    assert writers.zarr_chunks((4, 3, 7), 2, 8) == (1, 1, 7)  # a point over budget: one
+    assert writers.zarr_chunks((5,), 1, 8) == (5,)
+    assert writers.zarr_chunks((13,), 1, 8) == (6,)
 
 
 def test_the_same_sweep_to_netcdf_and_zarr_gives_equal_datasets(tmp_path, dask_client, monkeypatch):
-    monkeypatch.setattr(stores, "ZARR_CHUNK_BYTES", 8 * 6)
+    monkeypatch.setattr(writers, "ZARR_CHUNK_BYTES", 8 * 6)
     plan = plan_sweep(tomllib.loads(SWEEP), "sweep.toml")
     nc, store = tmp_path / "out.nc", tmp_path / "out.zarr"
     run_sweep(plan, nc, client=dask_client, command="groovewear sweep sweep.toml")
