@@ -8,13 +8,12 @@ store with this module's metadata: one dimension per sweep axis (or ``sample`` /
 then the outputs' own dimensions (``layer``, ``side``, ``psi_deg``, ...).
 
 The layout and the packing are :mod:`sweeps.layout`'s, the part files :mod:`sweeps.partfiles`'
-(both re-exported here); this module also compares datasets.
+(both re-exported here).
 """
 
 from __future__ import annotations
 
 import datetime as _dt
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,7 +49,6 @@ __all__ = [  # the layout and the part files re-exported: the dataset's API befo
     "Layout",
     "PartRecord",
     "append_record",
-    "assert_datasets_equal",
     "command_line",
     "dim_coord",
     "done_batches",
@@ -227,66 +225,3 @@ STATUS_ATTRS: dict[str, Any] = {
 MESSAGE_ATTRS: dict[str, Any] = {
     "long_name": "reason for an infeasible or failed point (empty when ok)",
 }
-
-
-# --------------------------------------------------------------------------------------------
-# comparing datasets
-
-
-def assert_datasets_equal(
-    a: Any, b: Any, ignore_attrs: Sequence[str] = ("created", "history")
-) -> None:
-    """Assert two results datasets (paths, netCDF or Zarr, or xarray Datasets) are identical
-    in every variable, coordinate and attribute, NaN equal to NaN, except the global attributes
-    ``ignore_attrs`` (by default the two that say when and how a file was written: ``created``
-    and ``history``). Values are compared, not their storage (a netCDF char array and a Zarr
-    string array holding the same text are equal; attributes' numbers are compared as numbers).
-
-    Raises
-    ------
-    AssertionError
-        With xarray's description of the first difference.
-    """
-    import xarray as xr
-
-    from groovewear.sweeps.stores import open_raw
-
-    def load(x: Any) -> xr.Dataset:
-        if isinstance(x, str | os.PathLike):
-            with open_raw(Path(x)) as ds:
-                return ds.load()
-        return x
-
-    da, db = _plain(load(a)), _plain(load(b))
-    for key in ignore_attrs:
-        da.attrs.pop(key, None)
-        db.attrs.pop(key, None)
-    xr.testing.assert_identical(da, db)
-
-
-def _plain(ds: Any) -> Any:
-    """A copy whose text arrays are numpy object arrays of str and whose attributes' arrays and
-    lists are tuples of Python numbers, so that storage types do not count in comparisons."""
-
-    def attrs(mapping: dict) -> dict:
-        out = {}
-        for key, value in mapping.items():
-            if isinstance(value, np.ndarray | list | tuple):
-                value = tuple(np.asarray(value).tolist())
-            elif isinstance(value, np.generic):
-                value = value.item()
-            out[key] = value
-        return out
-
-    ds = ds.copy()
-    for name in list(ds.variables):
-        var = ds.variables[name]
-        if var.dtype.kind in "USOT":
-            var = var.copy(data=np.asarray(var.values, dtype=object))
-            if name in ds.dims:  # an index: replace it as a coordinate
-                ds = ds.assign_coords({name: var})
-            else:
-                ds[name] = var
-        ds.variables[name].attrs = attrs(dict(var.attrs))
-    ds.attrs = attrs(dict(ds.attrs))
-    return ds

@@ -1,10 +1,20 @@
 """Helpers shared by test modules (import them as ``from helpers import ...``): a stand-in study's
-raw tables and the TOML text of raw tables."""
+raw tables and the TOML text of raw tables, the fault tests' sweep, progress lines, and the
+comparison of two results datasets (:func:`assert_datasets_equal`)."""
 
 from __future__ import annotations
 
 import json
+import os
 import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from groovewear.sweeps.stores import open_raw
 
 
 def standin_study(space: dict, conditions: list[dict], *, model: dict | None = None, **optimise):
@@ -126,3 +136,59 @@ def without_progress(text: str) -> list[str]:
         for line in text.splitlines()
         if not PROGRESS_LINE.fullmatch(line) and not line.startswith("dask dashboard:")
     ]
+
+
+def assert_datasets_equal(
+    a: Any, b: Any, ignore_attrs: Sequence[str] = ("created", "history")
+) -> None:
+    """Assert two results datasets (paths, netCDF or Zarr, or xarray Datasets) are identical
+    in every variable, coordinate and attribute, NaN equal to NaN, except the global attributes
+    ``ignore_attrs`` (by default the two that say when and how a file was written: ``created``
+    and ``history``). Values are compared, not their storage (a netCDF char array and a Zarr
+    string array holding the same text are equal; attributes' numbers are compared as numbers).
+
+    Raises
+    ------
+    AssertionError
+        With xarray's description of the first difference.
+    """
+
+    def load(x: Any) -> xr.Dataset:
+        if isinstance(x, str | os.PathLike):
+            with open_raw(Path(x)) as ds:
+                return ds.load()
+        return x
+
+    da, db = _plain(load(a)), _plain(load(b))
+    for key in ignore_attrs:
+        da.attrs.pop(key, None)
+        db.attrs.pop(key, None)
+    xr.testing.assert_identical(da, db)
+
+
+def _plain(ds: Any) -> Any:
+    """A copy whose text arrays are numpy object arrays of str and whose attributes' arrays and
+    lists are tuples of Python numbers, so that storage types do not count in comparisons."""
+
+    def attrs(mapping: dict) -> dict:
+        out = {}
+        for key, value in mapping.items():
+            if isinstance(value, np.ndarray | list | tuple):
+                value = tuple(np.asarray(value).tolist())
+            elif isinstance(value, np.generic):
+                value = value.item()
+            out[key] = value
+        return out
+
+    ds = ds.copy()
+    for name in list(ds.variables):
+        var = ds.variables[name]
+        if var.dtype.kind in "USOT":
+            var = var.copy(data=np.asarray(var.values, dtype=object))
+            if name in ds.dims:  # an index: replace it as a coordinate
+                ds = ds.assign_coords({name: var})
+            else:
+                ds[name] = var
+        ds.variables[name].attrs = attrs(dict(var.attrs))
+    ds.attrs = attrs(dict(ds.attrs))
+    return ds

@@ -26,8 +26,8 @@ import numpy as np
 import pytest
 import xarray as xr
 from conftest import run_cli
+from helpers import assert_datasets_equal
 
-from groovewear.sweeps.dataset import assert_datasets_equal
 from groovewear.sweeps.engine import plan_sweep, run_sweep
 from groovewear.sweeps.query import open_results, select
 

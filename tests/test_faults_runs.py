@@ -30,9 +30,14 @@ from pathlib import Path
 import pytest
 import xarray as xr
 from conftest import cli_env, part_files, run_cli, wait_for
-from helpers import FAULT_SWEEP, PROGRESS_LINE, standin_study, toml_text, without_progress
-
-from groovewear.sweeps.dataset import assert_datasets_equal
+from helpers import (
+    FAULT_SWEEP,
+    PROGRESS_LINE,
+    assert_datasets_equal,
+    standin_study,
+    toml_text,
+    without_progress,
+)
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 

@@ -25,9 +25,9 @@ import numpy as np
 import pytest
 import xarray as xr
 from conftest import cli_env, kill_9_when, part_files, run_cli, run_cli_here, start_cli, wait_for
-from helpers import FAULT_SWEEP, without_progress
+from helpers import FAULT_SWEEP, assert_datasets_equal, without_progress
 
-from groovewear.sweeps.dataset import PART_RECORDS, assert_datasets_equal
+from groovewear.sweeps.dataset import PART_RECORDS
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 

@@ -184,3 +184,15 @@ def test_no_file_cites_documents_a_user_does_not_have() -> None:
         if n in p.read_text(encoding="utf-8", errors="replace")
     ]
     assert hits == []
+
+
+def test_the_library_holds_no_test_assertions() -> None:
+    """A helper that raises AssertionError for the tests (assert_datasets_equal) lives in
+    tests/helpers.py, not in the installed package."""
+    defined = {
+        f"{name}.{node.name}"
+        for name, path in MODULES.items()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+        if isinstance(node, ast.FunctionDef) and node.name.startswith("assert_")
+    }
+    assert defined == set()

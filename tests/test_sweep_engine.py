@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import xarray as xr
 from conftest import part_files, wait_for
+from helpers import assert_datasets_equal
 
 from groovewear.model.outputs import PSI_DEG, WearResult, output_specs
 from groovewear.model.standin import evaluate_standin
@@ -21,7 +22,6 @@ from groovewear.sweeps.config import (
     resolved_config,
     to_toml,
 )
-from groovewear.sweeps.dataset import assert_datasets_equal
 from groovewear.sweeps.engine import Evaluator, _batch_standin, plan_sweep, run_batch, run_sweep
 
 STANDIN_GRID = """

@@ -8,9 +8,9 @@ import time
 
 import dask
 import pytest
+from helpers import assert_datasets_equal
 
 from groovewear.sweeps.config import load_config
-from groovewear.sweeps.dataset import assert_datasets_equal
 from groovewear.sweeps.engine import batch_of, plan_sweep, run_sweep
 
 GRID = """

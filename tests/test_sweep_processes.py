@@ -12,10 +12,10 @@ import time
 import numpy as np
 import xarray as xr
 from conftest import cli_env, groovewear_cmd, kill_9_when, part_files, wait_for
+from helpers import assert_datasets_equal
 
 from groovewear.model.standin import evaluate_standin
 from groovewear.sweeps.config import load_config, params_from_raw
-from groovewear.sweeps.dataset import assert_datasets_equal
 from groovewear.sweeps.engine import plan_sweep, run_sweep
 
 SLOW_STANDIN = """

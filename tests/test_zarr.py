@@ -13,9 +13,9 @@ import pytest
 import xarray as xr
 import zarr
 from conftest import run_cli, run_cli_here
+from helpers import assert_datasets_equal
 
 from groovewear.sweeps import stores, writers
-from groovewear.sweeps.dataset import assert_datasets_equal
 from groovewear.sweeps.engine import plan_sweep, run_sweep
 from groovewear.sweeps.query import open_many, open_results
 
