@@ -217,8 +217,22 @@ def rate_impact_draws(
         by_part[np.arange(cols.force.size), cols.part] = cols.weight
         cols._cache[key] = (log_g, by_part, float(log_g.max(initial=-np.inf)))
     log_g, by_part, log_g_max = cols._cache[key]
-    g = np.exp(m[:, None] * log_g[None, :])  # (K, columns): (F1 / F_b)^m_k
     A = a * cycles  # n_c = A g_c
+    if K and np.all(m == m[0]):
+        # one exponent for every draw (rate-impact holds m, docs/model.md 13): the powered
+        # columns g_c of all draws are one row, so the draws need its part sums once and, for
+        # the worn columns g_c >= 0.01 / A_k, its suffix sums (the same columns as the (K,
+        # columns) comparison: the same g values; the sums to rounding)
+        one = _one_exponent(cols, key, float(m[0]))
+        parts = A[:, None] * one.dot[None, :]
+        i = np.searchsorted(one.g, WORN_LAYERS / A, side="left")
+        worn_w, worn_wg = one.sw[i], one.swg[i]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean_depth = np.where(worn_w > 0, A * worn_wg / worn_w, 0.0)
+        deepest = A * one.g_max if cols.force.size else np.zeros(K)
+        impact = (b * cycles)[:, None] * cols.impact_energy[None, :]
+        return DrawnRemoval(parts, impact, deepest, mean_depth)
+    g = np.exp(m[:, None] * log_g[None, :])  # (K, columns): (F1 / F_b)^m_k
     parts = A[:, None] * (g @ by_part)
     worn = g >= (WORN_LAYERS / A)[:, None]
     worn_w = worn @ cols.weight
@@ -228,6 +242,39 @@ def rate_impact_draws(
     deepest = A * np.exp(m * log_g_max) if cols.force.size else np.zeros(K)
     impact = (b * cycles)[:, None] * cols.impact_energy[None, :]
     return DrawnRemoval(parts, impact, deepest, mean_depth)
+
+
+@dataclass(frozen=True)
+class _OneExponent:
+    """The columns powered by one exponent m for :func:`rate_impact_draws`: g_c = exp(m ln(F1_c
+    / F_b)) ascending, the suffix sums of w and w g over them (zero past the end), the part
+    sums of w g and the largest g."""
+
+    g: np.ndarray
+    sw: np.ndarray
+    swg: np.ndarray
+    dot: np.ndarray
+    g_max: float
+
+
+def _one_exponent(cols: SurfaceColumns, key: tuple, m: float) -> _OneExponent:
+    """:class:`_OneExponent` of ``cols`` for exponent ``m``, cached on the columns with the
+    draws' logarithms under ``key``."""
+    cache_key = (*key, "one", m)
+    if cache_key not in cols._cache:
+        log_g, by_part, log_g_max = cols._cache[key]
+        g = np.exp(m * log_g)  # each column's (F1 / F_b)^m as in the (K, columns) array
+        order = np.argsort(g, kind="stable")
+        w = cols.weight[order]
+        wg = w * g[order]
+        cols._cache[cache_key] = _OneExponent(
+            g=g[order],
+            sw=np.append(np.cumsum(w[::-1])[::-1], 0.0),
+            swg=np.append(np.cumsum(wg[::-1])[::-1], 0.0),
+            dot=g @ by_part,
+            g_max=float(np.exp(m * log_g_max)),
+        )
+    return cols._cache[cache_key]
 
 
 # ---------------------------------------------------------------------------------------------
