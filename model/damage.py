@@ -209,21 +209,13 @@ def rate_impact_draws(
     if cycles < 1.0:
         zero = np.zeros(K)
         return DrawnRemoval(np.zeros((K, len(PARTS))), np.zeros((K, 2)), zero, zero)
-    key = ("draws", field.F_b)
-    if key not in cols._cache:  # ln(F1 / F_b) and each part's weights, once per field
-        with np.errstate(divide="ignore"):
-            log_g = np.log(cols.force / field.F_b)
-        by_part = np.zeros((cols.force.size, len(PARTS)))
-        by_part[np.arange(cols.force.size), cols.part] = cols.weight
-        cols._cache[key] = (log_g, by_part, float(log_g.max(initial=-np.inf)))
-    log_g, by_part, log_g_max = cols._cache[key]
     A = a * cycles  # n_c = A g_c
     if K and np.all(m == m[0]):
         # one exponent for every draw (rate-impact holds m, docs/model.md 13): the powered
         # columns g_c of all draws are one row, so the draws need its part sums once and, for
         # the worn columns g_c >= 0.01 / A_k, its suffix sums (the same columns as the (K,
         # columns) comparison: the same g values; the sums to rounding)
-        one = _one_exponent(cols, key, float(m[0]))
+        one = _one_exponent(cols, field.F_b, float(m[0]))
         parts = A[:, None] * one.dot[None, :]
         i = np.searchsorted(one.g, WORN_LAYERS / A, side="left")
         worn_w, worn_wg = one.sw[i], one.swg[i]
@@ -232,6 +224,14 @@ def rate_impact_draws(
         deepest = A * one.g_max if cols.force.size else np.zeros(K)
         impact = (b * cycles)[:, None] * cols.impact_energy[None, :]
         return DrawnRemoval(parts, impact, deepest, mean_depth)
+    key = ("draws", field.F_b)
+    if key not in cols._cache:  # ln(F1 / F_b) and each part's weights, once per field
+        with np.errstate(divide="ignore"):
+            log_g = np.log(cols.force / field.F_b)
+        by_part = np.zeros((cols.force.size, len(PARTS)))
+        by_part[np.arange(cols.force.size), cols.part] = cols.weight
+        cols._cache[key] = (log_g, by_part, float(log_g.max(initial=-np.inf)))
+    log_g, by_part, log_g_max = cols._cache[key]
     g = np.exp(m[:, None] * log_g[None, :])  # (K, columns): (F1 / F_b)^m_k
     parts = A[:, None] * (g @ by_part)
     worn = g >= (WORN_LAYERS / A)[:, None]
@@ -257,24 +257,25 @@ class _OneExponent:
     g_max: float
 
 
-def _one_exponent(cols: SurfaceColumns, key: tuple, m: float) -> _OneExponent:
-    """:class:`_OneExponent` of ``cols`` for exponent ``m``, cached on the columns with the
-    draws' logarithms under ``key``."""
-    cache_key = (*key, "one", m)
-    if cache_key not in cols._cache:
-        log_g, by_part, log_g_max = cols._cache[key]
+def _one_exponent(cols: SurfaceColumns, F_b: float, m: float) -> _OneExponent:
+    """:class:`_OneExponent` of ``cols`` for the bond strength ``F_b`` and exponent ``m``,
+    cached on the columns."""
+    key = ("draws", F_b, "one", m)
+    if key not in cols._cache:
+        with np.errstate(divide="ignore"):
+            log_g = np.log(cols.force / F_b)
         g = np.exp(m * log_g)  # each column's (F1 / F_b)^m as in the (K, columns) array
-        order = np.argsort(g, kind="stable")
+        order = np.argsort(g)  # ties: equal g, their sums' order aside the same
         w = cols.weight[order]
         wg = w * g[order]
-        cols._cache[cache_key] = _OneExponent(
+        cols._cache[key] = _OneExponent(
             g=g[order],
             sw=np.append(np.cumsum(w[::-1])[::-1], 0.0),
             swg=np.append(np.cumsum(wg[::-1])[::-1], 0.0),
-            dot=g @ by_part,
-            g_max=float(np.exp(m * log_g_max)),
+            dot=np.bincount(cols.part, weights=g * cols.weight, minlength=len(PARTS)),
+            g_max=float(np.exp(m * log_g.max(initial=-np.inf))),
         )
-    return cols._cache[cache_key]
+    return cols._cache[key]
 
 
 # ---------------------------------------------------------------------------------------------
