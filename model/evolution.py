@@ -82,6 +82,18 @@ RUN_IN_HYSTERESIS = 1.02
 SIDE_REBUILD = 0.5e-6
 #: Ball positions over an end edge's window at which the foundation contact is solved.
 POSITIONS = 24
+#: The ball-set equilibrium (the unloading margin) is re-solved when the raceway's deepest
+#: column has moved by this since the last solve (and the step is held to it) [m].
+EQUILIBRIUM_STEP = 0.5e-6
+#: Travelling-front jump (docs/model.md 17.2): the rates (equivalent radii, impact energies,
+#: removal per pass of each end) and the reach steady to STEADY_TOL (relative) over the last
+#: STEADY_STEPS regular steps; the first jump is JUMP_FIRST regular steps, each further one
+#: twice the last, a regular step between two (the check).
+STEADY_STEPS = 4
+STEADY_TOL = 0.01
+JUMP_FIRST = 4.0
+#: The trail behind a receding front a jump extends (grid points, at the ball's reach).
+TRAIL_POINTS = 20
 
 
 class EvolutionError(ValueError):
@@ -330,6 +342,22 @@ class _March:
         per_group = curve.at(n)[:k] / rows
         return index, per_group[group] * self.h
 
+    def raceway_at_ends(self, n: float) -> float:
+        """The raceway's worn depth after n passes under the ball positions nearest the two
+        ends' azimuths, the larger [m] (from the raceway's curve, no equilibrium)."""
+        if n <= 0:
+            return 0.0
+        index, u = self.raceway_depth(n)
+        if not u.size:
+            return 0.0
+        if not hasattr(self, "_near_ends"):
+            psi_r = self.race_groups[1]
+            self._near_ends = [
+                int(np.argmin(np.abs((psi_r - p + math.pi) % (2 * math.pi) - math.pi)))
+                for p in self.azimuths
+            ]
+        return float(max(u[i] for i in self._near_ends))
+
     def equilibrium(self, n: float, drop: float) -> tuple[float, tuple, float]:
         """(margin, end loads, raceway depth at the ends) after n passes with the groove's drop
         ``drop``: the ball-set equilibrium (docs/model.md 3) with the worn raceway under every
@@ -391,7 +419,7 @@ class _March:
         history = [(0.0, 0.0)]
         snaps: dict[float, Snapshot] = {}
         drop = self.geo.drop
-        margin, end_load, u_end = self.equilibrium(0.0, drop)
+        margin, end_load, _ = self.equilibrium(0.0, drop)
         self.margin0 = margin
         life = 0.0 if margin <= 0 else math.nan
         loaded = 0.0
@@ -406,8 +434,12 @@ class _March:
         # a removal spread over one particle diameter (the step control's worst point)
         box = particle_kernel(max(int(round(self.geom.d / (2.0 * self.dx))), 0))
         box = box / box.sum()
+        recent: list[np.ndarray] = []  # the regular steps' rates, for the steadiness (17.2)
+        jumps = 0  # consecutive travelling-front jumps
+        self.jumps = 0
         ti = 0
         while ti < len(targets):
+            u_end = self.raceway_at_ends(n)
             floor = [
                 max(drop, self.approach_end[j] + u_end) for j in range(2)
             ]  # the ball's reach below the raceway, before the local approach
@@ -426,8 +458,9 @@ class _March:
                     self.E0[1] * self._pivot(r_eq[1], drop) / pivot0,
                 ]
             )
+            marched = [not self.landing, True]  # whose impact removal is put on its profile
             # -- step control: deepening per pass at the worst point, and the geometry's speed
-            deepen = 0.0
+            deepen = [0.0, 0.0]
             for j, (e, c) in enumerate(zip(self.ends, contacts, strict=True)):
                 cell = (e.x[1] - e.x[0]) * e.width
                 total = np.zeros(c.qs_weight.size + box.size - 1)
@@ -436,26 +469,54 @@ class _March:
                     rate = self.table.rate(j, r_eq[j], n) / wq
                     total += rate * np.convolve(c.qs_weight, box)
                 wi = c.impact_weight.sum()
-                if (j == 1 or not self.landing) and wi > 0:
+                if marched[j] and wi > 0:
                     rate = per_joule * energy[j] / wi
                     total += rate * np.convolve(c.impact_weight, box)
-                deepen = max(deepen, float(total.max(initial=0.0)) * self.Vc / cell)
+                deepen[j] = float(total.max(initial=0.0)) * self.Vc / cell
             race_rate = float(self.race_curve.rate(n)[-1]) * h
             side_rate = float(np.max(self.side_curve.rate(n)[:2])) * self.Vc / side_area
             limits = [targets[ti] - n]
-            if deepen > 0:
-                limits.append(self.tol * DEEPENING_FRACTION * h / deepen)
-            speed = max(race_rate, side_rate, abs(margin_rate))
+            # the profiles follow the drop and the ball's reach: GEOMETRY_STEP per step; the
+            # equilibrium (margin) the raceway's depth: EQUILIBRIUM_STEP per step
+            reach_rate = side_rate
+            if any(self.approach_end[j] + u_end > drop - GEOMETRY_STEP for j in range(2)):
+                reach_rate = max(reach_rate, race_rate)
+            if reach_rate > 0:
+                limits.append(self.tol * GEOMETRY_STEP / reach_rate)
+            speed = max(race_rate, abs(margin_rate))
             if speed > 0:
-                limits.append(self.tol * GEOMETRY_STEP / speed)
+                limits.append(self.tol * EQUILIBRIUM_STEP / speed)
             # the exit's impact energy moves with the worn profile: no more than
             # ENERGY_STEP of itself per step (its rate from the last step)
             if steps > 0 and last_energy > 0:
                 energy_rate = abs(energy[1] - last_energy) / last_energy / max(last_dn, 1e-9)
                 if energy_rate > 0:
                     limits.append(self.tol * ENERGY_STEP / energy_rate)
+            deepening = [
+                self.tol * DEEPENING_FRACTION * h / d if d > 0 else math.inf for d in deepen
+            ]
+            regular = max(min(limits + deepening), 1e-6)
+            # -- a travelling-front jump (17.2): once every rate has been steady over the last
+            # STEADY_STEPS regular steps, the ends whose front recedes at the ball's reach are
+            # translated by whole grid points instead of deepened
+            state = [*r_eq, *energy]
+            state += [self.table.removal(j, r_eq[j], n, n + 1.0) for j in range(2)]
+            recent = (recent + [np.array([*state, *floor, drop])])[-STEADY_STEPS:]
+            travel: list[int] = []
+            if _steady(recent):
+                travel = [j for j in range(2) if self._trail(self.ends[j], contacts[j], floor[j])]
+            dn = regular
+            if travel:
+                rest = [deepening[j] for j in range(2) if j not in travel]
+                cap = regular * JUMP_FIRST * 2.0**jumps
+                dn_jump = max(min(limits + rest + [cap]), 1e-6)
+                if dn_jump > 2.0 * regular:
+                    dn = dn_jump
+                else:
+                    travel = []
+            jumps = jumps + 1 if travel else 0
+            self.jumps += int(bool(travel))
             last_energy = float(energy[1])
-            dn = max(min(limits), 1e-6)
             last_dn = dn
             n1 = min(n + dn, targets[ti])
             if targets[ti] - n1 <= 1e-9 * targets[ti]:
@@ -475,13 +536,18 @@ class _March:
                 imp = joules * energy[j]
                 parts[3 + j] += qs
                 impact[j] += imp
-                _deposit(e, c.lo, c.qs_weight, qs * self.Vc, reach, self.geom.d)
-                if j == 1 or not self.landing:
-                    _deposit(e, c.lo, c.impact_weight, imp * self.Vc, reach, self.geom.d)
+                lo = c.lo
+                if j in travel:
+                    volume = (qs + (imp if marched[j] else 0.0)) * self.Vc
+                    shift, left = self._jump(e, c, volume, reach)
+                    lo += shift
+                    qs *= left
+                    imp = imp * left if marched[j] else imp
+                _deposit(e, lo, c.qs_weight, qs * self.Vc, reach, self.geom.d)
+                if marched[j]:
+                    _deposit(e, lo, c.impact_weight, imp * self.Vc, reach, self.geom.d)
                 else:
                     landing += imp
-            if margin <= 0:
-                loaded += (n1 - n) / f_p
             n = n1
             steps += 1
             history.append((n / f_p, float(parts.sum() + impact.sum())))
@@ -489,14 +555,19 @@ class _March:
             # the worn depths have moved by more than the step's tolerance
             drop = self.geo.drop + float(side_depth.mean())
             u_race = float(self.race_curve.at(n)[-1]) * h
-            moved = max(abs(u_race - solved[1]), abs(drop - solved[3]))
             at_target = n >= targets[ti]
-            if moved > self.tol * GEOMETRY_STEP or at_target:
+            if (
+                abs(u_race - solved[1]) > self.tol * EQUILIBRIUM_STEP
+                or abs(drop - solved[3]) > self.tol * GEOMETRY_STEP
+                or at_target
+            ):
                 old_n, old_margin = solved[0], solved[2]
-                margin, end_load, u_end = self.equilibrium(n, drop)
+                margin, end_load, _ = self.equilibrium(n, drop)
                 if margin <= 0 < old_margin and math.isnan(life):
                     # the groove stopped unloading its ball since the last solve (linear)
                     life = (n - margin / (margin - old_margin) * (n - old_n)) / f_p
+                # the time the margin spent at or below zero since the last solve (linear)
+                loaded += _below_zero(old_margin, margin, n - old_n) / f_p
                 margin_rate = (margin - old_margin) / (n - old_n) if n > old_n else 0.0
                 solved = (n, u_race, margin, drop)
                 loaded_now = margin <= 0
@@ -529,6 +600,39 @@ class _March:
                 )
                 ti += 1
         return snaps
+
+    def _trail(self, e: _End, c: _Contact, floor: float) -> bool:
+        """Whether end ``e``'s front recedes at the ball's reach: behind its contacts' window
+        (and one particle's spread) a trail of TRAIL_POINTS points on the new groove's raceway
+        (s0 = 0) worn down to the ball's reach ``floor``, the only shape a translation keeps."""
+        start = self._trail_start(c)
+        lo = start - TRAIL_POINTS
+        if lo < 0 or np.any(e.s0[lo:] != 0.0):
+            return False
+        trail = e.surface[lo:start]
+        return bool(np.all(trail <= -floor * (1.0 - 1e-9)) and np.all(e.worn[lo:start] > 0))
+
+    def _trail_start(self, c: _Contact) -> int:
+        k = max(int(round(self.geom.d / (2.0 * self.dx))), 0)
+        return c.lo - 2 * k - 2
+
+    def _jump(self, e: _End, c: _Contact, volume: float, reach: float) -> tuple[int, float]:
+        """Translate end ``e``'s front by the whole grid points the removed ``volume`` [m^3]
+        fills (docs/model.md 17.2, travelling-front jump): the trail it leaves is worn down to
+        the ball's ``reach`` (the deposit's floor, which the front's overflow completes behind
+        it) under the trail's run-in (the mean of its last TRAIL_POINTS points), which the
+        front pushes into the lip as it goes. Returns the shift and the fraction of the
+        removal left to deposit as a step's (less than one grid point's)."""
+        start = self._trail_start(c)
+        lo = start - TRAIL_POINTS
+        cell = (e.x[1] - e.x[0]) * e.width
+        fill_plastic = float(e.plastic[lo:start].mean())
+        fill_worn = max(reach - fill_plastic, 0.0)
+        k = int(volume / (cell * fill_worn)) if fill_worn > 0 else 0
+        left = (volume - k * cell * fill_worn) / volume if volume > 0 else 1.0
+        e.translate(start, k, fill_worn, fill_plastic)
+        e.lip += k * cell * fill_plastic
+        return k, left
 
     def side_columns(self, dist: Any) -> damage.SurfaceColumns:
         return side_columns(self, dist)
@@ -635,6 +739,30 @@ class _March:
         # the force field's outputs (docs/model.md 12) are the new groove's (t = 0)
         fixed = fixed_wear(ff, duration)
         return replace(fixed, **{k: v for k, v in out.items() if hasattr(fixed, k)})
+
+
+def _steady(recent: list[np.ndarray]) -> bool:
+    """Whether the last STEADY_STEPS regular steps' rates agree to STEADY_TOL (relative to
+    their mean; the reach and the drop to a tenth of the geometry step)."""
+    if len(recent) < STEADY_STEPS:
+        return False
+    rows = np.array(recent)
+    rates, geometry = rows[:, :-3], rows[:, -3:]
+    mean = np.abs(rates.mean(axis=0))
+    spread = rates.max(axis=0) - rates.min(axis=0)
+    if np.any(spread > STEADY_TOL * mean):
+        return False
+    return bool(np.all(geometry.max(axis=0) - geometry.min(axis=0) <= 0.1 * GEOMETRY_STEP))
+
+
+def _below_zero(m0: float, m1: float, dn: float) -> float:
+    """The passes of ``dn`` in which a margin linear from m0 to m1 is at or below zero."""
+    if m0 > 0 and m1 > 0:
+        return 0.0
+    if m0 <= 0 and m1 <= 0:
+        return dn
+    zero = m0 / (m0 - m1)  # the crossing's fraction of the interval
+    return dn * (1.0 - zero) if m0 > 0 else dn * zero
 
 
 def fixed_wear(ff: Any, duration: float) -> WearResult:

@@ -216,6 +216,22 @@ class _End:
         self.plastic = np.concatenate([self.plastic, z])
         self.changed()
 
+    def translate(self, start: int, k: int, fill_worn: float, fill_plastic: float) -> None:
+        """Move the profile from grid index ``start`` on by ``k`` points into the ring (a
+        travelling front, docs/model.md 17.2): the k points opened at ``start`` take the
+        trail's removal ``fill_worn`` and run-in ``fill_plastic``. Only where the new profile
+        is the raceway (s0 = 0 from ``start`` on)."""
+        if k <= 0:
+            return
+        n = self.x.size
+        dx = self.x[1] - self.x[0]
+        self.extend(self.x[0] + (n + k) * dx)
+        m = self.x.size
+        for arr, fill in ((self.worn, fill_worn), (self.plastic, fill_plastic)):
+            arr[start + k : m] = arr[start : m - k].copy()
+            arr[start : start + k] = fill
+        self.changed()
+
 
 @dataclass
 class _Contact:
