@@ -117,7 +117,8 @@ def _engine(plan, workers: int, batch_size: int, repeat: int) -> tuple[float, in
     import functools
 
     from groovewear.sweeps.cluster import open_client
-    from groovewear.sweeps.engine import Evaluator, run_sweep
+    from groovewear.sweeps.engine import run_sweep
+    from groovewear.sweeps.evaluators import Evaluator
 
     evaluator = plan.evaluator
     timed = Evaluator(

@@ -27,8 +27,14 @@ from groovewear.optimise._space import OptimiseConfig, parse_optimise
 from groovewear.optimise._study import WorkerSpec, counted_trials, open_study, storage_url, work
 from groovewear.optimise._url import check_storage, display_storage, is_url, mask_text
 from groovewear.sweeps.config import Config, load_config
-from groovewear.sweeps.errors import ConfigError, RunError, describe_os_error, one_line
-from groovewear.sweeps.locks import OutputLocked, output_lock
+from groovewear.sweeps.errors import (
+    ConfigError,
+    OutputLocked,
+    RunError,
+    describe_os_error,
+    one_line,
+)
+from groovewear.sweeps.locks import output_lock
 from groovewear.sweeps.outputs_guard import check_outputs, check_study_name
 
 

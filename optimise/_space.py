@@ -1,7 +1,7 @@
 """The [optimise] table: search space, duty cycle, objectives and study settings.
 
 Everything is checked here, before any trial runs: a bad table raises
-:class:`sweeps.config.ConfigError` with one line naming the key and the allowed values.
+:class:`sweeps.errors.ConfigError` with one line naming the key and the allowed values.
 """
 
 from __future__ import annotations
@@ -20,9 +20,10 @@ from optuna.distributions import (
 )
 
 from groovewear.model.outputs import output_specs
-from groovewear.sweeps.config import DESIGN_TABLES, Config, DesignConfig, as_config
+from groovewear.sweeps.config import Config, as_config
 from groovewear.sweeps.errors import ConfigError
 from groovewear.sweeps.outputs_guard import check_study_name
+from groovewear.sweeps.tables import DESIGN_TABLES, DesignConfig
 
 SAMPLERS: tuple[str, ...] = ("tpe", "nsga2", "gp", "cmaes", "random")
 #: samplers that search a Pareto front (several objectives)

@@ -48,8 +48,9 @@ from groovewear.optimise._optuna import (
 from groovewear.optimise._results import best_trials, raw_objectives
 from groovewear.optimise._space import OptimiseConfig, suggest
 from groovewear.optimise._url import display_storage, is_url, mask_text
-from groovewear.sweeps.config import DESIGN_TABLES, Config, to_toml
+from groovewear.sweeps.config import Config, to_toml
 from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.tables import DESIGN_TABLES
 
 #: seconds between heartbeats of a running trial in a database storage
 HEARTBEAT_INTERVAL_S = 10

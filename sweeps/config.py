@@ -47,11 +47,8 @@ from groovewear.sweeps.tables import (
     validate_table,
 )
 
-__all__ = [  # the tables themselves: sweeps.tables
-    "DESIGN_TABLES",
+__all__ = [
     "Config",
-    "ConfigError",
-    "DesignConfig",
     "config_sha256",
     "get_path",
     "load_config",

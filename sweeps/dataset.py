@@ -7,8 +7,7 @@ the end :mod:`sweeps.writers` assembles the parts into one compressed CF netCDF 
 store with this module's metadata: one dimension per sweep axis (or ``sample`` / ``point``),
 then the outputs' own dimensions (``layer``, ``side``, ``psi_deg``, ...).
 
-The layout and the packing are :mod:`sweeps.layout`'s, the part files :mod:`sweeps.partfiles`'
-(both re-exported here).
+The layout and the packing are :mod:`sweeps.layout`'s, the part files :mod:`sweeps.partfiles`'.
 """
 
 from __future__ import annotations
@@ -21,20 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from groovewear.sweeps.layout import Layout, dim_coord, make_layout, pack_results
-from groovewear.sweeps.partfiles import (
-    PART_RECORDS,
-    PART_SUFFIX,
-    PartRecord,
-    append_record,
-    done_batches,
-    part_dims,
-    part_name,
-    part_problem,
-    read_records,
-    verify_parts,
-    write_part,
-)
+from groovewear.sweeps.layout import Layout, dim_coord
 from groovewear.sweeps.registry import (
     STATUS_FLAG_MEANINGS,
     STATUS_FLAG_VALUES,
@@ -43,24 +29,19 @@ from groovewear.sweeps.registry import (
 )
 from groovewear.sweeps.stores import LABEL_SUFFIX
 
-__all__ = [  # the layout and the part files re-exported: the dataset's API before the split
-    "PART_RECORDS",
-    "PART_SUFFIX",
-    "Layout",
-    "PartRecord",
-    "append_record",
+__all__ = [
+    "CoordVar",
+    "MESSAGE_ATTRS",
+    "STATUS_ATTRS",
+    "auxiliary_coordinates",
     "command_line",
-    "dim_coord",
-    "done_batches",
+    "coordinate_variables",
+    "extra_dims",
     "global_attributes",
-    "make_layout",
-    "pack_results",
-    "part_dims",
-    "part_name",
-    "part_problem",
-    "read_records",
-    "verify_parts",
-    "write_part",
+    "groovewear_version",
+    "history_line",
+    "output_attrs",
+    "utc_now",
 ]
 
 if TYPE_CHECKING:  # (grid's designs come from sensitivity, which writes history lines)

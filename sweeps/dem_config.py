@@ -23,7 +23,7 @@ from typing import Any
 
 from groovewear.sweeps.tables import DEM_FIELDS, DemTable, dem_default, dem_preset, validate_table
 
-__all__ = ["DemTable", "dem_params_from_raw", "to_dem_params", "validate_dem_table"]
+__all__ = ["dem_params_from_raw", "to_dem_params", "validate_dem_table"]
 
 
 def to_dem_params(table: DemTable) -> Any:

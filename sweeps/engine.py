@@ -42,33 +42,25 @@ from typing import Any
 import numpy as np
 
 from groovewear.sweeps.config import Config, as_config
-from groovewear.sweeps.dataset import (
-    Layout,
-    append_record,
-    done_batches,
-    global_attributes,
-    history_line,
-    make_layout,
-    pack_results,
-    write_part,
-)
+from groovewear.sweeps.dataset import global_attributes, history_line
 from groovewear.sweeps.errors import RunError, describe_os_error, one_line
-from groovewear.sweeps.evaluators import (  # noqa: F401  (re-exported: the engine's API before)
-    STANDIN_DELAY_ENV,
-    Evaluator,
-    _batch_standin,
-    get_evaluator,
-    standin_delay,
-)
+from groovewear.sweeps.evaluators import Evaluator, get_evaluator
 from groovewear.sweeps.grid import Sweep, parse_sweep, validate_points
+from groovewear.sweeps.layout import Layout, make_layout, pack_results
 from groovewear.sweeps.locks import output_lock
 from groovewear.sweeps.outputs_guard import check_outputs
-from groovewear.sweeps.partfiles import Expected, PartStamp, points_sha256
-from groovewear.sweeps.parts import (  # noqa: F401  (check_output: re-exported)
+from groovewear.sweeps.partfiles import (
+    Expected,
+    PartStamp,
+    append_record,
+    done_batches,
+    points_sha256,
+    write_part,
+)
+from groovewear.sweeps.parts import (
     MANIFEST,
     add_history,
     check_final,
-    check_output,
     check_output_path,
     check_output_state,
     parts_dir_of,

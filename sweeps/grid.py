@@ -42,18 +42,17 @@ from typing import Any
 
 import numpy as np
 
-from groovewear.sweeps.config import DESIGN_TABLES, Config, ConfigError, as_config, get_path
+from groovewear.sweeps.config import Config, as_config, get_path
+from groovewear.sweeps.errors import ConfigError
 from groovewear.sweeps.registry import RESERVED_DIMS, key_attrs, long_name_of, units_of
+from groovewear.sweeps.tables import DESIGN_TABLES
 
 __all__ = [
-    "RESERVED_DIMS",
     "Axis",
     "PointsSummary",
     "Sweep",
     "check_size",
-    "long_name_of",
     "parse_sweep",
-    "units_of",
     "validate_points",
 ]
 

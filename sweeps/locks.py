@@ -25,7 +25,7 @@ from pathlib import Path
 
 from groovewear.sweeps.errors import OutputLocked
 
-__all__ = ["LOCK_SUFFIX", "lock_path_of", "output_lock", "OutputLocked"]
+__all__ = ["LOCK_SUFFIX", "lock_path_of", "output_lock"]
 
 LOCK_SUFFIX = ".lock"
 

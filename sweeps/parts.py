@@ -19,9 +19,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from groovewear.sweeps.dataset import PART_RECORDS, verify_parts
 from groovewear.sweeps.errors import ConfigError, one_line
-from groovewear.sweeps.partfiles import Expected
+from groovewear.sweeps.partfiles import PART_RECORDS, Expected, verify_parts
 from groovewear.sweeps.stores import check_zarr_output, is_zarr, read_global_attrs
 
 __all__ = [

@@ -29,7 +29,7 @@ from groovewear.model.parameters import Params
 from groovewear.sweeps.errors import PlotError
 from groovewear.sweeps.query import check_variables, select, status_mask
 
-__all__ = ["PlotError", "axis_label", "plot_heatmap", "plot_line", "plot_point"]
+__all__ = ["axis_label", "plot_heatmap", "plot_line", "plot_point"]
 
 SUFFIXES = (".png", ".pdf", ".svg")
 

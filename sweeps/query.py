@@ -30,9 +30,6 @@ from groovewear.sweeps.stores import is_zarr_store, open_raw, with_labels
 
 __all__ = [
     "parse_selections",
-    "DatasetError",
-    "EXTRA_DIMS",
-    "STATUS_OK",
     "argmin",
     "check_results",
     "combine_notes",
@@ -43,9 +40,6 @@ __all__ = [
     "select",
     "status_mask",
 ]
-
-# STATUS_OK: the ``status`` of a point that computed; EXTRA_DIMS: the outputs' dimensions
-# beyond the sweep points (layer, side, psi_deg, region, pass_bin): sweeps.registry's
 
 
 # --------------------------------------------------------------------------------------------

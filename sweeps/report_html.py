@@ -12,15 +12,12 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from groovewear.sweeps.plot import axis_label as long_label  # "long name [units]": plot's one
-
 __all__ = [
     "PLOTLY_CONFIG",
     "Section",
     "esc",
     "figure_html",
     "fmt",
-    "long_label",
     "note_html",
     "short_label",
     "table_html",

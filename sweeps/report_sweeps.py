@@ -14,12 +14,12 @@ import numpy as np
 import xarray as xr
 
 from groovewear.sweeps.errors import DatasetError
+from groovewear.sweeps.plot import axis_label
 from groovewear.sweeps.report_html import (
     Section,
     esc,
     figure_html,
     fmt,
-    long_label,
     note_html,
     short_label,
     table_html,
@@ -92,9 +92,9 @@ def _heatmap(ds: xr.Dataset, var: str, masked: xr.DataArray, dims: Sequence[str]
             )
         )
     layout: dict[str, Any] = {
-        "title": {"text": f"{long_label(ds[var], var)} over {x} and {y}"},
-        "xaxis": {"title": {"text": long_label(ds[x], x)}},
-        "yaxis": {"title": {"text": long_label(ds[y], y)}},
+        "title": {"text": f"{axis_label(ds[var], var)} over {x} and {y}"},
+        "xaxis": {"title": {"text": axis_label(ds[x], x)}},
+        "yaxis": {"title": {"text": axis_label(ds[y], y)}},
         "height": 480,
     }
     if len(combos) > 1:
@@ -180,8 +180,8 @@ def _facets(ds: xr.Dataset, var: str, masked: xr.DataArray, dims: Sequence[str])
                 row=1,
                 col=col,
             )
-        fig.update_xaxes(title_text=long_label(ds[x], x), row=1, col=col)
-    fig.update_yaxes(title_text=long_label(ds[var], var), row=1, col=1)
+        fig.update_xaxes(title_text=axis_label(ds[x], x), row=1, col=col)
+    fig.update_yaxes(title_text=axis_label(ds[var], var), row=1, col=1)
     title = f"{var} over {x}"
     if fixed:
         title += f" ({_combo_text(ds, fixed)})"
@@ -242,7 +242,7 @@ def _sampled(ds: xr.Dataset, var: str, masked: xr.DataArray, dim: str) -> str:
             col=col,
         )
         fig.update_xaxes(title_text=short_label(ds[name], name), row=1, col=col)
-    fig.update_yaxes(title_text=long_label(ds[var], var), row=1, col=1)
+    fig.update_yaxes(title_text=axis_label(ds[var], var), row=1, col=1)
     fig.update_layout(title={"text": f"{var} over each sampled input"}, height=400)
     return figure_html(fig, f"sampled-{var}")
 

@@ -7,13 +7,13 @@ import dataclasses
 import pytest
 
 from groovewear.model.dem import DemParams, reduced
-from groovewear.sweeps.config import ConfigError
 from groovewear.sweeps.dem_config import (
-    DemTable,
     dem_params_from_raw,
     to_dem_params,
     validate_dem_table,
 )
+from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.tables import DemTable
 
 
 def test_empty_table_gives_paper_b_defaults():

@@ -27,7 +27,7 @@ import xarray as xr
 from conftest import cli_env, kill_9_when, part_files, run_cli, run_cli_here, start_cli, wait_for
 from helpers import FAULT_SWEEP, assert_datasets_equal, without_progress
 
-from groovewear.sweeps.dataset import PART_RECORDS
+from groovewear.sweeps.partfiles import PART_RECORDS
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 

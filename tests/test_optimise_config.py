@@ -8,7 +8,7 @@ from optuna.distributions import CategoricalDistribution, FloatDistribution, Int
 
 from groovewear.optimise import SAMPLERS, parse_optimise, scalar_outputs
 from groovewear.sweeps.cli import main
-from groovewear.sweeps.config import ConfigError
+from groovewear.sweeps.errors import ConfigError
 
 GOOD = toml_text(
     standin_study(

@@ -19,7 +19,8 @@ from groovewear.model.outputs import PSI_DEG, WearResult  # noqa: E402
 from groovewear.model.parameters import Numerics, Params  # noqa: E402
 from groovewear.model.standin import evaluate_standin  # noqa: E402
 from groovewear.sweeps.cli import main  # noqa: E402
-from groovewear.sweeps.plot import PlotError, plot_heatmap, plot_line, plot_point  # noqa: E402
+from groovewear.sweeps.errors import PlotError  # noqa: E402
+from groovewear.sweeps.plot import plot_heatmap, plot_line, plot_point  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -20,8 +20,8 @@ from test_query_data import FAILED, GRID, standin_dataset, write_standin_dataset
 from groovewear.model.parameters import Params  # noqa: E402
 from groovewear.model.standin import standin_wear_mg  # noqa: E402
 from groovewear.sweeps.cli import main  # noqa: E402
+from groovewear.sweeps.errors import DatasetError  # noqa: E402
 from groovewear.sweeps.query import (  # noqa: E402
-    DatasetError,
     argmin,
     default_variables,
     open_many,

@@ -10,7 +10,8 @@ import xarray as xr
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from groovewear.sweeps.query import DatasetError, argmin, select
+from groovewear.sweeps.errors import DatasetError
+from groovewear.sweeps.query import argmin, select
 
 coordinates = st.lists(
     st.floats(-1e4, 1e4, allow_nan=False).map(lambda v: round(v, 3)),

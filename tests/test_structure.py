@@ -196,3 +196,40 @@ def test_the_library_holds_no_test_assertions() -> None:
         if isinstance(node, ast.FunctionDef) and node.name.startswith("assert_")
     }
     assert defined == set()
+
+
+#: the modules whose ``__all__`` gathers names from elsewhere on purpose: the notebook API, and
+#: the registry of the facts both sides share (model.outputs' output specs and status codes)
+FACADES = {"groovewear.sweeps.api", "groovewear.sweeps.registry"}
+
+
+def test_sweeps_and_optimise_keep_no_re_export_for_old_callers() -> None:
+    """A name is imported from the module that defines it: no module of sweeps/ or optimise/
+    (but a package's __init__ and the facades) lists an imported name in ``__all__``, and none
+    keeps an import "for the API before" (sweeps.dataset once re-exported the layout and the
+    part files, sweeps.engine the evaluators)."""
+    listed = {}
+    for name, path in MODULES.items():
+        if not name.startswith(("groovewear.sweeps.", "groovewear.optimise.")):
+            continue
+        if path.name == "__init__.py" or name in FACADES:
+            continue
+        text = path.read_text(encoding="utf-8")
+        assert "API before" not in text, name
+        tree = ast.parse(text)
+        imported = {
+            alias.asname or alias.name
+            for node in tree.body
+            if isinstance(node, ast.ImportFrom)
+            for alias in node.names
+        }
+        exported = [
+            elt.value
+            for node in tree.body
+            if isinstance(node, ast.Assign)
+            and any(isinstance(t, ast.Name) and t.id == "__all__" for t in node.targets)
+            for elt in node.value.elts
+        ]
+        if set(exported) & imported:
+            listed[name] = sorted(set(exported) & imported)
+    assert listed == {}

@@ -170,13 +170,13 @@ def test_defaults_come_from_the_model_and_restitution_keeps_its_config_value():
 
 def test_registries():
     from groovewear.model.outputs import DIM_COORDS
-    from groovewear.sweeps import grid, query, registry
+    from groovewear.sweeps import registry
 
-    assert query.EXTRA_DIMS == registry.EXTRA_DIMS == tuple(DIM_COORDS)
-    assert "pass_bin" in registry.EXTRA_DIMS and "pass_bin" in grid.RESERVED_DIMS
+    assert registry.EXTRA_DIMS == tuple(DIM_COORDS)
+    assert "pass_bin" in registry.EXTRA_DIMS and "pass_bin" in registry.RESERVED_DIMS
     assert registry.STATUS_FLAG_MEANINGS == "ok infeasible error"
     assert registry.STATUS_FLAG_VALUES.tolist() == [0, 1, 2]
-    assert registry.STATUS_FLAG_VALUES.dtype == np.int8 and query.STATUS_OK == 0
+    assert registry.STATUS_FLAG_VALUES.dtype == np.int8 and registry.STATUS_OK == 0
     assert registry.units_of("model.dem.ramp_time_us") == "us"
     assert registry.key_attrs("groove.span_deg") == {
         "units": "degree",

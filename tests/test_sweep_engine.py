@@ -22,7 +22,8 @@ from groovewear.sweeps.config import (
     resolved_config,
     to_toml,
 )
-from groovewear.sweeps.engine import Evaluator, _batch_standin, plan_sweep, run_batch, run_sweep
+from groovewear.sweeps.engine import plan_sweep, run_batch, run_sweep
+from groovewear.sweeps.evaluators import Evaluator, _batch_standin
 
 STANDIN_GRID = """
 [model]

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from helpers import sampled_sweep
 
-from groovewear.sweeps.config import ConfigError
-from groovewear.sweeps.grid import long_name_of, parse_sweep, units_of, validate_points
+from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.grid import parse_sweep, validate_points
+from groovewear.sweeps.registry import long_name_of, units_of
 
 
 def sweep_of(table: dict, **base):

@@ -25,8 +25,8 @@ from groovewear.model.parameters import MATERIALS, Numerics
 from groovewear.model.uncertainty import draw_values, law_distribution, parameter_draws
 from groovewear.sweeps.cli import main
 from groovewear.sweeps.config import Config, load_config
-from groovewear.sweeps.dataset import make_layout, pack_results
 from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.layout import make_layout, pack_results
 from groovewear.sweeps.testdata import default_data, read_tests
 
 STEEL = Params(ring=MATERIALS["steel-45"])  # paper A's tests: 45 steel rings
