@@ -420,8 +420,9 @@ def envelopes_to(
     cols); env : (targets, samples, layers, rows, 1 or cols), the envelopes so far (zeros, or
     values to keep where larger), contact i's at index target[i] (int64, (n,); contacts may
     share one: each particle keeps the largest force of them all); with one column the envelope is also the maximum along each row
-    (fields uniform along the rolling direction); layer_max : (samples, layers), each layer's
-    largest force over all contacts (updated).
+    (fields uniform along the rolling direction); env may keep fewer layers than ``depths``
+    reach (the first ones: below them only layer_max is kept); layer_max : (samples, layers),
+    each layer's largest force over all contacts (updated).
 
     The n x positions fields go LANES at a time through a sample's shares, over the bounding box
     of their non-zero forces. Forces are non-negative, so the zeros outside a field's support and
@@ -430,6 +431,7 @@ def envelopes_to(
     n, P, R, C = q.shape
     samples = shares.shape[0]
     reduce_cols = env.shape[4] == 1
+    kept = env.shape[2]
     fields = n * P
     F = np.zeros((R, C, LANES))
     G = np.zeros((R, C, LANES))
@@ -464,7 +466,13 @@ def envelopes_to(
             for m in range(depth):
                 top = layer_max[s, m]
                 for j in range(box[0], box[1]):
-                    if reduce_cols:
+                    if m >= kept:  # below the layers env keeps: the layer's maximum only
+                        for lane in range(used):
+                            for o in range(box[2], box[3]):
+                                v = F[j, o, lane]
+                                if v > top:
+                                    top = v
+                    elif reduce_cols:
                         for lane in range(LANES):
                             row_max[lane] = 0.0
                         for o in range(box[2], box[3]):

@@ -8,6 +8,8 @@ machinery of :mod:`model.envelopes`; each particle keeps its largest force (:fun
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,20 +43,31 @@ class EndFields:
     force of every particle.
 
     local : (ends x alignments, samples, layers, rows, cols) envelopes, one block of alignments
-        per end of ``ends``
+        per end of ``ends`` (a property: see ``deep``)
     layer_max, q_max : (samples, layers) and (samples,) maxima over them
     weight : ring particles each particle of ``local`` counts, 1 / alignments
     ends : the end ("entry" or "exit") of each block of ``local``
     surface : (end, (alignments, rows, cols) layer-1 field of its quasi-static contact) for the
         surface laws (docs/model.md 11, "Surface columns"); empty for ``threshold``
+    deep : None, or for a surface law without fluctuation (which reads layer 1 and the
+        layers' maxima only) the call that computes ``local`` when it is first read (the same
+        arithmetic: :func:`end_envelopes` for ``threshold``); ``_local`` is then None
     """
 
-    local: np.ndarray
+    _local: np.ndarray | None
     layer_max: np.ndarray
     q_max: np.ndarray
     weight: float
     ends: tuple[str, ...]
     surface: list[tuple[str, np.ndarray]]
+    deep: Callable[[], EndFields] | None = None
+
+    @property
+    def local(self) -> np.ndarray:
+        if self._local is None:
+            self._local = self.deep()._local
+            self.deep = None
+        return self._local
 
 
 def end_sites(ends: tuple[EndEdge, EndEdge]) -> list[tuple[str, list[tuple]]]:
@@ -169,8 +182,11 @@ def end_envelopes(
             window = (box[:, 0].min(), box[:, 1].max(), box[:, 2].min(), box[:, 3].max())
             fluctuations[site_index] = Fluctuation(master, window, rngs, sigma, kind, layers)
     # per patch and alignment, every contact's patch centred on one shape; each particle
-    # keeps its largest force
-    local = np.zeros((len(loaded) * n_align, n_samples, layers, rows, cols))
+    # keeps its largest force. A surface law without fluctuation reads layer 1 and each
+    # layer's maximum only: layer 1 kept (the kernel keeps every layer's maximum), the whole
+    # envelope computed if it is read (EndFields.deep)
+    lazy = surface_law and not fluctuations and bool(jobs)
+    local = np.zeros((len(loaded) * n_align, n_samples, 1 if lazy else layers, rows, cols))
     layer_max = np.zeros((n_samples, layers))
     q_max = np.zeros(n_samples)
     surface = []  # (part, layer-1 field of its quasi-static contact) for the surface laws
@@ -207,13 +223,18 @@ def end_envelopes(
             # a patch's quasi-static contact comes first into its zeroed block: layer 1 of the
             # block is its field alone, the same for every sample
             surface.append((sites[site_index][0], local[k : k + n_align, 0, 0].copy()))
+    deep = None
+    if lazy:
+        args = (ends, path, alignments, geom, layers, rngs, sigma, kind)
+        deep = functools.partial(end_envelopes, *args, surface_law=False)
     return EndFields(
-        local=local,
+        None if lazy else local,
         layer_max=layer_max,
         q_max=q_max,
         weight=1.0 / n_align,
         ends=tuple(sites[e][0] for e in loaded),
         surface=surface,
+        deep=deep,
     )
 
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -31,7 +32,8 @@ class Envelopes:
         (the arc length of an azimuth sample over d)
     local : (ends x alignments, samples, layers, rows, cols) envelopes of the end-edge patches,
         one per end and alignment of the lattice with the contact path; each particle of one
-        counts ``local_weight``
+        counts ``local_weight`` (a property: ``_local`` is the array or an object whose
+        ``local`` gives it, as ``model.end_fields.EndFields`` computes it when first read)
     local_layer_max, local_q_max : (samples, layers) and (samples,) of the end edges
     local_ends : the end ("entry" or "exit") of each block of alignments of ``local``
     """
@@ -39,11 +41,17 @@ class Envelopes:
     raceway: UniformSet
     side: UniformSet
     weight: float
-    local: np.ndarray
+    _local: Any
     local_layer_max: np.ndarray
     local_q_max: np.ndarray
     local_weight: float
     local_ends: tuple[str, ...]
+
+    @property
+    def local(self) -> np.ndarray:
+        if not isinstance(self._local, np.ndarray):
+            self._local = self._local.local
+        return self._local
 
     @property
     def samples(self) -> int:

@@ -314,7 +314,7 @@ def force_field(params: Params) -> ForceField:
         raceway,
         side_set,
         weight_each,
-        ends.local,
+        ends,  # its local envelopes (computed when first read for a surface law)
         ends.layer_max,
         ends.q_max,
         local_weight=ends.weight,
