@@ -39,6 +39,7 @@ from groovewear.model.evolution_profiles import (
     _Contact,
     _deposit,
     _End,
+    _open_disc,
     _open_profile,
     _profile_contacts,
     _recession,
@@ -312,7 +313,14 @@ class _March:
                     seg = np.ascontiguousarray(before[lo:hi])
                     # before the segment, its own first height: the run-in rounds what the ball
                     # presses, not the recess wall's corner out of its reach
-                    opened = _open_profile(seg, dx, target, ne, float(seg[0]))
+                    # the whole disc's opening in O(n) where every point is within its
+                    # radius of every other (the arc's cut then only drops points deeper than
+                    # the ball's reach), else the direct one (cut at ne)
+                    if (seg.size + 2 * ne) * dx < target:
+                        clamped = np.maximum(seg, -floor)
+                        opened = _open_disc(clamped, dx, target, ne, float(clamped[0]))
+                    else:
+                        opened = _open_profile(seg, dx, target, ne, float(seg[0]))
                     after = before.copy()
                     # the ball reaches no deeper than its reach: material below is not touched
                     after[lo:hi] = np.maximum(opened, np.minimum(seg, -floor))

@@ -176,6 +176,72 @@ def _open_profile(s: np.ndarray, dx: float, r: float, ne: int, wall: float) -> n
     return out
 
 
+@nb.njit(cache=True)
+def _erode_disc(v: np.ndarray, dx: float, r: float, first: int, count: int) -> np.ndarray:
+    """min_p [v_p - sqrt(r^2 - ((q - p) dx)^2)] at q = first .. first + count - 1 (grid
+    indices of v): the lowest centre of a disc of radius r under the points (the erosion of a
+    morphological opening), exactly, as the lower envelope of the points' lower semicircles
+    (translates of one convex function cross at most once: a stack, O(n)). Every point must be
+    within r of every query (the caller checks)."""  # pragma: no cover - compiled
+    m = v.size
+    hull = np.empty(m, np.int64)
+    start = np.empty(m)  # the left end of each hull member's interval [grid index units]
+    top = -1
+    for p in range(m):
+        while top >= 0:
+            q = hull[top]
+            dxp = (p - q) * dx
+            dv = v[p] - v[q]
+            dist = math.sqrt(dxp * dxp + dv * dv)
+            h = math.sqrt(max(r * r - 0.25 * dist * dist, 0.0))
+            cross = (0.5 * (p + q) * dx + h * dv / dist) / dx
+            if cross <= start[top]:
+                top -= 1
+            else:
+                break
+        top += 1
+        hull[top] = p
+        if top == 0:
+            start[top] = -1e300
+        else:
+            q = hull[top - 1]
+            dxp = (p - q) * dx
+            dv = v[p] - v[q]
+            dist = math.sqrt(dxp * dxp + dv * dv)
+            h = math.sqrt(max(r * r - 0.25 * dist * dist, 0.0))
+            start[top] = (0.5 * (p + q) * dx + h * dv / dist) / dx
+    out = np.empty(count)
+    k = 0
+    for c in range(count):
+        qx = first + c
+        while k < top and start[k + 1] <= qx:
+            k += 1
+        p = hull[k]
+        d = (qx - p) * dx
+        out[c] = v[p] - math.sqrt(max(r * r - d * d, 0.0))
+    return out
+
+
+@nb.njit(cache=True)
+def _open_disc(s: np.ndarray, dx: float, r: float, ne: int, wall: float) -> np.ndarray:
+    """The opening of :func:`_open_profile` by the whole disc (no cut of its arc), in O(n)
+    by :func:`_erode_disc`: the same points (ne of ``wall`` before the profile, ne of its
+    last height after it), each of which lies within r of every other (the caller checks)."""  # pragma: no cover - compiled
+    n = s.size
+    v = np.empty(n + 2 * ne)
+    for i in range(ne):
+        v[i] = wall
+        v[n + ne + i] = s[n - 1]
+    for i in range(n):
+        v[ne + i] = s[i]
+    centre = _erode_disc(v, dx, r, ne, n)
+    high = _erode_disc(-centre, dx, r, 0, n)
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = min(-high[i], s[i])
+    return out
+
+
 @dataclass
 class _End:
     """One end edge's state (docs/model.md 17.1): the profile along the groove's centreline."""

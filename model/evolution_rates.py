@@ -262,6 +262,8 @@ class _EndTable:
         """The quasi-static removal of an end edge of radius r between N = n0 and n1, log-log
         interpolated between the tabulated radii."""
         i, t = self.weights(r)
+        if t >= 1.0:  # on the next tabulated radius (r_max, where a blended edge is pinned)
+            i, t = i + 1, 0.0
         lo = self.curves(i)[end]
         inc_lo = float(lo.at(n1)[0] - lo.at(n0)[0])
         if t <= 0.0:
@@ -275,6 +277,8 @@ class _EndTable:
     def rate(self, end: int, r: float, n: float) -> float:
         """Per pass, the larger of the two bracketing radii's (for the step control)."""
         i, t = self.weights(r)
+        if t >= 1.0:
+            i, t = i + 1, 0.0
         rate = float(self.curves(i)[end].rate(n)[0])
         if t > 0.0:
             rate = max(rate, float(self.curves(i + 1)[end].rate(n)[0]))
