@@ -26,11 +26,11 @@ from groovewear.model.outputs import WearResult
 from groovewear.model.parameters import Params
 from groovewear.optimise._space import MARGIN_OBJECTIVE, Condition, OptimiseConfig
 from groovewear.sweeps.config import Config
-from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.errors import ConfigError, RunError
 from groovewear.sweeps.evaluators import EVALUATORS, Evaluator, get_evaluator
 
 
-class EvaluationError(RuntimeError):
+class EvaluationError(RunError):
     """The model failed (status "error") at an operating point: the trial fails."""
 
 

@@ -34,7 +34,7 @@ from groovewear.sweeps.dataset import (
     extra_dims,
     output_attrs,
 )
-from groovewear.sweeps.errors import one_line
+from groovewear.sweeps.errors import RunError, one_line
 from groovewear.sweeps.grid import Sweep
 from groovewear.sweeps.layout import Layout
 from groovewear.sweeps.partfiles import part_name
@@ -83,14 +83,14 @@ def read_parts_index(
 
     Raises
     ------
-    RuntimeError
-        A part file is missing.
+    RunError
+        A part file is missing, does not read or holds another batch's points.
     """
     n = sweep.n_points
     parts = [parts_dir / part_name(b) for b in range(n_batches)]
     missing = [p.name for p in parts if not p.is_file()]
     if missing:
-        raise RuntimeError(f"{parts_dir}: missing part files {missing[:3]}")
+        raise RunError(f"{parts_dir}: missing part files {missing[:3]}")
     sizes = dict(layout.dim_sizes)
     status = np.empty(n, dtype=np.int8)
     message = np.empty(n, dtype=object)
@@ -99,7 +99,7 @@ def read_parts_index(
             lo = b * batch_size
             k = len(part["status"])
             if k != min(batch_size, n - lo):  # never a file with another batch's points
-                raise RuntimeError(
+                raise RunError(
                     f"{path}: holds {k} points, batch {b} has {min(batch_size, n - lo)}; "
                     "rerun with --resume to compute it again"
                 )
@@ -117,14 +117,14 @@ def read_parts_index(
 @contextlib.contextmanager
 def _read_part(path: Path) -> Iterator[Any]:
     """A part file opened with :func:`numpy.load`; a part that does not read (damaged after
-    it was checked) raises RuntimeError naming it, as one line."""
+    it was checked) raises RunError naming it, as one line."""
     try:
         with np.load(path) as part:
             yield part
     except (RuntimeError, OSError):
         raise
     except Exception as exc:  # zipfile, numpy: BadZipFile, ValueError, EOFError, KeyError
-        raise RuntimeError(
+        raise RunError(
             f"{path}: unreadable part ({one_line(exc, with_type=True)}); rerun with --resume "
             "to compute it again"
         ) from exc

@@ -28,6 +28,7 @@ from groovewear.sweeps import engine
 from groovewear.sweeps.cli import main
 from groovewear.sweeps.config import load_config, strip_secrets
 from groovewear.sweeps.engine import plan_sweep, run_sweep
+from groovewear.sweeps.errors import RunError
 from groovewear.sweeps.partfiles import PART_RECORDS, part_name
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -280,6 +281,26 @@ def test_calibrate_out_refuses_an_existing_file_and_its_own_data(tmp_path, capsy
         "another file name (an input is never overwritten, --overwrite included)"
     )
     assert data.read_text() == "name,radial_load_N\n"
+
+
+def test_calibrate_fit_without_a_finite_value_is_one_line_exit_1(tmp_path, capsys, monkeypatch):
+    """A fit that gives a non-finite parameter is a run error (one line, exit 1, nothing
+    written), not a RuntimeError's traceback."""
+    from types import SimpleNamespace
+
+    from groovewear.sweeps.cli import calibrate
+
+    def fit_law(law, base, tests):
+        return SimpleNamespace(names=("wear_coefficient", "rate_exponent"), values=[1.0, np.nan])
+
+    monkeypatch.setattr(calibrate, "fit_law", fit_law)
+    out = tmp_path / "fit.toml"
+    assert main(["calibrate", "--out", str(out)]) == 1
+    assert re.fullmatch(
+        r"groovewear calibrate: the [\w-]+ fit gave no finite value for rate_exponent",
+        fails(1, capsys),
+    )
+    assert not out.exists()
 
 
 def test_init_takes_overwrite_and_force_as_one_option(tmp_path, capsys):
@@ -595,7 +616,7 @@ def test_assembly_names_a_part_that_does_not_read(work, tmp_path):
     out, parts = copy_parts(work, tmp_path)
     plan = plan_sweep(load_config(work / "sweep.toml"), str(work / "sweep.toml"))
     (parts / part_name(0)).write_bytes(b"junk")
-    with pytest.raises(RuntimeError) as info:
+    with pytest.raises(RunError) as info:  # the run's one-line error (exit 1), issue 23
         read_parts_index(parts, plan.sweep, plan.layout, KEPT, 2)
     assert re.fullmatch(
         rf"{re.escape(str(parts / part_name(0)))}: unreadable part \(\w+: [^\n]+\); rerun "
@@ -603,7 +624,7 @@ def test_assembly_names_a_part_that_does_not_read(work, tmp_path):
         str(info.value),
     )
     shutil.copyfile(parts / part_name(2), parts / part_name(0))  # 2 points, batch 0 ...
-    with pytest.raises(RuntimeError, match=r"batch-000000\.npz: holds 2 points, batch 0 has 3"):
+    with pytest.raises(RunError, match=r"batch-000000\.npz: holds 2 points, batch 0 has 3"):
         # ... read as batches of 3: never a file with uninitialised status values
         assemble(parts, tmp_path / "x.nc", plan.sweep, plan.layout, 2, 3, {})
 

@@ -233,3 +233,42 @@ def test_sweeps_and_optimise_keep_no_re_export_for_old_callers() -> None:
         if set(exported) & imported:
             listed[name] = sorted(set(exported) & imported)
     assert listed == {}
+
+
+def _caught_where_raised(node: ast.AST, parents: dict[ast.AST, ast.AST]) -> bool:
+    """Whether the raise ``node`` stands in the body of a ``try`` of its own function whose
+    handlers catch it (``except Exception`` or ``except RuntimeError``): control flow, never
+    seen by a user (engine.run_batch's retry of a batch point by point)."""
+    child, parent = node, parents.get(node)
+    while parent is not None and not isinstance(parent, ast.FunctionDef | ast.AsyncFunctionDef):
+        if isinstance(parent, ast.Try) and child in parent.body:
+            names = {
+                getattr(h.type, "id", None) for h in parent.handlers if isinstance(h.type, ast.Name)
+            }
+            if names & {"Exception", "RuntimeError", "BaseException"}:
+                return True
+        child, parent = parent, parents.get(parent)
+    return False
+
+
+def test_sweeps_and_optimise_raise_their_run_error_not_a_bare_runtime_error() -> None:
+    """A failure at run time a user sees is sweeps.errors.RunError (one line, exit 1), never a
+    bare RuntimeError (a traceback from ``groovewear``): the assembly's missing, unreadable or
+    mismatched part, calibrate's non-finite fit; optimise's EvaluationError is a RunError."""
+    found = []
+    for name, path in MODULES.items():
+        if not name.startswith(("groovewear.sweeps", "groovewear.optimise")):
+            continue
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        parents = {child: node for node in ast.walk(tree) for child in ast.iter_child_nodes(node)}
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Raise) and node.exc is not None:
+                exc = node.exc.func if isinstance(node.exc, ast.Call) else node.exc
+                if getattr(exc, "id", None) == "RuntimeError" and not _caught_where_raised(
+                    node, parents
+                ):
+                    found.append(f"{name}:{node.lineno}")
+            elif isinstance(node, ast.ClassDef) and name != "groovewear.sweeps.errors":
+                if any(getattr(base, "id", None) == "RuntimeError" for base in node.bases):
+                    found.append(f"{name}:{node.lineno} class {node.name}")
+    assert found == []

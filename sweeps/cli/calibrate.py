@@ -18,7 +18,7 @@ from groovewear.sweeps.cli._options import (
     design_for,
 )
 from groovewear.sweeps.config import to_toml
-from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.errors import ConfigError, RunError
 from groovewear.sweeps.outputs_guard import check_outputs
 from groovewear.sweeps.testdata import check_enough_tests, default_data, read_tests
 
@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     result = fit_law(law, base, tests)
     bad = [n for n, v in zip(result.names, result.values, strict=True) if not np.isfinite(v)]
     if bad:
-        raise RuntimeError(f"the {law} fit gave no finite value for {', '.join(bad)}")
+        raise RunError(f"the {law} fit gave no finite value for {', '.join(bad)}")
     print(report(result, tests, data))
     if args.out:
         Path(args.out).write_text(fragment(result, data), encoding="utf-8")
