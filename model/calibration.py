@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from dataclasses import field as dataclass_field
 from typing import Any
 
 import numpy as np
@@ -322,15 +323,62 @@ class SurfaceTest:
     F_b: float
 
 
+@dataclass(frozen=True)
+class MarchedTest(SurfaceTest):
+    """A test whose wear is predicted through the march of the worn geometry (docs/model.md
+    17, ``[model] geometry_evolution = true``): every prediction runs ``evolution.march`` on
+    the test's force field with the law's values (docs/model.md 17.4, the refit). Its
+    :class:`SurfaceTest` fields are the fixed geometry's (the fit's start).
+
+    Attributes
+    ----------
+    field : the test's force field (``geometry_evolution`` on)
+    duration : the test's duration [s]
+    """
+
+    field: Any = None
+    duration: float = 0.0
+    _memo: dict = dataclass_field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def fixed(self) -> SurfaceTest:
+        """The same test on the fixed geometry."""
+        return SurfaceTest(
+            force=self.force,
+            weight=self.weight,
+            impact_energy=self.impact_energy,
+            cycles=self.cycles,
+            particle_mass=self.particle_mass,
+            F_b=self.F_b,
+        )
+
+    def predict(self, law: str, values: Sequence[float]) -> float:
+        """Wear mass [kg] after the march with ``law``'s parameters ``values`` (in the order of
+        :data:`LAW_PARAMETERS`), memoised by the values."""
+        from groovewear.model import evolution
+
+        key = (law, tuple(float(v) for v in values))
+        if key not in self._memo:
+            ff = self.field
+            numerics = dict(zip(laws.get(law).keys, key[1], strict=True))
+            numerics["damage_law"] = law
+            surface = None if ff.surface is None else replace(ff.surface, _cache={})
+            run = replace(ff, params=ff.params.with_(numerics=numerics), surface=surface)
+            self._memo[key] = evolution.march(run, [self.duration])[0].wear_mass_mg * 1e-6
+        return self._memo[key]
+
+
 def surface_tests(base: Params, tests: Sequence[WearTest]) -> list[SurfaceTest]:
     """The surface columns of every test (tests that differ only in duration share a force
-    field), for :func:`predict`."""
+    field), for :func:`predict`; with ``geometry_evolution`` each a :class:`MarchedTest`."""
     out = []
     surface_base = base.with_(numerics={"damage_law": "rate-impact"})  # any surface law
+    marched = base.numerics.geometry_evolution
     for test, ff in zip(tests, fields_of_tests(surface_base, tests), strict=True):
         cols = ff.surface
+        extra = {"field": ff, "duration": test.duration} if marched else {}
         out.append(
-            SurfaceTest(
+            (MarchedTest if marched else SurfaceTest)(
                 force=cols.force,
                 weight=cols.weight,
                 # the laws scale b with the ring's hardness (docs/model.md 16.4): the fit's b
@@ -340,6 +388,7 @@ def surface_tests(base: Params, tests: Sequence[WearTest]) -> list[SurfaceTest]:
                 cycles=ff.pass_frequency * test.duration,
                 particle_mass=ff.particle_mass,
                 F_b=ff.F_b,
+                **extra,
             )
         )
     return out
@@ -354,6 +403,8 @@ def predict(law: str, values: Sequence[float], test: SurfaceTest) -> float:
         raise ValueError(f"law {law!r}: not a surface law")
     if test.cycles < 1.0:
         return 0.0
+    if isinstance(test, MarchedTest):
+        return test.predict(law, values)
     return spec.resolve("predict")(values, test)
 
 
@@ -469,6 +520,15 @@ def _fit_surface(
     lo, hi = _bounds(law)
     free = np.ones(lo.size, bool)
     held = held or {}
+    # through the march (docs/model.md 17.4): each residual is six marches, and the march's step
+    # control makes the wear a function of the values smooth only to ~1e-4 relative, so the
+    # differences are taken over 1e-3 of the coordinates and the tolerances are looser
+    marched = any(isinstance(t, MarchedTest) for t in data)
+    options = (
+        dict(xtol=1e-8, ftol=1e-10, gtol=1e-10, diff_step=1e-3, max_nfev=200)
+        if marched
+        else dict(xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=2000)
+    )
     for index in held:
         free[index] = False
 
@@ -488,17 +548,18 @@ def _fit_surface(
             x0[free],
             bounds=(lo[free], hi[free]),
             x_scale="jac",
-            xtol=1e-12,
-            ftol=1e-12,
-            gtol=1e-12,
-            max_nfev=2000,
+            **options,
         )
         theta = x0.copy()
         theta[free] = res.x
         return theta, float(np.sum(res.fun**2))
 
     spec = laws.get(law)
-    own = spec.resolve("starts")(data, measured, held) if spec.starts else _default_starts(law)
+    if marched:  # one start: given, else the fixed geometry's optimum
+        fixed = [t.fixed for t in data]
+        own = [] if extra_starts else [_fit_surface(law, fixed, measured, held=held)[0]]
+    else:
+        own = spec.resolve("starts")(data, measured, held) if spec.starts else _default_starts(law)
     starts = [*extra_starts, *own]
     optima = [solve(x0) for x0 in starts]
     optima.sort(key=lambda item: item[1])
@@ -509,11 +570,12 @@ def _covariance(law, theta, data, measured, held=()) -> np.ndarray:
     """s^2 (J^T J)^-1 in fit coordinates, J by central differences; the ``held`` coordinates
     have zero variance."""
     r0 = _residuals(law, theta, data, measured)
+    marched = any(isinstance(t, MarchedTest) for t in data)  # steps above the march's noise
     J = np.zeros((r0.size, theta.size))
     for k in range(theta.size):
         if k in held:
             continue
-        h = 1e-4 * max(1.0, abs(theta[k]))
+        h = 1e-2 if marched else 1e-4 * max(1.0, abs(theta[k]))
         step = np.zeros(theta.size)
         step[k] = h
         J[:, k] = (

@@ -38,8 +38,12 @@ from groovewear.model.parameter_sets import (
     PAPER_A_FATIGUE,
     PAPER_A_RATE_IMPACT,
     PAPER_A_RATE_IMPACT_COVARIANCE,
+    PAPER_A_RATE_IMPACT_MARCHED,
+    PAPER_A_RATE_IMPACT_MARCHED_COVARIANCE,
     PAPER_A_WEIBULL,
     PAPER_A_WEIBULL_COVARIANCE,
+    PAPER_A_WEIBULL_MARCHED,
+    PAPER_A_WEIBULL_MARCHED_COVARIANCE,
 )
 
 __all__ = [
@@ -174,6 +178,8 @@ class Law:
     draws: str | None = None
     needs_durations: tuple[str, ...] = ()
     held: tuple[str, ...] = ()
+    marched_set: Mapping[str, Any] | None = None
+    marched_covariance: Mapping[str, Any] | None = None
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -200,6 +206,18 @@ class Law:
     def default(self, key: str) -> float:
         """The shipped value of one of its keys."""
         return float(self.parameter_set[key])
+
+    def defaults(self, marched: bool = False) -> Mapping[str, Any]:
+        """Its shipped values by key: the fit on the fixed geometry, or with ``marched`` the
+        refit through the march of the worn geometry (docs/model.md 17.4) where it has one."""
+        return self.marched_set if marched and self.marched_set is not None else self.parameter_set
+
+    def shipped_covariance(self, marched: bool = False) -> Mapping[str, Any] | None:
+        """Its shipped fit covariance, of the refit through the march with ``marched`` where it
+        has one (docs/model.md 13, 17.4)."""
+        if marched and self.marched_covariance is not None:
+            return self.marched_covariance
+        return self.covariance
 
     def values(self, numerics: Any) -> tuple[float, ...]:
         """Its parameters' values in ``numerics`` (a key left None takes the law's shipped
@@ -285,6 +303,8 @@ LAWS: dict[str, Law] = {
         starts=f"{_FITS}:rate_impact_starts",
         draws=f"{_DAMAGE}:rate_impact_draws",
         held=("rate_exponent",),
+        marched_set=PAPER_A_RATE_IMPACT_MARCHED,
+        marched_covariance=PAPER_A_RATE_IMPACT_MARCHED_COVARIANCE,
     ),
     "weibull": Law(
         name="weibull",
@@ -327,6 +347,8 @@ LAWS: dict[str, Law] = {
         predict=f"{_FITS}:predict_weibull",
         starts=f"{_FITS}:weibull_starts",
         needs_durations=("weibull_beta",),
+        marched_set=PAPER_A_WEIBULL_MARCHED,
+        marched_covariance=PAPER_A_WEIBULL_MARCHED_COVARIANCE,
     ),
     "threshold": Law(
         name="threshold",
@@ -429,11 +451,12 @@ def default(key: str) -> float:
     raise KeyError(f"{key!r}: not a parameter of any registered damage law")
 
 
-def impact_default(name: str) -> float:
-    """b when the config leaves ``impact_coefficient`` out: the law's shipped value; for a law
-    without impacts (or an unknown name) the default law's, the value configs have always
-    stored for it."""
+def impact_default(name: str, marched: bool = False) -> float:
+    """b when the config leaves ``impact_coefficient`` out: the law's shipped value (with
+    ``marched``, its refit through the march where it has one: docs/model.md 17.4); for a law
+    without impacts (or an unknown name) the default law's fixed-geometry value, the value
+    configs have always stored for it."""
     law = LAWS.get(name)
     if law is None or not law.uses_impact:
-        law = LAWS[DEFAULT_LAW]
-    return law.default("impact_coefficient")
+        return LAWS[DEFAULT_LAW].default("impact_coefficient")
+    return float(law.defaults(marched)["impact_coefficient"])

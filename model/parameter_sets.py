@@ -103,6 +103,66 @@ PAPER_A_WEIBULL_COVARIANCE: dict[str, Any] = {
     "source": "groovewear calibrate --law weibull --out on paper A Tables 1 and 3",
 }
 
+#: ``rate-impact`` refitted through the march of the worn geometry (docs/model.md 17.4;
+#: ``groovewear calibrate --law rate-impact --set model.geometry_evolution=true``): the same six
+#: tests, numerics and ring, every prediction the march's wear after 3 h; m held at 9 as above.
+#: A config with ``geometry_evolution = true`` takes these values for every law key it leaves
+#: out (``sweeps.tables.fill_law_defaults``). On 45 steel the march lowers the exit's impact
+#: energy (the ends blend into the raceway), so b is about three times the fixed geometry's.
+#: Every test within 14.2 %, leave-one-out within 17.9 %.
+PAPER_A_RATE_IMPACT_MARCHED: dict[str, float | str] = {
+    "rate_coefficient": 1.3156e-05,
+    "rate_exponent": 9.0,
+    "impact_coefficient": 4.424,
+    "rate_coefficient_std": 3.0e-06,
+    "rate_exponent_std": 0.0,
+    "impact_coefficient_std": 0.891,
+    "rms_log_error": 0.096,
+    "source": "groovewear calibrate --law rate-impact --set model.geometry_evolution=true "
+    "on paper A Tables 1 and 3 (m held at 9)",
+}
+
+#: The covariance of the marched ``rate-impact`` refit, as :data:`PAPER_A_RATE_IMPACT_COVARIANCE`.
+PAPER_A_RATE_IMPACT_MARCHED_COVARIANCE: dict[str, Any] = {
+    "coordinates": ("ln_rate_coefficient", "rate_exponent", "ln_impact_coefficient"),
+    "covariance": (
+        (0.0521132, 0.0, -0.0414181),
+        (0.0, 0.0, 0.0),
+        (-0.0414181, 0.0, 0.040596),
+    ),
+    "dof": 4,
+    "source": "groovewear calibrate --law rate-impact --set model.geometry_evolution=true --out",
+}
+
+#: ``weibull`` refitted through the march (docs/model.md 17.4), as
+#: :data:`PAPER_A_RATE_IMPACT_MARCHED`: beta held at 2.5, b again driven to zero (no impact
+#: removal, so the ends wear by their quasi-static removal alone and the march moves the fit
+#: little). Every test within 11.8 %, leave-one-out within 14.7 %.
+PAPER_A_WEIBULL_MARCHED: dict[str, float | str] = {
+    "weibull_n0": 6.0228e06,
+    "weibull_beta": 2.5,
+    "weibull_exponent": 2.072,
+    "impact_coefficient": 0.0,
+    "weibull_n0_std": 1.14e07,
+    "weibull_exponent_std": 5.47,
+    "rms_log_error": 0.089,
+    "source": "groovewear calibrate --law weibull --set model.geometry_evolution=true "
+    "on paper A Tables 1 and 3",
+}
+
+#: The covariance of the marched ``weibull`` refit, as :data:`PAPER_A_WEIBULL_COVARIANCE`.
+PAPER_A_WEIBULL_MARCHED_COVARIANCE: dict[str, Any] = {
+    "coordinates": ("ln_weibull_n0", "weibull_beta", "weibull_exponent", "ln_impact_coefficient"),
+    "covariance": (
+        (3.57057, 0.0, -10.331, 0.0),
+        (0.0, 0.0, 0.0, 0.0),
+        (-10.331, 0.0, 29.8945, 0.0),
+        (0.0, 0.0, 0.0, 0.0),
+    ),
+    "dof": 4,
+    "source": "groovewear calibrate --law weibull --set model.geometry_evolution=true --out",
+}
+
 #: The shipped covariance of each law that has one (the surface laws), by law name: the values
 #: of the laws' registry (``model.laws.Law.covariance``, which the config and the draws read),
 #: kept under this name for compatibility.

@@ -91,7 +91,7 @@ def law_distribution(numerics: Numerics) -> LawDistribution:
             f"damage law {law!r} has no calibrated covariance to draw from; "
             f"uncertainty_samples needs one of {', '.join(drawable)}"
         )
-    shipped = spec.covariance
+    shipped = spec.shipped_covariance(numerics.geometry_evolution)  # docs/model.md 17.4
     cov = np.array(
         numerics.covariance if numerics.covariance is not None else shipped["covariance"], float
     )

@@ -272,11 +272,21 @@ def fill_dem_defaults(data: Any) -> Any:
 
 def fill_law_defaults(data: Any) -> Any:
     """A ``[model]`` mapping with the chosen law's calibrated impact coefficient where none is
-    given (a bad law name is reported by the field's own check)."""
-    if isinstance(data, dict) and data.get("impact_coefficient") is None:
-        law = data.get("damage_law", laws.DEFAULT_LAW)
-        if law in laws.LAWS:
-            data = {**data, "impact_coefficient": laws.impact_default(law)}
+    given, and with ``geometry_evolution = true`` the law's refit through the march
+    (docs/model.md 17.4) for every law key not given (a bad law name is reported by the
+    field's own check)."""
+    if not isinstance(data, dict):
+        return data
+    law = data.get("damage_law", laws.DEFAULT_LAW)
+    spec = laws.LAWS.get(law) if isinstance(law, str) else None
+    if spec is None:
+        return data
+    marched = data.get("geometry_evolution") is True
+    if data.get("impact_coefficient") is None:
+        data = {**data, "impact_coefficient": laws.impact_default(law, marched)}
+    if marched and spec.marched_set is not None:
+        shipped = spec.defaults(marched=True)
+        data = {**data, **{k: float(shipped[k]) for k in spec.keys if data.get(k) is None}}
     return data
 
 
