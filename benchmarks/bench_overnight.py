@@ -3,6 +3,7 @@ hour): wall time of the whole ``groovewear sweep`` run, as a user starts it, int
 file.
 
     python benchmarks/bench_overnight.py [--workers 2] [--config configs/overnight.toml]
+        [--set model.geometry_evolution=true]
 
 Prints the machine's core count, the points, the wall time (cluster start and the final file
 included), points per second and the point statuses.
@@ -27,11 +28,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--config", default=str(REPO / "configs" / "overnight.toml"))
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="PATH=VALUE", help="passed to the sweep"
+    )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="gw-overnight-") as tmp:
         out = Path(tmp) / "overnight.nc"
         command = [sys.executable, "-m", "groovewear.sweeps.cli", "sweep", args.config]
         command += ["--workers", str(args.workers), "--output", str(out), "--quiet"]
+        command += [part for value in args.set for part in ("--set", value)]
         t0 = time.perf_counter()
         subprocess.run(command, check=True, cwd=REPO)
         wall = time.perf_counter() - t0
