@@ -608,6 +608,71 @@ def newton_step(
 
 
 # ---------------------------------------------------------------------------------------------
+# the surface laws' powered columns (docs/model.md 11.1, model/damage.py's _Powered)
+
+
+@nb.njit(cache=True)
+def stable_ties(order: np.ndarray, values: np.ndarray) -> None:
+    """Make ``order``, a permutation that sorts ``values`` ascending (any sort), the stable one:
+    the indices of each run of equal values ascending (in place), so that it equals
+    ``np.argsort(values, kind="stable")``."""
+    n = order.shape[0]
+    i = 0
+    while i < n:
+        j = i + 1
+        while j < n and values[order[j]] == values[order[i]]:
+            j += 1
+        for a in range(i + 1, j):  # insertion sort of the run (runs are short)
+            key = order[a]
+            b = a - 1
+            while b >= i and order[b] > key:
+                order[b + 1] = order[b]
+                b -= 1
+            order[b + 1] = key
+        i = j
+
+
+@nb.njit(cache=True)
+def powered_sums(
+    g: np.ndarray,
+    weight: np.ndarray,
+    part: np.ndarray,
+    order: np.ndarray,
+    g_sorted: np.ndarray,
+    w_sorted: np.ndarray,
+    part_sorted: np.ndarray,
+    sw: np.ndarray,
+    swg: np.ndarray,
+    part_sums: np.ndarray,
+) -> None:
+    """The columns g, weight, part in ``order`` (into g_sorted, w_sorted, part_sorted), the
+    suffix sums sw_i = sum_{c >= i} w_c and swg_i of w_c g_c over them (n + 1, a zero past the
+    end) and each part's sum of g w in the columns' own order (into part_sums, zeros on
+    entry): the arithmetic of numpy's reversed cumulative sums and weighted bincount, term by
+    term in their order."""
+    n = g.shape[0]
+    for i in range(n):
+        k = order[i]
+        g_sorted[i] = g[k]
+        w_sorted[i] = weight[k]
+        part_sorted[i] = part[k]
+    sw[n] = 0.0
+    swg[n] = 0.0
+    if n:
+        total_w = w_sorted[n - 1]
+        total_wg = w_sorted[n - 1] * g_sorted[n - 1]
+        sw[n - 1] = total_w
+        swg[n - 1] = total_wg
+        for i in range(n - 2, -1, -1):
+            total_w += w_sorted[i]
+            total_wg += w_sorted[i] * g_sorted[i]
+            sw[i] = total_w
+            swg[i] = total_wg
+    for i in range(n):
+        part_sums[part[i]] += g[i] * weight[i]
+
+
+# ---------------------------------------------------------------------------------------------
 # bonds (docs/model.md 12)
 
 

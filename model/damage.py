@@ -80,15 +80,20 @@ class _Powered:
 
     def __init__(self, columns: SurfaceColumns, exponent: float, F_b: float):
         g = (columns.force / F_b) ** exponent
-        order = np.argsort(g, kind="stable")
-        self.g = np.ascontiguousarray(g[order])
-        self.w = np.ascontiguousarray(columns.weight[order])
-        self.part = columns.part[order]
-        wg = self.w * self.g
+        # the stable ascending order: a fast sort, then each run of equal g by index
+        order = np.argsort(g)
+        _kernels.stable_ties(order, g)
+        n = g.size
+        self.g, self.w = np.empty(n), np.empty(n)
+        self.part = np.empty(n, dtype=columns.part.dtype)
         # suffix sums: sum over columns i..n-1 (g ascending), with a zero past the end
-        self.sw = np.append(np.cumsum(self.w[::-1])[::-1], 0.0)
-        self.swg = np.append(np.cumsum(wg[::-1])[::-1], 0.0)
-        self.part_sums = np.bincount(columns.part, weights=g * columns.weight, minlength=len(PARTS))
+        self.sw, self.swg = np.empty(n + 1), np.empty(n + 1)
+        self.part_sums = np.zeros(len(PARTS))
+        weight = np.ascontiguousarray(columns.weight, dtype=float)
+        part = np.ascontiguousarray(columns.part)
+        _kernels.powered_sums(
+            g, weight, part, order, self.g, self.w, self.part, self.sw, self.swg, self.part_sums
+        )
         self.g_max = float(self.g[-1]) if self.g.size else 0.0
 
     def above(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
