@@ -67,28 +67,42 @@ class _Curve:
 
 def _law_values(ff: Any, cols: damage.SurfaceColumns, cycles: float, n_groups: int) -> np.ndarray:
     """(parts by group, impact entry, impact exit, deepest column's layers) of the configured
-    law on ``cols`` after
-    ``cycles`` passes; ``cols.part`` holds group indices 0..n_groups-1 (the law's per-part sum
-    is a bincount over them)."""
-    field_ = replace(ff, surface=cols)
-    removal = damage.removal(field_, cycles, ff.params.numerics)
-    parts = np.zeros(max(n_groups, len(damage.PARTS)))
-    got = np.asarray(removal.parts, float)
-    if got.size < n_groups:  # a law that sums only the named parts: one group at a time
-        for g in range(n_groups):
-            sel = cols.part == g
-            one = damage.SurfaceColumns(
-                cols.force[sel],
-                cols.weight[sel],
-                np.zeros(int(sel.sum()), np.int64),
-                cols.impact_energy,
+    law on ``cols`` after ``cycles`` passes; ``cols.part`` holds group indices 0..n_groups-1.
+    The law sums its removal per part over len(damage.PARTS) parts, so the groups go to it in
+    blocks of that many, each block's indices from 0 (a column's removal is its own: the
+    blocks' parts are the groups')."""
+    block = len(damage.PARTS)
+    parts = np.zeros(n_groups)
+    impact, deepest = None, 0.0
+    for g0 in range(0, max(n_groups, 1), block):
+        if n_groups <= block:
+            sub = cols
+        else:
+            sel = (cols.part >= g0) & (cols.part < g0 + block)
+            sub = damage.SurfaceColumns(
+                cols.force[sel], cols.weight[sel], cols.part[sel] - g0, cols.impact_energy
             )
-            parts[g] = damage.removal(replace(ff, surface=one), cycles, ff.params.numerics).parts[0]
-    else:
-        parts[: got.size] = got
-    return np.concatenate(
-        [parts[:n_groups], np.asarray(removal.impact, float), [float(removal.deepest)]]
-    )
+        removal = damage.removal(replace(ff, surface=sub), cycles, ff.params.numerics)
+        got = np.asarray(removal.parts, float)
+        k = min(block, n_groups - g0)
+        if got.size < k:  # a law that sums only the named parts: one group at a time
+            for g in range(g0, g0 + k):
+                sel = cols.part == g
+                one = damage.SurfaceColumns(
+                    cols.force[sel],
+                    cols.weight[sel],
+                    np.zeros(int(sel.sum()), np.int64),
+                    cols.impact_energy,
+                )
+                parts[g] = damage.removal(
+                    replace(ff, surface=one), cycles, ff.params.numerics
+                ).parts[0]
+        else:
+            parts[g0 : g0 + k] = got[:k]
+        if impact is None:
+            impact = np.asarray(removal.impact, float)
+        deepest = max(deepest, float(removal.deepest))
+    return np.concatenate([parts, impact, [deepest]])
 
 
 def _curve(ff: Any, cols: damage.SurfaceColumns, n_max: float, n_groups: int) -> _Curve:
