@@ -608,6 +608,55 @@ def newton_step(
 
 
 # ---------------------------------------------------------------------------------------------
+# groups of equal contacts (model/envelopes.py's UniformSet)
+
+
+@nb.njit(cache=True)
+def equal_groups(
+    desc: np.ndarray, p0: np.ndarray, semi_x: np.ndarray, semi_y: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Runs of equal contacts in the descending order ``desc``: contact desc[i] starts a new
+    group unless its p0, semi_x and semi_y each differ from desc[i - 1]'s by at most 1e-12 of
+    its own value. Returns (group, order, rep_of, copy_of, copy_rep): each contact's group in
+    ``desc`` order, the first contact of every group (its representative), every contact's
+    representative, the contacts that are not their own, and their representatives."""
+    n = desc.shape[0]
+    group = np.empty(n, dtype=np.int64)
+    starts = np.empty(n, dtype=np.int64)
+    groups = 0
+    for i in range(n):
+        new = True
+        if i > 0:
+            a, b = desc[i - 1], desc[i]
+            new = not (
+                abs(p0[b] - p0[a]) <= 1e-12 * abs(p0[b])
+                and abs(semi_x[b] - semi_x[a]) <= 1e-12 * abs(semi_x[b])
+                and abs(semi_y[b] - semi_y[a]) <= 1e-12 * abs(semi_y[b])
+            )
+        if new:
+            starts[groups] = desc[i]
+            groups += 1
+        group[i] = groups - 1
+    order = starts[:groups].copy()
+    rep_of = np.empty(n, dtype=np.int64)
+    copies = 0
+    for i in range(n):
+        rep_of[desc[i]] = order[group[i]]
+    for c in range(n):
+        if rep_of[c] != c:
+            copies += 1
+    copy_of = np.empty(copies, dtype=np.int64)
+    copy_rep = np.empty(copies, dtype=np.int64)
+    k = 0
+    for c in range(n):
+        if rep_of[c] != c:
+            copy_of[k] = c
+            copy_rep[k] = rep_of[c]
+            k += 1
+    return group, order, rep_of, copy_of, copy_rep
+
+
+# ---------------------------------------------------------------------------------------------
 # the surface laws' powered columns (docs/model.md 11.1, model/damage.py's _Powered)
 
 

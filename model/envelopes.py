@@ -412,22 +412,19 @@ class UniformSet:
         n = self.semi_x.size
         # contacts equal to 1e-12 (the mirror images of a groove centred on the load line) have
         # one envelope: transfer one of each
-        desc = np.argsort(-self.p0, kind="stable")
-        keys = np.stack([self.p0[desc], self.semi_x[desc], self.semi_y[desc]])
-        same = np.all(np.abs(np.diff(keys, axis=1)) <= 1e-12 * np.abs(keys[:, 1:]), axis=0)
-        starts = np.concatenate(([True], ~same)) if n else np.zeros(0, bool)
-        group = np.cumsum(starts) - 1
-        self.order = desc[starts]
-        self._groups = (desc, group)  # every contact (descending) and its representative's rank
+        # (descending p0, ties by index: a fast sort and its runs of ties in index order)
+        minus_p0 = -self.p0
+        desc = np.argsort(minus_p0)
+        _kernels.stable_ties(desc, minus_p0)
         # each contact's representative; the copies (contacts that are not their own) and theirs,
         # for step() to hand a representative's transfer to its copies without a Python loop
-        rep_of = np.empty(n, dtype=np.int64)
-        rep_of[desc] = self.order[group]
+        group, self.order, rep_of, self._copy_of, self._copy_rep = _kernels.equal_groups(
+            desc, self.p0, self.semi_x, self.semi_y
+        )
+        self._groups = (desc, group)  # every contact (descending) and its representative's rank
         #: (n,) each contact's representative (itself for one of :attr:`order`): the array form
         #: of :attr:`copies`
         self.rep_of = rep_of
-        self._copy_of = np.nonzero(rep_of != np.arange(n))[0]
-        self._copy_rep = rep_of[self._copy_of]
         self._copies: dict[int, np.ndarray] | None = None
         # one patch for all: that of the largest contact (forces never reach a patch's edge,
         # so a larger patch changes nothing), with the shared realisation of the shares'
