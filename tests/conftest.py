@@ -74,11 +74,11 @@ def start_cli(
     *args: str,
     env: dict | None = None,
     cwd: Path = REPO,
-    output: int = subprocess.PIPE,
+    output=subprocess.PIPE,
     new_session: bool = False,
 ) -> subprocess.Popen:
     """Start the groovewear command in a subprocess, its stdout and stderr ``output``
-    (``subprocess.PIPE``, as text, or ``subprocess.DEVNULL``); with ``new_session``, in a
+    (``subprocess.PIPE``, as text, ``subprocess.DEVNULL`` or an open file); with ``new_session``, in a
     process group of its own (:func:`kill_9_when`)."""
     return subprocess.Popen(
         groovewear_cmd(*args),

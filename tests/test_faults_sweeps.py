@@ -1,13 +1,20 @@
-"""Fault injection on the sweep side (issue 13): every case runs ``groovewear`` in a subprocess
-and checks the exit status, the one-line message (no traceback) and the data left behind; a
-command refused before any work starts runs in this process (:func:`conftest.run_cli_here`, the
-same ``main``, without a new interpreter's 2 s of CPU).
+"""Fault injection on the sweep side (issue 13): every case runs ``groovewear`` and checks the
+exit status, the one-line message (no traceback) and the data left behind.
+
+The cases about the process itself (the module's clean run, a live sweep attacked by a second
+writer, kill -9, the disk-full resume, ``--debug``) run the command in a subprocess with a
+local cluster of its own. The others run the same ``main`` in this process
+(:func:`conftest.run_cli_here`), a sweep on the session's running cluster (``--scheduler``,
+:func:`scheduler`): without a new interpreter and cluster, about 4 s of CPU less a run.
 
 Faults the machine cannot produce on demand (a full disk, a read-only file system, a model that
-refuses a point) are injected by ``faults.py``, a small wrapper written into the module's folder that patches
-one function in the subprocess and then runs ``groovewear.sweeps.cli.main`` with the given arguments (see docs/reliability.md for the same cases by hand). Sweeps use the stand-in model and
-one worker; the ones that must still be running while another command runs slow the stand-in
-down with ``GROOVEWEAR_STANDIN_DELAY``.
+refuses a point) are injected by :func:`inject` (``INJECT``), which replaces one function: in
+a subprocess through ``faults.py``, a small wrapper written into the module's folder that
+injects the fault and then runs ``groovewear.sweeps.cli.main`` with the given arguments, in
+this process by :func:`here` for the duration of the command (see docs/reliability.md for
+the same cases by hand). Sweeps use the stand-in model and one worker; the ones that must
+still be running while another command runs slow the stand-in down with
+``GROOVEWEAR_STANDIN_DELAY``.
 """
 
 from __future__ import annotations
@@ -38,15 +45,14 @@ SUMMARY = re.compile(
     r"computed (\d+) batches \((\d+) reused\)"
 )
 
-SHIM = '''
-"""python faults.py FAULT ARG -- GROOVEWEAR ARGS: run groovewear with one fault injected."""
+INJECT = '''
 import errno
 import os
-import sys
 
-# Dask's worker processes import this file again (as __mp_main__): inject only here
-if __name__ == "__main__":
-    fault, arg, argv = sys.argv[1], sys.argv[2], sys.argv[4:]
+
+def inject(fault, arg, setattr):
+    """Inject FAULT (with its ARG) into this process: one function replaced, by
+    setattr(owner, name, value)."""
 
     def oserror(code, *paths):
         return OSError(code, os.strerror(code), *paths)
@@ -60,7 +66,7 @@ if __name__ == "__main__":
                 raise oserror(errno.ENOSPC)
             real_fsync(fd)
 
-        os.fsync = fsync
+        setattr(os, "fsync", fsync)
     elif fault == "oserror-after":  # ARG = CODE:K: creating part files fails after K parts
         import builtins
 
@@ -75,35 +81,50 @@ if __name__ == "__main__":
                     raise oserror(getattr(errno, code), str(file))
             return real_open(file, mode, *a, **k)
 
-        builtins.open = open_
+        setattr(builtins, "open", open_)
     elif fault == "enospc-assemble":  # the disk fills up while the final file is written
         from groovewear.sweeps import engine
 
         def assemble(parts, target, *a, **k):
             raise oserror(errno.ENOSPC, str(target))
 
-        engine.assemble = assemble
+        setattr(engine, "assemble", assemble)
     elif fault == "erofs-savefig":  # a plot into a read-only file system
         import matplotlib.figure
 
         def savefig(self, fname, *a, **k):
             raise oserror(errno.EROFS, str(fname))
 
-        matplotlib.figure.Figure.savefig = savefig
+        setattr(matplotlib.figure.Figure, "savefig", savefig)
     elif fault == "model-refuses":  # a valid point the model cannot compute
         from groovewear.model import standin
 
         def refuse(params):
             raise ValueError("no ring displacement carries the radial load (all balls in the groove?)")
 
-        standin.evaluate_standin = refuse
+        setattr(standin, "evaluate_standin", refuse)
     else:
         raise SystemExit(f"unknown fault {fault}")
+'''
+
+SHIM = (
+    '"""python faults.py FAULT ARG -- GROOVEWEAR ARGS: run groovewear with one fault injected."""'
+    + INJECT
+    + """
+
+# Dask's worker processes import this file again (as __mp_main__): inject only here
+if __name__ == "__main__":
+    import sys
+
+    inject(sys.argv[1], sys.argv[2], setattr)
 
     from groovewear.sweeps.cli import main
 
-    sys.exit(main(argv))
-'''
+    sys.exit(main(sys.argv[4:]))
+"""
+)
+_INJECTED: dict = {}
+exec(INJECT, _INJECTED)  # the same inject() for commands run in this process
 
 
 # --------------------------------------------------------------------------------------------
@@ -112,6 +133,40 @@ if __name__ == "__main__":
 
 def run(*args: str, cwd: Path, env: dict | None = None, timeout: float = 120):
     return run_cli(*args, cwd=cwd, env=env, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def scheduler(dask_client) -> str:
+    """The address of the session's running Dask cluster. The runs whose resume, messages or
+    data (not their own process or cluster) are under test run ``main`` in this process on it
+    (:func:`here`): no new interpreter and cluster each (about 4 s of CPU a run). The module's
+    clean run, the live and the killed sweeps, the disk-full resume and the ``--debug`` case
+    stay ``groovewear`` subprocesses with a local cluster of their own."""
+    return dask_client.scheduler.address
+
+
+def here_args(work: Path, out: Path, scheduler: str, *extra: str) -> list[str]:
+    """:func:`sweep_args` on the running cluster ``scheduler`` instead of a local one."""
+    return [
+        "sweep",
+        str(work / "sweep.toml"),
+        "-o",
+        str(out),
+        "--scheduler",
+        scheduler,
+        "-q",
+        *extra,
+    ]
+
+
+def here(*args: str, cwd: Path, fault: tuple[str, str] | None = None):
+    """``groovewear ARGS`` run in this process (:func:`conftest.run_cli_here`), with
+    ``fault`` = (FAULT, ARG) injected while it runs (the shim's :func:`inject`, undone after)."""
+    if fault is None:
+        return run_cli_here(*args, cwd=cwd)
+    with pytest.MonkeyPatch.context() as patch:
+        _INJECTED["inject"](*fault, patch.setattr)
+        return run_cli_here(*args, cwd=cwd)
 
 
 def error_line(proc: subprocess.CompletedProcess, status: int) -> str:
@@ -168,9 +223,10 @@ def sweep_args(work: Path, out: Path, *extra: str) -> list[str]:
     return ["sweep", str(work / "sweep.toml"), "-o", str(out), "--workers", "1", "-q", *extra]
 
 
-def start_sweep(work: Path, out: Path, delay: float, output: int) -> subprocess.Popen:
+def start_sweep(work: Path, out: Path, delay: float, output) -> subprocess.Popen:
     """Start the sweep of :func:`sweep_args` in a process group of its own, each point taking
-    ``delay`` seconds more, its stdout and stderr ``output``."""
+    ``delay`` seconds more, its stdout and stderr ``output`` (``subprocess.PIPE``,
+    ``subprocess.DEVNULL`` or an open file)."""
     env = cli_env(GROOVEWEAR_STANDIN_DELAY=str(delay))
     return start_cli(*sweep_args(work, out), env=env, cwd=work, output=output, new_session=True)
 
@@ -242,14 +298,18 @@ def test_live_sweep_finishes_unharmed(live, work):
         assert "duration_h = 3.0" in ds.attrs["config"]
 
 
-def test_kill_9_leaves_no_stale_lock_and_resume_equals_a_clean_run(work, tmp_path):
-    out = tmp_path / "killed.nc"
-    proc = start_sweep(work, out, 0.05, subprocess.DEVNULL)
-    kill_9_when(proc, lambda: part_files(out) >= 3, "three parts")
+def test_kill_9_leaves_no_stale_lock_and_resume_equals_a_clean_run(work, scheduler, tmp_path):
+    out, log = tmp_path / "killed.nc", tmp_path / "killed.log"
+    with open(log, "w") as output:  # what it printed, should it stop before the kill
+        proc = start_sweep(work, out, 0.05, output)
+        try:
+            kill_9_when(proc, lambda: part_files(out) >= 3, "three parts")
+        except AssertionError as exc:
+            raise AssertionError(log.read_text()) from exc
     done = part_files(out)
     lock = out.with_name("killed.nc.lock")
     assert lock.read_text().strip() == str(proc.pid)  # left behind by kill -9 ...
-    resumed = run(*sweep_args(work, out, "--resume"), cwd=work)  # ... and taken over at once
+    resumed = here(*here_args(work, out, scheduler, "--resume"), cwd=work)  # ... taken over
     assert summary(resumed) == (80, 80, 0, 0, N_BATCHES - done, done)
     assert f"resume: {done} of {N_BATCHES} batches done" in resumed.stderr
     assert "warning" not in resumed.stderr
@@ -285,36 +345,39 @@ def test_disk_full_during_a_sweep_resumes_after_space_is_freed(work, interrupted
     resumed = run(*sweep_args(work, out, "--resume"), cwd=work)  # the disk has room again
     assert summary(resumed) == (80, 80, 0, 0, 15, 5)
     assert "resume: 5 of 20 batches done, computing 15" in resumed.stderr
+    # the real command with its own cluster: nothing Dask logs while it closes reaches the user
+    assert without_progress(resumed.stderr) == ["resume: 5 of 20 batches done, computing 15"]
     assert_equals_clean(work, out)
 
 
-def test_overwrite_stopped_by_a_full_disk_keeps_the_earlier_output(work, tmp_path):
+def test_overwrite_stopped_by_a_full_disk_keeps_the_earlier_output(work, scheduler, tmp_path):
     out = tmp_path / "kept.nc"
     shutil.copyfile(work / "clean.nc", out)
     earlier = out.read_bytes()
-    proc = shim(work, "enospc-after", "5", *sweep_args(work, out, "--overwrite"), cwd=work)
+    args = here_args(work, out, scheduler, "--overwrite")
+    proc = here(*args, cwd=work, fault=("enospc-after", "5"))
     assert_fails(proc, 1, DISK_FULL.format(parts=re.escape(str(parts_of(out)))))
     assert out.read_bytes() == earlier  # replaced only by a complete new file
-    resumed = run(*sweep_args(work, out, "--resume"), cwd=work)
+    resumed = here(*here_args(work, out, scheduler, "--resume"), cwd=work)
     assert summary(resumed) == (80, 80, 0, 0, 15, 5)
     assert_equals_clean(work, out)
 
 
-def test_a_run_stopped_before_its_manifest_leaves_nothing_to_resume(work, tmp_path):
+def test_a_run_stopped_before_its_manifest_leaves_nothing_to_resume(work, scheduler, tmp_path):
     """A parts folder without manifest and parts (killed right after creating it) is not
     called an interrupted sweep: the next plain run starts afresh."""
     out = tmp_path / "early.nc"
     parts_of(out).mkdir()
     (parts_of(out) / PART_RECORDS).touch()
-    proc = run(*sweep_args(work, out), cwd=work)
+    proc = here(*here_args(work, out, scheduler), cwd=work)
     assert summary(proc) == (80, 80, 0, 0, 20, 0)
     assert "interrupted" not in proc.stderr
     assert_equals_clean(work, out)
 
 
-def test_disk_full_while_assembling_keeps_every_part(work, tmp_path):
+def test_disk_full_while_assembling_keeps_every_part(work, scheduler, tmp_path):
     out = tmp_path / "asm.nc"
-    proc = shim(work, "enospc-assemble", "0", *sweep_args(work, out), cwd=work)
+    proc = here(*here_args(work, out, scheduler), cwd=work, fault=("enospc-assemble", "0"))
     tmp = re.escape(str(tmp_path / ".asm.nc.")) + r"\d+\.tmp"
     parts = re.escape(str(parts_of(out)))
     assert_fails(
@@ -324,7 +387,7 @@ def test_disk_full_while_assembling_keeps_every_part(work, tmp_path):
         rf"in {parts}: fix the cause \(free space, permissions\) and rerun with --resume",
     )
     assert part_files(out) == 20 and not out.exists()
-    resumed = run(*sweep_args(work, out, "--resume"), cwd=work)
+    resumed = here(*here_args(work, out, scheduler, "--resume"), cwd=work)
     assert summary(resumed) == (80, 80, 0, 0, 0, 20)
     assert_equals_clean(work, out)
 
@@ -337,9 +400,9 @@ def test_disk_full_while_assembling_keeps_every_part(work, tmp_path):
         ("EDQUOT", "Disk quota exceeded"),
     ],
 )
-def test_write_refused_during_a_sweep_then_resume(work, tmp_path, code, reason):
+def test_write_refused_during_a_sweep_then_resume(work, scheduler, tmp_path, code, reason):
     out = tmp_path / "ro.nc"
-    proc = shim(work, "oserror-after", f"{code}:3", *sweep_args(work, out), cwd=work)
+    proc = here(*here_args(work, out, scheduler), cwd=work, fault=("oserror-after", f"{code}:3"))
     parts = re.escape(str(parts_of(out)))
     assert_fails(
         proc,
@@ -349,7 +412,7 @@ def test_write_refused_during_a_sweep_then_resume(work, tmp_path, code, reason):
         r"rerun with --resume",
     )
     assert part_files(out) == 3
-    resumed = run(*sweep_args(work, out, "--resume"), cwd=work)
+    resumed = here(*here_args(work, out, scheduler, "--resume"), cwd=work)
     assert summary(resumed) == (80, 80, 0, 0, 17, 3)
     assert_equals_clean(work, out)
 
@@ -419,14 +482,14 @@ def _garbage_without_record(part: Path, parts: Path) -> str:
     [_truncate, _empty, _flip_a_byte, _grow, _garbage_without_record],
     ids=["truncated", "empty", "one byte changed", "longer", "garbage without record"],
 )
-def test_damaged_part_is_recomputed_with_a_warning(work, interrupted, tmp_path, damage):
+def test_damaged_part_is_recomputed_with_a_warning(work, interrupted, scheduler, tmp_path, damage):
     out = tmp_path / "damaged.nc"
     parts = parts_of(out)
     shutil.copytree(interrupted, parts)
     victim = sorted(parts.glob("batch-*.npz"))[2]
     batch = int(victim.stem.removeprefix("batch-"))
     problem = damage(victim, parts)
-    resumed = run(*sweep_args(work, out, "--resume"), cwd=work)
+    resumed = here(*here_args(work, out, scheduler, "--resume"), cwd=work)
     assert summary(resumed) == (80, 80, 0, 0, 16, 4)
     warnings = [ln for ln in resumed.stderr.splitlines() if "warning" in ln]
     assert len(warnings) == 1 and "Traceback" not in resumed.stderr
@@ -439,7 +502,7 @@ def test_damaged_part_is_recomputed_with_a_warning(work, interrupted, tmp_path, 
     assert_equals_clean(work, out)
 
 
-def test_damaged_manifest_is_rebuilt_from_its_parts(work, interrupted, tmp_path):
+def test_damaged_manifest_is_rebuilt_from_its_parts(work, interrupted, scheduler, tmp_path):
     """A manifest.json that does not parse is rebuilt from the parts, which carry their batch,
     start, count and config hash (issue 23; before: refused, every part then recomputed with
     --overwrite); the cases it cannot be rebuilt from are in tests/test_faults_hardening.py."""
@@ -447,7 +510,7 @@ def test_damaged_manifest_is_rebuilt_from_its_parts(work, interrupted, tmp_path)
     parts = parts_of(out)
     shutil.copytree(interrupted, parts)
     (parts / "manifest.json").write_text('{"config_sha256": "ab')
-    proc = run(*sweep_args(work, out, "--resume"), cwd=work)
+    proc = here(*here_args(work, out, scheduler, "--resume"), cwd=work)
     assert summary(proc) == (80, 80, 0, 0, 15, 5)
     warnings = [ln for ln in proc.stderr.splitlines() if "warning" in ln]
     assert warnings == [
@@ -458,7 +521,9 @@ def test_damaged_manifest_is_rebuilt_from_its_parts(work, interrupted, tmp_path)
     assert_equals_clean(work, out)
 
 
-def test_part_with_a_torn_record_is_kept_when_it_reads_whole(work, interrupted, tmp_path):
+def test_part_with_a_torn_record_is_kept_when_it_reads_whole(
+    work, interrupted, scheduler, tmp_path
+):
     """A kill between a part's rename and its record leaves the part unrecorded (here: the
     last record cut mid-line): the part is read back whole and kept, nothing is recomputed."""
     out = tmp_path / "torn.nc"
@@ -468,7 +533,7 @@ def test_part_with_a_torn_record_is_kept_when_it_reads_whole(work, interrupted, 
     text = records.read_text()
     records.write_text(text[: len(text) - 30])  # the last line cut
     assert len(_records_tolerant(parts)) == 4
-    resumed = run(*sweep_args(work, out, "--resume"), cwd=work)
+    resumed = here(*here_args(work, out, scheduler, "--resume"), cwd=work)
     assert summary(resumed) == (80, 80, 0, 0, 15, 5)
     assert "warning" not in resumed.stderr
     assert_equals_clean(work, out)
@@ -542,7 +607,7 @@ def test_size_guard_refuses_a_billion_sobol_samples(tmp_path):
     )
 
 
-def test_max_points_is_the_key_that_raises_the_guard(tmp_path):
+def test_max_points_is_the_key_that_raises_the_guard(scheduler, tmp_path):
     cfg = refused_by_the_size_guard(
         tmp_path,
         '[model]\nfidelity = "standin"\n[execution]\nmax_points = 4\n'
@@ -554,8 +619,8 @@ def test_max_points_is_the_key_that_raises_the_guard(tmp_path):
         "1",
     )
     out = tmp_path / "sweep.nc"
-    raised = run(
-        "sweep", str(cfg), "-o", str(out), "--workers", "1", "-q",
+    raised = here(
+        "sweep", str(cfg), "-o", str(out), "--scheduler", scheduler, "-q",
         "--set", "execution.max_points=6", cwd=tmp_path,
     )  # fmt: skip
     assert summary(raised)[:2] == (6, 6)
@@ -684,16 +749,16 @@ def test_absurd_sweep_option_exits_2_before_any_process_starts(work, tmp_path, o
 def test_fatigue_exponent_inf_is_still_paper_a_static_criterion(tmp_path):
     cfg = tmp_path / "static.toml"
     cfg.write_text('[model]\nfidelity = "standin"\nfatigue_exponent = inf\n')
-    proc = run("evaluate", str(cfg), "--json", cwd=tmp_path)
+    proc = here("evaluate", str(cfg), "--json", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     values = json.loads(proc.stdout)
     assert values["status"] == "ok" and values["wear_mass_mg"]["value"] > 0
 
 
-def test_a_point_the_model_refuses_is_one_line_exit_1(work, tmp_path):
+def test_a_point_the_model_refuses_is_one_line_exit_1(tmp_path):
     cfg = tmp_path / "point.toml"
     cfg.write_text('[model]\nfidelity = "standin"\n')
-    proc = shim(work, "model-refuses", "0", "evaluate", str(cfg), cwd=tmp_path)
+    proc = here("evaluate", str(cfg), cwd=tmp_path, fault=("model-refuses", "0"))
     assert_fails(
         proc,
         1,
@@ -741,11 +806,10 @@ def test_output_path_errors_name_the_config_key(tmp_path):
 
 
 def test_plot_into_a_read_only_file_system(work):
-    proc = shim(
-        work, "erofs-savefig", "0",
+    proc = here(
         "plot", "clean.nc", "--x", "speed_rpm", "--y", "wear_mass_mg",
         "--sel", "span_deg=24", "--sel", "width_mm=2.5", "--out", "ro.png",
-        cwd=work,
+        cwd=work, fault=("erofs-savefig", "0"),
     )  # fmt: skip
     assert_fails(proc, 1, r"groovewear plot: ro\.png: Read-only file system \(EROFS\)")
     assert not (work / "ro.png").exists()
@@ -753,7 +817,7 @@ def test_plot_into_a_read_only_file_system(work):
 
 def test_plot_onto_a_folder(work, tmp_path):
     (tmp_path / "plot.png").mkdir()
-    proc = run(
+    proc = here(
         "plot", str(work / "clean.nc"), "--x", "speed_rpm", "--y", "wear_mass_mg",
         "--sel", "span_deg=24", "--sel", "width_mm=2.5", "--out", "plot.png",
         cwd=tmp_path,
@@ -783,7 +847,7 @@ def test_query_names_the_config_keys_that_differ(work, tmp_path, dask_client):
     for raw, out in ((low_raw, low), (high_raw, high)):
         report = run_sweep(plan_sweep(raw, "low.toml"), out, client=dask_client, progress=False)
         assert (report.n_points, report.ok) == (2, 2)
-    proc = run(
+    proc = here(
         "query", "low.nc", "high.nc", "--var", "wear_mass_mg", "--format", "csv", cwd=tmp_path
     )
     assert proc.returncode == 0
@@ -810,14 +874,16 @@ def test_query_of_a_sweeps_parts_folder(work, interrupted):
 
 
 @pytest.fixture(scope="module")
-def study(work) -> Path:
+def study(work, scheduler) -> Path:
     cfg = work / "study.toml"
     cfg.write_text(
         '[model]\nfidelity = "standin"\n[optimise]\nobjective = "wear_mass_mg"\nn_trials = 3\n'
         "seed = 0\n[optimise.space.groove]\nspan_deg = {low = 10, high = 40}\n"
         "[[optimise.conditions]]\nspeed_rpm = 3000\nradial_load_N = 2000\n"
     )
-    proc = run("optimise", "study.toml", "--output", "study.nc", cwd=work)
+    proc = here(
+        "optimise", "study.toml", "--output", "study.nc", "--scheduler", scheduler, cwd=work
+    )
     assert proc.returncode == 0, proc.stderr
     with xr.open_dataset(work / "study.nc") as ds:
         assert ds.attrs["study_name"] == "study" and ds.sizes["trial"] == 3
@@ -826,7 +892,7 @@ def study(work) -> Path:
 
 def test_query_of_the_optimiser_trials_file(study, work):
     """The trials file is a groovewear dataset along ``trial`` (docs/api.md): query reads it."""
-    proc = run("query", "study.nc", "--var", "wear_mass_mg", "--format", "csv", cwd=work)
+    proc = here("query", "study.nc", "--var", "wear_mass_mg", "--format", "csv", cwd=work)
     assert proc.returncode == 0, proc.stderr
     header, *rows = proc.stdout.strip().splitlines()
     assert header.split(",")[0] == "trial" and "wear_mass_mg" in header
@@ -837,7 +903,7 @@ def test_query_of_the_optimiser_trials_file(study, work):
 
 
 def test_plot_of_the_optimiser_trials_file(study, work):
-    proc = run(
+    proc = here(
         "plot", "study.nc", "--x", "trial", "--y", "wear_mass_mg", "--out", "t.png", cwd=work
     )
     assert proc.returncode == 0, proc.stderr
