@@ -278,6 +278,30 @@ def row_peaks_into(
 
 
 @nb.njit(cache=True)
+def receivers_valid(mask: np.ndarray, valid: np.ndarray) -> None:
+    """Which of each particle's three receivers exist (model/lattice.py's Transfer), into
+    ``valid`` (layers - 1, 3, rows, cols) from ``mask`` (layers, rows, cols), which sites exist:
+    the sender exists and its receiver lies inside the patch and exists. Receivers (lattice.py's
+    _targets): from an A layer (j, o), (j, o - 1), (j - 1, o - even(j)); from a B layer (j, o),
+    (j, o + 1), (j + 1, o + odd(j))."""
+    layers, R, C = mask.shape
+    for m in range(layers - 1):
+        a_layer = m % 2 == 0
+        for j in range(R):
+            even = 1 if j % 2 == 0 else 0
+            for o in range(C):
+                for k in range(3):
+                    if k == 0:
+                        tj, to = j, o
+                    elif a_layer:
+                        tj, to = (j, o - 1) if k == 1 else (j - 1, o - even)
+                    else:
+                        tj, to = (j, o + 1) if k == 1 else (j + 1, o + 1 - even)
+                    inside = 0 <= tj < R and 0 <= to < C
+                    valid[m, k, j, o] = inside and mask[m + 1, tj, to] and mask[m, j, o]
+
+
+@nb.njit(cache=True)
 def shares_into(
     valid: np.ndarray, eps: np.ndarray, has_eps: bool, out: np.ndarray, boxes: np.ndarray
 ) -> None:

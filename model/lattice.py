@@ -295,20 +295,10 @@ class Transfer:
         shape = (patch.rows, patch.cols)
         self.mask = np.ones((layers, *shape), dtype=bool) if mask is None else mask.astype(bool)
         self._equal: np.ndarray | None = None
-        # per layer m -> m + 1: which of each particle's three receivers exist
-        per_layer: list[np.ndarray] = []
-        for m in range(layers - 1):
-            valid = []
-            for tj, to in _targets(m % 2 == 0, *shape):
-                inside = (tj >= 0) & (tj < shape[0]) & (to >= 0) & (to < shape[1])
-                tjc = np.clip(tj, 0, shape[0] - 1)
-                toc = np.clip(to, 0, shape[1] - 1)
-                valid.append(inside & self.mask[m + 1][tjc, toc] & self.mask[m])
-            per_layer.append(np.stack(valid))
-        #: (layers - 1, 3, rows, cols): which receivers exist, per layer
-        self.valid = np.ascontiguousarray(
-            np.stack(per_layer) if per_layer else np.zeros((0, 3, *shape), dtype=bool)
-        )
+        #: (layers - 1, 3, rows, cols): which receivers exist, per layer m -> m + 1 (the
+        #: receivers of :func:`_targets`, compiled)
+        self.valid = np.empty((max(layers - 1, 0), 3, *shape), dtype=bool)
+        _kernels.receivers_valid(np.ascontiguousarray(self.mask), self.valid)
 
     def shares(self, m: int, eps: np.ndarray | None) -> np.ndarray:
         """Shares (3, ..., rows, cols) of layer m's particles to their three receivers; eps is
