@@ -59,7 +59,7 @@ from groovewear.model.evolution_rates import (
     shakedown_limit,
     side_columns,
 )
-from groovewear.model.outputs import WearResult
+from groovewear.model.outputs import WearResult, rescaled_bands
 
 #: Largest end-edge grid spacing (docs/model.md 17.1) [m].
 GRID_STEP = 5e-6
@@ -746,6 +746,7 @@ class _March:
         out["worn_geometry"] = self._worn_geometry(snap)
         # the force field's outputs (docs/model.md 12) are the new groove's (t = 0)
         fixed = fixed_wear(ff, duration)
+        out.update(rescaled_bands(fixed, out))  # the draws' spread about the march's values (17.3)
         return replace(fixed, **{k: v for k, v in out.items() if hasattr(fixed, k)})
 
 

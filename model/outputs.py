@@ -367,6 +367,27 @@ class WearResult:
         return out
 
 
+def rescaled_bands(result: WearResult, values: dict) -> dict:
+    """The uncertainty bands and draws of ``result`` (docs/model.md 13) moved to the central
+    values ``values`` of its :data:`BAND_OUTPUTS`: each band and draw times value / result's value
+    (element by element; 0 where the result's value is 0). With the march of docs/model.md 17
+    the draws are the fixed geometry's: this keeps their relative spread about the march's
+    values (17.3). Empty when ``result`` has no bands."""
+    if result.draws is None:
+        return {}
+    out: dict = {}
+    draws = {}
+    for name in BAND_OUTPUTS:
+        old = np.asarray(getattr(result, name), float)
+        new = np.asarray(values.get(name, old), float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(old != 0.0, new / old, 0.0)
+        out[f"{name}_band"] = np.asarray(getattr(result, f"{name}_band"), float) * ratio[..., None]
+        draws[name] = np.asarray(result.draws[name], float) * ratio
+    out["draws"] = draws
+    return out
+
+
 def missing_arrays(result_type: type, sizes: dict[str, int], profiles: bool = True) -> dict:
     """NaN arrays for every output of ``result_type`` with a dimension, sized by ``sizes``
     (scalars keep their NaN defaults): the outputs of an infeasible or failed point."""

@@ -100,3 +100,32 @@ def test_the_shipped_refit_reproduces_paper_as_six_tests_with_the_march_on(march
     assert np.max(np.abs(errors)) < 0.15, errors
     rms = float(np.sqrt(np.mean(np.log(predicted / measured) ** 2)))
     assert rms == pytest.approx(PAPER_A_RATE_IMPACT_MARCHED["rms_log_error"], abs=2e-3)
+
+
+def test_the_bands_with_the_march_are_the_draws_spread_about_the_marchs_values():
+    """docs/model.md 17.3: the draws are the fixed geometry's; their band of every wear output
+    is moved to the march's value (times march / fixed), so that it brackets it: without the
+    rescaling the fixed geometry's band of the deepest removal lies wholly below the march's."""
+    from groovewear.model import evolution
+    from groovewear.model.outputs import BAND_OUTPUTS
+    from groovewear.model.wear import force_field
+
+    # the default point (bearing-steel ring): its ends run in and wear to the ball's reach
+    params = params_from_raw({"model": {"geometry_evolution": True, "uncertainty_samples": 16}})
+    ff = force_field(params)
+    marched = evolution.march(ff, [params.operating.duration])[0]
+    fixed = evolution.fixed_wear(ff, params.operating.duration)
+    assert fixed.wear_depth_mm_band[2] < marched.wear_depth_mm  # the defect it mends
+    for name in BAND_OUTPUTS:
+        value, base = np.asarray(getattr(marched, name)), np.asarray(getattr(fixed, name))
+        ratio = np.where(base != 0, value / np.where(base != 0, base, 1.0), 0.0)
+        np.testing.assert_allclose(
+            getattr(marched, f"{name}_band"),
+            np.asarray(getattr(fixed, f"{name}_band")) * ratio[..., None],
+            rtol=1e-12,
+            err_msg=name,
+        )
+        np.testing.assert_allclose(marched.draws[name], fixed.draws[name] * ratio, rtol=1e-12)
+    for name in ("wear_mass_mg", "wear_depth_mm"):
+        lo, _, hi = getattr(marched, f"{name}_band")
+        assert lo < getattr(marched, name) < hi, name
