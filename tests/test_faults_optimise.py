@@ -1,7 +1,10 @@
-"""Fault injection for ``groovewear optimise``: every case runs the command in a subprocess and
-checks the exit status, the one-line message (never a traceback) and the data left behind; one
-refused before it opens a storage (a malformed URL, an output or journal path that cannot be a
-file) runs in this process (:func:`_refused`).
+"""Fault injection for ``groovewear optimise``: every case runs the command and checks the exit
+status, the one-line message (never a traceback) and the data left behind. The cases about a
+process (kill -9, a second writer, a full disk or read-only mount in a private namespace,
+credentials in whatever a library logs, ``--debug``) run it in a subprocess; those about the
+journal and the study run the same ``main`` in this process (:func:`_here`), as do the ones
+refused before a storage is opened (a malformed URL, an output or journal path that cannot be
+a file: :func:`_refused`).
 
 Cases: a journal torn by a kill (two forms, and during its first record), a damaged record in
 the middle of a journal, Optuna's lock file left by a killed process, kill -9 of a running study,
@@ -59,6 +62,15 @@ def _config(tmp_path: Path, **optimise) -> Path:
 
 def _run(*args: str, env: dict | None = None, prefix: tuple[str, ...] = ()):
     return run_cli("optimise", *args, env=env, prefix=prefix)
+
+
+def _here(*args: str):
+    """``groovewear optimise ARGS`` in this process (:func:`conftest.run_cli_here`), for a case
+    about the journal or the study and what the command prints, not about its process: the
+    run of the stand-in study needs no cluster, and skips a new interpreter's 2 s of CPU.
+    The cases about credentials stay subprocesses (a secret in any line a library logs would
+    show there), as do kill -9, a second writer and the private mounts."""
+    return run_cli_here("optimise", *args)
 
 
 def _refused(*args: str):
@@ -200,7 +212,7 @@ def test_torn_last_record_is_cut_off_and_the_study_resumes(study, form):
     torn = FRAGMENT if form == "cut" else FRAGMENT + intact.splitlines(keepends=True)[-1]
     journal.write_bytes(intact + torn)
 
-    proc = _run(str(cfg), "--output", str(out), "--n-trials", "8")
+    proc = _here(str(cfg), "--output", str(out), "--n-trials", "8")
     _complete(proc)
     backup = Path(f"{journal}.torn-{len(intact)}")
     assert (
@@ -224,7 +236,7 @@ def test_journal_cut_during_its_first_record_starts_afresh(tmp_path):
     out = tmp_path / "fault.nc"
     journal = out.with_suffix(".journal")
     journal.write_bytes(b'{"op_code":0,"worker_id":"w","study_na')
-    proc = _run(str(cfg), "--output", str(out))
+    proc = _here(str(cfg), "--output", str(out))
     _complete(proc)
     assert "dropped its last 38 bytes" in proc.stderr
     assert "resumes from its 0 complete records" in proc.stderr
@@ -239,7 +251,7 @@ def test_damaged_record_in_the_middle_is_refused_with_the_fix(study):
     journal.write_bytes(damaged)
     results = out.read_bytes()
 
-    line = _error_line(_run(str(cfg), "--output", str(out), "--n-trials", "8"), 2)
+    line = _error_line(_here(str(cfg), "--output", str(out), "--n-trials", "8"), 2)
     assert f"journal {journal}: line 10 is not a journal record and {len(lines) - 10} " in line
     assert "restore the file from a backup" in line
     assert journal.read_bytes() == damaged  # refused before anything was written
@@ -251,7 +263,7 @@ def test_damaged_record_in_the_middle_is_refused_with_the_fix(study):
     subprocess.run(fix, shell=True, check=True)
     fixed = Path(f"{journal}.fixed")
     assert fixed.read_bytes() == b"".join(lines[:9])
-    proc = _run(str(cfg), "--output", str(out), "--storage", str(fixed), "--n-trials", "8")
+    proc = _here(str(cfg), "--output", str(out), "--storage", str(fixed), "--n-trials", "8")
     _complete(proc)
     assert sum(t.state == TrialState.COMPLETE for t in _trials(fixed)) == 8
 
@@ -260,7 +272,7 @@ def test_file_that_is_not_a_journal_is_refused_untouched(study):
     cfg, out, _ = study
     data = out.read_bytes()  # the results netCDF given as the journal by mistake
     other = out.with_name("other.nc")
-    line = _error_line(_run(str(cfg), "--output", str(other), "--storage", str(out)), 2)
+    line = _error_line(_here(str(cfg), "--output", str(other), "--storage", str(out)), 2)
     assert line == (
         f"groovewear optimise: journal {out}: is not an Optuna journal from line 1 on "
         f"({len(data)} bytes that are not journal records, more than a write cut by a kill "
@@ -274,7 +286,7 @@ def test_optuna_lock_file_left_by_a_killed_process_is_taken_over(study):
     cfg, out, journal = study
     stale = Path(f"{journal}.lock")
     stale.symlink_to(journal)  # what JournalFileSymlinkLock leaves after kill -9
-    proc = _run(str(cfg), "--output", str(out), "--n-trials", "7")
+    proc = _here(str(cfg), "--output", str(out), "--n-trials", "7")
     _complete(proc)
     assert f"warning: deleted {stale}, a journal lock left by a process killed" in proc.stderr
     assert "taking longer" not in proc.stderr and "Forcibly" not in proc.stderr
@@ -295,7 +307,7 @@ def test_kill_9_during_a_study_loses_no_complete_trial(tmp_path):
     assert len(before) >= 3
     assert Path(f"{out}.lock").exists()  # left behind, but no longer locked
 
-    rerun = _run(*args[:-1], str(len(before) + 2))
+    rerun = _here(*args[:-1], str(len(before) + 2))
     _complete(rerun)
     assert "another groovewear process" not in rerun.stderr
     assert "taking longer" not in rerun.stderr
@@ -589,7 +601,7 @@ def test_database_locked_by_another_program_during_a_study_exits_1(tmp_path):
     ]
     before = completed()
     assert 2 <= len(before) < 40
-    rerun = _run(*args, "--n-trials", str(len(before) + 2))
+    rerun = _here(*args, "--n-trials", str(len(before) + 2))
     _complete(rerun)
     after = completed()
     assert after[: len(before)] == before
