@@ -310,21 +310,20 @@ class _March:
                     # the run-in acts at the sharpest contact: around its support point
                     lo = max(c.support - 2 * ne, 0)
                     hi = min(c.support + 2 * ne + 1, before.size)
-                    seg = np.ascontiguousarray(before[lo:hi])
-                    # before the segment, its own first height: the run-in rounds what the ball
-                    # presses, not the recess wall's corner out of its reach
-                    # the whole disc's opening in O(n) where every point is within its
-                    # radius of every other (the arc's cut then only drops points deeper than
-                    # the ball's reach), else the direct one (cut at ne)
-                    if (seg.size + 2 * ne) * dx < target:
-                        clamped = np.maximum(seg, -floor)
-                        opened = _open_disc(clamped, dx, target, ne, float(clamped[0]))
+                    raw = before[lo:hi]
+                    # the ball presses nothing deeper than its reach: the profile clamped
+                    # there (material below is not touched), whose relief lets the opening
+                    # run in O(n) (_open_disc; the direct one, the arc cut at ne, where the
+                    # disc is too small for its blocks); before the segment, its own first
+                    # height: the run-in rounds what the ball presses, not the recess wall's
+                    # corner out of its reach
+                    seg = np.ascontiguousarray(np.maximum(raw, -floor))
+                    if (2 * ne + 2) * dx < target:
+                        opened = _open_disc(seg, dx, target, ne, float(seg[0]))
                     else:
                         opened = _open_profile(seg, dx, target, ne, float(seg[0]))
-                    after = before.copy()
-                    # the ball reaches no deeper than its reach: material below is not touched
-                    after[lo:hi] = np.maximum(opened, np.minimum(seg, -floor))
-                    flow = np.maximum(before - after, 0.0)
+                    flow = np.zeros_like(before)
+                    flow[lo:hi] = np.maximum(raw - opened, 0.0)
                     e.plastic += flow
                     e.changed()
                     e.lip += float(flow.sum()) * dx * e.width

@@ -87,6 +87,8 @@ def _profile_contacts(
     span = min(math.sqrt(2.0 * R * relief) + 2.0 * dx, R)
     step = max((xs[n - 1] - x_first) / max(positions - 1, 1), dx)
     gaps = np.empty(n)
+    cand = np.empty(n)
+    root = np.empty(n)  # sqrt(R^2 - (x_i - X)^2) at the current position
     d_sharp = 0.0
     s_sharp = 0
     d_max = 0.0
@@ -102,7 +104,8 @@ def _profile_contacts(
             if d >= span:
                 break
             if d > -span:
-                z = ss[i] + math.sqrt(R * R - d * d)
+                root[i] = math.sqrt(R * R - d * d)
+                z = ss[i] + root[i]
                 if z > best:
                     best = z
                     arg = i
@@ -120,12 +123,23 @@ def _profile_contacts(
             if d >= span:
                 break
             if d > -span:
-                gaps[i] = max(best - math.sqrt(R * R - d * d) - ss[i], 0.0)
+                gaps[i] = max(best - root[i] - ss[i], 0.0)
                 lo_i = min(lo_i, i)
                 hi_i = i + 1
         if hi_i <= lo_i:
             continue
-        delta = _winkler_one(gaps[lo_i:hi_i], P, k_dx)
+        # only the points nearer than the upper bound min(gap) + P / (k dx) can carry load:
+        # Newton's method on them alone is the same arithmetic (docs/model.md 17.6)
+        lim = gaps[lo_i]
+        for i in range(lo_i, hi_i):
+            lim = min(lim, gaps[i])
+        lim += P / k_dx
+        m = 0
+        for i in range(lo_i, hi_i):
+            if gaps[i] < lim:
+                cand[m] = gaps[i]
+                m += 1
+        delta = _winkler_one(cand[:m], P, k_dx)
         d_max = max(d_max, delta)
         if k > 0 and delta > d_sharp:
             d_sharp = delta
@@ -224,9 +238,12 @@ def _erode_disc(v: np.ndarray, dx: float, r: float, first: int, count: int) -> n
 
 @nb.njit(cache=True)
 def _open_disc(s: np.ndarray, dx: float, r: float, ne: int, wall: float) -> np.ndarray:
-    """The opening of :func:`_open_profile` by the whole disc (no cut of its arc), in O(n)
-    by :func:`_erode_disc`: the same points (ne of ``wall`` before the profile, ne of its
-    last height after it), each of which lies within r of every other (the caller checks)."""  # pragma: no cover - compiled
+    """:func:`_open_profile` in O(n) by :func:`_erode_disc` on blocks of the profile each
+    within r of its points, for a profile whose relief is at most (ne dx)^2 / (2 r) (the
+    caller clamps it at the ball's reach): then no point beyond ne steps holds a disc lower
+    than the one right under it, nor lifts one higher (sqrt(r^2 - d^2) < r - relief for d >
+    ne dx), so the arc's cut changes nothing and the blocks give the opening exactly. Needs
+    (2 ne + 1) dx < r."""  # pragma: no cover - compiled
     n = s.size
     v = np.empty(n + 2 * ne)
     for i in range(ne):
@@ -234,11 +251,19 @@ def _open_disc(s: np.ndarray, dx: float, r: float, ne: int, wall: float) -> np.n
         v[n + ne + i] = s[n - 1]
     for i in range(n):
         v[ne + i] = s[i]
-    centre = _erode_disc(v, dx, r, ne, n)
-    high = _erode_disc(-centre, dx, r, 0, n)
+    block = max(int(r / dx) - 2 * ne - 1, 1)
+    centre = np.empty(n)
+    for b0 in range(0, n, block):
+        b1 = min(b0 + block, n)
+        centre[b0:b1] = _erode_disc(v[b0 : b1 + 2 * ne], dx, r, ne, b1 - b0)
     out = np.empty(n)
-    for i in range(n):
-        out[i] = min(-high[i], s[i])
+    for b0 in range(0, n, block):
+        b1 = min(b0 + block, n)
+        a0 = max(b0 - ne, 0)
+        a1 = min(b1 + ne, n)
+        high = _erode_disc(-centre[a0:a1], dx, r, b0 - a0, b1 - b0)
+        for i in range(b0, b1):
+            out[i] = min(-high[i - b0], s[i])
     return out
 
 
@@ -323,7 +348,7 @@ def _deposit(
     averaged over one particle diameter (the lattice removes whole particles: no removal is
     narrower than a particle, docs/model.md 17.2 step 4), no point deeper than ``floor`` below
     the raceway (the ball's reach); what does not fit goes to the points with room, nearest the
-    footprint first (the receding front)."""
+    footprint first (the receding front): :func:`_deposit_into`."""
     if volume <= 0 or weights.sum() <= 0:
         return
     dx = end.x[1] - end.x[0]
@@ -335,33 +360,77 @@ def _deposit(
             weights = weights[-lo:]
             lo = 0
         end.extend(end.x[0] + (lo + weights.size + 1) * dx)
-    cell = dx * end.width
+    _deposit_into(end.worn, end.s0, end.plastic, lo, weights, volume, floor, dx * end.width)
+    end.changed()
+
+
+@nb.njit(cache=True)
+def _deposit_into(
+    worn: np.ndarray,
+    s0: np.ndarray,
+    plastic: np.ndarray,
+    lo: int,
+    weights: np.ndarray,
+    volume: float,
+    floor: float,
+    cell: float,
+) -> None:  # pragma: no cover - compiled
+    """The deposit of :func:`_deposit` into ``worn``: in proportion to ``weights`` over the
+    window at ``lo``, each point at most down to ``floor`` below the raceway (six passes
+    handing what did not fit to the points with room left), then the rest to the points with
+    room nearest the weights' centre (ties to the lower index), the last one in part."""
     n = weights.size
-    room = np.maximum(end.surface[lo : lo + n] + floor, 0.0) * cell
-    w = np.where(room > 0, weights, 0.0)
+    room = np.empty(n)
+    w = np.empty(n)
+    for i in range(n):
+        room[i] = max(s0[lo + i] - worn[lo + i] - plastic[lo + i] + floor, 0.0) * cell
+        w[i] = weights[i] if room[i] > 0 else 0.0
     left = volume
     for _ in range(6):
-        total = float(w.sum())
+        total = 0.0
+        for i in range(n):
+            total += w[i]
         if total <= 0 or left <= volume * 1e-13:
             break
-        put = np.minimum(left * w / total, room)
-        end.worn[lo : lo + n] += put / cell
-        end.changed()
-        room -= put
-        left -= float(put.sum())
-        w = np.where(room > 0, w, 0.0)
-    if left > volume * 1e-13:  # the rest into the front, beyond the footprint
-        room_all = np.maximum(end.surface + floor, 0.0) * cell
-        centre = lo + float(np.dot(np.arange(n), weights) / weights.sum())
-        order = np.argsort(np.abs(np.arange(end.x.size) - centre), kind="stable")
-        filled = np.cumsum(room_all[order])
-        k = int(np.searchsorted(filled, left))
-        take = order[: k + 1]
-        put = room_all[take].copy()
-        if k < take.size:
-            put[-1] -= filled[min(k, filled.size - 1)] - left
-        end.worn[take] += np.maximum(put, 0.0) / cell
-        end.changed()
+        placed = 0.0
+        for i in range(n):
+            put = min(left * w[i] / total, room[i])
+            worn[lo + i] += put / cell
+            room[i] -= put
+            placed += put
+            if room[i] <= 0:
+                w[i] = 0.0
+        left -= placed
+    if left <= volume * 1e-13:
+        return
+    # the rest into the front, beyond the footprint: nearest the weights' centre first
+    wsum = 0.0
+    moment = 0.0
+    for i in range(n):
+        wsum += weights[i]
+        moment += i * weights[i]
+    centre = lo + moment / wsum
+    size = worn.size
+    a = int(math.floor(centre))
+    b = a + 1
+    filled = 0.0
+    while a >= 0 or b < size:
+        da = centre - a if a >= 0 else 1e300
+        db = b - centre if b < size else 1e300
+        if da <= db:
+            i = a
+            a -= 1
+        else:
+            i = b
+            b += 1
+        if i >= size:
+            continue
+        room_i = max(s0[i] - worn[i] - plastic[i] + floor, 0.0) * cell
+        filled += room_i
+        if filled >= left:
+            worn[i] += max(room_i - (filled - left), 0.0) / cell
+            return
+        worn[i] += room_i / cell
 
 
 def _recession(x: np.ndarray, s: np.ndarray) -> float:

@@ -109,6 +109,22 @@ def _curve(ff: Any, cols: damage.SurfaceColumns, n_max: float, n_groups: int) ->
     """The law's removal of ``cols`` from N = 0 to ``n_max``: nodes 0, 1, n_max when the law is
     linear in N (checked: the removal at n_max is n_max times that at 1), else 48 log-spaced."""
     n_max = max(float(n_max), 4.0)
+    if n_groups > len(damage.PARTS):
+        # many groups (the law takes them a block at a time): linearity checked on the whole
+        # set (a column's removal is its own, a sum of non-negative terms), then each group
+        # at N = 1 only, n_max times that at n_max (the impact and the deepest column: the
+        # whole set's at n_max)
+        whole = damage.SurfaceColumns(
+            cols.force, cols.weight, np.zeros(cols.part.size, np.int64), cols.impact_energy
+        )
+        full_w = _law_values(ff, whole, n_max, 1)
+        one_w = _law_values(ff, whole, 1.0, 1)
+        scale = max(float(np.abs(full_w).max()), 1e-300)
+        if bool(np.all(np.abs(full_w - n_max * one_w) <= 1e-9 * scale)):
+            one = _law_values(ff, cols, 1.0, n_groups)
+            full = n_max * one
+            full[n_groups:] = full_w[1:]
+            return _Curve(np.array([0.0, 1.0, n_max]), np.stack([np.zeros_like(one), one, full]))
     full = _law_values(ff, cols, n_max, n_groups)
     one = _law_values(ff, cols, 1.0, n_groups)
     scale = max(float(np.abs(full).max()), 1e-300)
