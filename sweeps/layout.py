@@ -84,10 +84,81 @@ def _as_float(value: Any, shape: tuple[int, ...]) -> np.ndarray:
     return out
 
 
+class _PerPoint(Exception):
+    """Some output of the batch does not convert at once: pack point by point."""
+
+
 def pack_results(results: Sequence[Any], errors: Sequence[str | None], layout: Layout) -> dict:
     """Arrays of a batch: ``status`` (int8), ``message`` (list of str) and one array per output
     with the batch as first axis. ``errors[i]`` is the message of a point whose evaluation
-    raised (its ``results[i]`` is ignored)."""
+    raised (its ``results[i]`` is ignored).
+
+    Each scalar output of all the points is converted in one array call; if any output of any
+    point does not convert so (a bad value), the batch is packed point by point, where such a
+    point gets status error naming the output (the same arrays either way)."""
+    try:
+        return _pack_at_once(results, errors, layout)
+    except _PerPoint:
+        return _pack_per_point(results, errors, layout)
+
+
+def _status_of(result: Any) -> tuple[int, str]:
+    """(status code, message) of a result that did not raise."""
+    code = STATUS_CODES.get(getattr(result, "status", None))
+    text = str(getattr(result, "message", "") or "")
+    if code is None:
+        code, text = STATUS_ERROR, f"unknown status {getattr(result, 'status', None)!r}"
+    return code, text
+
+
+def _pack_at_once(results: Sequence[Any], errors: Sequence[str | None], layout: Layout) -> dict:
+    """:func:`pack_results` with each scalar output converted for all the points at once;
+    raises :class:`_PerPoint` where a value does not convert as :func:`_as_float` takes it."""
+    n = len(errors)
+    status = np.zeros(n, dtype=np.int8)
+    message: list[str] = []
+    ok: list[int] = []
+    for i in range(n):
+        if errors[i] is not None:
+            status[i], text = STATUS_ERROR, errors[i]
+        else:
+            status[i], text = _status_of(results[i])
+            if status[i] != STATUS_ERROR:
+                ok.append(i)
+        message.append(text.replace("\n", " ").strip())
+    arrays: dict[str, Any] = {"status": status, "message": message}
+    taken = [results[i] for i in ok]
+    for spec in layout.specs:
+        name = spec.name
+        if not spec.dims:
+            values = [getattr(r, name, None) for r in taken]
+            try:
+                column = np.array([np.nan if v is None else v for v in values], dtype=float)
+            except (TypeError, ValueError):
+                raise _PerPoint from None
+            if column.shape != (len(ok),):
+                raise _PerPoint
+            out = np.full(n, np.nan)
+            out[ok] = column
+        else:
+            sizes = tuple(layout.dim_sizes.get(d, 0) for d in spec.dims)
+            try:
+                values = [_as_float(getattr(r, name, None), sizes) for r in taken]
+            except (TypeError, ValueError):
+                raise _PerPoint from None
+            shape = tuple(max([sizes[k]] + [v.shape[k] for v in values]) for k in range(len(sizes)))
+            out = np.full((n, *shape), np.nan)
+            for i, v in zip(ok, values, strict=True):
+                out[(i, *(slice(0, m) for m in v.shape))] = v
+        if spec.dtype == "bool":
+            out = np.where(np.isnan(out), 0, out).astype(np.int8)
+        arrays[name] = out
+    return arrays
+
+
+def _pack_per_point(results: Sequence[Any], errors: Sequence[str | None], layout: Layout) -> dict:
+    """:func:`pack_results` point by point: a point whose output does not convert gets status
+    error with the output's name."""
     n = len(errors)
     status = np.zeros(n, dtype=np.int8)
     message: list[str] = []
@@ -98,10 +169,7 @@ def pack_results(results: Sequence[Any], errors: Sequence[str | None], layout: L
             status[i], text = STATUS_ERROR, errors[i]
         else:
             result = results[i]
-            code = STATUS_CODES.get(getattr(result, "status", None))
-            text = str(getattr(result, "message", "") or "")
-            if code is None:
-                code, text = STATUS_ERROR, f"unknown status {getattr(result, 'status', None)!r}"
+            code, text = _status_of(result)
             status[i] = code
             if code != STATUS_ERROR:
                 try:
