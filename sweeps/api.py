@@ -8,13 +8,15 @@
     report = groovewear.run_optimisation("configs/optimise-groove.toml", n_trials=50)
     trials = groovewear.open_results(report.paths["netcdf"])    # dimension ``trial``
 
-:func:`run_sweep` is what ``groovewear sweep`` does, with the same precedence (the output:
-``output=`` > ``[output] path`` > ``results/<config stem>.nc``; the workers: ``workers=`` >
-``[execution] workers`` > 2; the scheduler: ``client=`` > ``[execution] scheduler`` > a local
-cluster) and the same file, returned as a Dataset. :func:`run_optimisation`,
+:func:`run_sweep` is what ``groovewear sweep`` does, through the same path
+(:func:`groovewear.sweeps.runner.execute_sweep`: the same precedence, bounds and output rule;
+the output: ``output=`` > ``[output] path`` > ``results/<config stem>.nc``; the workers:
+``workers=`` > ``[execution] workers`` > 2; the scheduler: ``client=`` or ``scheduler=`` >
+``[execution] scheduler`` > a local cluster) and the same file, returned as a Dataset. :func:`run_optimisation`,
 :func:`open_results`, :func:`open_many`, :func:`select`, :func:`argmin` and :func:`report` (the
 HTML report, ``groovewear report``) are re-exported from :mod:`groovewear.optimise`,
-:mod:`groovewear.sweeps.query` and :mod:`groovewear.sweeps.report`.
+:mod:`groovewear.sweeps.query` and :mod:`groovewear.sweeps.report`, :func:`sweep_output` from
+:mod:`groovewear.sweeps.runner`.
 """
 
 from __future__ import annotations
@@ -26,10 +28,11 @@ from typing import Any
 import xarray as xr
 
 from groovewear.optimise import Report, run_optimisation
-from groovewear.sweeps.config import Config, get_path, load_config, parse_override, set_path
-from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.cluster import WAIT_TIMEOUT_S, WAIT_WORKERS
+from groovewear.sweeps.config import Config
 from groovewear.sweeps.query import argmin, open_many, open_results, select
 from groovewear.sweeps.report import report
+from groovewear.sweeps.runner import execute_sweep, sweep_output
 
 __all__ = [
     "Report",
@@ -43,48 +46,12 @@ __all__ = [
     "sweep_output",
 ]
 
-#: local worker processes of a sweep without ``workers=`` or [execution] workers
-DEFAULT_WORKERS = 2
-
-
-def sweep_output(config: Config, output: str | Path | None = None) -> Path:
-    """Where :func:`run_sweep` writes: ``output``, else the config's ``[output] path``, else
-    ``results/<config file stem>.nc`` (``results/sweep.nc`` for a config not read from a
-    file), relative to the working directory as for the command."""
-    if output is not None:
-        return Path(output)
-    configured = get_path(config, "output.path")
-    if configured:
-        return Path(configured)
-    source = config.source
-    stem = Path(source).stem if source and not source.startswith("<") else "sweep"
-    return Path("results") / f"{stem}.nc"
-
-
-def _config(config: str | Path | Config | dict[str, Any], overrides: Sequence[str]) -> Config:
-    if isinstance(config, (str, Path)):
-        return load_config(config, list(overrides))
-    if isinstance(config, Config):
-        if not overrides:
-            return config
-        raw: dict[str, Any] = dict(config)
-        source = config.source
-    elif isinstance(config, dict):
-        raw, source = dict(config), "<config>"
-    else:
-        raise ConfigError(
-            f"config: expected a TOML file's path, a Config or a dict, not {type(config).__name__}"
-        )
-    for text in overrides:
-        key, value = parse_override(text)
-        raw = set_path(raw, key, value)
-    return Config.from_raw(raw, source)
-
 
 def run_sweep(
     config: str | Path | Config | dict[str, Any],
     *,
     client: Any = None,
+    scheduler: str | None = None,
     output: str | Path | None = None,
     overrides: Sequence[str] = (),
     resume: bool = False,
@@ -94,6 +61,9 @@ def run_sweep(
     load: bool = True,
     echo: Callable[[str], None] | None = print,
     progress: bool = True,
+    dask_log: bool = True,
+    wait_workers: int = WAIT_WORKERS,
+    wait_timeout: float = WAIT_TIMEOUT_S,
 ) -> xr.Dataset:
     """Run a config's [sweep], write its results file, and return the dataset.
 
@@ -103,21 +73,28 @@ def run_sweep(
         :func:`~groovewear.sweeps.config.load_config`) or a dict of its tables
     client : an open ``dask.distributed.Client`` to run the batches on (a LocalCluster's, a
         dask-jobqueue cluster's, any scheduler's: docs/clusters.md); used as it is and left
-        open. None: ``[execution] scheduler`` if set, else a local cluster of ``workers``
-        processes started and stopped here.
+        open. None: ``scheduler``, else ``[execution] scheduler`` if set, else a local
+        cluster of ``workers`` processes started and stopped here.
+    scheduler : address of a running Dask scheduler (``tcp://host:8786``), as
+        ``--scheduler``; not with ``client``
     output : the file to write (default: see :func:`sweep_output`; the default ``results/``
         folder is made when missing, a folder you name must exist)
     overrides : ``"PATH=VALUE"`` texts, as ``--set`` (``"groove.span_deg=30"``)
     resume, overwrite : finish an interrupted sweep / replace an existing file, as ``--resume``
         and ``--overwrite`` (without either an existing file is refused)
-    workers : local worker processes [-] (default ``[execution] workers``, else 2); ignored
-        with ``client`` or a scheduler
+    workers : local worker processes [-], 1 to 512 (default ``[execution] workers``, else 2);
+        ignored with ``client`` or a scheduler
     batch_size : points per batch [-] (default ``[execution] batch_size``, else chosen)
     load : return the values in memory, the file closed (default); False: opened lazily
         (:func:`open_results`), for a file larger than memory; close it when done
     echo : where the one-line summary is printed (None: nowhere)
     progress : show the progress: ``tqdm.auto``'s bar in a notebook, a tqdm bar when stderr is
         a terminal, else a line on stderr every 5 % or 60 s (:mod:`groovewear.sweeps.progress`)
+    dask_log : Dask's log lines of a cluster opened here go to ``<output>.parts/dask.log``;
+        False: to stderr (``--debug``)
+    wait_workers, wait_timeout : with a scheduler, start once ``wait_workers`` workers [-]
+        have joined it, and give up after ``wait_timeout`` seconds [s]
+        (:func:`groovewear.sweeps.cluster.open_client`)
 
     Returns
     -------
@@ -131,31 +108,20 @@ def run_sweep(
     RunError
         A failure while computing or writing (the parts written stay for a resume).
     """
-    from groovewear.sweeps.engine import plan_sweep
-    from groovewear.sweeps.engine import run_sweep as run_plan
-
-    cfg = _config(config, overrides)
-    out = sweep_output(cfg, output)
-    if output is None and not get_path(cfg, "output.path") and not out.parent.exists():
-        out.parent.mkdir(parents=True)  # the default results/ folder, as the command's
-    if batch_size is None:
-        batch_size = get_path(cfg, "execution.batch_size", 0)
-    if batch_size < 0:
-        raise ConfigError(f"batch_size {batch_size}: must be >= 0 (0: chosen)")
-    label = "output" if output is not None else f"{cfg.source}: output.path ="
-    plan = plan_sweep(cfg, cfg.source)
-    report = run_plan(
-        plan,
-        out,
-        workers=get_path(cfg, "execution.workers", DEFAULT_WORKERS) if workers is None else workers,
-        scheduler=None if client is not None else get_path(cfg, "execution.scheduler"),
+    report, out = execute_sweep(
+        config,
+        client=client,
+        scheduler=scheduler,
+        output=output,
+        overrides=overrides,
         resume=resume,
         overwrite=overwrite,
+        workers=workers,
         batch_size=batch_size,
-        client=client,
-        title=f"groovewear sweep of {Path(cfg.source).name}",
         progress=progress,
-        output_label=label,
+        dask_log=dask_log,
+        wait_workers=wait_workers,
+        wait_timeout=wait_timeout,
     )
     if echo is not None:
         echo(report.summary())

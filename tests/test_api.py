@@ -89,6 +89,64 @@ def test_run_sweep_bad_input_names_the_key(tmp_path, monkeypatch) -> None:
     assert not (tmp_path / "x.nc").exists()
 
 
+def test_run_sweep_and_the_command_share_the_bounds_and_the_output_rule(
+    tmp_path, monkeypatch, capsys
+) -> None:
+    """run_sweep and ``groovewear sweep`` take one path (sweeps.runner.execute_sweep): the
+    workers' bound, the default output's wording and the config-is-the-output refusal are the
+    command's for the API too, in its keywords' names, before any work."""
+    import groovewear
+    from groovewear.sweeps.cli import main
+    from groovewear.sweeps.config import load_config
+    from groovewear.sweeps.errors import ConfigError
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ConfigError, match=r"^workers 0: must be an integer between 1 and 512$"):
+        groovewear.run_sweep(_tiny(), workers=0, echo=None)
+    with pytest.raises(ConfigError, match=r"^batch_size -1: must be >= 0 \(0: chosen\)$"):
+        groovewear.run_sweep(_tiny(), batch_size=-1, echo=None)
+    with pytest.raises(ConfigError, match=r"^client and scheduler: give one"):
+        groovewear.run_sweep(_tiny(), client=object(), scheduler="tcp://h:8786", echo=None)
+    assert not (tmp_path / "results").exists()  # refused before the default folder is made
+    config = tmp_path / "tiny.toml"
+    config.write_text('[model]\nfidelity = "standin"\n[sweep.groove]\nspan_deg = [12, 30]\n')
+    # the config as its own output: refused by the API as by the command
+    with pytest.raises(ConfigError, match=r"is config .*tiny\.toml, an input of this command"):
+        groovewear.run_sweep(load_config(config), output=config, overwrite=True, echo=None)
+    assert main(["sweep", str(config), "--workers", "0"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "groovewear sweep: --workers 0: must be an integer between 1 and 512"
+    )
+    # the default output is worded "output ..." by both (not "<config>: output.path =")
+    (tmp_path / "results").mkdir()
+    (tmp_path / "results" / "sweep.nc").write_text("not mine")
+    with pytest.raises(ConfigError, match=r"^output results/sweep\.nc: "):
+        groovewear.run_sweep(_tiny(), workers=1, echo=None)
+
+
+def test_the_sweep_command_runs_through_the_shared_path(tmp_path, monkeypatch, capsys) -> None:
+    """``groovewear sweep`` hands its options to sweeps.runner.execute_sweep, named as options."""
+    from types import SimpleNamespace
+
+    from groovewear.sweeps import runner
+    from groovewear.sweeps.cli import main
+
+    calls = []
+
+    def execute_sweep(config, **options):
+        calls.append((config, options))
+        return SimpleNamespace(summary=lambda: "wrote x", failed=0, n_points=2), Path("x.nc")
+
+    monkeypatch.setattr(runner, "execute_sweep", execute_sweep)
+    argv = ["sweep", "c.toml", "--workers", "3", "--batch-size", "4", "-o", "o.nc", "--quiet"]
+    assert main([*argv, "--set", "groove.span_deg=30"]) == 0
+    assert capsys.readouterr().out == "wrote x\n"
+    ((config, options),) = calls
+    assert config == "c.toml" and options["names"] == runner.CLI_NAMES
+    assert (options["workers"], options["batch_size"], options["output"]) == (3, 4, "o.nc")
+    assert options["overrides"] == ["groove.span_deg=30"] and options["progress"] is False
+
+
 def test_run_optimisation_uses_the_given_client(tmp_path, monkeypatch) -> None:
     """The trials run on the client's workers (one worker loop each); the client stays open."""
     from dask.distributed import Client, LocalCluster

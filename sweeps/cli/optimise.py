@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from groovewear.optimise._run import run_optimisation
+from groovewear.optimise import run_optimisation
 from groovewear.sweeps.cli._options import (
     add_cluster_options,
     add_command,

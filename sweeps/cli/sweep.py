@@ -3,7 +3,8 @@
 Precedence: ``--output`` > ``[output] path`` > ``results/<config stem>.nc`` (the default
 ``results/`` folder is created when missing; a folder you name must exist); ``--workers`` >
 ``[execution] workers`` > 2; ``--scheduler`` > ``[execution] scheduler`` > a local cluster;
-``--batch-size`` > ``[execution] batch_size`` > chosen by the engine.
+``--batch-size`` > ``[execution] batch_size`` > chosen by the engine: the rules of
+:func:`groovewear.run_sweep`, whose path this command takes (:func:`sweeps.runner.execute_sweep`).
 
 One run writes an output at a time: the run holds ``<output>.lock`` from its first check of the
 output to its end, and a second run of the same output (``--overwrite`` and ``--resume``
@@ -15,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from groovewear.sweeps.cli._options import (
     add_cluster_options,
@@ -23,14 +23,6 @@ from groovewear.sweeps.cli._options import (
     add_overwrite_option,
     add_set_option,
 )
-from groovewear.sweeps.config import get_path, load_config
-from groovewear.sweeps.errors import ConfigError
-from groovewear.sweeps.outputs_guard import check_outputs
-
-DEFAULT_WORKERS = 2
-#: most local worker processes (as [execution] workers)
-MAX_WORKERS = 512
-
 
 HELP = "run a config's [sweep] grid and write one netCDF file"
 DESCRIPTION = """\
@@ -69,65 +61,27 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     return p
 
 
-def resolve_output(args: argparse.Namespace, raw: dict) -> Path:
-    """--output > [output] path > results/<config stem>.nc."""
-    return output_and_label(args, raw)[0]
-
-
-def output_and_label(args: argparse.Namespace, raw: dict) -> tuple[Path, str]:
-    """The output path and where it came from, for messages: ``--output``,
-    ``<config>: output.path =`` or ``output`` (the default results/<config stem>.nc)."""
-    if args.output:
-        return Path(args.output), "--output"
-    configured = get_path(raw, "output.path")
-    if configured:
-        return Path(configured), f"{args.config}: output.path ="
-    return Path("results") / f"{Path(args.config).stem}.nc", "output"
-
-
 def run(args: argparse.Namespace) -> int:
-    """Run ``groovewear sweep``; returns the exit status (0 when the file was written)."""
-    from groovewear.sweeps.engine import plan_sweep, run_sweep
+    """Run ``groovewear sweep``; returns the exit status (0 when the file was written).
 
-    raw = load_config(args.config, args.overrides)
-    source = str(args.config)
-    workers = (
-        args.workers
-        if args.workers is not None
-        else get_path(raw, "execution.workers", DEFAULT_WORKERS)
-    )
-    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
-        raise ConfigError(
-            f"--workers {args.workers}: must be an integer between 1 and {MAX_WORKERS}"
-        )
-    scheduler = args.scheduler or get_path(raw, "execution.scheduler")
-    batch_size = (
-        args.batch_size if args.batch_size is not None else get_path(raw, "execution.batch_size", 0)
-    )
-    if batch_size < 0:
-        raise ConfigError(f"--batch-size {batch_size}: must be >= 0 (0: chosen)")
-    output, label = output_and_label(args, raw)
-    # the output is never the config (sweeps.outputs_guard); an existing output, --resume and
-    # --overwrite are the engine's checks (under the output's lock)
-    check_outputs("sweep", [("config", args.config)], [(label, output)], overwrite=True)
-    if not args.output and not get_path(raw, "output.path") and not output.parent.exists():
-        output.parent.mkdir(parents=True)  # the default results/ folder; a given one must exist
+    The defaults, bounds and output rule are :func:`groovewear.sweeps.runner.execute_sweep`'s,
+    which :func:`groovewear.run_sweep` runs too (the messages name the options here)."""
+    from groovewear.sweeps.runner import CLI_NAMES, execute_sweep
 
-    plan = plan_sweep(raw, source)
-    report = run_sweep(
-        plan,
-        output,
-        workers=workers,
-        scheduler=scheduler,
+    report, _ = execute_sweep(
+        args.config,
+        overrides=args.overrides,
+        scheduler=args.scheduler,
+        output=args.output,
         resume=args.resume,
         overwrite=args.overwrite,
-        batch_size=batch_size,
-        title=f"groovewear sweep of {Path(args.config).name}",
+        workers=args.workers,
+        batch_size=args.batch_size,
         progress=False if args.quiet else None,
-        output_label=label,
         dask_log=not getattr(args, "debug", False),
         wait_workers=args.wait_workers,
         wait_timeout=args.wait_timeout,
+        names=CLI_NAMES,
     )
     print(report.summary())
     if report.failed:

@@ -1,0 +1,157 @@
+"""The one path from a config to a written sweep, which :func:`groovewear.run_sweep` and
+``groovewear sweep`` both take (:func:`execute_sweep`): the config loaded (``--set`` applied),
+the output (``output=`` / ``--output`` > ``[output] path`` > ``results/<config stem>.nc``, the
+default ``results/`` folder made when missing, never the config itself:
+:mod:`sweeps.outputs_guard`), the workers (> ``[execution] workers`` > 2, at most
+:data:`MAX_WORKERS`), the scheduler (> ``[execution] scheduler`` > a local cluster) and the
+batch size (> ``[execution] batch_size`` > chosen), then the engine's plan and run. Each default
+and bound is here once; the messages name the keywords or the options (:data:`API_NAMES`,
+:data:`CLI_NAMES`).
+
+Light to import (the command imports it; the engine is imported when a sweep runs).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from groovewear.sweeps.cluster import WAIT_TIMEOUT_S, WAIT_WORKERS
+from groovewear.sweeps.config import Config, get_path, load_config, parse_override, set_path
+from groovewear.sweeps.errors import ConfigError
+from groovewear.sweeps.outputs_guard import check_outputs
+
+if TYPE_CHECKING:
+    from groovewear.sweeps.engine import SweepReport
+
+__all__ = [
+    "API_NAMES",
+    "CLI_NAMES",
+    "DEFAULT_WORKERS",
+    "MAX_WORKERS",
+    "execute_sweep",
+    "sweep_output",
+]
+
+#: local worker processes of a sweep without ``workers=`` or [execution] workers
+DEFAULT_WORKERS = 2
+#: most local worker processes (as [execution] workers)
+MAX_WORKERS = 512
+
+#: how the arguments are named in messages: :func:`run_sweep`'s keywords, ...
+API_NAMES = {"output": "output", "workers": "workers", "batch_size": "batch_size"}
+#: ... and ``groovewear sweep``'s options (the command calls :func:`execute_sweep` with these)
+CLI_NAMES = {"output": "--output", "workers": "--workers", "batch_size": "--batch-size"}
+
+
+def sweep_output(config: Config, output: str | Path | None = None) -> Path:
+    """Where :func:`groovewear.run_sweep` writes: ``output``, else the config's ``[output] path``, else
+    ``results/<config file stem>.nc`` (``results/sweep.nc`` for a config not read from a
+    file), relative to the working directory as for the command."""
+    return _output_and_label(config, output, API_NAMES)[0]
+
+
+def _output_and_label(
+    config: Config, output: str | Path | None, names: dict[str, str]
+) -> tuple[Path, str, bool]:
+    """The output path, where it came from for messages (the output option ``--output``,
+    ``<config>: output.path =``, or ``output`` for the default) and whether it is the default
+    ``results/<config stem>.nc``."""
+    if output is not None and str(output) != "":
+        return Path(output), names["output"], False
+    configured = get_path(config, "output.path")
+    if configured:
+        return Path(configured), f"{config.source}: output.path =", False
+    source = config.source
+    stem = Path(source).stem if source and not source.startswith("<") else "sweep"
+    return Path("results") / f"{stem}.nc", "output", True
+
+
+def _config(config: str | Path | Config | dict[str, Any], overrides: Sequence[str]) -> Config:
+    if isinstance(config, (str, Path)):
+        return load_config(config, list(overrides))
+    if isinstance(config, Config):
+        if not overrides:
+            return config
+        raw: dict[str, Any] = dict(config)
+        source = config.source
+    elif isinstance(config, dict):
+        raw, source = dict(config), "<config>"
+    else:
+        raise ConfigError(
+            f"config: expected a TOML file's path, a Config or a dict, not {type(config).__name__}"
+        )
+    for text in overrides:
+        key, value = parse_override(text)
+        raw = set_path(raw, key, value)
+    return Config.from_raw(raw, source)
+
+
+def execute_sweep(
+    config: str | Path | Config | dict[str, Any],
+    *,
+    client: Any = None,
+    scheduler: str | None = None,
+    output: str | Path | None = None,
+    overrides: Sequence[str] = (),
+    resume: bool = False,
+    overwrite: bool = False,
+    workers: int | None = None,
+    batch_size: int | None = None,
+    progress: bool | None = True,
+    dask_log: bool = True,
+    wait_workers: int = WAIT_WORKERS,
+    wait_timeout: float = WAIT_TIMEOUT_S,
+    names: dict[str, str] = API_NAMES,
+) -> tuple[SweepReport, Path]:
+    """What :func:`groovewear.run_sweep` and ``groovewear sweep`` both do: resolve the config, the
+    output, the workers, the scheduler and the batch size (each default and bound here, once),
+    refuse an output that is the config (:mod:`sweeps.outputs_guard`), make the default
+    ``results/`` folder, plan and run the sweep. ``names`` words the messages: the keywords
+    (:data:`API_NAMES`) or the command's options (:data:`CLI_NAMES`). Returns the engine's
+    report and the path written."""
+    from groovewear.sweeps.engine import plan_sweep
+    from groovewear.sweeps.engine import run_sweep as run_plan
+
+    cfg = _config(config, overrides)
+    source = cfg.source
+    if client is not None and scheduler is not None:
+        raise ConfigError("client and scheduler: give one (the client is already connected)")
+    if workers is not None and not 1 <= workers <= MAX_WORKERS:
+        raise ConfigError(
+            f"{names['workers']} {workers}: must be an integer between 1 and {MAX_WORKERS}"
+        )
+    if workers is None:
+        workers = get_path(cfg, "execution.workers", DEFAULT_WORKERS)
+    if not scheduler and client is None:
+        scheduler = get_path(cfg, "execution.scheduler")
+    if batch_size is None:
+        batch_size = get_path(cfg, "execution.batch_size", 0)
+    if batch_size < 0:
+        raise ConfigError(f"{names['batch_size']} {batch_size}: must be >= 0 (0: chosen)")
+    out, label, default = _output_and_label(cfg, output, names)
+    # the output is never the config; an existing output, resume and overwrite are the
+    # engine's checks (under the output's lock)
+    if not source.startswith("<"):
+        check_outputs("sweep", [("config", source)], [(label, out)], overwrite=True)
+    if default and not out.parent.exists():
+        out.parent.mkdir(parents=True)  # the default results/ folder; a given one must exist
+    plan = plan_sweep(cfg, source)
+    report = run_plan(
+        plan,
+        out,
+        workers=workers,
+        scheduler=scheduler,
+        resume=resume,
+        overwrite=overwrite,
+        batch_size=batch_size,
+        client=client,
+        title=f"groovewear sweep of {Path(source).name}",
+        progress=progress,
+        output_label=label,
+        dask_log=dask_log,
+        wait_workers=wait_workers,
+        wait_timeout=wait_timeout,
+    )
+    return report, out
