@@ -62,16 +62,28 @@ class ContactShape:
         """Semi-major a and semi-minor b axes [m] under Q [N] (a across the rolling direction
         unless ``major_along_rolling``)."""
         c = np.cbrt(3.0 * np.asanyarray(Q, dtype=float) / (2.0 * self.sum_rho * self.E_star))
-        a = np.cbrt(2.0 * self.k**2 * self.E_k / np.pi) * c
-        b = np.cbrt(2.0 * self.E_k / (np.pi * self.k)) * c
-        return a, b
+        f_a, f_b = self._axis_factors
+        return f_a * c, f_b * c
+
+    @functools.cached_property
+    def _axis_factors(self) -> tuple[np.float64, np.float64]:
+        """cbrt(2 k^2 E(m) / pi) and cbrt(2 E(m) / (pi k)): a and b per unit of
+        cbrt(3 Q / (2 sum_rho E*)), once per shape."""
+        return np.cbrt(2.0 * self.k**2 * self.E_k / np.pi), np.cbrt(
+            2.0 * self.E_k / (np.pi * self.k)
+        )
 
     def peak_pressure(self, Q: np.ndarray | float) -> np.ndarray:
         """p0 = 3 Q / (2 pi a b) [Pa]."""
+        return self.axes_and_peak(Q)[2]
+
+    def axes_and_peak(self, Q: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(a, b, p0): :meth:`semi_axes` and :meth:`peak_pressure` under Q from one
+        evaluation of the semi-axes."""
         Q = np.asanyarray(Q, dtype=float)
         a, b = self.semi_axes(Q)
         with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(Q > 0, 3.0 * Q / (2.0 * np.pi * a * b), 0.0)
+            return a, b, np.where(Q > 0, 3.0 * Q / (2.0 * np.pi * a * b), 0.0)
 
     def approach(self, Q: np.ndarray | float) -> np.ndarray:
         """Elastic approach delta [m] under Q [N]."""

@@ -247,8 +247,8 @@ def force_field(params: Params) -> ForceField:
     H = params.ring.hardness
     # raceway contacts outside the groove (docs/model.md 4), truncated at H (16.2)
     race = (~inside) & (P > 0)
-    a_r, b_r = outer.semi_axes(P[race])
-    p0_r = outer.peak_pressure(P[race])
+    P_race = P[race]
+    a_r, b_r, p0_r = outer.axes_and_peak(P_race)
     cap_r, lam_r = truncations(p0_r, H)
     # groove side edges (docs/model.md 5): two contacts per ball position in the groove
     groove_pos = inside & (P > 0)
@@ -256,11 +256,13 @@ def force_field(params: Params) -> ForceField:
     side = side_edge_shape(params)
     N_side = np.concatenate([N1, N2])
     keep = N_side > 0
-    a_s, b_s = side.semi_axes(N_side[keep])
-    p0_s = side.peak_pressure(N_side[keep])
+    a_s, b_s, p0_s = side.axes_and_peak(N_side[keep])
     cap_s, lam_s = truncations(p0_s, H)
     # the side-edge ellipse's major axis lies along the rolling direction
     sx_s, sy_s = (b_s, a_s) if side.major_along_rolling else (a_s, b_s)
+    # the truncated fields' enlarged semi-axes (docs/model.md 16.2)
+    ax_r, ay_r = a_r * lam_r, b_r * lam_r
+    ax_s, ay_s = sx_s * lam_s, sy_s * lam_s
     # end edges and impacts (docs/model.md 6, 16.3, 16.5)
     entry, exit_ = end_edges(params, kin, geo, loads)
 
@@ -272,8 +274,8 @@ def force_field(params: Params) -> ForceField:
         rngs = [None] * num.samples
     fluct = (num.fluctuation_sigma, num.fluctuation_kind)
     raceway = UniformSet(
-        a_r * lam_r,
-        b_r * lam_r,
+        ax_r,
+        ay_r,
         p0_r,
         rolling_positions,
         b.outer_curvature,
@@ -284,8 +286,8 @@ def force_field(params: Params) -> ForceField:
         cap=cap_r,
     )
     side_set = UniformSet(
-        sx_s * lam_s,
-        sy_s * lam_s,
+        ax_s,
+        ay_s,
         p0_s,
         rolling_positions,
         None,
@@ -339,8 +341,8 @@ def force_field(params: Params) -> ForceField:
     # all bonds of the ring: the band reached by any contact plus M particles each side
     band_half = (
         max(
-            float((a_r * lam_r).max(initial=0.0)),
-            g.width / 2.0 + float((sx_s * lam_s).max(initial=0.0)),
+            float(ax_r.max(initial=0.0)),
+            g.width / 2.0 + float(ax_s.max(initial=0.0)),
             g.width / 2.0,
         )
         + layers * geom.d
@@ -359,7 +361,7 @@ def force_field(params: Params) -> ForceField:
     p0_elastic = max(p0_parts.values())
     onset = 1.6 * H / 3.0
     base = dict(
-        max_contact_load_N=float(P[race].max(initial=0.0)),
+        max_contact_load_N=float(P_race.max(initial=0.0)),
         max_p0_GPa=min(p0_elastic, H) / 1e9,
         contact_p0_elastic_GPa=p0_elastic / 1e9,
         plastic_ratio_raceway=p0_parts["raceway"] / onset,
