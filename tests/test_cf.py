@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
-from conftest import run_cli
+from conftest import run_cli, run_cli_here
 from helpers import assert_datasets_equal
 
 from groovewear.sweeps.engine import plan_sweep, run_sweep
@@ -358,9 +358,11 @@ def test_a_file_of_an_older_groovewear_with_string_side_still_queries(files, tmp
         assert before["side"].values.tolist() == ["loaded", "other"]
         xr.testing.assert_equal(before["edge_force_N"], now["edge_force_N"])
         assert select(before, {"side": "loaded"})[0]["edge_force_N"].shape == (3, 2)
-    result = run_cli("query", str(old), "--sel", "side=other", "--var", "edge_force_N")
+    # the command in this process (its output, not its process, is under test)
+    result = run_cli_here("query", str(old), "--sel", "side=other", "--var", "edge_force_N")
     assert result.returncode == 0, result.stderr
-    fresh = run_cli("query", str(files["grid"]), "--sel", "side=other", "--var", "edge_force_N")
+    grid = str(files["grid"])
+    fresh = run_cli_here("query", grid, "--sel", "side=other", "--var", "edge_force_N")
     assert fresh.returncode == 0, fresh.stderr
     assert result.stdout == fresh.stdout and "edge_force_N" in result.stdout
 
@@ -374,12 +376,18 @@ def test_history_is_a_line_of_time_and_command(files):
     assert [HISTORY_LINE.match(line).group(1) for line in lines] == ["groovewear sweep sampled.nc"]
 
 
-def test_a_resume_appends_its_line_and_equals_an_uninterrupted_run(tmp_path, write_config):
+def test_a_resume_appends_its_line_and_equals_an_uninterrupted_run(
+    tmp_path, write_config, dask_client
+):
     """The command line goes into history; a resume appends its own, and the resumed file is
-    the uninterrupted one but for created and history."""
+    the uninterrupted one but for created and history (the uninterrupted one written in this
+    process, on the session's cluster; the resume is the real command, whose line is
+    recorded)."""
     config = write_config(GRID.replace("[model]", "[execution]\nbatch_size = 2\n[model]"))
     whole, cut = tmp_path / "whole.nc", tmp_path / "cut.nc"
-    assert run_cli("sweep", str(config), "--output", str(whole), "--workers", "1").returncode == 0
+    address = dask_client.scheduler.address
+    run = run_cli_here("sweep", str(config), "--output", str(whole), "--scheduler", address)
+    assert run.returncode == 0, run.stderr
     _interrupted_parts(config, cut, cut.with_name(cut.name + ".parts"))
     resumed = run_cli("sweep", str(config), "--output", str(cut), "--resume", "--workers", "1")
     assert resumed.returncode == 0, resumed.stderr

@@ -78,12 +78,13 @@ def test_query_and_plot_read_a_zarr_store(tmp_path, dask_client):
         assert ds["side"].values.tolist() == ["loaded", "other"]
         xr.testing.assert_equal(ds["edge_force_N"], ref["edge_force_N"])
     args = ["--sel", "side=other", "--sel", "span_deg=24", "--var", "edge_force_N"]
-    from_store = run_cli("query", str(store), *args, "--format", "csv")
-    from_file = run_cli("query", str(nc), *args, "--format", "csv")
+    # the commands in this process (their output, not their process, is under test)
+    from_store = run_cli_here("query", str(store), *args, "--format", "csv")
+    from_file = run_cli_here("query", str(nc), *args, "--format", "csv")
     assert from_store.returncode == 0, from_store.stderr
     assert from_store.stdout == from_file.stdout and from_store.stdout.count("\n") == 5
     png = tmp_path / "side.png"
-    plotted = run_cli(
+    plotted = run_cli_here(
         "plot", str(store), "--x", "speed_rpm", "--y", "edge_force_N", "--hue", "side",
         "--sel", "span_deg=24", "--out", str(png),
     )  # fmt: skip
@@ -103,15 +104,22 @@ def _sweep_cli(config: Path, out: Path, *flags: str):
     return run_cli("sweep", str(config), "--output", str(out), "--workers", "1", *flags)
 
 
+def _sweep_here(config: Path, out: Path, client, *flags: str):
+    """:func:`_sweep_cli` in this process on the session's running cluster ``client`` (no new
+    interpreter and cluster: about 4 s of CPU less), for a run whose output is under test."""
+    address = client.scheduler.address
+    return run_cli_here("sweep", str(config), "--output", str(out), "--scheduler", address, *flags)
+
+
 def _refused(config: Path, out: Path, *flags: str):
     """:func:`_sweep_cli` for a sweep refused before any work starts: in this process."""
     return run_cli_here("sweep", str(config), "--output", str(out), "--workers", "1", *flags)
 
 
-def test_an_existing_store_is_kept_without_overwrite(tmp_path, write_config):
+def test_an_existing_store_is_kept_without_overwrite(tmp_path, write_config, dask_client):
     config = write_config(SWEEP)
     out = tmp_path / "out.zarr"
-    assert _sweep_cli(config, out).returncode == 0
+    assert _sweep_here(config, out, dask_client).returncode == 0
     before = zarr.open_group(out, mode="r").attrs["created"]
     again = _refused(config, out)
     assert again.returncode == 2
@@ -120,7 +128,9 @@ def test_an_existing_store_is_kept_without_overwrite(tmp_path, write_config):
         "(or --resume to finish an interrupted sweep)"
     ]
     assert zarr.open_group(out, mode="r").attrs["created"] == before
-    replaced = _sweep_cli(config, out, "--overwrite", "--set", "operating.duration_h=2")
+    replaced = _sweep_here(
+        config, out, dask_client, "--overwrite", "--set", "operating.duration_h=2"
+    )
     assert replaced.returncode == 0, replaced.stderr
     with open_results(out) as ds:
         assert "duration_h = 2" in ds.attrs["config"]
@@ -150,18 +160,18 @@ def test_a_zarr_path_that_is_no_store_is_refused(tmp_path, write_config, kind):
     assert out.exists() and (kind == "file" or (out / "notes.txt").is_file())
 
 
-def test_a_resumed_store_equals_an_uninterrupted_one(tmp_path, write_config):
+def test_a_resumed_store_equals_an_uninterrupted_one(tmp_path, write_config, dask_client):
     from test_cf import _interrupted_parts
 
     config = write_config(SWEEP.replace("batch_size = 4", "batch_size = 2"))
     whole, cut = tmp_path / "whole.zarr", tmp_path / "cut.zarr"
-    assert _sweep_cli(config, whole).returncode == 0
+    assert _sweep_here(config, whole, dask_client).returncode == 0
     _interrupted_parts(config, cut, cut.with_name(cut.name + ".parts"))
     # another config is refused and the parts are kept
     other = _refused(config, cut, "--resume", "--set", "operating.duration_h=2")
     assert other.returncode == 2
     assert "the config differs from the interrupted sweep's" in other.stderr
-    resumed = _sweep_cli(config, cut, "--resume")
+    resumed = _sweep_cli(config, cut, "--resume")  # the real command: its history line
     assert resumed.returncode == 0, resumed.stderr
     assert "computed 4 batches (2 reused)" in resumed.stdout
     assert_datasets_equal(whole, cut)
