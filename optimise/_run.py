@@ -542,7 +542,3 @@ def _write_aside(path: Path, write: Callable[[Path], Any]) -> None:
         with contextlib.suppress(OSError):
             tmp.unlink(missing_ok=True)
         raise
-
-
-def _stderr(text: str) -> None:
-    print(text, file=sys.stderr)

@@ -163,10 +163,6 @@ class OptimiseConfig:
     conditions: tuple[Condition, ...]
     statistic: str = "point"
 
-    @property
-    def multi_objective(self) -> bool:
-        return len(self.objectives) > 1
-
     def distributions(self) -> dict[str, BaseDistribution]:
         return {p.name: p.distribution() for p in self.space}
 

@@ -166,11 +166,6 @@ def _with_driver(url: str) -> str:
     return url
 
 
-def hide_password(text: str, storage: str) -> str:
-    """``text`` with every credential of ``storage`` masked (optimise._url.mask_text)."""
-    return mask_text(text, storage)
-
-
 def _sqlite_lock_path(storage: str) -> Path | None:
     """``<database file>.study-lock`` of a ``sqlite:///`` URL (its query cut off: no secret in a
     file name); None for other storages and an in-memory database."""

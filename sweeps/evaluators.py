@@ -35,7 +35,6 @@ __all__ = [
     "STANDIN_DELAY_ENV",
     "Evaluator",
     "get_evaluator",
-    "register_evaluator",
     "standin_delay",
 ]
 
@@ -133,19 +132,6 @@ _REGISTRY: dict[str, tuple[Callable[[Sequence[Any]], list[Any]], Callable[[], ty
 }
 #: the registered fidelities, in order
 EVALUATORS: tuple[str, ...] = tuple(_REGISTRY)
-
-
-def register_evaluator(
-    name: str,
-    evaluate_batch: Callable[[Sequence[Any]], list[Any]],
-    result_type: Callable[[], type],
-    **options: Any,
-) -> None:
-    """Register (or replace) a fidelity: its batch function, a function that imports its model
-    and returns the result type, and :class:`Evaluator`'s options."""
-    global EVALUATORS
-    _REGISTRY[name] = (evaluate_batch, result_type, options)
-    EVALUATORS = tuple(_REGISTRY)
 
 
 def get_evaluator(fidelity: str) -> Evaluator:

@@ -27,7 +27,6 @@ __all__ = [
     "MANIFEST",
     "add_history",
     "check_final",
-    "check_output",
     "check_output_path",
     "check_output_state",
     "parts_dir_of",
@@ -99,13 +98,6 @@ def check_output_state(
             f"{label} {output}: {parts.name} holds an interrupted sweep; pass --resume to "
             "finish it or --overwrite to start again"
         )
-
-
-def check_output(output: Path, resume: bool, overwrite: bool, label: str = "--output") -> None:
-    """:func:`check_output_path` and :func:`check_output_state` (without the lock: what a
-    caller that only plans can check)."""
-    check_output_path(output, resume, overwrite, label)
-    check_output_state(output, resume, overwrite, label)
 
 
 def load_manifest(parts: Path) -> tuple[dict[str, Any] | None, str | None]:

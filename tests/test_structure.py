@@ -272,3 +272,31 @@ def test_sweeps_and_optimise_raise_their_run_error_not_a_bare_runtime_error() ->
                 if any(getattr(base, "id", None) == "RuntimeError" for base in node.bases):
                     found.append(f"{name}:{node.lineno} class {node.name}")
     assert found == []
+
+
+def test_every_function_of_sweeps_and_optimise_has_a_user() -> None:
+    """No dead function: every module-level function and class of sweeps/ and optimise/ is
+    named somewhere besides its own definition and ``__all__`` (code, a test, a benchmark, the
+    docs, pyproject's entry points). (Four were not: the parts' combined output check, the
+    study's password hider, the evaluators' registration hook and the run's stderr printer;
+    not named here, where naming them would count as a use.)"""
+    import collections
+    import re
+
+    shipped = [*REPO.glob("*/**/*.py"), *REPO.glob("docs/*.md"), REPO / "README.md"]
+    shipped += [REPO / "pyproject.toml", *REPO.glob("configs/*.toml")]
+    words: collections.Counter[str] = collections.Counter()
+    for path in shipped:
+        if path.is_file() and ".git" not in path.parts:
+            text = path.read_text(encoding="utf-8", errors="replace")
+            words.update(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", re.sub(r'"\w+",', "", text)))
+    unused = []
+    for name, path in MODULES.items():
+        if not name.startswith(("groovewear.sweeps", "groovewear.optimise")):
+            continue
+        for node in ast.parse(path.read_text(encoding="utf-8")).body:
+            if isinstance(node, ast.FunctionDef | ast.ClassDef) and not node.name.startswith("__"):
+                if words[node.name] < 2:  # its definition only
+                    unused.append(f"{name}.{node.name}")
+    assert len(words) > 1000  # the walk read the tree
+    assert unused == []
