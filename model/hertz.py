@@ -98,9 +98,9 @@ class ContactShape:
             / 2.0
         )
 
-    @property
+    @functools.cached_property
     def stiffness(self) -> float:
-        """K in Q = K delta^(3/2) [N/m^1.5]."""
+        """K in Q = K delta^(3/2) [N/m^1.5] (once per shape)."""
         return 1.0 / float(self.approach(1.0)) ** 1.5
 
 

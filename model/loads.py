@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from groovewear.model import _kernels
+from groovewear.model.hertz import combined_stiffness, inner_race_shape, outer_race_shape
 from groovewear.model.parameters import Params
 
 
@@ -123,7 +124,8 @@ def load_distribution(
         x, x_new = x_new, x
         if done:
             break
-    Q, _ = _ball_loads(x, cos_psi, offset, K_n)
+    _kernels.ball_approach(x, cos_psi, offset, pos)
+    Q = K_n * pos**1.5  # _ball_loads' Q
     return LoadDistribution(psi=psi.copy(), Q=Q, delta_r=x, inside=inside.copy())
 
 
@@ -176,8 +178,6 @@ class BallSetLoads:
 
 def ball_set_loads(params: Params, drop: float) -> BallSetLoads:
     """Solve docs/model.md 3 for a design whose groove drops a ball by ``drop`` [m]."""
-    from groovewear.model.hertz import combined_stiffness, inner_race_shape, outer_race_shape
-
     b, g = params.bearing, params.groove
     gamma = b.ball_diameter * math.cos(b.contact_angle) / b.pitch_diameter
     outer = outer_race_shape(b.ball_diameter, b.outer_curvature, gamma, params.ball, params.ring)

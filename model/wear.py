@@ -102,8 +102,8 @@ class ForceField:
             removal_per_pass_side_other=parts["side-other"] * per_pass,
             removal_per_pass_impact_entry=impact_entry * per_pass,
             removal_per_pass_impact_exit=impact_exit * per_pass,
-            max_force_per_layer_N=np.mean(self.envelopes.layer_max, axis=0),
-            q_max_N=float(np.mean(self.envelopes.q_max)),
+            max_force_per_layer_N=_sample_mean(self.envelopes.layer_max),
+            q_max_N=float(_sample_mean(self.envelopes.q_max)),
             bond_strength_N=self.F_b,
             threshold_N=removed.reference_force,
             cycles=cycles,
@@ -187,6 +187,14 @@ def _bands_of(values: dict) -> dict:
         out[f"{name}_band"] = flat[lo : lo + width].reshape(*a.shape[1:], flat.shape[-1])
         lo += width
     return out
+
+
+def _sample_mean(values: np.ndarray) -> np.ndarray:
+    """The mean over the samples (first axis): np.mean's, and for one sample the sample itself
+    (its sum over one term divided by one: the same values)."""
+    if values.shape[0] == 1:
+        return values[0].copy()
+    return np.mean(values, axis=0)
 
 
 def _fixed_geometry(field: ForceField, duration: float) -> dict:
