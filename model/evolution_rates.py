@@ -5,6 +5,7 @@ equilibrium (``model.evolution``)."""
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, replace
 from typing import Any
@@ -47,22 +48,27 @@ class _Curve:
     N: np.ndarray
     values: np.ndarray  # (len(N), k)
 
+    def __post_init__(self) -> None:
+        self._nodes = [float(v) for v in self.N]
+        self._slopes = [
+            (self.values[i + 1] - self.values[i]) / (self.N[i + 1] - self.N[i])
+            for i in range(self.N.size - 1)
+        ]
+
     def at(self, n: float) -> np.ndarray:
-        N = self.N
+        N = self._nodes
         if n <= N[0]:
             return self.values[0]
         if n >= N[-1]:
-            slope = (self.values[-1] - self.values[-2]) / (N[-1] - N[-2])
-            return self.values[-1] + slope * (n - N[-1])
-        i = int(np.searchsorted(N, n, side="right")) - 1
+            return self.values[-1] + self._slopes[-1] * (n - N[-1])
+        i = bisect.bisect_right(N, n) - 1
         t = (n - N[i]) / (N[i + 1] - N[i])
         return self.values[i] + t * (self.values[i + 1] - self.values[i])
 
     def rate(self, n: float) -> np.ndarray:
         """d values / dN on the segment holding n (per pass)."""
-        N = self.N
-        i = int(np.clip(np.searchsorted(N, n, side="right") - 1, 0, N.size - 2))
-        return (self.values[i + 1] - self.values[i]) / (N[i + 1] - N[i])
+        i = min(max(bisect.bisect_right(self._nodes, n) - 1, 0), len(self._nodes) - 2)
+        return self._slopes[i]
 
 
 def _law_values(ff: Any, cols: damage.SurfaceColumns, cycles: float, n_groups: int) -> np.ndarray:
@@ -203,6 +209,8 @@ class _EndTable:
             radii.append(r_max)
         self.radius = np.array(radii)
         self.log_r = np.log(self.radius)
+        self._log_r = [float(v) for v in self.log_r]
+        self._r_lo, self._r_hi = float(self.radius[0]), float(self.radius[-1])
         self.r_max = float(radii[-1])
         # elastic peak pressure and aspect of every tabulated radius (cheap: Hertz only)
         self.p0 = np.zeros((2, self.radius.size))
@@ -272,11 +280,11 @@ class _EndTable:
 
     def weights(self, r: float) -> tuple[int, float]:
         """Bracketing index and weight in log r."""
-        lr = self.log_r
-        if lr.size == 1:
+        lr = self._log_r
+        if len(lr) == 1:
             return 0, 0.0
-        x = math.log(min(max(r, self.radius[0]), self.radius[-1]))
-        i = min(max(int(np.searchsorted(lr, x, side="right")) - 1, 0), lr.size - 2)
+        x = math.log(min(max(r, self._r_lo), self._r_hi))
+        i = min(max(bisect.bisect_right(lr, x) - 1, 0), len(lr) - 2)
         return i, (x - lr[i]) / (lr[i + 1] - lr[i])
 
     def log_interp(self, arr: np.ndarray, r: float) -> float:

@@ -140,9 +140,9 @@ def test_the_depth_stays_within_the_balls_reach(marched_bearing):
 
 def test_step_halving(field_bearing, capsys):
     """Halving every step tolerance changes every wear mass by less than 1 % (docs/model.md
-    17.4). The depths move more: 1 to 3 % at the default point (the test holds 5 %), where 17.4
-    asks 1 % of every wear output (docs/model.md 17.5: the worn profile's shape near the
-    receding front depends on the step)."""
+    17.4). The depths move more: the deepest removal 4 % at the default point (the test holds
+    5 %), where 17.4 asks 1 % of every wear output (docs/model.md 17.5: the trail's split
+    between removal and run-in behind the receding front depends on the step, jumps or not)."""
     coarse = evolution.march(field_bearing, [HOUR], tolerance=1.0)[0]
     fine = evolution.march(field_bearing, [HOUR], tolerance=0.5)[0]
     changes = {}
