@@ -8,7 +8,7 @@ import json
 import math
 
 import pytest
-from conftest import run_cli
+from conftest import run_cli_here
 
 from groovewear.model.dem import reduced
 from groovewear.model.dem.crosscheck import CASES, OFF_LOAD_LINE, crosscheck_row, format_table
@@ -88,7 +88,8 @@ def test_row_holds_both_fidelities_on_the_same_footing(row_b2000):
 
 
 def test_crosscheck_command_prints_json_rows():
-    proc = run_cli("crosscheck", *TINY_SET, "--case", "b2000", "--json", timeout=300)
+    # in this process (its output, not its process, is under test; no numba reload)
+    proc = run_cli_here("crosscheck", *TINY_SET, "--case", "b2000", "--json")
     assert proc.returncode == 0, proc.stderr
     (row,) = json.loads(proc.stdout)
     assert row["key"] == "b2000"

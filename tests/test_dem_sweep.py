@@ -28,11 +28,13 @@ speed_rpm = [3000.0, 4000.0, 5000.0, 6000.0]
 """
 
 
-def test_sweep_writes_four_ok_dem_points(tmp_path: Path, capsys):
+def test_sweep_writes_four_ok_dem_points(tmp_path: Path, capsys, dask_client):
     config = tmp_path / "dem.toml"
     config.write_text(TINY_SWEEP)
     out = tmp_path / "dem.nc"
-    code = main(["sweep", str(config), "--output", str(out), "--workers", "2"])
+    # on the session's running cluster of 2 workers (no cluster started for this test)
+    address = dask_client.scheduler.address
+    code = main(["sweep", str(config), "--output", str(out), "--scheduler", address])
     captured = capsys.readouterr()
     assert code == 0, captured.err
     with xr.open_dataset(out) as ds:
