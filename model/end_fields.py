@@ -19,6 +19,7 @@ from groovewear.model.ends import EndEdge
 from groovewear.model.envelopes import (
     Fluctuation,
     _cell_forces_into,
+    _full,
     contact_envelopes,
     loaded_window,
     patch_for,
@@ -122,9 +123,9 @@ def _ends_together(jobs, loaded, local, geom, layers) -> tuple[np.ndarray, np.nd
         )
     shares = transfer_for(block, layers).equal_shares()
     layer_max = np.zeros((shares.shape[0], layers))
-    depths = np.full(shares.shape[0], layers)
+    depths = _full(shares.shape[0], layers)
     _kernels.envelopes_to(q, shares, depths, local, target, layer_max)
-    return layer_max, np.full(shares.shape[0], float(q.max())), blocks
+    return layer_max, _full(shares.shape[0], float(q.max())), blocks
 
 
 def local_patch(local: np.ndarray) -> Patch:
@@ -160,7 +161,7 @@ def end_envelopes(
         for sx, sy, p0, cap, quasi_static in contacts:
             positions = alignments[:, None] + path[None, :] if quasi_static else alignments[:, None]
             if p0 > 0:
-                one = tuple(np.full(n_align, v) for v in (sx, sy, p0, cap))
+                one = tuple(_full(n_align, v) for v in (sx, sy, p0, cap))
                 frame = patch_for(*one[:2], positions, geom, layers)
                 jobs.append((site_index, one, positions, frame, quasi_static))
     loaded = sorted({job[0] for job in jobs})

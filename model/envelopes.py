@@ -23,6 +23,14 @@ from groovewear.model import _kernels, damage
 from groovewear.model.lattice import HcpGeometry, Patch, _gauss_legendre, patch_around, transfer_for
 
 
+def _full(shape, value, dtype=None) -> np.ndarray:
+    """``np.full(shape, value, dtype)``, the same array (dtype that of ``value`` unless given),
+    without np.full's call overhead (these run many times a point)."""
+    out = np.empty(shape, dtype=np.asarray(value).dtype if dtype is None else dtype)
+    out.fill(value)
+    return out
+
+
 @dataclass
 class Envelopes:
     """Largest force of every particle over the ball positions, for every fluctuation sample.
@@ -189,7 +197,7 @@ def _caps(cap, n: int) -> np.ndarray:
     if cap.size == n:
         return np.ascontiguousarray(cap)
     if cap.size == 1:
-        return np.full(n, cap[0])
+        return _full(n, cap[0])
     return np.ascontiguousarray(np.broadcast_to(cap, (n,)))  # raises: the sizes do not fit
 
 
@@ -304,11 +312,11 @@ def surface_columns(
                 use = counts > 0
                 forces.append(rows[use].ravel())
                 weights.append(np.repeat(counts[use] * weight_each, rows.shape[1]).astype(float))
-                parts.append(np.full(rows[use].size, damage.PARTS.index(part)))
+                parts.append(_full(rows[use].size, damage.PARTS.index(part)))
     for part, field in end_fields:
         forces.append(field.ravel())
-        weights.append(np.full(field.size, local_weight))
-        parts.append(np.full(field.size, damage.PARTS.index(part)))
+        weights.append(_full(field.size, local_weight))
+        parts.append(_full(field.size, damage.PARTS.index(part)))
     force = np.concatenate(forces) if forces else np.zeros(0)
     keep = force > 0
     return damage.SurfaceColumns(
@@ -356,13 +364,13 @@ def contact_envelopes(
     transfer = transfer_for(patch, layers)
     shares = transfer.equal_shares() if fluctuation is None else fluctuation.shares(transfer)
     samples = shares.shape[0]
-    q_max = np.full(samples, float(q.max()) if q.size else 0.0)
+    q_max = _full(samples, float(q.max()) if q.size else 0.0)
     if out is None:
         out = np.zeros((q.shape[0], samples, layers, patch.rows, 1 if reduce_cols else patch.cols))
     layer_max = np.zeros((samples, layers))
     # the largest force over the ball positions, taken per instantaneous field (docs/model.md 8),
     # layer by layer down the lattice (A(28), A(29))
-    depths = np.full(samples, layers) if depth is None else np.asarray(depth, dtype=np.int64)
+    depths = _full(samples, layers) if depth is None else np.asarray(depth, dtype=np.int64)
     _kernels.envelopes(q, shares, depths, out, layer_max)
     return (out[..., 0] if reduce_cols else out), layer_max, q_max
 
@@ -441,22 +449,22 @@ class UniformSet:
         # envelopes of the contacts transferred so far, one row each (a contact and its copies
         # share one), grown as needed: most contacts of a set are never transferred
         self.rows = np.zeros((min(n, 16), samples, layers, width))
-        self.slot = np.full(n, -1, dtype=np.int64)
+        self.slot = _full(n, -1, dtype=np.int64)
         self.used = 0
         self.layer_max = np.zeros((samples, layers))
         self.q_max = np.zeros(samples)
         self.depth = np.zeros((n, samples), dtype=np.int64)  # layers computed per contact
-        self.peak = np.full((n, samples), np.inf)  # largest envelope value per contact
+        self.peak = _full((n, samples), np.inf)  # largest envelope value per contact
         if n:
             # the most loaded contact, to full depth: every layer's maximum over the set
-            self.step(self.order[:1], np.full(samples, layers))
+            self.step(self.order[:1], _full(samples, layers))
 
     def step(self, idx: np.ndarray, depths: np.ndarray) -> None:
         """Transfer the contacts ``idx`` down to layer ``depths[s]`` for each sample s (0: leave
         that sample as it is)."""
         depths = np.asarray(depths, dtype=np.int64)
         if self.fluctuation is None:  # one realisation: every sample is the same
-            depths = np.full(depths.shape, depths.max())
+            depths = _full(depths.shape, depths.max())
         env, lm, qm = contact_envelopes(
             self.semi_x[idx],
             self.semi_y[idx],
