@@ -24,6 +24,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 from importlib.metadata import version
 from pathlib import Path
 
@@ -393,6 +394,61 @@ def test_version_in_help_and_in_process(capsys) -> None:
 
     assert main(["--version"]) == 0
     assert capsys.readouterr().out == f"groovewear {version('groovewear')}\n"
+
+
+# --------------------------------------------------------------------------------------------
+# a stop signal while the command starts (Python still importing)
+
+
+def test_the_console_entry_catches_sigterm_before_the_command_imports(tmp_path) -> None:
+    """The console script's module (groovewear._command, pyproject's [project.scripts]) takes
+    SIGTERM from its first lines: a SIGTERM after it loaded, before groovewear.sweeps.cli and
+    its command's modules import, is the clean stop (one line, exit 143, nothing written).
+    Before, only main() installed the handling, after those imports: killed outright."""
+    (tmp_path / "c.toml").write_text(
+        '[model]\nfidelity = "standin"\n[sweep.groove]\nspan_deg = [12, 30]\n'
+    )
+    code = (
+        "import os, signal, sys\n"
+        "sys.argv[1:] = ['sweep', 'c.toml', '-o', 'x.nc']\n"
+        "import groovewear._command as entry\n"
+        "assert 'groovewear.sweeps.cli' not in sys.modules  # nothing heavy imported yet\n"
+        "os.kill(os.getpid(), signal.SIGTERM)\n"
+        "sys.exit(entry.main())\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=60
+    )
+    assert proc.returncode == 143, proc.stderr
+    assert proc.stderr == "groovewear sweep: interrupted (SIGTERM)\n"
+    assert proc.stdout == "" and sorted(p.name for p in tmp_path.iterdir()) == ["c.toml"]
+
+
+@pytest.mark.parametrize("delay_ms", [0, 30, 60, 100])
+def test_sigterm_right_after_start_is_a_clean_stop_or_nothing(tmp_path, delay_ms) -> None:
+    """SIGTERM a few ms after ``python -m groovewear sweep`` starts: either Python had not yet
+    run a line of groovewear (killed by the signal, -15: nothing written, nothing printed) or
+    the stop is clean (exit 143, its one line, no traceback); never a file or a parts folder.
+    (Which of the two depends on the machine's speed: both are accepted.)"""
+    (tmp_path / "c.toml").write_text(
+        '[model]\nfidelity = "standin"\n[sweep.groove]\nspan_deg = [12, 30]\n'
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "groovewear", "sweep", "c.toml", "-o", "x.nc", "--workers", "1"],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(delay_ms / 1000)
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode in (-signal.SIGTERM, 143), err
+    if proc.returncode == 143:
+        assert err == "groovewear sweep: interrupted (SIGTERM)\n"
+    else:
+        assert err == ""
+    assert out == "" and sorted(p.name for p in tmp_path.iterdir()) == ["c.toml"]
 
 
 # --------------------------------------------------------------------------------------------

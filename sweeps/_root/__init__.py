@@ -12,13 +12,7 @@ This file is installed as ``groovewear/__init__.py``: pyproject.toml maps the pa
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
 from typing import Any
-
-try:
-    __version__: str = version("groovewear")
-except PackageNotFoundError:  # imported from a source tree that was never installed
-    __version__ = "0+unknown"
 
 #: the notebook API (groovewear.sweeps.api, docs/api.md), imported on first use: ``import
 #: groovewear`` stays light for the command
@@ -27,7 +21,21 @@ API = ("argmin", "open_many", "open_results", "report", "run_optimisation", "run
 __all__ = ["__version__", *API]
 
 
+def _version() -> str:
+    """The installed distribution's version (importlib.metadata: read on first use, so that
+    ``import groovewear`` stays light for the command's start, groovewear._command)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("groovewear")
+    except PackageNotFoundError:  # imported from a source tree that was never installed
+        return "0+unknown"
+
+
 def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        globals()["__version__"] = value = _version()
+        return value
     if name in API:
         from groovewear.sweeps import api
 
@@ -36,4 +44,4 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted([*globals(), *API])
+    return sorted({*globals(), "__version__", *API})

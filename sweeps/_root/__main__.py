@@ -2,7 +2,7 @@
 
 import sys
 
-from groovewear.sweeps.cli import main
+from groovewear._command import main  # first: it catches SIGTERM while the rest imports
 
 if __name__ == "__main__":
     sys.exit(main())
