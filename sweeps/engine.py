@@ -11,7 +11,7 @@ anything, ``--overwrite`` included. A batch's part file appears atomically (temp
 ``os.replace``) and is recorded with its size and sha256 in the manifest's part records; the
 manifest (``manifest.json``) holds the config's ``config_sha256`` and the batch size, and a
 resume with another config is refused. ``--resume`` checks every part against its record
-(:func:`sweeps.dataset.verify_parts`), recomputes with a warning any part that is empty,
+(:func:`sweeps.partfiles.verify_parts`), recomputes with a warning any part that is empty,
 truncated or altered, and computes the batches without a part. A write that fails (disk full,
 read-only file system) stops the sweep with one line naming the path and the OS error; the parts
 written so far stay, so ``--resume`` finishes it once the cause is fixed. At most ``2 x workers`` batches are in flight,
