@@ -632,6 +632,25 @@ def newton_step(
 
 
 # ---------------------------------------------------------------------------------------------
+# loaded windows (model/envelopes.py's loaded_window)
+
+
+@nb.njit(cache=True)
+def within(values: np.ndarray, limit: float) -> tuple[int, int]:
+    """(lo, hi) with ``np.nonzero(values <= limit)[0] == arange(lo, hi)`` for values that fall
+    then rise (|row| or |column| distances from a patch's centre: the places within a limit
+    are one run); (0, 0) for none."""
+    n = values.shape[0]
+    lo = 0
+    while lo < n and not values[lo] <= limit:
+        lo += 1
+    hi = lo
+    while hi < n and values[hi] <= limit:
+        hi += 1
+    return lo, hi
+
+
+# ---------------------------------------------------------------------------------------------
 # groups of equal contacts (model/envelopes.py's UniformSet)
 
 

@@ -120,8 +120,9 @@ def loaded_window(frame, geom) -> tuple[np.ndarray, np.ndarray]:
     (half_x, half_y) can act (docs/model.md 8); the rest of the patch is transfer margin."""
     half_x, half_y, patch = frame
     x_abs, c_abs = _patch_axes(patch, geom)[:2]
-    r_in = np.nonzero(x_abs <= half_x + geom.row_spacing)[0]
-    c_in = np.nonzero(c_abs <= half_y + geom.d)[0]
+    # |x| and |col| d fall then rise across the patch: the window is one run of each
+    r_in = np.arange(*_kernels.within(x_abs, half_x + geom.row_spacing))
+    c_in = np.arange(*_kernels.within(c_abs, half_y + geom.d))
     return r_in, c_in
 
 
