@@ -41,8 +41,10 @@ from groovewear.model.evolution_profiles import (
     _End,
     _open_disc,
     _open_profile,
+    _peak_spread,
     _profile_contacts,
     _recession,
+    _window,
     _worn_geometry_of,
     evolution_outputs,
     fixed_outputs,
@@ -216,6 +218,7 @@ class _March:
             for p in self.azimuths
         ]
         self.ends: list[_End] = []
+        self._run_in = [0.0, 0.0]  # each end's run-in radius this step (0: none)
         self.k_dx: list[float] = []
         self.delta_ref: list[float] = []
         self.R_x0 = 1.0 / (1.0 / self.R + 1.0 / r_e)
@@ -241,12 +244,10 @@ class _March:
         x = e.x
         dx = x[1] - x[0]
         reach = math.sqrt(2.0 * self.R * (drop + 5e-6))
-        below = np.nonzero(s < -1e-9)[0]
-        front = int(below[-1]) if below.size else 0
         # the window: from the last point out of the ball's reach from the groove (deeper than
-        # its drop) to past the front
-        deep = np.nonzero(s[: front + 1] <= -(drop + 0.5e-6))[0]
-        lo = max(int(deep[-1]) - 2, 0) if deep.size else 0
+        # its drop) to past the front (the last point below the raceway)
+        front, deep = _window(s, drop + 0.5e-6)
+        lo = max(int(deep) - 2, 0) if deep >= 0 else 0
         hi = front + int(math.ceil(1.2 * reach / dx)) + 4
         if hi > x.size:
             e.extend(x[-1] + (hi - x.size + 1) * dx + reach)
@@ -289,6 +290,33 @@ class _March:
         r = 1.0 / (1.0 / R_x - 1.0 / self.R)
         return float(min(max(r, 0.5 * self.params.groove.edge_radius), self.table.r_max))
 
+    def _open_at(self, e: _End, support: int, target: float, floor: float) -> None:
+        """The run-in's rounding of end ``e`` to the radius ``target`` around the grid point
+        ``support`` (docs/model.md 17.2 step 1), no deeper than the ball's reach ``floor``:
+        the displaced material is plastic flow (no mass), into the lip."""
+        before = e.surface
+        dx = e.x[1] - e.x[0]
+        relief = float(before.max() - before.min())
+        ne = max(int(math.ceil(math.sqrt(2.0 * target * min(relief, floor)) / dx)), 1)
+        # the run-in acts at the sharpest contact: around its support point
+        lo = max(support - 2 * ne, 0)
+        hi = min(support + 2 * ne + 1, before.size)
+        raw = before[lo:hi]
+        # the ball presses nothing deeper than its reach: the profile clamped there (material
+        # below is not touched), whose relief lets the opening run in O(n) (_open_disc; the
+        # direct one, the arc cut at ne, where the disc is too small for its blocks); before
+        # the segment, its own first height: the run-in rounds what the ball presses, not the
+        # recess wall's corner out of its reach
+        seg = np.ascontiguousarray(np.maximum(raw, -floor))
+        if (2 * ne + 2) * dx < target:
+            opened = _open_disc(seg, dx, target, ne, float(seg[0]))
+        else:
+            opened = _open_profile(seg, dx, target, ne, float(seg[0]))
+        flow = np.maximum(raw - opened, 0.0)
+        e.plastic[lo:hi] += flow
+        e.changed()
+        e.lip += float(flow.sum()) * dx * e.width
+
     def _end_step(self, j: int, e: _End, drop: float, floor: float) -> tuple[_Contact, float]:
         """Plastic run-in (docs/model.md 17.2 step 1) and the contacts (step 2) of end j:
         where the contact's elastic peak exceeds the shakedown limit, the profile is rounded to
@@ -296,6 +324,7 @@ class _March:
         than the ball's reach ``floor``; the displaced material is plastic flow (no mass)."""
         c = self._contacts(j, e, drop)
         r = self._radius(j, c.delta)
+        self._run_in[j] = 0.0
         if math.isfinite(self.H):
             t = self.table
             aspect = t.log_interp(t.aspect[j], r)
@@ -303,32 +332,10 @@ class _March:
             if t.log_interp(t.p0[j], r) > limit * 1.001:
                 target = t.radius_at_p0(j, limit)
                 if target > r * RUN_IN_HYSTERESIS:
-                    before = e.surface
-                    dx = e.x[1] - e.x[0]
-                    relief = float(before.max() - before.min())
-                    ne = max(int(math.ceil(math.sqrt(2.0 * target * min(relief, floor)) / dx)), 1)
-                    # the run-in acts at the sharpest contact: around its support point
-                    lo = max(c.support - 2 * ne, 0)
-                    hi = min(c.support + 2 * ne + 1, before.size)
-                    raw = before[lo:hi]
-                    # the ball presses nothing deeper than its reach: the profile clamped
-                    # there (material below is not touched), whose relief lets the opening
-                    # run in O(n) (_open_disc; the direct one, the arc cut at ne, where the
-                    # disc is too small for its blocks); before the segment, its own first
-                    # height: the run-in rounds what the ball presses, not the recess wall's
-                    # corner out of its reach
-                    seg = np.ascontiguousarray(np.maximum(raw, -floor))
-                    if (2 * ne + 2) * dx < target:
-                        opened = _open_disc(seg, dx, target, ne, float(seg[0]))
-                    else:
-                        opened = _open_profile(seg, dx, target, ne, float(seg[0]))
-                    flow = np.zeros_like(before)
-                    flow[lo:hi] = np.maximum(raw - opened, 0.0)
-                    e.plastic += flow
-                    e.changed()
-                    e.lip += float(flow.sum()) * dx * e.width
+                    self._open_at(e, c.support, target, floor)
                     c = self._contacts(j, e, drop)
                     r = max(self._radius(j, c.delta), target)
+                self._run_in[j] = target
         e.radius = r
         return c, r
 
@@ -470,16 +477,12 @@ class _March:
             deepen = [0.0, 0.0]
             for j, (e, c) in enumerate(zip(self.ends, contacts, strict=True)):
                 cell = (e.x[1] - e.x[0]) * e.width
-                total = np.zeros(c.qs_weight.size + box.size - 1)
                 wq = c.qs_weight.sum()
-                if wq > 0:
-                    rate = self.table.rate(j, r_eq[j], n) / wq
-                    total += rate * np.convolve(c.qs_weight, box)
                 wi = c.impact_weight.sum()
-                if marched[j] and wi > 0:
-                    rate = per_joule * energy[j] / wi
-                    total += rate * np.convolve(c.impact_weight, box)
-                deepen[j] = float(total.max(initial=0.0)) * self.Vc / cell
+                a = self.table.rate(j, r_eq[j], n) / wq if wq > 0 else 0.0
+                b = per_joule * energy[j] / wi if marched[j] and wi > 0 else 0.0
+                peak = _peak_spread(c.qs_weight, c.impact_weight, box, a, b)
+                deepen[j] = peak * self.Vc / cell
             race_rate = float(self.race_curve.rate(n)[-1]) * h
             side_rate = float(np.max(self.side_curve.rate(n)[:2])) * self.Vc / side_area
             limits = [targets[ti] - n]

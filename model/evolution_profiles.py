@@ -157,6 +157,43 @@ def _profile_contacts(
 
 
 @nb.njit(cache=True)
+def _window(s: np.ndarray, deep: float) -> tuple:  # pragma: no cover - compiled
+    """(the last point below the raceway by 1 nm, the last point up to it at least ``deep``
+    below it; 0 for none): the ends of an end edge's contact window (``_March._contacts``)."""
+    front = 0
+    for i in range(s.size - 1, -1, -1):
+        if s[i] < -1e-9:
+            front = i
+            break
+    last = -1
+    for i in range(front, -1, -1):
+        if s[i] <= -deep:
+            last = i
+            break
+    return front, last
+
+
+@nb.njit(cache=True)
+def _peak_spread(
+    qs: np.ndarray, imp: np.ndarray, box: np.ndarray, a: float, b: float
+) -> float:  # pragma: no cover - compiled
+    """max_i of a (qs * box)_i + b (imp * box)_i (full convolutions): the step control's
+    fastest-deepening point of a removal spread over a particle (docs/model.md 17.2)."""
+    n, m = qs.size, box.size
+    best = 0.0
+    for i in range(n + m - 1):
+        sq = 0.0
+        si = 0.0
+        for k in range(max(0, i - n + 1), min(m, i + 1)):
+            sq += qs[i - k] * box[k]
+            si += imp[i - k] * box[k]
+        v = a * sq + b * si
+        if v > best:
+            best = v
+    return best
+
+
+@nb.njit(cache=True)
 def _open_profile(s: np.ndarray, dx: float, r: float, ne: int, wall: float) -> np.ndarray:
     """The profile s rounded by a disc of radius r (a morphological opening of the ring's
     material: every convex corner sharper than r becomes an arc of radius r; the arc is cut at
