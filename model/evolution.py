@@ -439,11 +439,11 @@ class _March:
         loaded = 0.0
         steps = 0
         solved = (0.0, 0.0, margin, drop)  # passes, raceway depth, margin, drop at the last solve
-        margin_rate = 0.0
         side_area = self.side_area()
         per_joule = float(self.impact_curve.rate(0.0)[1])
         last_energy, last_dn = 0.0, 0.0
         side_margin = margin  # the margin the side edges' columns were built at
+        rebuilt = 0.0  # ... and the passes then
         pivot0 = self._pivot(self.r_e, self.geo.drop)  # the new exit's (16.5)
         # a removal spread over one particle diameter (the step control's worst point)
         box = particle_kernel(max(int(round(self.geom.d / (2.0 * self.dx))), 0))
@@ -493,9 +493,6 @@ class _March:
                 reach_rate = max(reach_rate, race_rate)
             if reach_rate > 0:
                 limits.append(self.tol * GEOMETRY_STEP / reach_rate)
-            speed = max(race_rate, abs(margin_rate))
-            if speed > 0:
-                limits.append(self.tol * EQUILIBRIUM_STEP / speed)
             # the exit's impact energy moves with the worn profile: no more than
             # ENERGY_STEP of itself per step (its rate from the last step)
             if steps > 0 and last_energy > 0:
@@ -533,10 +530,6 @@ class _March:
                 n1 = targets[ti]
             # -- rates on this geometry and the update (17.2 steps 3, 4)
             parts[0] += float(self.race_curve.at(n1)[0] - self.race_curve.at(n)[0])
-            inc = self.side_curve.at(n1)[:2] - self.side_curve.at(n)[:2]
-            parts[1:3] += inc
-            side_depth += inc * self.Vc / side_area
-            side_volume += float(inc.sum()) * self.Vc
             joules = float(self.impact_curve.at(n1)[1] - self.impact_curve.at(n)[1])
             for j, (e, c) in enumerate(zip(self.ends, contacts, strict=True)):
                 reach = floor[j] + c.approach
@@ -558,38 +551,65 @@ class _March:
                     _deposit(e, lo, c.impact_weight, imp * self.Vc, reach, self.geom.d)
                 else:
                     landing += imp
+            # -- the side edges, the drop and the equilibrium (17.2 steps 2, 5) over the step in
+            # parts in which the raceway's deepest column moves by at most EQUILIBRIUM_STEP:
+            # the equilibrium is re-solved at the end of a part when the worn depths have moved
+            # by more than the tolerance since the last solve (the profiles' geometry is the
+            # step's; the drop moves by at most GEOMETRY_STEP over it)
+            u_step = abs(float(self.race_curve.at(n1)[-1] - self.race_curve.at(n)[-1])) * h
+            pieces = max(int(math.ceil(u_step / (self.tol * EQUILIBRIUM_STEP))), 1)
+            for k in range(pieces):
+                na = n + (n1 - n) * k / pieces
+                nb = n1 if k == pieces - 1 else n + (n1 - n) * (k + 1) / pieces
+                inc = self.side_curve.at(nb)[:2] - self.side_curve.at(na)[:2]
+                parts[1:3] += inc
+                side_depth += inc * self.Vc / side_area
+                side_volume += float(inc.sum()) * self.Vc
+                drop = self.geo.drop + float(side_depth.mean())
+                u_race = float(self.race_curve.at(nb)[-1]) * h
+                at_target = k == pieces - 1 and nb >= targets[ti]
+                if (
+                    abs(u_race - solved[1]) > self.tol * EQUILIBRIUM_STEP
+                    or abs(drop - solved[3]) > self.tol * GEOMETRY_STEP
+                    or at_target
+                ):
+                    old_n, old_margin = solved[0], solved[2]
+                    margin, end_load, _ = self.equilibrium(nb, drop)
+                    if margin <= 0 < old_margin and math.isnan(life):
+                        # the groove stopped unloading its ball since the last solve (linear)
+                        life = (nb - margin / (margin - old_margin) * (nb - old_n)) / f_p
+                    # the time the margin spent at or below zero since the last solve (linear)
+                    loaded += _below_zero(old_margin, margin, nb - old_n) / f_p
+                    solved = (nb, u_race, margin, drop)
+                    loaded_now = margin <= 0
+                    if loaded_now != (side_margin <= 0) or (
+                        loaded_now
+                        and (abs(margin - side_margin) > self.tol * SIDE_REBUILD or at_target)
+                    ):
+                        # the groove ball is loaded (or unloaded again), or its load has moved:
+                        # its side edges carry it (17.2 step 5), rates from the law on their new
+                        # columns
+                        cols = self.side_columns(self.last_dist)
+                        old_curve = self.side_curve
+                        self.side_curve = _curve(self.ff, cols, self.n_max, 2)
+                        if loaded_now and side_margin <= 0:
+                            # both columns the loaded ball's: the wear since the last rebuild
+                            # with the rate log-linear between them (the margin is linear in N
+                            # and the rate grows as a power of the load), not the old rate
+                            i_old = old_curve.at(nb)[:2] - old_curve.at(rebuilt)[:2]
+                            i_new = self.side_curve.at(nb)[:2] - self.side_curve.at(rebuilt)[:2]
+                            start = life * f_p if not math.isnan(life) else -math.inf
+                            inc = _power_mean(i_old, i_new, rebuilt - start, nb - start) - i_old
+                            parts[1:3] += inc
+                            side_depth += inc * self.Vc / side_area
+                            side_volume += float(inc.sum()) * self.Vc
+                        side_area = self.side_area()
+                        side_margin = margin
+                        rebuilt = nb
             n = n1
             steps += 1
             history.append((n / f_p, float(parts.sum() + impact.sum())))
-            # -- the geometry for the next step (17.2 step 2): drop, and the equilibrium when
-            # the worn depths have moved by more than the step's tolerance
-            drop = self.geo.drop + float(side_depth.mean())
-            u_race = float(self.race_curve.at(n)[-1]) * h
             at_target = n >= targets[ti]
-            if (
-                abs(u_race - solved[1]) > self.tol * EQUILIBRIUM_STEP
-                or abs(drop - solved[3]) > self.tol * GEOMETRY_STEP
-                or at_target
-            ):
-                old_n, old_margin = solved[0], solved[2]
-                margin, end_load, _ = self.equilibrium(n, drop)
-                if margin <= 0 < old_margin and math.isnan(life):
-                    # the groove stopped unloading its ball since the last solve (linear)
-                    life = (n - margin / (margin - old_margin) * (n - old_n)) / f_p
-                # the time the margin spent at or below zero since the last solve (linear)
-                loaded += _below_zero(old_margin, margin, n - old_n) / f_p
-                margin_rate = (margin - old_margin) / (n - old_n) if n > old_n else 0.0
-                solved = (n, u_race, margin, drop)
-                loaded_now = margin <= 0
-                if loaded_now != (side_margin <= 0) or (
-                    loaded_now and abs(margin - side_margin) > SIDE_REBUILD
-                ):
-                    # the groove ball is loaded (or unloaded again), or its load has moved: its
-                    # side edges carry it (17.2 step 5), rates from the law on their new columns
-                    cols = self.side_columns(self.last_dist)
-                    self.side_curve = _curve(self.ff, cols, self.n_max, 2)
-                    side_area = self.side_area()
-                    side_margin = margin
             if at_target:
                 snaps[outputs[ti]] = Snapshot(
                     cycles=n,
@@ -764,6 +784,25 @@ def _steady(recent: list[np.ndarray]) -> bool:
     if np.any(spread > STEADY_TOL * mean):
         return False
     return bool(np.all(geometry.max(axis=0) - geometry.min(axis=0) <= 0.1 * GEOMETRY_STEP))
+
+
+def _power_mean(a: np.ndarray, b: np.ndarray, t0: float, t1: float) -> np.ndarray:
+    """The mean over [t0, t1] of a rate that is a at t0 and b at t1 and grows as a power of t
+    (t counted from where the groove ball became loaded: its side load grows linearly from
+    zero there, the law's removal as a power of the load), elementwise; the log-linear mean
+    (b - a) / ln(b / a) where t0 is not positive, a where a and b are equal or not positive."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    out = a.copy()
+    ok = (a > 0) & (b > 0) & (np.abs(b - a) > 1e-12 * np.maximum(a, b))
+    if not ok.any():
+        return out
+    ratio = np.log(b[ok] / a[ok])
+    if t0 > 0 and t1 > t0:
+        p = ratio / math.log(t1 / t0)
+        out[ok] = (b[ok] * t1 - a[ok] * t0) / ((p + 1.0) * (t1 - t0))
+    else:
+        out[ok] = (b[ok] - a[ok]) / ratio
+    return out
 
 
 def _below_zero(m0: float, m1: float, dn: float) -> float:
