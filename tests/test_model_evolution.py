@@ -157,6 +157,48 @@ def test_step_halving(field_bearing, capsys):
     assert coarse.wear_mass_mg > 0
 
 
+def _changes(a: WearResult, b: WearResult) -> dict:
+    out = {}
+    for name in BAND_OUTPUTS:
+        x, y = np.asarray(getattr(a, name)), np.asarray(getattr(b, name))
+        scale = np.maximum(np.abs(y), 1e-9 * max(float(np.abs(y).max()), 1e-300))
+        out[name] = float(np.max(np.abs(x - y) / scale))
+    return out
+
+
+def test_step_halving_on_45_steel(field_45, capsys):
+    """On 45 steel (paper A's ring: the ends blend into the raceway, the groove ball is loaded
+    at 1.38 h and its side edges wear) halving every step tolerance changes every wear output
+    of section 12 by less than 1 % at 1 h and 3 h (docs/model.md 17.5), the loaded side edges'
+    wear included (their rate between two rebuilds a power of the time loaded)."""
+    coarse = evolution.march(field_45, [HOUR, 3 * HOUR], tolerance=1.0)
+    fine = evolution.march(field_45, [HOUR, 3 * HOUR], tolerance=0.5)
+    assert coarse[1].groove_loaded_h > 1.0 and coarse[1].wear_mass_side_mg[0] > 0
+    for a, b in zip(coarse, fine, strict=True):
+        changes = _changes(a, b)
+        with capsys.disabled():
+            print("\n45 steel step halving:", {k: f"{v:.2%}" for k, v in changes.items()})
+        for name, change in changes.items():
+            assert change < 0.01, (name, change)
+
+
+def test_the_travelling_front_jump_keeps_the_wear(field_bearing, monkeypatch):
+    """The travelling-front jump (docs/model.md 17.2) translates the steady receding front
+    instead of stepping it: the wear masses are those of the march without jumps to 0.1 %,
+    in far fewer steps, and the volume removed is the mass (the conservation test above)."""
+    state = evolution._March(field_bearing, 2 * HOUR, 1.0)
+    jumped = state.run([2 * HOUR])[2 * HOUR]
+    assert state.jumps > 0
+    monkeypatch.setattr(evolution, "STEADY_STEPS", 10**9)
+    plain_state = evolution._March(field_bearing, 2 * HOUR, 1.0)
+    plain = plain_state.run([2 * HOUR])[2 * HOUR]
+    assert plain_state.jumps == 0 and plain.steps > 2 * jumped.steps
+    a, b = state.result(jumped), plain_state.result(plain)
+    for name in ("wear_mass_mg", "wear_mass_exit_mg", "wear_mass_entry_mg"):
+        assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-3), name
+    assert a.edge_recession_mm[1] == pytest.approx(b.edge_recession_mm[1], rel=0.03)
+
+
 def test_wear_is_not_linear_in_time(field_bearing, capsys):
     w3, w6 = (r.wear_mass_mg for r in evolution.march(field_bearing, [3 * HOUR, 6 * HOUR]))
     fixed = [evolution.fixed_wear(field_bearing, t).wear_mass_mg for t in (3 * HOUR, 6 * HOUR)]
