@@ -32,7 +32,12 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from groovewear.model import _kernels, damage, end_fields, envelopes, outputs, wear  # noqa: E402
+from groovewear.model import _kernels, damage, envelopes, outputs, wear  # noqa: E402
+
+try:  # older code (the before of a comparison) may lack it
+    from groovewear.model import end_fields  # noqa: E402
+except ImportError:
+    end_fields = None
 from groovewear.sweeps import engine  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
