@@ -508,14 +508,14 @@ class _March:
             # translated by whole grid points instead of deepened
             state = [*r_eq, *energy]
             state += [self.table.removal(j, r_eq[j], n, n + 1.0) for j in range(2)]
-            recent = (recent + [np.array([*state, *floor, drop])])[-STEADY_STEPS:]
+            recent = (recent + [np.array([n, *state, *floor, drop])])[-STEADY_STEPS:]
             travel: list[int] = []
             if _steady(recent):
                 travel = [j for j in range(2) if self._trail(self.ends[j], contacts[j], floor[j])]
             dn = regular
             if travel:
                 rest = [deepening[j] for j in range(2) if j not in travel]
-                cap = regular * JUMP_FIRST * 2.0**jumps
+                cap = min(regular * JUMP_FIRST * 2.0**jumps, self.tol * _drift(recent))
                 dn_jump = max(min(limits + rest + [cap]), 1e-6)
                 if dn_jump > 2.0 * regular:
                     dn = dn_jump
@@ -528,39 +528,19 @@ class _March:
             n1 = min(n + dn, targets[ti])
             if targets[ti] - n1 <= 1e-9 * targets[ti]:
                 n1 = targets[ti]
-            # -- rates on this geometry and the update (17.2 steps 3, 4)
-            parts[0] += float(self.race_curve.at(n1)[0] - self.race_curve.at(n)[0])
-            joules = float(self.impact_curve.at(n1)[1] - self.impact_curve.at(n)[1])
-            for j, (e, c) in enumerate(zip(self.ends, contacts, strict=True)):
-                reach = floor[j] + c.approach
-                e.reach = max(e.reach, reach)
-                e.local_approach = max(e.local_approach, c.approach)
-                qs = self.table.removal(j, r_eq[j], n, n1)
-                imp = joules * energy[j]
-                parts[3 + j] += qs
-                impact[j] += imp
-                lo = c.lo
-                if j in travel:
-                    volume = (qs + (imp if marched[j] else 0.0)) * self.Vc
-                    shift, left = self._jump(e, c, volume, reach)
-                    lo += shift
-                    qs *= left
-                    imp = imp * left if marched[j] else imp
-                _deposit(e, lo, c.qs_weight, qs * self.Vc, reach, self.geom.d)
-                if marched[j]:
-                    _deposit(e, lo, c.impact_weight, imp * self.Vc, reach, self.geom.d)
-                else:
-                    landing += imp
             # -- the side edges, the drop and the equilibrium (17.2 steps 2, 5) over the step in
             # parts in which the raceway's deepest column moves by at most EQUILIBRIUM_STEP:
             # the equilibrium is re-solved at the end of a part when the worn depths have moved
             # by more than the tolerance since the last solve (the profiles' geometry is the
-            # step's; the drop moves by at most GEOMETRY_STEP over it)
+            # step's, which ends early where the side edges' columns are rebuilt or the drop has
+            # moved by GEOMETRY_STEP: their rate, which bounds the step, has changed)
             u_step = abs(float(self.race_curve.at(n1)[-1] - self.race_curve.at(n)[-1])) * h
             pieces = max(int(math.ceil(u_step / (self.tol * EQUILIBRIUM_STEP))), 1)
+            drop_start = drop
+            end = n1
             for k in range(pieces):
-                na = n + (n1 - n) * k / pieces
-                nb = n1 if k == pieces - 1 else n + (n1 - n) * (k + 1) / pieces
+                na = n + (end - n) * k / pieces
+                nb = end if k == pieces - 1 else n + (end - n) * (k + 1) / pieces
                 inc = self.side_curve.at(nb)[:2] - self.side_curve.at(na)[:2]
                 parts[1:3] += inc
                 side_depth += inc * self.Vc / side_area
@@ -606,6 +586,34 @@ class _March:
                         side_area = self.side_area()
                         side_margin = margin
                         rebuilt = nb
+                        n1 = nb
+                if n1 < end or abs(drop - drop_start) > self.tol * GEOMETRY_STEP:
+                    n1 = nb
+                    break
+            last_dn = n1 - n
+            # -- rates on this geometry and the update (17.2 steps 3, 4)
+            parts[0] += float(self.race_curve.at(n1)[0] - self.race_curve.at(n)[0])
+            joules = float(self.impact_curve.at(n1)[1] - self.impact_curve.at(n)[1])
+            for j, (e, c) in enumerate(zip(self.ends, contacts, strict=True)):
+                reach = floor[j] + c.approach
+                e.reach = max(e.reach, reach)
+                e.local_approach = max(e.local_approach, c.approach)
+                qs = self.table.removal(j, r_eq[j], n, n1)
+                imp = joules * energy[j]
+                parts[3 + j] += qs
+                impact[j] += imp
+                lo = c.lo
+                if j in travel:
+                    volume = (qs + (imp if marched[j] else 0.0)) * self.Vc
+                    shift, left = self._jump(e, c, volume, reach)
+                    lo += shift
+                    qs *= left
+                    imp = imp * left if marched[j] else imp
+                _deposit(e, lo, c.qs_weight, qs * self.Vc, reach, self.geom.d)
+                if marched[j]:
+                    _deposit(e, lo, c.impact_weight, imp * self.Vc, reach, self.geom.d)
+                else:
+                    landing += imp
             n = n1
             steps += 1
             history.append((n / f_p, float(parts.sum() + impact.sum())))
@@ -778,7 +786,7 @@ def _steady(recent: list[np.ndarray]) -> bool:
     if len(recent) < STEADY_STEPS:
         return False
     rows = np.array(recent)
-    rates, geometry = rows[:, :-3], rows[:, -3:]
+    rates, geometry = rows[:, 1:-3], rows[:, -3:]
     mean = np.abs(rates.mean(axis=0))
     spread = rates.max(axis=0) - rates.min(axis=0)
     if np.any(spread > STEADY_TOL * mean):
@@ -803,6 +811,20 @@ def _power_mean(a: np.ndarray, b: np.ndarray, t0: float, t1: float) -> np.ndarra
     else:
         out[ok] = (b[ok] - a[ok]) / ratio
     return out
+
+
+def _drift(recent: list[np.ndarray]) -> float:
+    """The passes over which the rates of the last steps (their slope from the first to the
+    last, docs/model.md 17.2) would move by STEADY_TOL of their mean: a jump holds them."""
+    rows = np.array(recent)
+    span = rows[-1, 0] - rows[0, 0]
+    rates = rows[:, 1:-3]
+    slope = np.abs(rates[-1] - rates[0]) / span if span > 0 else np.zeros(rates.shape[1])
+    mean = np.abs(rates.mean(axis=0))
+    moving = slope > 0
+    if not moving.any():
+        return math.inf
+    return float(np.min(STEADY_TOL * mean[moving] / slope[moving]))
 
 
 def _below_zero(m0: float, m1: float, dn: float) -> float:
