@@ -19,13 +19,28 @@ RECESSION_DEPTH = 1e-6
 
 
 @nb.njit(cache=True)
-def _winkler_one(gaps: np.ndarray, load: float, k_dx: float) -> float:  # pragma: no cover
+def _winkler_one(
+    gaps: np.ndarray, load: float, k_dx: float, guess: float
+) -> float:  # pragma: no cover
     """Penetration delta with k dx sum_i max(delta - gap_i, 0) = load [m]: Newton's method
     from above on that convex, piecewise linear function of delta, delta <- (load / (k dx) +
     sum_{gap_i < delta} gap_i) / #{gap_i < delta}, which falls monotonically to the exact root in
-    a few passes (no sort)."""
+    a few passes (no sort). It starts from one Newton step from ``guess`` where that lies between
+    the nearest gap and the bound min(gap) + load / (k dx) (from either side of the root a Newton
+    step on a convex function lands at or above it): the same root, in fewer passes."""
     L = load / k_dx
-    delta = gaps.min() + L  # all the load on the nearest point: an upper bound
+    g_min = gaps.min()
+    delta = g_min + L  # all the load on the nearest point: an upper bound
+    if g_min < guess < delta:
+        total = 0.0
+        count = 0
+        for g in gaps:
+            if g < guess:
+                total += g
+                count += 1
+        start = (L + total) / count
+        if start < delta:
+            delta = start
     for _ in range(200):
         total = 0.0
         count = 0
@@ -89,6 +104,7 @@ def _profile_contacts(
     gaps = np.empty(n)
     cand = np.empty(n)
     root = np.empty(n)  # sqrt(R^2 - (x_i - X)^2) at the current position
+    guess = 0.0  # the last position's penetration: the next one's first guess
     d_sharp = 0.0
     s_sharp = 0
     d_max = 0.0
@@ -139,7 +155,8 @@ def _profile_contacts(
             if gaps[i] < lim:
                 cand[m] = gaps[i]
                 m += 1
-        delta = _winkler_one(cand[:m], P, k_dx)
+        delta = _winkler_one(cand[:m], P, k_dx, guess)
+        guess = delta
         d_max = max(d_max, delta)
         if k > 0 and delta > d_sharp:
             d_sharp = delta
