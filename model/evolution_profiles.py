@@ -4,6 +4,7 @@ removal over its footprint, and the outputs of the march's geometry (``model.evo
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -388,11 +389,19 @@ class _Contact:
     approach: float  # the largest penetration of any contact [m]
 
 
+@functools.lru_cache(maxsize=16)
+def _kernel(k: int) -> np.ndarray:
+    i = np.arange(-k, k + 1, dtype=float)
+    out = np.sqrt(np.maximum(1.0 - (i / (k + 1.0)) ** 2, 0.0))
+    out.flags.writeable = False
+    return out
+
+
 def particle_kernel(k: int) -> np.ndarray:
     """The chord of a particle's section, sqrt(1 - (i / (k + 1))^2) for i = -k..k: a removal
-    spread over one particle diameter (2 k + 1 grid points) with smooth edges."""
-    i = np.arange(-k, k + 1, dtype=float)
-    return np.sqrt(np.maximum(1.0 - (i / (k + 1.0)) ** 2, 0.0))
+    spread over one particle diameter (2 k + 1 grid points) with smooth edges (one array per
+    k, read-only)."""
+    return _kernel(int(k))
 
 
 def _deposit(

@@ -49,6 +49,7 @@ class _Curve:
     values: np.ndarray  # (len(N), k)
 
     def __post_init__(self) -> None:
+        self._memo: dict[float, np.ndarray] = {}
         self._nodes = [float(v) for v in self.N]
         self._slopes = [
             (self.values[i + 1] - self.values[i]) / (self.N[i + 1] - self.N[i])
@@ -56,6 +57,17 @@ class _Curve:
         ]
 
     def at(self, n: float) -> np.ndarray:
+        """The removal after n passes (do not modify the array: the last four are kept)."""
+        memo = self._memo
+        if n in memo:
+            return memo[n]
+        value = self._at(n)
+        if len(memo) >= 4:
+            memo.pop(next(iter(memo)))
+        memo[n] = value
+        return value
+
+    def _at(self, n: float) -> np.ndarray:
         N = self._nodes
         if n <= N[0]:
             return self.values[0]
