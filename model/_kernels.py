@@ -740,8 +740,9 @@ def powered_sums(
     """The columns g, weight, part in ``order`` (into g_sorted, w_sorted, part_sorted), the
     suffix sums sw_i = sum_{c >= i} w_c and swg_i of w_c g_c over them (n + 1, a zero past the
     end) and each part's sum of g w in the columns' own order (into part_sums, zeros on
-    entry): the arithmetic of numpy's reversed cumulative sums and weighted bincount, term by
-    term in their order."""
+    entry, longer than the largest part index: the caller sizes it as np.bincount would): the
+    arithmetic of numpy's reversed cumulative sums and weighted bincount, term by term in their
+    order."""
     n = g.shape[0]
     for i in range(n):
         k = order[i]

@@ -88,9 +88,16 @@ class _Powered:
         self.part = np.empty(n, dtype=columns.part.dtype)
         # suffix sums: sum over columns i..n-1 (g ascending), with a zero past the end
         self.sw, self.swg = np.empty(n + 1), np.empty(n + 1)
-        self.part_sums = np.zeros(len(PARTS))
         weight = np.ascontiguousarray(columns.weight, dtype=float)
         part = np.ascontiguousarray(columns.part)
+        # np.bincount(part, minlength=len(PARTS))'s length: more bins where part holds larger
+        # indices (group indices of callers that sum by other groups), none negative
+        bins = len(PARTS)
+        if n:
+            if part.min() < 0:
+                raise ValueError("column parts must be non-negative")
+            bins = max(bins, int(part.max()) + 1)
+        self.part_sums = np.zeros(bins)
         _kernels.powered_sums(
             g, weight, part, order, self.g, self.w, self.part, self.sw, self.swg, self.part_sums
         )
