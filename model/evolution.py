@@ -509,9 +509,9 @@ class _March:
             state = [*r_eq, *energy]
             state += [self.table.removal(j, r_eq[j], n, n + 1.0) for j in range(2)]
             recent = (recent + [np.array([n, *state, *floor, drop])])[-STEADY_STEPS:]
-            travel: list[int] = []
-            if _steady(recent):
-                travel = [j for j in range(2) if self._trail(self.ends[j], contacts[j], floor[j])]
+            travel = [j for j in range(2) if self._trail(self.ends[j], contacts[j], floor[j])]
+            if travel and not _steady(recent):
+                travel = []
             dn = regular
             if travel:
                 rest = [deepening[j] for j in range(2) if j not in travel]
