@@ -266,7 +266,6 @@ IMPACT_COEFFICIENT = LawParameter(
 )
 
 _DAMAGE = "groovewear.model.damage"
-_CALIBRATION = "groovewear.model.calibration"
 _FITS = "groovewear.model.surface_fits"
 
 #: ``[model] damage_law`` -> its declaration (the order is the docs' and the commands')
@@ -355,7 +354,7 @@ LAWS: dict[str, Law] = {
         section="11.3",
         summary="paper A's bond criterion with a fatigue threshold",
         parameters=(
-            # the fit (calibration.calibrate) is a Nelder-Mead without bounds
+            # the fit (threshold_fit.calibrate) is a Nelder-Mead without bounds
             LawParameter(
                 "fatigue_n0",
                 "N_0",
@@ -380,7 +379,7 @@ LAWS: dict[str, Law] = {
         uses_impact=False,
         surface=False,
         function=f"{_DAMAGE}:threshold",
-        fit=f"{_CALIBRATION}:fit_threshold",
+        fit="groovewear.model.threshold_fit:fit_threshold",
     ),
 }
 

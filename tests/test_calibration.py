@@ -16,17 +16,15 @@ from groovewear.model import Params, evaluate, laws
 from groovewear.model.bonds import fatigue_threshold
 from groovewear.model.calibration import (
     LAW_PARAMETERS,
-    WearCurve,
     WearTest,
-    calibrate,
     fit_law,
     predict,
     surface_tests,
-    wear_curves,
 )
 from groovewear.model.calibration import test_params as params_at
 from groovewear.model.parameter_sets import PAPER_A_FATIGUE, PAPER_A_RATE_IMPACT, PAPER_A_WEIBULL
 from groovewear.model.parameters import MATERIALS
+from groovewear.model.threshold_fit import WearCurve, calibrate, wear_curves
 from groovewear.model.wear import force_field
 from groovewear.sweeps.cli import main
 from groovewear.sweeps.config import load_config, params_from_raw
