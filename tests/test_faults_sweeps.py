@@ -132,7 +132,15 @@ exec(INJECT, _INJECTED)  # the same inject() for commands run in this process
 
 
 def run(*args: str, cwd: Path, env: dict | None = None, timeout: float = 120):
-    return run_cli(*args, cwd=cwd, env=env, timeout=timeout)
+    """The command in a subprocess; should it hang, the failure shows what it printed and the
+    Dask log of its output's parts folder (its cluster's lines go there)."""
+    try:
+        return run_cli(*args, cwd=cwd, env=env, timeout=timeout)
+    except subprocess.TimeoutExpired as exc:
+        out = Path(cwd, args[args.index("-o") + 1]) if "-o" in args else None
+        log = out.with_name(out.name + ".parts") / "dask.log" if out else None
+        logged = log.read_text()[-4000:] if log and log.is_file() else "(no dask.log)"
+        raise AssertionError(f"{exc}\nstderr: {exc.stderr}\n{log}:\n{logged}") from exc
 
 
 @pytest.fixture(scope="module")
