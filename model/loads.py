@@ -42,12 +42,16 @@ class LoadDistribution:
     Q : ball loads, shape (steps, Z) [N]
     delta_r : ring displacement per configuration, shape (steps,) [m]
     inside : ball inside the groove, shape (steps, Z)
+    cos_psi : cos(psi), shape (steps, Z), or None
     """
 
     psi: np.ndarray
     Q: np.ndarray
     delta_r: np.ndarray
     inside: np.ndarray
+    #: cos(psi), shape (steps, Z) (np.cos of psi; read-only, shared by the points of a ball set
+    #: and groove); None: not kept
+    cos_psi: np.ndarray | None = None
 
 
 def _ball_loads(
@@ -126,7 +130,7 @@ def load_distribution(
             break
     _kernels.ball_approach(x, cos_psi, offset, pos)
     Q = K_n * pos**1.5  # _ball_loads' Q
-    return LoadDistribution(psi=psi.copy(), Q=Q, delta_r=x, inside=inside.copy())
+    return LoadDistribution(psi=psi.copy(), Q=Q, delta_r=x, inside=inside.copy(), cos_psi=cos_psi)
 
 
 @functools.lru_cache(maxsize=256)

@@ -83,7 +83,8 @@ class ForceField:
             return evolution.march(self, [duration])[0]
         cycles = self.pass_frequency * duration
         removed = damage.removal(self, cycles, num)
-        parts, impact_entry, impact_exit = _by_part(removed)
+        by_part = _by_part(removed)
+        parts, impact_entry, impact_exit = by_part
         total = removed.total
         # per ball pass over the groove: every ball passes the (fixed) groove once per pass of
         # the raceway point, N = f_p t (docs/model.md 2, 11.1); undefined without a pass
@@ -91,7 +92,7 @@ class ForceField:
         bands = self._bands(cycles) if num.uncertainty_samples > 0 else {}
         return WearResult(
             **self.base,
-            **self._wear_values(removed),
+            **self._wear_values(removed, by_part),
             **bands,
             broken_bond_fraction=removed.broken_bonds / self.total_bonds,
             shed_particles=total,
@@ -110,10 +111,13 @@ class ForceField:
             **_fixed_geometry(self, duration),
         )
 
-    def _wear_values(self, removed: damage.Removal | damage.DrawnRemoval) -> dict:
+    def _wear_values(
+        self, removed: damage.Removal | damage.DrawnRemoval, by_part: tuple | None = None
+    ) -> dict:
         """The outputs of :data:`model.outputs.BAND_OUTPUTS` from a law's removal, or from K
-        draws at once (:class:`damage.DrawnRemoval`: (K,) arrays, (K, 2) for the sides)."""
-        parts, impact_entry, impact_exit = _by_part(removed)
+        draws at once (:class:`damage.DrawnRemoval`: (K,) arrays, (K, 2) for the sides);
+        ``by_part``: its :func:`_by_part`, if the caller has it."""
+        parts, impact_entry, impact_exit = _by_part(removed) if by_part is None else by_part
         total = removed.total
         m_p_mg = self.particle_mass * 1e6
         h_mm = self.layer_spacing * 1e3
@@ -238,7 +242,7 @@ def force_field(params: Params) -> ForceField:
     psi = dist.psi.ravel()
     Q = dist.Q.ravel()
     inside = dist.inside.ravel()
-    cos_psi = np.cos(psi)
+    cos_psi = np.cos(psi) if dist.cos_psi is None else dist.cos_psi.ravel()  # np.cos(psi)
     # outer contact load, A(16), A(17): groove balls orbit at omega_cg on dm/2 + Delta
     P = (
         Q
@@ -393,7 +397,7 @@ def force_field(params: Params) -> ForceField:
         impact_force_entry_N=float(entry.impact.force),
         impact_force_exit_N=float(exit_.impact.force),
         groove_clearance_margin_um=_clearance_margin(dist, geo.drop, b.clearance) * 1e6,
-        ball_unloaded_in_groove=bool(np.all(Q[inside] <= 0.0)),
+        ball_unloaded_in_groove=bool((Q[inside] <= 0.0).all()),
     )
     if num.profiles:
         base.update(_profiles(psi, P, race, outer, side))
@@ -415,7 +419,8 @@ def _clearance_margin(dist, drop: float, clearance: float) -> float:
     (docs/model.md 3): positive while the groove does its job [m]; inf when no ball enters it."""
     if not dist.inside.any():
         return math.inf
-    approach = dist.delta_r[:, None] * np.cos(dist.psi) - clearance / 2.0
+    cos_psi = np.cos(dist.psi) if dist.cos_psi is None else dist.cos_psi
+    approach = dist.delta_r[:, None] * cos_psi - clearance / 2.0
     return float(drop - approach[dist.inside].max())
 
 
