@@ -49,6 +49,37 @@ SYNTHETIC = [
 ]
 
 
+@pytest.fixture(scope="module", autouse=True)
+def one_threshold_fit_per_input():
+    """The threshold law's fit (a fit and a leave-one-out fit per test, ~15 s of CPU on paper
+    A's six) made once per input for the module: ``validate --law threshold`` and ``calibrate
+    --law threshold`` fit the same tests from the same base, so the second is handed a copy of
+    the first's LawFit. The key is every argument, pickled: another base, other tests or
+    another leave_one_out are fitted afresh. The function patched is the one the laws registry
+    names (its resolved functions are cached: the cache is cleared on both sides)."""
+    import copy
+    import importlib
+    import pickle
+
+    module, _, name = laws.get("threshold").fit.partition(":")
+    owner = importlib.import_module(module)
+    fit = getattr(owner, name)
+    fitted: dict[bytes, object] = {}
+
+    def once(base, tests, measured, leave_one_out):
+        key = pickle.dumps((base, list(tests), np.asarray(measured), leave_one_out))
+        if key not in fitted:
+            fitted[key] = fit(base, tests, measured, leave_one_out)
+        return copy.deepcopy(fitted[key])
+
+    patch = pytest.MonkeyPatch()
+    patch.setattr(owner, name, once)
+    laws._function.cache_clear()
+    yield
+    patch.undo()
+    laws._function.cache_clear()
+
+
 @pytest.fixture(scope="module")
 def synthetic_curves():
     return wear_curves(BASE, SYNTHETIC)
