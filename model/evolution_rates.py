@@ -85,64 +85,32 @@ class _Curve:
 
 def _law_values(ff: Any, cols: damage.SurfaceColumns, cycles: float, n_groups: int) -> np.ndarray:
     """(parts by group, impact entry, impact exit, deepest column's layers) of the configured
-    law on ``cols`` after ``cycles`` passes; ``cols.part`` holds group indices 0..n_groups-1.
-    The law sums its removal per part over len(damage.PARTS) parts, so the groups go to it in
-    blocks of that many, each block's indices from 0 (a column's removal is its own: the
-    blocks' parts are the groups')."""
-    block = len(damage.PARTS)
-    parts = np.zeros(n_groups)
-    impact, deepest = None, 0.0
-    for g0 in range(0, max(n_groups, 1), block):
-        if n_groups <= block:
-            sub = cols
-        else:
-            sel = (cols.part >= g0) & (cols.part < g0 + block)
-            sub = damage.SurfaceColumns(
-                cols.force[sel], cols.weight[sel], cols.part[sel] - g0, cols.impact_energy
+    law on ``cols`` after ``cycles`` passes; ``cols.part`` holds group indices 0..n_groups-1
+    (the law's per-part sum is as long as a bincount over them, ``damage._Powered``)."""
+    removal = damage.removal(replace(ff, surface=cols), cycles, ff.params.numerics)
+    parts = np.zeros(max(n_groups, len(damage.PARTS)))
+    got = np.asarray(removal.parts, float)
+    if got.size < n_groups:  # a law that sums only the named parts: one group at a time
+        for g in range(n_groups):
+            sel = cols.part == g
+            one = damage.SurfaceColumns(
+                cols.force[sel],
+                cols.weight[sel],
+                np.zeros(int(sel.sum()), np.int64),
+                cols.impact_energy,
             )
-        removal = damage.removal(replace(ff, surface=sub), cycles, ff.params.numerics)
-        got = np.asarray(removal.parts, float)
-        k = min(block, n_groups - g0)
-        if got.size < k:  # a law that sums only the named parts: one group at a time
-            for g in range(g0, g0 + k):
-                sel = cols.part == g
-                one = damage.SurfaceColumns(
-                    cols.force[sel],
-                    cols.weight[sel],
-                    np.zeros(int(sel.sum()), np.int64),
-                    cols.impact_energy,
-                )
-                parts[g] = damage.removal(
-                    replace(ff, surface=one), cycles, ff.params.numerics
-                ).parts[0]
-        else:
-            parts[g0 : g0 + k] = got[:k]
-        if impact is None:
-            impact = np.asarray(removal.impact, float)
-        deepest = max(deepest, float(removal.deepest))
-    return np.concatenate([parts, impact, [deepest]])
+            parts[g] = damage.removal(replace(ff, surface=one), cycles, ff.params.numerics).parts[0]
+    else:
+        parts[: got.size] = got
+    return np.concatenate(
+        [parts[:n_groups], np.asarray(removal.impact, float), [float(removal.deepest)]]
+    )
 
 
 def _curve(ff: Any, cols: damage.SurfaceColumns, n_max: float, n_groups: int) -> _Curve:
     """The law's removal of ``cols`` from N = 0 to ``n_max``: nodes 0, 1, n_max when the law is
     linear in N (checked: the removal at n_max is n_max times that at 1), else 48 log-spaced."""
     n_max = max(float(n_max), 4.0)
-    if n_groups > len(damage.PARTS):
-        # many groups (the law takes them a block at a time): linearity checked on the whole
-        # set (a column's removal is its own, a sum of non-negative terms), then each group
-        # at N = 1 only, n_max times that at n_max (the impact and the deepest column: the
-        # whole set's at n_max)
-        whole = damage.SurfaceColumns(
-            cols.force, cols.weight, np.zeros(cols.part.size, np.int64), cols.impact_energy
-        )
-        full_w = _law_values(ff, whole, n_max, 1)
-        one_w = _law_values(ff, whole, 1.0, 1)
-        scale = max(float(np.abs(full_w).max()), 1e-300)
-        if bool(np.all(np.abs(full_w - n_max * one_w) <= 1e-9 * scale)):
-            one = _law_values(ff, cols, 1.0, n_groups)
-            full = n_max * one
-            full[n_groups:] = full_w[1:]
-            return _Curve(np.array([0.0, 1.0, n_max]), np.stack([np.zeros_like(one), one, full]))
     full = _law_values(ff, cols, n_max, n_groups)
     one = _law_values(ff, cols, 1.0, n_groups)
     scale = max(float(np.abs(full).max()), 1e-300)
