@@ -699,6 +699,35 @@ def equal_groups(
     return group, order, rep_of, copy_of, copy_rep
 
 
+@nb.njit(cache=True)
+def columns_into(
+    rows: np.ndarray,
+    counts: np.ndarray,
+    weight: float,
+    part: int,
+    force: np.ndarray,
+    weights: np.ndarray,
+    parts: np.ndarray,
+    k: int,
+) -> int:
+    """Surface columns (model/envelopes.py's surface_columns) appended at index k of force,
+    weights and parts: every entry of ``rows`` (n, m) whose row's count is positive and whose
+    force is, with weight counts[i] * weight and part ``part``, row by row. Returns the new
+    end."""
+    for i in range(rows.shape[0]):
+        if not counts[i] > 0:
+            continue
+        w = counts[i] * weight
+        for j in range(rows.shape[1]):
+            f = rows[i, j]
+            if f > 0:
+                force[k] = f
+                weights[k] = w
+                parts[k] = part
+                k += 1
+    return k
+
+
 # ---------------------------------------------------------------------------------------------
 # the surface laws' powered columns (docs/model.md 11.1, model/damage.py's _Powered)
 

@@ -289,7 +289,7 @@ def surface_columns(
     """Every surface column of the loaded patches with its layer-1 peak force and weight
     (docs/model.md 11.1): raceway azimuth samples by rows, groove side edges likewise, and the
     end edges' particles along their quasi-static path, per alignment."""
-    forces, weights, parts = [], [], []
+    blocks = []  # (rows, count of each row, weight of one, part)
     for uniform, first_other in ((raceway, None), (side, side.loaded)):
         if uniform.semi_x.size:
             # one of each set of equal contacts (mirror images), weighted by their number
@@ -305,25 +305,28 @@ def surface_columns(
                 cap=uniform.cap[reps],
             )
             if first_other is None:
-                split = {"raceway": uniform.members()}
+                blocks.append((rows, uniform.members(), weight_each, "raceway"))
             else:  # a side-edge contact and its copies may lie on either edge
                 counts = uniform.members(first_other)
-                split = {"side-loaded": counts[:, 0], "side-other": counts[:, 1]}
-            for part, counts in split.items():
-                use = counts > 0
-                forces.append(rows[use].ravel())
-                weights.append(np.repeat(counts[use] * weight_each, rows.shape[1]).astype(float))
-                parts.append(_full(rows[use].size, damage.PARTS.index(part)))
+                blocks.append((rows, counts[:, 0], weight_each, "side-loaded"))
+                blocks.append((rows, counts[:, 1], weight_each, "side-other"))
+    one = np.ones(1)
     for part, field in end_fields:
-        forces.append(field.ravel())
-        weights.append(_full(field.size, local_weight))
-        parts.append(_full(field.size, damage.PARTS.index(part)))
-    force = np.concatenate(forces) if forces else np.zeros(0)
-    keep = force > 0
+        blocks.append((field.reshape(1, -1), one, local_weight, part))
+    # the columns of rows with a positive count, those with a positive force, block by block
+    # and row by row (kernels.columns_into)
+    size = sum(rows.size for rows, *_ in blocks)
+    force, weight, parts = np.empty(size), np.empty(size), np.empty(size, dtype=np.int64)
+    k = 0
+    for rows, counts, w, part in blocks:
+        rows = np.ascontiguousarray(rows, dtype=float)
+        k = _kernels.columns_into(
+            rows, counts, float(w), damage.PARTS.index(part), force, weight, parts, k
+        )
     return damage.SurfaceColumns(
-        force=force[keep],
-        weight=np.concatenate(weights)[keep] if forces else np.zeros(0),
-        part=np.concatenate(parts)[keep] if forces else np.zeros(0, dtype=np.int64),
+        force=force[:k],
+        weight=weight[:k],
+        part=parts[:k],
         impact_energy=np.asarray(impact_energy, dtype=float),
     )
 
