@@ -230,7 +230,9 @@ def test_a_saltelli_sweep_through_the_engine_gives_ishigamis_indices(tmp_path) -
     assert plan.sweep.shape == (2**12 * 5,)
     out = tmp_path / "ishigami.nc"
     with Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=None) as c:
-        run_sweep(plan, out, client=c, progress=False)
+        # batches of 4096 (run_sweep's own choice would be 320 of 64: a part file each, the
+        # results the same, tests/test_sweep_engine_bounds.py)
+        run_sweep(plan, out, client=c, progress=False, batch_size=4096)
     with xr.open_dataset(out) as ds:
         s = sobol_indices(ds, ["wear_mass_mg"], resamples=100).sel(output="wear_mass_mg")
     s1, st = ishigami_indices()
