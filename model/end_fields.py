@@ -125,7 +125,9 @@ def _ends_together(jobs, loaded, local, geom, layers) -> tuple[np.ndarray, np.nd
     layer_max = np.zeros((shares.shape[0], layers))
     depths = _full(shares.shape[0], layers)
     _kernels.envelopes_to(q, shares, depths, local, target, layer_max)
-    return layer_max, _full(shares.shape[0], float(q.max())), blocks
+    # the largest first-layer force: layer 1's maximum, which the kernel takes over every
+    # non-zero force from zero (q.max(): forces are non-negative, and q holds zeros)
+    return layer_max, layer_max[:, 0].copy(), blocks
 
 
 def local_patch(local: np.ndarray) -> Patch:
@@ -162,7 +164,7 @@ def end_envelopes(
             positions = alignments[:, None] + path[None, :] if quasi_static else alignments[:, None]
             if p0 > 0:
                 one = tuple(_full(n_align, v) for v in (sx, sy, p0, cap))
-                frame = patch_for(*one[:2], positions, geom, layers)
+                frame = patch_for(sx, sy, positions, geom, layers)  # the alignments' extents
                 jobs.append((site_index, one, positions, frame, quasi_static))
     loaded = sorted({job[0] for job in jobs})
     rows = max((job[3][2].rows for job in jobs), default=1)
