@@ -91,10 +91,11 @@ EQUILIBRIUM_STEP = 0.5e-6
 #: Travelling-front jump (docs/model.md 17.2): the rates (equivalent radii, impact energies,
 #: removal per pass of each end) and the reach steady to STEADY_TOL (relative) over the last
 #: STEADY_STEPS regular steps; the first jump is JUMP_FIRST regular steps, each further one
-#: twice the last, a regular step between two (the check).
+#: JUMP_GROWTH times the last while the rates stay steady (checked at every step).
 STEADY_STEPS = 4
 STEADY_TOL = 0.01
 JUMP_FIRST = 4.0
+JUMP_GROWTH = 4.0
 #: The trail behind a receding front a jump extends (grid points, at the ball's reach).
 TRAIL_POINTS = 20
 
@@ -515,7 +516,7 @@ class _March:
             dn = regular
             if travel:
                 rest = [deepening[j] for j in range(2) if j not in travel]
-                cap = min(regular * JUMP_FIRST * 2.0**jumps, self.tol * _drift(recent))
+                cap = min(regular * JUMP_FIRST * JUMP_GROWTH**jumps, self.tol * _drift(recent))
                 dn_jump = max(min(limits + rest + [cap]), 1e-6)
                 if dn_jump > 2.0 * regular:
                     dn = dn_jump
