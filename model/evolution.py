@@ -11,7 +11,9 @@ t = 0 to the longest duration asked for:
 - each step (17.2): plastic run-in of the end edges (shakedown), the geometry (drop, unloading
   margin from the ball-set equilibrium re-solved with the worn raceway, the end edges' contacts
   and the exit's impact on the worn profiles), the law's removal of each part on that
-  geometry, the update of the profiles, and the groove's life;
+  geometry, the update of the profiles, and the groove's life; once the rates are steady, a
+  front receding at the ball's reach is translated over many passes at once (the
+  travelling-front jump);
 - the outputs (17.3) at every duration asked for, from one march.
 
 The per-pass removal comes from the model's own functions: the raceway and the side edges from
@@ -81,12 +83,14 @@ SPREAD_EXPONENT = 1.0
 #: The run-in rounds an end edge again once its equivalent radius has fallen below the shakedown
 #: radius by this factor (wear sharpens it a little every step).
 RUN_IN_HYSTERESIS = 1.02
-#: A loaded groove ball's side-edge columns are rebuilt when the margin has moved by this [m].
+#: A loaded groove ball's side-edge columns are rebuilt when the margin has moved by this
+#: times the tolerance, and at every duration (docs/model.md 17.2, step 5) [m].
 SIDE_REBUILD = 0.5e-6
 #: Ball positions over an end edge's window at which the foundation contact is solved.
 POSITIONS = 24
 #: The ball-set equilibrium (the unloading margin) is re-solved when the raceway's deepest
-#: column has moved by this since the last solve (and the step is held to it) [m].
+#: column has moved by this since the last solve; a step is gone through in parts of at most
+#: this much raceway depth for it (docs/model.md 17.2, step 2) [m].
 EQUILIBRIUM_STEP = 0.5e-6
 #: Travelling-front jump (docs/model.md 17.2): the rates (equivalent radii, impact energies,
 #: removal per pass of each end) and the reach steady to STEADY_TOL (relative) over the last
