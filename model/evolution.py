@@ -491,8 +491,8 @@ class _March:
             race_rate = float(self.race_curve.rate(n)[-1]) * h
             side_rate = float(np.max(self.side_curve.rate(n)[:2])) * self.Vc / side_area
             limits = [targets[ti] - n]
-            # the profiles follow the drop and the ball's reach: GEOMETRY_STEP per step; the
-            # equilibrium (margin) the raceway's depth: EQUILIBRIUM_STEP per step
+            # the profiles follow the drop and the ball's reach: GEOMETRY_STEP per step (the
+            # equilibrium follows the raceway's depth inside the step, below)
             reach_rate = side_rate
             if any(self.approach_end[j] + u_end > drop - GEOMETRY_STEP for j in range(2)):
                 reach_rate = max(reach_rate, race_rate)
@@ -509,7 +509,7 @@ class _March:
             ]
             regular = max(min(limits + deepening), 1e-6)
             # -- a travelling-front jump (17.2): once every rate has been steady over the last
-            # STEADY_STEPS regular steps, the ends whose front recedes at the ball's reach are
+            # STEADY_STEPS steps, the ends whose front recedes at the ball's reach are
             # translated by whole grid points instead of deepened
             state = [*r_eq, *energy]
             state += [self.table.removal(j, r_eq[j], n, n + 1.0) for j in range(2)]
