@@ -631,6 +631,62 @@ def newton_step(
     return done
 
 
+@nb.njit(cache=True)
+def record_steps(
+    idx: np.ndarray,
+    depths: np.ndarray,
+    env: np.ndarray,
+    slot: np.ndarray,
+    store: np.ndarray,
+    peak: np.ndarray,
+    depth: np.ndarray,
+    used: int,
+    copy_of: np.ndarray,
+    copy_rep: np.ndarray,
+) -> int:
+    """A uniform set's bookkeeping after a transfer (model/envelopes.py's UniformSet.step):
+    contacts ``idx`` without a row get the next rows of ``store`` in order (from ``used``);
+    for each sample s with depths[s] > 0 each contact's row takes its envelope env[k, s] (env
+    (len(idx), samples or 1, layers, width)), its peak the envelope's largest value (NaN if it
+    holds one, as np.max) and its depth depths[s]; the copies (copy_of) of the stepped
+    representatives (copy_rep) share their row, peak and depth. Returns the rows used."""
+    n_idx = idx.shape[0]
+    samples = store.shape[1]
+    for k in range(n_idx):
+        if slot[idx[k]] < 0:
+            slot[idx[k]] = used
+            used += 1
+    for k in range(n_idx):
+        c = idx[k]
+        r = slot[c]
+        for s in range(samples):
+            if depths[s] <= 0:
+                continue
+            es = s if env.shape[1] > 1 else 0
+            top = env[k, es, 0, 0]
+            for m in range(env.shape[2]):
+                for w in range(env.shape[3]):
+                    v = env[k, es, m, w]
+                    store[r, s, m, w] = v
+                    if v > top or v != v:  # NaN stays (v > NaN is false)
+                        top = v
+            peak[c, s] = top
+            depth[c, s] = depths[s]
+    if copy_of.shape[0]:
+        stepped = np.zeros(slot.shape[0], dtype=np.bool_)
+        for k in range(n_idx):
+            stepped[idx[k]] = True
+        for t in range(copy_of.shape[0]):
+            rep = copy_rep[t]
+            if stepped[rep]:
+                o = copy_of[t]
+                slot[o] = slot[rep]
+                for s in range(peak.shape[1]):
+                    peak[o, s] = peak[rep, s]
+                    depth[o, s] = depth[rep, s]
+    return used
+
+
 # ---------------------------------------------------------------------------------------------
 # loaded windows (model/envelopes.py's loaded_window)
 

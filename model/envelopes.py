@@ -480,36 +480,30 @@ class UniformSet:
             frame=self.frame,
             cap=self.cap[idx],
         )
-        if env.shape[1] != self.rows.shape[1]:
-            env = np.broadcast_to(env, (env.shape[0], self.rows.shape[1], *env.shape[2:]))
+        if env.shape[1] != self.rows.shape[1]:  # one realisation: env's one sample for all
             lm = np.broadcast_to(lm, self.layer_max.shape)
             qm = np.broadcast_to(qm, self.q_max.shape)
-        done = depths > 0
-        new = idx[self.slot[idx] < 0]
-        if self.used + new.size > self.rows.shape[0]:
-            grown = np.zeros(
-                (max(2 * self.rows.shape[0], self.used + new.size), *self.rows.shape[1:])
-            )
+        new = int(np.count_nonzero(self.slot[idx] < 0))
+        if self.used + new > self.rows.shape[0]:
+            grown = np.zeros((max(2 * self.rows.shape[0], self.used + new), *self.rows.shape[1:]))
             grown[: self.used] = self.rows[: self.used]
             self.rows = grown
-        self.slot[new] = self.used + np.arange(new.size)
-        self.used += new.size
-        rows = self.slot[idx]
-        sub = self.rows[rows]
-        sub[:, done] = env[:, done]  # all on the set's patch
-        self.rows[rows] = sub
         self.layer_max = np.maximum(self.layer_max, lm)
         self.q_max = np.maximum(self.q_max, qm)
-        self.peak[idx] = np.where(done, env.max(axis=(2, 3)), self.peak[idx])
-        self.depth[idx] = np.where(done, depths, self.depth[idx])
-        if self._copy_of.size:  # the copies of the transferred representatives share their row
-            stepped = np.zeros(self.slot.size, bool)
-            stepped[idx] = True
-            take = stepped[self._copy_rep]
-            others, reps = self._copy_of[take], self._copy_rep[take]
-            self.slot[others] = self.slot[reps]
-            self.peak[others] = self.peak[reps]
-            self.depth[others] = self.depth[reps]
+        # new contacts' rows, the transferred samples' envelopes (all on the set's patch), peaks
+        # and depths, and the copies of the transferred representatives sharing their row
+        self.used = _kernels.record_steps(
+            np.ascontiguousarray(idx, dtype=np.int64),
+            depths,
+            env,
+            self.slot,
+            self.rows,
+            self.peak,
+            self.depth,
+            self.used,
+            self._copy_of,
+            self._copy_rep,
+        )
 
     @property
     def copies(self) -> dict[int, np.ndarray]:
