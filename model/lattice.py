@@ -45,15 +45,16 @@ class HcpGeometry:
 
     d: float
 
-    @property
+    # computed once per geometry (read many times a point); not fields: equality and hash are d's
+    @functools.cached_property
     def row_spacing(self) -> float:
         return SQRT3_2 * self.d
 
-    @property
+    @functools.cached_property
     def layer_spacing(self) -> float:
         return self.d * math.sqrt(2.0 / 3.0)
 
-    @property
+    @functools.cached_property
     def cell_area(self) -> float:
         return SQRT3_2 * self.d**2
 

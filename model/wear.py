@@ -249,7 +249,7 @@ def force_field(params: Params) -> ForceField:
         + np.where(inside, kin.centrifugal_force_groove, kin.centrifugal_force)
         + kin.weight * cos_psi
     )
-    geom = HcpGeometry(num.particle_diameter)
+    geom = _geometry(num.particle_diameter)
     race_radius = b.pitch_diameter / 2.0 + R  # outer raceway groove bottom radius
     d_psi = 2.0 * math.pi / (b.balls * num.cage_steps)
     weight_each = race_radius * d_psi / geom.d  # particles per row in one azimuth sample
@@ -422,6 +422,13 @@ def _clearance_margin(dist, drop: float, clearance: float) -> float:
     cos_psi = np.cos(dist.psi) if dist.cos_psi is None else dist.cos_psi
     approach = dist.delta_r[:, None] * cos_psi - clearance / 2.0
     return float(drop - approach[dist.inside].max())
+
+
+@functools.lru_cache(maxsize=64)
+def _geometry(d: float) -> HcpGeometry:
+    """The lattice geometry of particle diameter d, one object per diameter (its derived
+    lengths computed once, and the per-patch caches keyed by it find it by identity)."""
+    return HcpGeometry(d)
 
 
 @functools.lru_cache(maxsize=256)
