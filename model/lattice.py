@@ -255,7 +255,13 @@ def patch_around(half_x: float, half_y: float, layers: int, geom: HcpGeometry) -
     jmax = math.ceil(half_x / geom.row_spacing) + pad
     jmax += jmax % 2  # row0 = -jmax is even
     omax = math.ceil(half_y / geom.d) + pad
-    return Patch(rows=2 * jmax + 1, cols=2 * omax + 1, row0=-jmax, col0=-omax)
+    return _patch(2 * jmax + 1, 2 * omax + 1, -jmax, -omax)
+
+
+@functools.lru_cache(maxsize=1024)
+def _patch(rows: int, cols: int, row0: int, col0: int) -> Patch:
+    """One Patch object per size (the per-patch caches find it by identity)."""
+    return Patch(rows=rows, cols=cols, row0=row0, col0=col0)
 
 
 def _targets(layer_is_a: bool, rows: int, cols: int) -> list[tuple[np.ndarray, np.ndarray]]:
