@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -45,11 +44,7 @@ from groovewear.model.evolution_profiles import (
     _open_profile,
     _peak_spread,
     _profile_contacts,
-    _recession,
     _window,
-    _worn_geometry_of,
-    evolution_outputs,
-    fixed_outputs,
     particle_kernel,
 )
 from groovewear.model.evolution_rates import (
@@ -57,13 +52,22 @@ from groovewear.model.evolution_rates import (
     _curve,
     _EndTable,
     _subset,
+    equilibrium,
     quasi_static_contact,
-    raceway_groups,
+    raceway_at_ends,
+    raceway_depth,
     ring_hardness,
     shakedown_limit,
     side_columns,
 )
-from groovewear.model.outputs import WearResult, rescaled_bands
+from groovewear.model.evolution_results import (
+    Snapshot,
+    end_snapshots,
+    fixed_outputs,
+    fixed_wear,
+    march_result,
+)
+from groovewear.model.outputs import WearResult
 
 #: Largest end-edge grid spacing (docs/model.md 17.1) [m].
 GRID_STEP = 5e-6
@@ -106,27 +110,6 @@ TRAIL_POINTS = 20
 
 class EvolutionError(ValueError):
     """A point the march cannot run (a law that does not act on surface columns)."""
-
-
-@dataclass
-class Snapshot:
-    """The march's state at one duration: what the outputs need."""
-
-    cycles: float
-    parts: np.ndarray  # particles by damage.PARTS (quasi-static)
-    impact: np.ndarray  # (2,) particles
-    ends: list[dict]
-    side_depth: np.ndarray
-    side_volume: float  # volume removed from the side edges [m^3]
-    landing: float  # particles of the entry's landing on the side edges (16.5), not marched
-    drop: float
-    margin: float
-    life: float
-    loaded: float
-    steps: int
-    end_load: tuple[float, float]
-    raceway_depth: float
-    history: np.ndarray  # (steps + 1, 2): time [s] and removed particles at every step
 
 
 def march(ff: Any, durations: Sequence[float], tolerance: float = 1.0) -> list[WearResult]:
@@ -346,81 +329,16 @@ class _March:
 
     # -- raceway and the ball-set equilibrium ------------------------------------------------
 
-    def _raceway_setup(self) -> tuple:
-        return raceway_groups(self)
-
     def raceway_depth(self, n: float) -> tuple[np.ndarray, np.ndarray]:
-        """(flat indices of the raceway ball positions, the worn depth under each after n
-        passes): the mean removal over the contact's loaded rows (a rigid ball on an elastic
-        foundation moves by the area mean of a small change of the gap) [m]."""
-        if self.race_groups is None:
-            self.race_groups = self._raceway_setup()
-        index, _, group, curve, rows, k = self.race_groups
-        if curve is None:
-            return index, np.zeros(index.size)
-        per_group = curve.at(n)[:k] / rows
-        return index, per_group[group] * self.h
+        """The raceway's worn depth under its ball positions (``evolution_rates``)."""
+        return raceway_depth(self, n)
 
     def raceway_at_ends(self, n: float) -> float:
-        """The raceway's worn depth after n passes under the ball positions nearest the two
-        ends' azimuths, the larger [m] (from the raceway's curve, no equilibrium)."""
-        if n <= 0:
-            return 0.0
-        index, u = self.raceway_depth(n)
-        if not u.size:
-            return 0.0
-        if not hasattr(self, "_near_ends"):
-            psi_r = self.race_groups[1]
-            self._near_ends = [
-                int(np.argmin(np.abs((psi_r - p + math.pi) % (2 * math.pi) - math.pi)))
-                for p in self.azimuths
-            ]
-        return float(max(u[i] for i in self._near_ends))
+        return raceway_at_ends(self, n)
 
     def equilibrium(self, n: float, drop: float) -> tuple[float, tuple, float]:
-        """(margin, end loads, raceway depth at the ends) after n passes with the groove's drop
-        ``drop``: the ball-set equilibrium (docs/model.md 3) with the worn raceway under every
-        raceway ball position as an extra clearance."""
-        from groovewear.model.loads import load_distribution, raceway_load_at
-
-        params = self.params
-        b, g = params.bearing, params.groove
-        shape = self.loads.distribution.psi.shape
-        worn = np.zeros(self.loads.distribution.psi.size)
-        at_ends = [0.0, 0.0]
-        if n > 0:
-            index, u = self.raceway_depth(n)
-            worn[index] = u
-            psi_r = self.race_groups[1]
-            for j, p in enumerate(self.azimuths):
-                if u.size:
-                    near = int(np.argmin(np.abs((psi_r - p + math.pi) % (2 * math.pi) - math.pi)))
-                    at_ends[j] = float(u[near])
-        dist = load_distribution(
-            params.operating.radial_load,
-            b.balls,
-            self.loads.K_n,
-            b.contact_angle,
-            b.clearance,
-            g.center,
-            g.span,
-            drop,
-            params.numerics.cage_steps,
-            worn=worn.reshape(shape),
-        )
-        if dist.inside.any():
-            approach = dist.delta_r[:, None] * np.cos(dist.psi) - b.clearance / 2.0
-            margin = float(drop - approach[dist.inside].max())
-        else:
-            margin = math.inf
-        loads = tuple(
-            raceway_load_at(p, dist, self.loads.K_n, b.clearance + 2.0 * at_ends[j])
-            + self.kin.centrifugal_force
-            + self.kin.weight * math.cos(p)
-            for j, p in enumerate(self.azimuths)
-        )
-        self.last_dist = dist
-        return margin, loads, max(at_ends)
+        """The ball-set equilibrium on the worn raceway (``evolution_rates.equilibrium``)."""
+        return equilibrium(self, n, drop)
 
     # -- the march ---------------------------------------------------------------------------
 
@@ -628,7 +546,7 @@ class _March:
                     cycles=n,
                     parts=parts.copy(),
                     impact=impact.copy(),
-                    ends=self._end_snapshots(),
+                    ends=end_snapshots(self.ends),
                     side_depth=side_depth.copy(),
                     side_volume=side_volume,
                     landing=landing,
@@ -680,8 +598,9 @@ class _March:
     def side_columns(self, dist: Any) -> damage.SurfaceColumns:
         return side_columns(self, dist)
 
-    def _worn_geometry(self, snap: Snapshot) -> dict:
-        return _worn_geometry_of(self, snap)
+    def result(self, snap: Snapshot) -> WearResult:
+        """The outputs of docs/model.md 17.3 at a snapshot (``evolution_results``)."""
+        return march_result(self, snap)
 
     def side_area(self) -> float:
         """The side edges' worn track: the groove's length times (pi / 2) the side contact's
@@ -691,98 +610,6 @@ class _March:
         across = float(np.max(side.semi_x)) if side.semi_x.size else self.geom.d / 2.0
         across = max(across, self.side_across)
         return g.span * (b.pitch_diameter / 2.0 + self.R) * math.pi / 2.0 * across
-
-    def _end_snapshots(self) -> list[dict]:
-        """The end edges' profiles and state at a snapshot (copies)."""
-        ends = []
-        for e in self.ends:
-            s = e.surface
-            ends.append(
-                dict(
-                    worn=e.worn.copy(),
-                    plastic_depth=float(e.plastic.max(initial=0.0)),
-                    lip=e.lip,
-                    radius=e.radius,
-                    recession=_recession(e.x, s) - _recession(e.x, e.s0),
-                    x=e.x.copy(),
-                    width=e.width,
-                    surface=s.copy(),
-                    s0=e.s0.copy(),
-                    plastic=e.plastic.copy(),
-                    reach=e.reach,
-                    local_approach=e.local_approach,
-                )
-            )
-        return ends
-
-    # -- outputs -----------------------------------------------------------------------------
-
-    def result(self, snap: Snapshot) -> WearResult:
-        """The outputs of docs/model.md 17.3 at a snapshot: the wear outputs of section 12
-        from the march (the depth including every marched removal), the force field's own
-        outputs of the new groove, and the geometry's."""
-        ff = self.ff
-        num = ff.params.numerics
-        n = snap.cycles
-        duration = n / self.f_p
-        m_p_mg = ff.particle_mass * 1e6
-        h = self.h
-        parts, impact = snap.parts, snap.impact
-        total = float(parts.sum() + impact.sum())
-        race = float(parts[0])
-        # per layer and depth: the raceway's and side edges' columns by the law, the end edges'
-        # profiles by their layer bands
-        cols = ff.surface
-        keep = cols.part <= 2
-        rem = damage.removal(replace(ff, surface=_subset(cols, keep, cols.part[keep])), n, num)
-        per_layer = np.asarray(rem.per_layer, float).copy()
-        deepest = float(rem.deepest) * h
-        worn_area = 0.0
-        if rem.mean_depth > 0:
-            worn_area += float(np.asarray(rem.parts).sum()) / rem.mean_depth * self.geom.cell_area
-        edges = np.arange(num.layers + 1) * h
-        for e in snap.ends:
-            u = e["worn"]
-            dx = e["x"][1] - e["x"][0]
-            # the profile in columns one particle long (the lattice's columns, section 11.1)
-            k = max(int(round(self.geom.d / dx)), 1)
-            cols_u = np.pad(u, (0, (-u.size) % k)).reshape(-1, k).mean(axis=1)
-            deepest = max(deepest, float(u.max(initial=0.0)))
-            worn_area += (
-                float(np.count_nonzero(cols_u >= damage.WORN_LAYERS * h)) * k * dx * e["width"]
-            )
-            band = np.clip(u[:, None] - edges[None, :-1], 0.0, h)
-            per_layer += band.sum(axis=0) * dx * e["width"] / self.Vc
-        volume = (total - snap.landing) * self.Vc
-        mean_um = volume / worn_area * 1e6 if worn_area > 0 else 0.0
-        per_pass = 1.0 / n if n > 0 else math.nan
-        out = dict(
-            wear_mass_mg=total * m_p_mg,
-            wear_mass_raceway_mg=race * m_p_mg,
-            wear_mass_groove_mg=(total - race) * m_p_mg,
-            wear_mass_entry_mg=(parts[3] + impact[0]) * m_p_mg,
-            wear_mass_exit_mg=(parts[4] + impact[1]) * m_p_mg,
-            wear_mass_impact_mg=float(impact.sum()) * m_p_mg,
-            wear_mass_side_mg=np.array([parts[1], parts[2]]) * m_p_mg,
-            wear_rate=total * ff.particle_mass / ff.params.bearing.outer_ring_mass,
-            wear_depth_mm=deepest * 1e3,
-            wear_depth_mean_um=mean_um,
-            broken_bond_fraction=damage.BONDS_PER_REMOVED_PARTICLE * total / ff.total_bonds,
-            shed_particles=total,
-            shed_per_layer=per_layer,
-            removal_per_pass_entry=(parts[3] + impact[0]) * per_pass,
-            removal_per_pass_exit=(parts[4] + impact[1]) * per_pass,
-            removal_per_pass_side_loaded=parts[1] * per_pass,
-            removal_per_pass_side_other=parts[2] * per_pass,
-            removal_per_pass_impact_entry=impact[0] * per_pass,
-            removal_per_pass_impact_exit=impact[1] * per_pass,
-        )
-        out.update(evolution_outputs(snap, duration))
-        out["worn_geometry"] = self._worn_geometry(snap)
-        # the force field's outputs (docs/model.md 12) are the new groove's (t = 0)
-        fixed = fixed_wear(ff, duration)
-        out.update(rescaled_bands(fixed, out))  # the draws' spread about the march's values (17.3)
-        return replace(fixed, **{k: v for k, v in out.items() if hasattr(fixed, k)})
 
 
 def _steady(recent: list[np.ndarray]) -> bool:
@@ -840,15 +667,6 @@ def _below_zero(m0: float, m1: float, dn: float) -> float:
         return dn
     zero = m0 / (m0 - m1)  # the crossing's fraction of the interval
     return dn * (1.0 - zero) if m0 > 0 else dn * zero
-
-
-def fixed_wear(ff: Any, duration: float) -> WearResult:
-    """The fixed geometry's result (docs/model.md 11, 12) of a force field, whatever its
-    ``geometry_evolution``."""
-    num = ff.params.numerics
-    if num.geometry_evolution:
-        ff = replace(ff, params=replace(ff.params, numerics=replace(num, geometry_evolution=False)))
-    return ff.wear(duration)
 
 
 def batch(field: Any, durations: Sequence[float]) -> list[WearResult]:

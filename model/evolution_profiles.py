@@ -1,19 +1,15 @@
 """The end edges' worn profiles (docs/model.md 17.1, 17.2): their state, the ball's contacts on a
 profile by an elastic foundation and the plastic run-in's rounding (compiled), the spread of a
-removal over its footprint, and the outputs of the march's geometry (``model.evolution``)."""
+removal over its footprint (``model.evolution``; the outputs are in ``evolution_results``)."""
 
 from __future__ import annotations
 
 import functools
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numba as nb
 import numpy as np
-
-#: Depth below the raceway that marks a worn or rounded end edge for the recession [m].
-RECESSION_DEPTH = 1e-6
 
 # ---------------------------------------------------------------------------------------------
 # contact on a worn profile (elastic foundation), compiled
@@ -496,67 +492,4 @@ def _deposit_into(
         worn[i] += room_i / cell
 
 
-def _recession(x: np.ndarray, s: np.ndarray) -> float:
-    """Position of the end edge: the farthest point below the raceway by RECESSION_DEPTH [m]."""
-    below = np.nonzero(s < -RECESSION_DEPTH)[0]
-    return float(x[below[-1]]) if below.size else 0.0
-
-
-def _worn_geometry_of(state: Any, snap: Any) -> dict:
-    """The profiles and the wear history of a snapshot for plots (``WearResult.worn_geometry``):
-    per end edge x [mm], the new and the worn surface height [um] over the part that changed
-    (plus a reach each side), and the wear mass [mg] against time [h]."""
-    ends = {}
-    for name, e in zip(("entry", "exit"), snap.ends, strict=True):
-        changed = np.nonzero(np.abs(e["surface"] - e["s0"]) > 0)[0]
-        last = int(changed[-1]) if changed.size else 0
-        stop = min(last + int(state.reach0 / (e["x"][1] - e["x"][0])) + 1, e["x"].size)
-        ends[name] = dict(
-            x_mm=e["x"][:stop] * 1e3,
-            new_um=e["s0"][:stop] * 1e6,
-            worn_um=e["surface"][:stop] * 1e6,
-        )
-    m_p_mg = state.ff.particle_mass * 1e6
-    return dict(
-        ends=ends,
-        time_h=snap.history[:, 0] / 3600.0,
-        wear_mass_mg=snap.history[:, 1] * m_p_mg,
-    )
-
-
-def fixed_outputs(ff: Any, duration: float) -> dict:
-    """The outputs of docs/model.md 17.3 for the fixed geometry (``geometry_evolution =
-    false``): the new groove's, nothing recedes, flows or wears its margin; the groove works for
-    the whole duration if its margin is positive, else not at all."""
-    r_e = ff.params.groove.edge_radius
-    margin = float(ff.base.get("groove_clearance_margin_um", math.nan))
-    hours = duration / 3600.0
-    works = not margin <= 0.0  # a NaN or inf margin (no ball enters the groove) works
-    return dict(
-        edge_recession_mm=np.zeros(2),
-        edge_radius_final_mm=np.full(2, r_e * 1e3),
-        edge_plastic_depth_um=np.zeros(2),
-        edge_lip_volume_mm3=np.zeros(2),
-        groove_drop_final_um=float(ff.base.get("groove_drop_um", math.nan)),
-        unloading_margin_final_um=margin,
-        groove_life_h=hours if works else 0.0,
-        groove_loaded_h=0.0 if works else hours,
-    )
-
-
-def evolution_outputs(snap: Any, duration: float) -> dict:
-    """The outputs of docs/model.md 17.3 from a snapshot."""
-    life = snap.life if not math.isnan(snap.life) else duration
-    return dict(
-        edge_recession_mm=np.array([e["recession"] for e in snap.ends]) * 1e3,
-        edge_radius_final_mm=np.array([e["radius"] for e in snap.ends]) * 1e3,
-        edge_plastic_depth_um=np.array([e["plastic_depth"] for e in snap.ends]) * 1e6,
-        edge_lip_volume_mm3=np.array([e["lip"] for e in snap.ends]) * 1e9,
-        groove_drop_final_um=snap.drop * 1e6,
-        unloading_margin_final_um=snap.margin * 1e6,
-        groove_life_h=min(life, duration) / 3600.0,
-        groove_loaded_h=snap.loaded / 3600.0,
-    )
-
-
-__all__ = ["RECESSION_DEPTH", "evolution_outputs", "fixed_outputs", "particle_kernel"]
+__all__ = ["particle_kernel"]

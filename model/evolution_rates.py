@@ -1,7 +1,8 @@
 """The march's rates (docs/model.md 17.2, step 3): any damage law's removal against the passes,
 the ring's hardness and shakedown limit (16.1, 17.2 step 1), the end edges' quasi-static contact
-tabulated over the fillet radius, and the raceway's and the side edges' columns for the worn
-equilibrium (``model.evolution``)."""
+tabulated over the fillet radius, the raceway's and the side edges' columns for the worn
+equilibrium, and that equilibrium (17.2 step 2: the worn raceway's depth under each ball position
+as an extra clearance) (``model.evolution``)."""
 
 from __future__ import annotations
 
@@ -376,6 +377,82 @@ def raceway_groups(state: Any) -> tuple:
     return index, psi[race], rank[race_set.rep_of], curve, loaded_rows, reps.size
 
 
+def raceway_depth(state: Any, n: float) -> tuple[np.ndarray, np.ndarray]:
+    """(flat indices of the raceway ball positions, the worn depth under each after n
+    passes): the mean removal over the contact's loaded rows (a rigid ball on an elastic
+    foundation moves by the area mean of a small change of the gap) [m]."""
+    if state.race_groups is None:
+        state.race_groups = raceway_groups(state)
+    index, _, group, curve, rows, k = state.race_groups
+    if curve is None:
+        return index, np.zeros(index.size)
+    per_group = curve.at(n)[:k] / rows
+    return index, per_group[group] * state.h
+
+
+def raceway_at_ends(state: Any, n: float) -> float:
+    """The raceway's worn depth after n passes under the ball positions nearest the two
+    ends' azimuths, the larger [m] (from the raceway's curve, no equilibrium)."""
+    if n <= 0:
+        return 0.0
+    index, u = raceway_depth(state, n)
+    if not u.size:
+        return 0.0
+    if not hasattr(state, "_near_ends"):
+        psi_r = state.race_groups[1]
+        state._near_ends = [
+            int(np.argmin(np.abs((psi_r - p + math.pi) % (2 * math.pi) - math.pi)))
+            for p in state.azimuths
+        ]
+    return float(max(u[i] for i in state._near_ends))
+
+
+def equilibrium(state: Any, n: float, drop: float) -> tuple[float, tuple, float]:
+    """(margin, end loads, raceway depth at the ends) after n passes with the groove's drop
+    ``drop``: the ball-set equilibrium (docs/model.md 3, 17.2 step 2) with the worn raceway under every
+    raceway ball position as an extra clearance."""
+    from groovewear.model.loads import load_distribution, raceway_load_at
+
+    params = state.params
+    b, g = params.bearing, params.groove
+    shape = state.loads.distribution.psi.shape
+    worn = np.zeros(state.loads.distribution.psi.size)
+    at_ends = [0.0, 0.0]
+    if n > 0:
+        index, u = raceway_depth(state, n)
+        worn[index] = u
+        psi_r = state.race_groups[1]
+        for j, p in enumerate(state.azimuths):
+            if u.size:
+                near = int(np.argmin(np.abs((psi_r - p + math.pi) % (2 * math.pi) - math.pi)))
+                at_ends[j] = float(u[near])
+    dist = load_distribution(
+        params.operating.radial_load,
+        b.balls,
+        state.loads.K_n,
+        b.contact_angle,
+        b.clearance,
+        g.center,
+        g.span,
+        drop,
+        params.numerics.cage_steps,
+        worn=worn.reshape(shape),
+    )
+    if dist.inside.any():
+        approach = dist.delta_r[:, None] * np.cos(dist.psi) - b.clearance / 2.0
+        margin = float(drop - approach[dist.inside].max())
+    else:
+        margin = math.inf
+    loads = tuple(
+        raceway_load_at(p, dist, state.loads.K_n, b.clearance + 2.0 * at_ends[j])
+        + state.kin.centrifugal_force
+        + state.kin.weight * math.cos(p)
+        for j, p in enumerate(state.azimuths)
+    )
+    state.last_dist = dist
+    return margin, loads, max(at_ends)
+
+
 def _outer_loads(dist: Any, kin: Any) -> np.ndarray:
     """The outer contact load of every ball position of ``dist`` (flat), A(16), A(17): the
     raceway load plus the centrifugal force (groove balls orbit at omega_cg) and the weight,
@@ -435,7 +512,10 @@ __all__ = [
     "BLEND",
     "SHAKEDOWN_LINE",
     "SHAKEDOWN_POINT",
+    "equilibrium",
     "quasi_static_contact",
+    "raceway_at_ends",
+    "raceway_depth",
     "raceway_groups",
     "ring_hardness",
     "shakedown_limit",
