@@ -13,6 +13,7 @@ Light to import (the command imports it; the engine is imported when a sweep run
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -30,6 +31,7 @@ __all__ = [
     "CLI_NAMES",
     "DEFAULT_WORKERS",
     "MAX_WORKERS",
+    "check_arguments",
     "execute_sweep",
     "sweep_output",
 ]
@@ -40,9 +42,82 @@ DEFAULT_WORKERS = 2
 MAX_WORKERS = 512
 
 #: how the arguments are named in messages: :func:`run_sweep`'s keywords, ...
-API_NAMES = {"output": "output", "workers": "workers", "batch_size": "batch_size"}
+API_NAMES = {
+    "output": "output",
+    "workers": "workers",
+    "batch_size": "batch_size",
+    "scheduler": "scheduler",
+    "wait_workers": "wait_workers",
+    "wait_timeout": "wait_timeout",
+}
 #: ... and ``groovewear sweep``'s options (the command calls :func:`execute_sweep` with these)
-CLI_NAMES = {"output": "--output", "workers": "--workers", "batch_size": "--batch-size"}
+CLI_NAMES = {
+    "output": "--output",
+    "workers": "--workers",
+    "batch_size": "--batch-size",
+    "scheduler": "--scheduler",
+    "wait_workers": "--wait-workers",
+    "wait_timeout": "--wait-timeout",
+}
+
+
+def _shown(value: object) -> str:
+    """A value as a message shows it: numbers as written, anything else (``'2'``) as its repr."""
+    return str(value) if isinstance(value, (int, float)) else repr(value)
+
+
+def _is_integer(value: object) -> bool:
+    """An int that is not a bool (``workers=True`` is no worker count)."""
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def check_arguments(
+    names: dict[str, str],
+    *,
+    workers: object = None,
+    batch_size: object = None,
+    scheduler: object = None,
+    output: object = None,
+    wait_workers: object = 0,
+    wait_timeout: object = 0.0,
+) -> None:
+    """Refuse, before the config is read or any process starts, an argument of the wrong type or
+    out of its bounds (``workers="2"``, ``workers=True``, ``batch_size=1.5``,
+    ``wait_timeout=-1``), in one line naming the keyword or the option (``names``).
+
+    Raises
+    ------
+    ConfigError
+        ``"workers '2': must be an integer between 1 and 512"``.
+    """
+    if workers is not None and not (_is_integer(workers) and 1 <= workers <= MAX_WORKERS):
+        raise ConfigError(
+            f"{names['workers']} {_shown(workers)}: must be an integer between 1 and {MAX_WORKERS}"
+        )
+    if batch_size is not None and not (_is_integer(batch_size) and batch_size >= 0):
+        raise ConfigError(
+            f"{names['batch_size']} {_shown(batch_size)}: must be an integer >= 0 (0: chosen)"
+            if not _is_integer(batch_size)
+            else f"{names['batch_size']} {batch_size}: must be >= 0 (0: chosen)"
+        )
+    if scheduler is not None and not isinstance(scheduler, str):
+        raise ConfigError(
+            f"{names['scheduler']} {_shown(scheduler)}: expected an address like tcp://host:8786"
+        )
+    if output is not None and not isinstance(output, (str, os.PathLike)):
+        raise ConfigError(f"{names['output']} {_shown(output)}: expected a file name or a Path")
+    if not (_is_integer(wait_workers) and wait_workers >= 0):
+        raise ConfigError(
+            f"{names['wait_workers']} {_shown(wait_workers)}: must be an integer >= 0"
+        )
+    if not (
+        isinstance(wait_timeout, (int, float))
+        and not isinstance(wait_timeout, bool)
+        and wait_timeout >= 0  # nan is not; inf waits as long as it takes
+    ):
+        raise ConfigError(
+            f"{names['wait_timeout']} {_shown(wait_timeout)}: must be a number of seconds >= 0"
+        )
 
 
 def sweep_output(config: Config, output: str | Path | None = None) -> Path:
@@ -114,22 +189,25 @@ def execute_sweep(
     from groovewear.sweeps.engine import plan_sweep
     from groovewear.sweeps.engine import run_sweep as run_plan
 
+    check_arguments(
+        names,
+        workers=workers,
+        batch_size=batch_size,
+        scheduler=scheduler,
+        output=output,
+        wait_workers=wait_workers,
+        wait_timeout=wait_timeout,
+    )
     cfg = _config(config, overrides)
     source = cfg.source
     if client is not None and scheduler is not None:
         raise ConfigError("client and scheduler: give one (the client is already connected)")
-    if workers is not None and not 1 <= workers <= MAX_WORKERS:
-        raise ConfigError(
-            f"{names['workers']} {workers}: must be an integer between 1 and {MAX_WORKERS}"
-        )
     if workers is None:
         workers = get_path(cfg, "execution.workers", DEFAULT_WORKERS)
     if not scheduler and client is None:
         scheduler = get_path(cfg, "execution.scheduler")
     if batch_size is None:
         batch_size = get_path(cfg, "execution.batch_size", 0)
-    if batch_size < 0:
-        raise ConfigError(f"{names['batch_size']} {batch_size}: must be >= 0 (0: chosen)")
     out, label, default = _output_and_label(cfg, output, names)
     # the output is never the config; an existing output, resume and overwrite are the
     # engine's checks (under the output's lock)

@@ -10,6 +10,7 @@ import argparse
 import json
 import math
 import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -57,6 +58,9 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         if not args.plot.lower().endswith(".png"):
             raise ConfigError(f"--plot {args.plot}: the plot file must end in .png")
+        folder = Path(args.plot).parent
+        if not folder.is_dir():  # before the point is computed (the plot's own check is after)
+            raise ConfigError(f"--plot {args.plot}: folder {folder} does not exist")
         check_outputs(
             "evaluate", [("config", args.config)], [("--plot", args.plot)], args.overwrite
         )

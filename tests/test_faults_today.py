@@ -1,0 +1,77 @@
+"""Faults found by trying the code that landed on 2026-12-18 as an adversarial user would
+(docs/reliability.md, "Tried on the day's code"): each test fails without its fix."""
+
+from __future__ import annotations
+
+import pytest
+
+import groovewear
+from groovewear.sweeps.cli import main
+from groovewear.sweeps.errors import ConfigError
+
+TINY = '[model]\nfidelity = "standin"\n[sweep.operating]\nspeed_rpm = [2000, 3000]\n'
+
+
+@pytest.fixture
+def tiny(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / "tiny.toml"
+    path.write_text(TINY)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("keywords", "message"),
+    [
+        ({"workers": "2"}, "workers '2': must be an integer between 1 and 512"),
+        ({"workers": True}, "workers True: must be an integer between 1 and 512"),
+        ({"workers": 1.5}, "workers 1.5: must be an integer between 1 and 512"),
+        ({"batch_size": "x"}, "batch_size 'x': must be an integer >= 0 (0: chosen)"),
+        ({"batch_size": 1.5}, "batch_size 1.5: must be an integer >= 0 (0: chosen)"),
+        ({"batch_size": True}, "batch_size True: must be an integer >= 0 (0: chosen)"),
+        ({"scheduler": 8786}, "scheduler 8786: expected an address like tcp://host:8786"),
+        ({"output": 5}, "output 5: expected a file name or a Path"),
+        ({"wait_workers": -1}, "wait_workers -1: must be an integer >= 0"),
+        ({"wait_timeout": float("nan")}, "wait_timeout nan: must be a number of seconds >= 0"),
+        ({"wait_timeout": "5"}, "wait_timeout '5': must be a number of seconds >= 0"),
+    ],
+    ids=lambda v: repr(v) if isinstance(v, dict) else "",
+)
+def test_run_sweep_refuses_odd_keywords_in_one_line(tiny, keywords, message) -> None:
+    """Before: workers="2" and batch_size="x" raised TypeError ('<=' not supported ...);
+    batch_size=1.5 started a cluster whose workers logged TypeError tracebacks; workers=True
+    passed the bound and batch_size=True ran batches of one; the wait keywords and a scheduler
+    that is no string were checked (under the option's name, --wait-workers) only once a
+    scheduler answered."""
+    with pytest.raises(ConfigError) as caught:
+        groovewear.run_sweep(tiny, progress=False, echo=None, **keywords)
+    assert str(caught.value) == message
+    assert not list(tiny.parent.glob("results*"))  # before the default folder is made
+
+
+def test_sweep_wait_timeout_refused_before_the_scheduler_is_tried(tiny, capsys) -> None:
+    """Before: ``--wait-timeout -1 --scheduler tcp://127.0.0.1:1`` tried the address for 3 s and
+    exited 2 with 'no Dask scheduler answers there', never naming the bad option."""
+    argv = ["sweep", str(tiny), "-o", "x.nc", "--scheduler", "tcp://127.0.0.1:1"]
+    assert main([*argv, "--wait-timeout", "-1"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "groovewear sweep: --wait-timeout -1.0: must be a number of seconds >= 0"
+    )
+    assert main(["sweep", str(tiny), "-o", "x.nc", "--wait-timeout", "nan"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "groovewear sweep: --wait-timeout nan: must be a number of seconds >= 0"
+    )
+    assert not (tiny.parent / "x.nc").exists()
+
+
+def test_evaluate_plot_into_a_missing_folder_is_refused_before_the_point(tiny, capsys) -> None:
+    """Before: the point was computed and printed, then exit 2 with the plot module's
+    '--out nodir/x.png: directory nodir does not exist' (an option evaluate does not have)."""
+    one = tiny.parent / "one.toml"
+    one.write_text('[model]\nfidelity = "standin"\n')
+    assert main(["evaluate", str(one), "--plot", "nodir/x.png"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""  # nothing computed
+    assert captured.err.strip() == (
+        "groovewear evaluate: --plot nodir/x.png: folder nodir does not exist"
+    )
