@@ -49,6 +49,10 @@ API_NAMES = {
     "scheduler": "scheduler",
     "wait_workers": "wait_workers",
     "wait_timeout": "wait_timeout",
+    "resume": "resume",
+    "overwrite": "overwrite",
+    "client": "client",
+    "overrides": "overrides",
 }
 #: ... and ``groovewear sweep``'s options (the command calls :func:`execute_sweep` with these)
 CLI_NAMES = {
@@ -58,6 +62,10 @@ CLI_NAMES = {
     "scheduler": "--scheduler",
     "wait_workers": "--wait-workers",
     "wait_timeout": "--wait-timeout",
+    "resume": "--resume",
+    "overwrite": "--overwrite",
+    "client": "client",
+    "overrides": "--set",
 }
 
 
@@ -80,6 +88,10 @@ def check_arguments(
     output: object = None,
     wait_workers: object = 0,
     wait_timeout: object = 0.0,
+    resume: object = False,
+    overwrite: object = False,
+    client: object = None,
+    overrides: object = (),
 ) -> None:
     """Refuse, before the config is read or any process starts, an argument of the wrong type or
     out of its bounds (``workers="2"``, ``workers=True``, ``batch_size=1.5``,
@@ -106,6 +118,23 @@ def check_arguments(
         )
     if output is not None and not isinstance(output, (str, os.PathLike)):
         raise ConfigError(f"{names['output']} {_shown(output)}: expected a file name or a Path")
+    if resume and overwrite:
+        raise ConfigError(f"{names['resume']} and {names['overwrite']}: choose one")
+    if isinstance(overrides, (str, bytes)) or not isinstance(overrides, Sequence):
+        raise ConfigError(
+            f"{names['overrides']} {_shown(overrides)}: expected a list of PATH=VALUE texts, "
+            'e.g. ["groove.span_deg=30"]'
+        )
+    if client is not None and scheduler is not None:
+        raise ConfigError("client and scheduler: give one (the client is already connected)")
+    if client is not None:
+        from distributed import Client  # the caller has imported it to make the client
+
+        if not isinstance(client, Client):
+            raise ConfigError(
+                f"{names['client']}: expected a dask.distributed.Client, not "
+                f"{type(client).__name__}"
+            )
     if not (_is_integer(wait_workers) and wait_workers >= 0):
         raise ConfigError(
             f"{names['wait_workers']} {_shown(wait_workers)}: must be an integer >= 0"
@@ -197,11 +226,13 @@ def execute_sweep(
         output=output,
         wait_workers=wait_workers,
         wait_timeout=wait_timeout,
+        resume=resume,
+        overwrite=overwrite,
+        client=client,
+        overrides=overrides,
     )
     cfg = _config(config, overrides)
     source = cfg.source
-    if client is not None and scheduler is not None:
-        raise ConfigError("client and scheduler: give one (the client is already connected)")
     if workers is None:
         workers = get_path(cfg, "execution.workers", DEFAULT_WORKERS)
     if not scheduler and client is None:

@@ -34,8 +34,15 @@ def tiny(tmp_path, monkeypatch):
         ({"wait_workers": -1}, "wait_workers -1: must be an integer >= 0"),
         ({"wait_timeout": float("nan")}, "wait_timeout nan: must be a number of seconds >= 0"),
         ({"wait_timeout": "5"}, "wait_timeout '5': must be a number of seconds >= 0"),
+        ({"client": object()}, "client: expected a dask.distributed.Client, not object"),
+        (
+            {"overrides": "operating.speed_rpm=2500"},
+            "overrides 'operating.speed_rpm=2500': expected a list of PATH=VALUE texts, "
+            'e.g. ["groove.span_deg=30"]',
+        ),
+        ({"resume": True, "overwrite": True}, "resume and overwrite: choose one"),
     ],
-    ids=lambda v: repr(v) if isinstance(v, dict) else "",
+    ids=lambda v: "-".join(map(str, v)) if isinstance(v, dict) else "",
 )
 def test_run_sweep_refuses_odd_keywords_in_one_line(tiny, keywords, message) -> None:
     """Before: workers="2" and batch_size="x" raised TypeError ('<=' not supported ...);
