@@ -406,7 +406,7 @@ class _March:
                 b = per_joule * energy[j] / wi if marched[j] and wi > 0 else 0.0
                 peak = _peak_spread(c.qs_weight, c.impact_weight, box, a, b)
                 deepen[j] = peak * self.Vc / cell
-            race_rate = float(self.race_curve.rate(n)[-1]) * h
+            race_rate = self.race_curve.rate_col(n, -1) * h
             side_rate = float(np.max(self.side_curve.rate(n)[:2])) * self.Vc / side_area
             limits = [targets[ti] - n]
             # the profiles follow the drop and the ball's reach: GEOMETRY_STEP per step (the
@@ -457,7 +457,7 @@ class _March:
             # by more than the tolerance since the last solve (the profiles' geometry is the
             # step's, which ends early where the side edges' columns are rebuilt or the drop has
             # moved by GEOMETRY_STEP: their rate, which bounds the step, has changed)
-            u_step = abs(float(self.race_curve.at(n1)[-1] - self.race_curve.at(n)[-1])) * h
+            u_step = abs(self.race_curve.col(n1, -1) - self.race_curve.col(n, -1)) * h
             pieces = max(int(math.ceil(u_step / (self.tol * EQUILIBRIUM_STEP))), 1)
             drop_start = drop
             end = n1
@@ -469,7 +469,7 @@ class _March:
                 side_depth += inc * self.Vc / side_area
                 side_volume += float(inc.sum()) * self.Vc
                 drop = self.geo.drop + float(side_depth.mean())
-                u_race = float(self.race_curve.at(nb)[-1]) * h
+                u_race = self.race_curve.col(nb, -1) * h
                 at_target = k == pieces - 1 and nb >= targets[ti]
                 if (
                     abs(u_race - solved[1]) > self.tol * EQUILIBRIUM_STEP
@@ -515,8 +515,8 @@ class _March:
                     break
             last_dn = n1 - n
             # -- rates on this geometry and the update (17.2 steps 3, 4)
-            parts[0] += float(self.race_curve.at(n1)[0] - self.race_curve.at(n)[0])
-            joules = float(self.impact_curve.at(n1)[1] - self.impact_curve.at(n)[1])
+            parts[0] += self.race_curve.col(n1, 0) - self.race_curve.col(n, 0)
+            joules = self.impact_curve.col(n1, 1) - self.impact_curve.col(n, 1)
             for j, (e, c) in enumerate(zip(self.ends, contacts, strict=True)):
                 reach = floor[j] + c.approach
                 e.reach = max(e.reach, reach)

@@ -17,16 +17,16 @@ import numpy as np
 
 @nb.njit(cache=True)
 def _winkler_one(
-    gaps: np.ndarray, load: float, k_dx: float, guess: float
+    gaps: np.ndarray, load: float, k_dx: float, guess: float, g_min: float
 ) -> float:  # pragma: no cover
     """Penetration delta with k dx sum_i max(delta - gap_i, 0) = load [m]: Newton's method
     from above on that convex, piecewise linear function of delta, delta <- (load / (k dx) +
     sum_{gap_i < delta} gap_i) / #{gap_i < delta}, which falls monotonically to the exact root in
     a few passes (no sort). It starts from one Newton step from ``guess`` where that lies between
     the nearest gap and the bound min(gap) + load / (k dx) (from either side of the root a Newton
-    step on a convex function lands at or above it): the same root, in fewer passes."""
+    step on a convex function lands at or above it): the same root, in fewer passes. ``g_min``
+    is min(gaps) (the caller's, found as it gathers them)."""
     L = load / k_dx
-    g_min = gaps.min()
     delta = g_min + L  # all the load on the nearest point: an upper bound
     if g_min < guess < delta:
         total = 0.0
@@ -148,11 +148,13 @@ def _profile_contacts(
             lim = min(lim, gaps[i])
         lim += P / k_dx
         m = 0
+        c_min = lim
         for i in range(lo_i, hi_i):
             if gaps[i] < lim:
                 cand[m] = gaps[i]
+                c_min = min(c_min, gaps[i])
                 m += 1
-        delta = _winkler_one(cand[:m], P, k_dx, guess)
+        delta = _winkler_one(cand[:m], P, k_dx, guess, c_min)
         guess = delta
         d_max = max(d_max, delta)
         if k > 0 and delta > d_sharp:
@@ -161,7 +163,7 @@ def _profile_contacts(
         for i in range(lo_i, hi_i):
             p = delta - gaps[i]
             if p > 0:
-                w = p**exponent
+                w = p if exponent == 1.0 else p**exponent  # x**1.0 is x exactly
                 if k == 0:
                     if w > imp_out[i]:
                         imp_out[i] = w
@@ -195,7 +197,15 @@ def _peak_spread(
     fastest-deepening point of a removal spread over a particle (docs/model.md 17.2)."""
     n, m = qs.size, box.size
     best = 0.0
-    for i in range(n + m - 1):
+    # only where a weight is nonzero (the sums elsewhere are zero, the terms of zeros add 0)
+    first, last = n, -1
+    for i in range(n):
+        if qs[i] != 0.0 or imp[i] != 0.0:
+            first = min(first, i)
+            last = i
+    if last < 0:
+        return 0.0
+    for i in range(first, last + m):
         sq = 0.0
         si = 0.0
         for k in range(max(0, i - n + 1), min(m, i + 1)):

@@ -51,6 +51,9 @@ class _Curve:
 
     def __post_init__(self) -> None:
         self._memo: dict[float, np.ndarray] = {}
+        self._col_memo: dict[tuple[float, int], float] = {}
+        self._rows: list | None = None
+        self._slope_rows: list = []
         self._nodes = [float(v) for v in self.N]
         self._slopes = [
             (self.values[i + 1] - self.values[i]) / (self.N[i + 1] - self.N[i])
@@ -82,6 +85,37 @@ class _Curve:
         """d values / dN on the segment holding n (per pass)."""
         i = min(max(bisect.bisect_right(self._nodes, n) - 1, 0), len(self._nodes) - 2)
         return self._slopes[i]
+
+    def col(self, n: float, c: int) -> float:
+        """``float(self.at(n)[c])`` for one column, in scalars (the same operations, so the
+        same value, without the whole row)."""
+        key = (n, c)
+        got = self._col_memo.get(key)
+        if got is not None:
+            return got
+        if self._rows is None:
+            self._rows = self.values.tolist()
+            self._slope_rows = [s.tolist() for s in self._slopes]
+        N, rows = self._nodes, self._rows
+        if n <= N[0]:
+            value = rows[0][c]
+        elif n >= N[-1]:
+            value = rows[-1][c] + self._slope_rows[-1][c] * (n - N[-1])
+        else:
+            i = bisect.bisect_right(N, n) - 1
+            t = (n - N[i]) / (N[i + 1] - N[i])
+            value = rows[i][c] + t * (rows[i + 1][c] - rows[i][c])
+        if len(self._col_memo) >= 64:
+            self._col_memo.clear()
+        self._col_memo[key] = value
+        return value
+
+    def rate_col(self, n: float, c: int) -> float:
+        """``float(self.rate(n)[c])``."""
+        if self._rows is None:
+            self.col(0.0, c)
+        i = min(max(bisect.bisect_right(self._nodes, n) - 1, 0), len(self._nodes) - 2)
+        return self._slope_rows[i][c]
 
 
 def _law_values(ff: Any, cols: damage.SurfaceColumns, cycles: float, n_groups: int) -> np.ndarray:
@@ -149,10 +183,19 @@ def quasi_static_contact(params: Any, load: float, H: float) -> tuple[float, flo
     ``groove.end_edge_shape`` capped at a = w/2 with p0 raised to carry the load, truncated at H
     (the capped semi-axis stays, the other grows by lambda^2): ``ends.capped_contact``, the
     arithmetic of ``ends.end_edges``'s quasi-static contact."""
-    from groovewear.model.ends import capped_contact
-    from groovewear.model.groove import end_edge_shape
+    return _contact_at(params, params.groove.edge_radius, load, H)
 
-    shape = end_edge_shape(params)
+
+def _contact_at(params: Any, r: float, load: float, H: float) -> tuple[float, float, float, float]:
+    """:func:`quasi_static_contact` of a fillet of radius ``r``: ``groove.end_edge_shape``'s
+    curvatures (1/R, 1/R, 1/r, -1/r_o) straight to ``hertz.contact_shape`` (cached), without a
+    copy of the parameters per radius (the same shape, the same arithmetic)."""
+    from groovewear.model.ends import capped_contact
+    from groovewear.model.hertz import contact_shape
+
+    b = params.bearing
+    R = b.ball_diameter / 2.0
+    shape = contact_shape(1 / R, 1 / R, 1.0 / r, -1.0 / b.outer_curvature, params.ball, params.ring)
     a_e, b_e = (float(v) for v in shape.semi_axes(max(load, 0.0)))
     return capped_contact(a_e, b_e, load, params.groove.width, H)
 
@@ -171,7 +214,7 @@ class _EndTable:
         P = max(ctx.end_load0)
 
         def p0_end(r: float) -> float:
-            return quasi_static_contact(params.with_(groove={"edge_radius": r}), P, math.inf)[2]
+            return _contact_at(params, r, P, math.inf)[2]
 
         flat = p0_end(1.0)
         r_max = r_e
@@ -198,9 +241,8 @@ class _EndTable:
         self.aspect = np.zeros((2, self.radius.size))
         self.semi_x = np.zeros((2, self.radius.size))
         for k, r in enumerate(radii):
-            pr = params.with_(groove={"edge_radius": r})
             for j in range(2):
-                sx, sy, p0, _ = quasi_static_contact(pr, ctx.end_load0[j], math.inf)
+                sx, sy, p0, _ = _contact_at(params, r, ctx.end_load0[j], math.inf)
                 self.p0[j, k], self.aspect[j, k], self.semi_x[j, k] = p0, sy / sx, sx
         self._curves: dict[int, list[_Curve]] = {}
 
@@ -227,7 +269,7 @@ class _EndTable:
         out: list[damage.SurfaceColumns] = []
         done: dict[tuple, damage.SurfaceColumns] = {}
         for j in range(2):
-            contact = quasi_static_contact(pr, ctx.end_load0[j], self.H)
+            contact = _contact_at(ctx.params, r, ctx.end_load0[j], self.H)
             if contact in done:
                 out.append(done[contact])
                 continue
@@ -284,11 +326,11 @@ class _EndTable:
         if t >= 1.0:  # on the next tabulated radius (r_max, where a blended edge is pinned)
             i, t = i + 1, 0.0
         lo = self.curves(i)[end]
-        inc_lo = float(lo.at(n1)[0] - lo.at(n0)[0])
+        inc_lo = lo.col(n1, 0) - lo.col(n0, 0)
         if t <= 0.0:
             return inc_lo
         hi = self.curves(i + 1)[end]
-        inc_hi = float(hi.at(n1)[0] - hi.at(n0)[0])
+        inc_hi = hi.col(n1, 0) - hi.col(n0, 0)
         if inc_lo > 0 and inc_hi > 0:
             return math.exp((1 - t) * math.log(inc_lo) + t * math.log(inc_hi))
         return (1 - t) * inc_lo + t * inc_hi
@@ -298,9 +340,9 @@ class _EndTable:
         i, t = self.weights(r)
         if t >= 1.0:
             i, t = i + 1, 0.0
-        rate = float(self.curves(i)[end].rate(n)[0])
+        rate = self.curves(i)[end].rate_col(n, 0)
         if t > 0.0:
-            rate = max(rate, float(self.curves(i + 1)[end].rate(n)[0]))
+            rate = max(rate, self.curves(i + 1)[end].rate_col(n, 0))
         return rate
 
     def radius_at_p0(self, end: int, limit: float) -> float:
@@ -395,16 +437,22 @@ def raceway_at_ends(state: Any, n: float) -> float:
     ends' azimuths, the larger [m] (from the raceway's curve, no equilibrium)."""
     if n <= 0:
         return 0.0
-    index, u = raceway_depth(state, n)
-    if not u.size:
+    if state.race_groups is None:
+        state.race_groups = raceway_groups(state)
+    index, psi_r, group, curve, rows, _ = state.race_groups
+    if not index.size:
+        return 0.0
+    if curve is None:
         return 0.0
     if not hasattr(state, "_near_ends"):
-        psi_r = state.race_groups[1]
         state._near_ends = [
             int(np.argmin(np.abs((psi_r - p + math.pi) % (2 * math.pi) - math.pi)))
             for p in state.azimuths
         ]
-    return float(max(u[i] for i in state._near_ends))
+    # raceway_depth's value at those two positions alone (the same arithmetic, per column)
+    return float(
+        max(curve.col(n, int(group[i])) / float(rows[group[i]]) * state.h for i in state._near_ends)
+    )
 
 
 def equilibrium(state: Any, n: float, drop: float) -> tuple[float, tuple, float]:
