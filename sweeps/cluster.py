@@ -24,7 +24,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from groovewear.sweeps.errors import ConfigError, RunError, one_line
-from groovewear.sweeps.stops import sigint_blocked
+from groovewear.sweeps.stops import deferred, sigint_blocked
 
 
 def worker_environ() -> dict[str, object]:
@@ -173,9 +173,14 @@ def _open_client(
                 _announce(client, quiet)
                 yield client
             finally:
-                client.close()
+                # a stop signal that comes while the cluster closes is raised once it has
+                # closed: cut short, the close went on in Dask's thread after the logs were
+                # given back to stderr ("distributed.nanny - INFO - Nanny at ... closed.")
+                with deferred():
+                    client.close()
         finally:
-            cluster.close()
+            with deferred():
+                cluster.close()
         return
 
     if not isinstance(scheduler, str) or not scheduler.strip():

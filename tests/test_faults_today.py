@@ -82,3 +82,34 @@ def test_evaluate_plot_into_a_missing_folder_is_refused_before_the_point(tiny, c
     assert captured.err.strip() == (
         "groovewear evaluate: --plot nodir/x.png: folder nodir does not exist"
     )
+
+
+def test_a_stop_while_the_cluster_closes_lets_it_close(tmp_path, monkeypatch, capfd) -> None:
+    """Ctrl-C just as a sweep's own cluster closes (its batches all done): before, the
+    KeyboardInterrupt cut LocalCluster.close short, the logs went back to stderr and Dask's
+    thread went on closing: ``...the --resume2026-12-18 18:21:38,291 - distributed.nanny -
+    INFO - Nanny at 'tcp://127.0.0.1:33649' closed.`` after the resume hint (2 of 4 tries).
+    Now the close runs to its end and the stop is raised after it."""
+    import os
+    import signal
+
+    from distributed import LocalCluster
+
+    from groovewear.sweeps.cluster import open_client
+    from groovewear.sweeps.stops import stop_signals
+
+    closed: list[str] = []
+    original = LocalCluster.close
+
+    def close(self, *args, **kwargs):
+        os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C as the close starts
+        result = original(self, *args, **kwargs)
+        closed.append(self.status.name)
+        return result
+
+    monkeypatch.setattr(LocalCluster, "close", close)
+    with pytest.raises(KeyboardInterrupt), stop_signals():
+        with open_client(None, 1, quiet=True, log_file=tmp_path / "dask.log") as client:
+            assert client.submit(sum, [1, 2]).result() == 3
+    assert closed == ["closed"]
+    assert "distributed" not in capfd.readouterr().err
