@@ -44,6 +44,7 @@ from groovewear.model.evolution_profiles import (
     _open_profile,
     _peak_spread,
     _profile_contacts,
+    _relief,
     _window,
     particle_kernel,
 )
@@ -284,7 +285,7 @@ class _March:
         the displaced material is plastic flow (no mass), into the lip."""
         before = e.surface
         dx = e.x[1] - e.x[0]
-        relief = float(before.max() - before.min())
+        relief = float(_relief(before))
         ne = max(int(math.ceil(math.sqrt(2.0 * target * min(relief, floor)) / dx)), 1)
         # the run-in acts at the sharpest contact: around its support point
         lo = max(support - 2 * ne, 0)
@@ -568,7 +569,7 @@ class _March:
         (s0 = 0) worn down to the ball's reach ``floor``, the only shape a translation keeps."""
         start = self._trail_start(c)
         lo = start - TRAIL_POINTS
-        if lo < 0 or np.any(e.s0[lo:] != 0.0):
+        if lo < 0 or lo < e.raceway_from():
             return False
         trail = e.surface[lo:start]
         return bool(np.all(trail <= -floor * (1.0 - 1e-9)) and np.all(e.worn[lo:start] > 0))

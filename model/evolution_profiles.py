@@ -173,6 +173,17 @@ def _profile_contacts(
 
 
 @nb.njit(cache=True)
+def _relief(s: np.ndarray) -> float:  # pragma: no cover - compiled
+    """max(s) - min(s)."""
+    hi = s[0]
+    lo = s[0]
+    for v in s:
+        hi = max(hi, v)
+        lo = min(lo, v)
+    return hi - lo
+
+
+@nb.njit(cache=True)
 def _window(s: np.ndarray, deep: float) -> tuple:  # pragma: no cover - compiled
     """(the last point below the raceway by 1 nm, the last point up to it at least ``deep``
     below it; 0 for none): the ends of an end edge's contact window (``_March._contacts``)."""
@@ -343,6 +354,15 @@ class _End:
     local_approach: float = 0.0  # the largest contact penetration so far [m]
 
     _surface: np.ndarray | None = None
+    _raceway_from: int = -1
+
+    def raceway_from(self) -> int:
+        """The first grid point from which the new profile s0 is the raceway (0) to the end:
+        s0 never changes and grows only by raceway points (:meth:`extend`), so once."""
+        if self._raceway_from < 0:
+            nonzero = np.nonzero(self.s0 != 0.0)[0]
+            self._raceway_from = int(nonzero[-1]) + 1 if nonzero.size else 0
+        return self._raceway_from
 
     @property
     def surface(self) -> np.ndarray:

@@ -245,6 +245,8 @@ class _EndTable:
                 sx, sy, p0, _ = _contact_at(params, r, ctx.end_load0[j], math.inf)
                 self.p0[j, k], self.aspect[j, k], self.semi_x[j, k] = p0, sy / sx, sx
         self._curves: dict[int, list[_Curve]] = {}
+        self._p0_rows = self.p0.tolist()
+        self._p0_segments: dict[tuple[int, int], tuple] = {}
 
     def curves(self, k: int) -> list[_Curve]:
         """The law's quasi-static removal of each end's columns at radius k against N."""
@@ -348,14 +350,19 @@ class _EndTable:
     def radius_at_p0(self, end: int, limit: float) -> float:
         """The radius at which the elastic peak pressure falls to ``limit`` (log-log
         interpolation; r_max if no tabulated radius gets there)."""
-        p = self.p0[end]
+        p = self._p0_rows[end]
         if p[0] <= limit:
             return float(self.radius[0])
         if p[-1] > limit:
             return self.r_max
-        k = int(np.argmax(p <= limit))
-        lr = self.log_r[k - 1 : k + 1]
-        lp = np.log(p[k - 1 : k + 1])
+        k = next(i for i, v in enumerate(p) if v <= limit)
+        key = (end, k)
+        if key not in self._p0_segments:  # the bracket's logs, once per bracket
+            self._p0_segments[key] = (
+                self.log_r[k - 1 : k + 1],
+                np.log(self.p0[end][k - 1 : k + 1]),
+            )
+        lr, lp = self._p0_segments[key]
         return float(np.exp(lr[0] + (math.log(limit) - lp[0]) * (lr[1] - lr[0]) / (lp[1] - lp[0])))
 
 
