@@ -243,8 +243,8 @@ class _March:
             s, x = e.surface, e.x
         xs = np.ascontiguousarray(x[lo:hi])
         ss = np.ascontiguousarray(s[lo:hi])
-        qs = np.zeros(xs.size)
-        imp = np.zeros(xs.size)
+        qs = np.empty(xs.size)  # the kernel sets every point
+        imp = np.empty(xs.size)
         delta, sup, d_max = _profile_contacts(
             xs,
             ss,

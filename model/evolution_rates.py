@@ -246,6 +246,7 @@ class _EndTable:
                 self.p0[j, k], self.aspect[j, k], self.semi_x[j, k] = p0, sy / sx, sx
         self._curves: dict[int, list[_Curve]] = {}
         self._p0_rows = self.p0.tolist()
+        self._weights: dict[float, tuple[int, float]] = {}
         self._p0_segments: dict[tuple[int, int], tuple] = {}
 
     def curves(self, k: int) -> list[_Curve]:
@@ -305,12 +306,19 @@ class _EndTable:
 
     def weights(self, r: float) -> tuple[int, float]:
         """Bracketing index and weight in log r."""
+        got = self._weights.get(r)
+        if got is not None:  # a step asks for the same radius several times
+            return got
         lr = self._log_r
         if len(lr) == 1:
             return 0, 0.0
         x = math.log(min(max(r, self._r_lo), self._r_hi))
         i = min(max(bisect.bisect_right(lr, x) - 1, 0), len(lr) - 2)
-        return i, (x - lr[i]) / (lr[i + 1] - lr[i])
+        got = i, (x - lr[i]) / (lr[i + 1] - lr[i])
+        if len(self._weights) >= 16:
+            self._weights.clear()
+        self._weights[r] = got
+        return got
 
     def log_interp(self, arr: np.ndarray, r: float) -> float:
         i, t = self.weights(r)
