@@ -20,6 +20,7 @@ __all__ = [
     "Named",
     "check_outputs",
     "check_study_name",
+    "holds",
     "same_file",
 ]
 
@@ -43,6 +44,16 @@ def same_file(a: Path, b: Path) -> bool:
     try:
         return os.path.samefile(a, b)
     except OSError:  # one of them does not exist
+        return False
+
+
+def holds(folder: Path, path: Path) -> bool:
+    """Whether ``path`` lies inside ``folder`` (resolved: through symbolic links and ``..``),
+    as a config inside a Zarr store or a sweep's parts folder that the command replaces or
+    removes whole."""
+    try:
+        return folder.resolve() in path.resolve().parents
+    except (OSError, RuntimeError):  # a symlink loop
         return False
 
 
@@ -88,6 +99,12 @@ def check_outputs(
                 raise ConfigError(
                     f"{where}: is {in_label} {path}, an input of this command; give "
                     f"another file name (an input is never overwritten, {OVERWRITE} included)"
+                )
+            if holds(out, path):
+                raise ConfigError(
+                    f"{where}: holds {in_label} {path}, an input of this command; give "
+                    f"another name or move the input out (a folder the command writes is "
+                    f"replaced or removed whole, {OVERWRITE} included)"
                 )
         if overwrite or not (out.exists() or out.is_symlink()):
             continue

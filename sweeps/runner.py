@@ -240,10 +240,18 @@ def execute_sweep(
     if batch_size is None:
         batch_size = get_path(cfg, "execution.batch_size", 0)
     out, label, default = _output_and_label(cfg, output, names)
-    # the output is never the config; an existing output, resume and overwrite are the
-    # engine's checks (under the output's lock)
+    # the output is never the config, nor holds it (a Zarr store is replaced whole), nor
+    # are the run's own files, which it removes at its end (<output>.parts/, <output>.lock);
+    # an existing output, resume and overwrite are the engine's checks (under the lock)
     if not source.startswith("<"):
-        check_outputs("sweep", [("config", source)], [(label, out)], overwrite=True)
+        from groovewear.sweeps.locks import lock_path_of
+        from groovewear.sweeps.parts import parts_dir_of
+
+        own = [
+            (f"{label} {out}: its parts folder", parts_dir_of(out)),
+            (f"{label} {out}: its lock file", lock_path_of(out)),
+        ]
+        check_outputs("sweep", [("config", source)], [(label, out), *own], overwrite=True)
     if default and not out.parent.exists():
         out.parent.mkdir(parents=True)  # the default results/ folder; a given one must exist
     plan = plan_sweep(cfg, source)

@@ -113,3 +113,45 @@ def test_a_stop_while_the_cluster_closes_lets_it_close(tmp_path, monkeypatch, ca
             assert client.submit(sum, [1, 2]).result() == 3
     assert closed == ["closed"]
     assert "distributed" not in capfd.readouterr().err
+
+
+def _sweep_refused(argv: list[str], capsys) -> str:
+    assert main(["sweep", *argv, "-q"]) == 2
+    return capsys.readouterr().err.strip()
+
+
+def test_a_sweep_never_removes_its_config_with_its_own_files(tiny, capsys) -> None:
+    """Before, each of these ran (exit 0) and deleted the config at its end or start: a config
+    named ``<output>.lock`` (the lock file is removed when the run ends), a config inside
+    ``<output>.parts/`` (removed once the file is written) and a config inside the Zarr store
+    it replaces with ``--overwrite`` (also through a symbolic link)."""
+    work = tiny.parent
+    lock = work / "lk.nc.lock"
+    lock.write_text(TINY)
+    assert _sweep_refused([str(lock), "-o", "lk.nc"], capsys) == (
+        f"groovewear sweep: --output lk.nc: its lock file lk.nc.lock: is config {lock}, an "
+        "input of this command; give another file name (an input is never overwritten, "
+        "--overwrite included)"
+    )
+    (work / "pp.nc.parts").mkdir()
+    inside = work / "pp.nc.parts" / "c.toml"
+    inside.write_text(TINY)
+    assert _sweep_refused([str(inside), "-o", "pp.nc"], capsys) == (
+        f"groovewear sweep: --output pp.nc: its parts folder pp.nc.parts: holds config "
+        f"{inside}, an input of this command; give another name or move the input out (a "
+        "folder the command writes is replaced or removed whole, --overwrite included)"
+    )
+    store = work / "in.zarr"
+    store.mkdir()
+    (store / "zarr.json").write_text('{"zarr_format": 3, "node_type": "group"}')
+    config = store / "cfg.toml"
+    config.write_text(TINY)
+    (work / "link.toml").symlink_to(config)
+    for given in (str(config), "link.toml"):
+        assert _sweep_refused([given, "-o", "in.zarr", "--overwrite"], capsys) == (
+            f"groovewear sweep: --output in.zarr: holds config {given}, an input of this "
+            "command; give another name or move the input out (a folder the command writes "
+            "is replaced or removed whole, --overwrite included)"
+        )
+    assert lock.read_text() == inside.read_text() == config.read_text() == TINY
+    assert not (work / "lk.nc").exists() and not (work / "pp.nc").exists()
