@@ -163,13 +163,26 @@ def _output_and_label(
     ``<config>: output.path =``, or ``output`` for the default) and whether it is the default
     ``results/<config stem>.nc``."""
     if output is not None and str(output) != "":
-        return Path(output), names["output"], False
+        return Path(_file_name(output, names["output"])), names["output"], False
     configured = get_path(config, "output.path")
     if configured:
-        return Path(configured), f"{config.source}: output.path =", False
+        label = f"{config.source}: output.path ="
+        return Path(_file_name(configured, label)), label, False
     source = config.source
     stem = Path(source).stem if source and not source.startswith("<") else "sweep"
     return Path("results") / f"{stem}.nc", "output", True
+
+
+def _file_name(output: str | os.PathLike[str], label: str) -> str | os.PathLike[str]:
+    """``output`` unless it is written as a folder (``results/``: ``Path`` drops the slash, and
+    the sweep would be written as a file of the folder's name)."""
+    text = os.fspath(output)
+    if isinstance(text, str) and text.endswith(("/", os.sep)):
+        raise ConfigError(
+            f"{label} {text}: ends in '/', a folder; give a file name "
+            f"({text}sweep.nc, or {text}sweep.zarr for a Zarr store)"
+        )
+    return output
 
 
 def _config(config: str | Path | Config | dict[str, Any], overrides: Sequence[str]) -> Config:

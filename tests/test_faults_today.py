@@ -155,3 +155,21 @@ def test_a_sweep_never_removes_its_config_with_its_own_files(tiny, capsys) -> No
         )
     assert lock.read_text() == inside.read_text() == config.read_text() == TINY
     assert not (work / "lk.nc").exists() and not (work / "pp.nc").exists()
+
+
+def test_an_output_written_as_a_folder_is_refused(tiny, capsys) -> None:
+    """Before: ``-o nodir/`` (or ``[output] path = "res/"``) wrote the sweep as a netCDF file
+    named ``nodir`` (exit 0)."""
+    assert _sweep_refused([str(tiny), "-o", "nodir/"], capsys) == (
+        "groovewear sweep: --output nodir/: ends in '/', a folder; give a file name "
+        "(nodir/sweep.nc, or nodir/sweep.zarr for a Zarr store)"
+    )
+    configured = tiny.parent / "op.toml"
+    configured.write_text(TINY + '[output]\npath = "res/"\n')
+    assert _sweep_refused([str(configured)], capsys) == (
+        f"groovewear sweep: {configured}: output.path = res/: ends in '/', a folder; give a "
+        "file name (res/sweep.nc, or res/sweep.zarr for a Zarr store)"
+    )
+    with pytest.raises(ConfigError, match=r"^output results/: ends in '/', a folder"):
+        groovewear.run_sweep(tiny, output="results/", progress=False, echo=None)
+    assert not list(tiny.parent.glob("nodir*")) and not list(tiny.parent.glob("res*"))
