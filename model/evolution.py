@@ -47,6 +47,8 @@ from groovewear.model.evolution_profiles import (
     _relief,
     _window,
     particle_kernel,
+    trail_kind,
+    translate_front,
 )
 from groovewear.model.evolution_rates import (
     _Context,
@@ -105,8 +107,6 @@ STEADY_STEPS = 4
 STEADY_TOL = 0.01
 JUMP_FIRST = 4.0
 JUMP_GROWTH = 4.0
-#: The trail behind a receding front a jump extends (grid points, at the ball's reach).
-TRAIL_POINTS = 20
 
 
 class EvolutionError(ValueError):
@@ -433,7 +433,8 @@ class _March:
             state = [*r_eq, *energy]
             state += [self.table.removal(j, r_eq[j], n, n + 1.0) for j in range(2)]
             recent = (recent + [np.array([n, *state, *floor, drop])])[-STEADY_STEPS:]
-            travel = [j for j in range(2) if self._trail(self.ends[j], contacts[j], floor[j])]
+            kinds = [self._trail(self.ends[j], contacts[j], floor[j]) for j in range(2)]
+            travel = [j for j in range(2) if kinds[j]]
             if travel and not _steady(recent):
                 travel = []
             dn = regular
@@ -529,7 +530,7 @@ class _March:
                 lo = c.lo
                 if j in travel:
                     volume = (qs + (imp if marched[j] else 0.0)) * self.Vc
-                    shift, left = self._jump(e, c, volume, reach)
+                    shift, left = self._jump(e, c, volume, reach, kinds[j])
                     lo += shift
                     qs *= left
                     imp = imp * left if marched[j] else imp
@@ -563,38 +564,24 @@ class _March:
                 ti += 1
         return snaps
 
-    def _trail(self, e: _End, c: _Contact, floor: float) -> bool:
-        """Whether end ``e``'s front recedes at the ball's reach: behind its contacts' window
-        (and one particle's spread) a trail of TRAIL_POINTS points on the new groove's raceway
-        (s0 = 0) worn down to the ball's reach ``floor``, the only shape a translation keeps."""
-        start = self._trail_start(c)
-        lo = start - TRAIL_POINTS
-        if lo < 0 or lo < e.raceway_from():
-            return False
-        trail = e.surface[lo:start]
-        return bool(np.all(trail <= -floor * (1.0 - 1e-9)) and np.all(e.worn[lo:start] > 0))
+    def _trail(self, e: _End, c: _Contact, floor: float) -> int:
+        """Whether end ``e``'s front recedes at the ball's reach ``floor``, behind its contacts'
+        window and one particle's spread (:func:`evolution_profiles.trail_kind`: 1 on a flat
+        trail, 2 on a rippled one, 0 for neither)."""
+        return trail_kind(e, self._trail_start(c), floor, GEOMETRY_STEP)
 
     def _trail_start(self, c: _Contact) -> int:
         k = max(int(round(self.geom.d / (2.0 * self.dx))), 0)
         return c.lo - 2 * k - 2
 
-    def _jump(self, e: _End, c: _Contact, volume: float, reach: float) -> tuple[int, float]:
+    def _jump(
+        self, e: _End, c: _Contact, volume: float, reach: float, kind: int = 1
+    ) -> tuple[int, float]:
         """Translate end ``e``'s front by the whole grid points the removed ``volume`` [m^3]
-        fills (docs/model.md 17.2, travelling-front jump): the trail it leaves is worn down to
-        the ball's ``reach`` (the deposit's floor, which the front's overflow completes behind
-        it) under the trail's run-in (the mean of its last TRAIL_POINTS points), which the
-        front pushes into the lip as it goes. Returns the shift and the fraction of the
-        removal left to deposit as a step's (less than one grid point's)."""
-        start = self._trail_start(c)
-        lo = start - TRAIL_POINTS
-        cell = (e.x[1] - e.x[0]) * e.width
-        fill_plastic = float(e.plastic[lo:start].mean())
-        fill_worn = max(reach - fill_plastic, 0.0)
-        k = int(volume / (cell * fill_worn)) if fill_worn > 0 else 0
-        left = (volume - k * cell * fill_worn) / volume if volume > 0 else 1.0
-        e.translate(start, k, fill_worn, fill_plastic)
-        e.lip += k * cell * fill_plastic
-        return k, left
+        fills (docs/model.md 17.2, travelling-front jump; :func:`evolution_profiles.
+        translate_front`). Returns the shift and the fraction of the removal left to deposit
+        as a step's (less than one grid point's)."""
+        return translate_front(e, self._trail_start(c), volume, reach, kind)
 
     def side_columns(self, dist: Any) -> damage.SurfaceColumns:
         return side_columns(self, dist)

@@ -388,13 +388,19 @@ class _End:
         self.plastic = np.concatenate([self.plastic, z])
         self.changed()
 
-    def translate(self, start: int, k: int, fill_worn: float, fill_plastic: float) -> None:
+    def translate(
+        self, start: int, k: int, fill_worn: float | np.ndarray, fill_plastic: float | np.ndarray
+    ) -> None:
         """Move the profile from grid index ``start`` on by ``k`` points into the ring (a
         travelling front, docs/model.md 17.2): the k points opened at ``start`` take the
-        trail's removal ``fill_worn`` and run-in ``fill_plastic``. Only where the new profile
+        trail's removal ``fill_worn`` and run-in ``fill_plastic`` (numbers, or a rippled
+        trail's pattern of points, repeated over the k points). Only where the new profile
         is the raceway (s0 = 0 from ``start`` on)."""
         if k <= 0:
             return
+        if isinstance(fill_worn, np.ndarray):
+            fill_worn = np.resize(fill_worn, k)
+            fill_plastic = np.resize(np.asarray(fill_plastic), k)
         n = self.x.size
         dx = self.x[1] - self.x[0]
         self.extend(self.x[0] + (n + k) * dx)
@@ -403,6 +409,73 @@ class _End:
             arr[start + k : m] = arr[start : m - k].copy()
             arr[start : start + k] = fill
         self.changed()
+
+
+#: The trail behind a receding front a jump extends (grid points, at the ball's reach).
+TRAIL_POINTS = 20
+#: ... and the rippled trail a jump repeats (grid points: several of its ripples, docs/model.md
+#: 17.2).
+RIPPLE_POINTS = 80
+
+
+def trail_kind(e: _End, start: int, floor: float, geometry_step: float) -> int:
+    """Whether end ``e``'s front recedes at the ball's reach ``floor``: before grid index
+    ``start`` (behind the contacts' window and one particle's spread) a trail of TRAIL_POINTS
+    points on the new groove's raceway (s0 = 0) worn down to the reach (1: a flat trail, which
+    a translation fills at the reach), or else a rippled trail: RIPPLE_POINTS worn points, of
+    which the last TRAIL_POINTS reach the floor somewhere and one stands above it by
+    ``geometry_step`` or more (2: the steps' deposits and run-in left it rippled; a translation
+    repeats its pattern, docs/model.md 17.2); 0 for neither. A trail within ``geometry_step``
+    of the floor is a flat one the floor has just passed (the drop moving), not a ripple."""
+    lo = start - TRAIL_POINTS
+    if lo < 0 or lo < e.raceway_from():
+        return 0
+    trail = e.surface[lo:start]
+    at_reach = trail <= -floor * (1.0 - 1e-9)
+    if np.all(e.worn[lo:start] > 0) and np.all(at_reach):
+        return 1
+    lo = start - RIPPLE_POINTS
+    if not at_reach.any() or lo < max(e.raceway_from(), 0):
+        return 0
+    if float(e.surface[lo:start].max()) < -floor + geometry_step:
+        return 0
+    return 2 if np.all(e.worn[lo:start] > 0) else 0
+
+
+def translate_front(
+    e: _End, start: int, volume: float, reach: float, kind: int
+) -> tuple[int, float]:
+    """Translate end ``e``'s profile from grid index ``start`` on by the whole grid points the
+    removed ``volume`` [m^3] fills (docs/model.md 17.2, travelling-front jump). On a flat
+    trail (``kind`` 1) the opened points are worn down to the ball's ``reach`` (the deposit's
+    floor, which the front's overflow completes behind it) under the trail's run-in (the mean
+    of its last TRAIL_POINTS points); on a rippled one (2) they repeat its last RIPPLE_POINTS
+    points' removal and run-in, as the steps left them. The run-in they carry goes into the
+    lip. Returns the shift and the fraction of the removal left to deposit as a step's (less
+    than one grid point's)."""
+    cell = (e.x[1] - e.x[0]) * e.width
+    if kind == 2:
+        lo = start - RIPPLE_POINTS
+        worn = e.worn[lo:start].copy()
+        plastic = e.plastic[lo:start].copy()
+        per = float(worn.sum()) * cell
+        whole = int(volume / per) if per > 0 else 0
+        filled = np.cumsum(worn) * cell + whole * per
+        r = int(np.searchsorted(filled, volume, side="right"))  # < RIPPLE_POINTS
+        k = whole * RIPPLE_POINTS + r
+        got = float(filled[r - 1]) if r else whole * per
+        left = (volume - got) / volume if volume > 0 else 1.0
+        e.translate(start, k, worn, plastic)
+        e.lip += float(np.resize(plastic, k).sum()) * cell
+        return k, left
+    lo = start - TRAIL_POINTS
+    fill_plastic = float(e.plastic[lo:start].mean())
+    fill_worn = max(reach - fill_plastic, 0.0)
+    k = int(volume / (cell * fill_worn)) if fill_worn > 0 else 0
+    left = (volume - k * cell * fill_worn) / volume if volume > 0 else 1.0
+    e.translate(start, k, fill_worn, fill_plastic)
+    e.lip += k * cell * fill_plastic
+    return k, left
 
 
 @dataclass
@@ -522,4 +595,4 @@ def _deposit_into(
         worn[i] += room_i / cell
 
 
-__all__ = ["particle_kernel"]
+__all__ = ["particle_kernel", "trail_kind", "translate_front"]
