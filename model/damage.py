@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from scipy.special import gamma as gamma_function
 
-from groovewear.model import _kernels, laws
+from groovewear.model import _kernels, _kernels_chain, laws
 from groovewear.model.bonds import fatigue_threshold, impact_coefficient_factor
 from groovewear.model.parameters import Numerics
 
@@ -82,7 +82,7 @@ class _Powered:
         g = (columns.force / F_b) ** exponent
         # the stable ascending order: a fast sort, then each run of equal g by index
         order = np.argsort(g)
-        _kernels.stable_ties(order, g)
+        _kernels_chain.stable_ties(order, g)
         n = g.size
         self.g, self.w = np.empty(n), np.empty(n)
         self.part = np.empty(n, dtype=columns.part.dtype)
@@ -98,7 +98,7 @@ class _Powered:
                 raise ValueError("column parts must be non-negative")
             bins = max(bins, int(part.max()) + 1)
         self.part_sums = np.zeros(bins)
-        _kernels.powered_sums(
+        _kernels_chain.powered_sums(
             g, weight, part, order, self.g, self.w, self.part, self.sw, self.swg, self.part_sums
         )
         self.g_max = float(self.g[-1]) if self.g.size else 0.0

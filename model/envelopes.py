@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from groovewear.model import _kernels, damage
+from groovewear.model import _kernels, _kernels_chain, damage
 from groovewear.model.lattice import HcpGeometry, Patch, _gauss_legendre, patch_around, transfer_for
 
 
@@ -121,8 +121,8 @@ def loaded_window(frame, geom) -> tuple[np.ndarray, np.ndarray]:
     half_x, half_y, patch = frame
     x_abs, c_abs = _patch_axes(patch, geom)[:2]
     # |x| and |col| d fall then rise across the patch: the window is one run of each
-    r_in = np.arange(*_kernels.within(x_abs, half_x + geom.row_spacing))
-    c_in = np.arange(*_kernels.within(c_abs, half_y + geom.d))
+    r_in = np.arange(*_kernels_chain.within(x_abs, half_x + geom.row_spacing))
+    c_in = np.arange(*_kernels_chain.within(c_abs, half_y + geom.d))
     return r_in, c_in
 
 
@@ -320,7 +320,7 @@ def surface_columns(
     k = 0
     for rows, counts, w, part in blocks:
         rows = np.ascontiguousarray(rows, dtype=float)
-        k = _kernels.columns_into(
+        k = _kernels_chain.columns_into(
             rows, counts, float(w), damage.PARTS.index(part), force, weight, parts, k
         )
     return damage.SurfaceColumns(
@@ -427,10 +427,10 @@ class UniformSet:
         # (descending p0, ties by index: a fast sort and its runs of ties in index order)
         minus_p0 = -self.p0
         desc = np.argsort(minus_p0)
-        _kernels.stable_ties(desc, minus_p0)
+        _kernels_chain.stable_ties(desc, minus_p0)
         # each contact's representative; the copies (contacts that are not their own) and theirs,
         # for step() to hand a representative's transfer to its copies without a Python loop
-        group, self.order, rep_of, self._copy_of, self._copy_rep = _kernels.equal_groups(
+        group, self.order, rep_of, self._copy_of, self._copy_rep = _kernels_chain.equal_groups(
             desc, self.p0, self.semi_x, self.semi_y
         )
         self._groups = (desc, group)  # every contact (descending) and its representative's rank
@@ -492,7 +492,7 @@ class UniformSet:
         self.q_max = np.maximum(self.q_max, qm)
         # new contacts' rows, the transferred samples' envelopes (all on the set's patch), peaks
         # and depths, and the copies of the transferred representatives sharing their row
-        self.used = _kernels.record_steps(
+        self.used = _kernels_chain.record_steps(
             np.ascontiguousarray(idx, dtype=np.int64),
             depths,
             env,

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from groovewear.model import _kernels
+from groovewear.model import _kernels_chain
 from groovewear.model.hertz import combined_stiffness, inner_race_shape, outer_race_shape
 from groovewear.model.parameters import Params
 
@@ -97,15 +97,15 @@ def load_distribution(
     if worn is not None:
         offset = offset + worn
     cos_a = math.cos(contact_angle)
-    # the residual's arithmetic compiled (model/_kernels.py, the same operations in the same
+    # the residual's arithmetic compiled (model/_kernels_chain.py, the same operations in the same
     # order as _ball_loads and numpy's row sums: bitwise the same iterates); the power
     # delta^(3/2) stays numpy's
     pos, terms = np.empty_like(cos_psi), np.empty_like(cos_psi)
 
     def residual(dr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        _kernels.ball_approach(dr, cos_psi, offset, pos)
+        _kernels_chain.ball_approach(dr, cos_psi, offset, pos)
         r, d = np.empty(steps), np.empty(steps)
-        _kernels.load_residual(pos**1.5, pos, cos_psi, K_n, cos_a, radial_load, r, d, terms)
+        _kernels_chain.load_residual(pos**1.5, pos, cos_psi, K_n, cos_a, radial_load, r, d, terms)
         return r, d
 
     # bracket: residual(lo) = -Fr < 0; grow hi until the load is carried
@@ -124,11 +124,11 @@ def load_distribution(
     for _ in range(100):
         r, dr = residual(x)
         # lo, hi narrowed in place; x_new the Newton step, or bisection outside the bracket
-        done = _kernels.newton_step(x, r, dr, lo, hi, x_new)
+        done = _kernels_chain.newton_step(x, r, dr, lo, hi, x_new)
         x, x_new = x_new, x
         if done:
             break
-    _kernels.ball_approach(x, cos_psi, offset, pos)
+    _kernels_chain.ball_approach(x, cos_psi, offset, pos)
     Q = K_n * pos**1.5  # _ball_loads' Q
     return LoadDistribution(psi=psi.copy(), Q=Q, delta_r=x, inside=inside.copy(), cos_psi=cos_psi)
 
