@@ -15,6 +15,7 @@ from pathlib import Path
 from groovewear.sweeps.errors import ConfigError
 
 __all__ = [
+    "FOLDER_OUTPUTS",
     "OVERWRITE",
     "OVERWRITE_ALIAS",
     "Named",
@@ -28,6 +29,9 @@ __all__ = [
 OVERWRITE = "--overwrite"
 #: ... and the same option under its other name (``groovewear init``'s before)
 OVERWRITE_ALIAS = "--force"
+
+#: the outputs that are folders, replaced or removed whole: a Zarr store, a sweep's parts
+FOLDER_OUTPUTS = (".zarr", ".parts")
 
 #: (label, path): the option (or config key) that gave a path, for messages
 Named = tuple[str, "str | os.PathLike[str] | None"]
@@ -100,7 +104,7 @@ def check_outputs(
                     f"{where}: is {in_label} {path}, an input of this command; give "
                     f"another file name (an input is never overwritten, {OVERWRITE} included)"
                 )
-            if holds(out, path):
+            if out.name.lower().endswith(FOLDER_OUTPUTS) and holds(out, path):
                 raise ConfigError(
                     f"{where}: holds {in_label} {path}, an input of this command; give "
                     f"another name or move the input out (a folder the command writes is "

@@ -256,6 +256,8 @@ def execute_sweep(
     # the output is never the config, nor holds it (a Zarr store is replaced whole), nor
     # are the run's own files, which it removes at its end (<output>.parts/, <output>.lock);
     # an existing output, resume and overwrite are the engine's checks (under the lock)
+    if out.is_dir() and not out.name.lower().endswith(".zarr"):  # also ".", "/"
+        raise ConfigError(f"{label} {out}: is a folder, expected a file name")
     if not source.startswith("<"):
         from groovewear.sweeps.locks import lock_path_of
         from groovewear.sweeps.parts import parts_dir_of

@@ -173,3 +173,16 @@ def test_an_output_written_as_a_folder_is_refused(tiny, capsys) -> None:
     with pytest.raises(ConfigError, match=r"^output results/: ends in '/', a folder"):
         groovewear.run_sweep(tiny, output="results/", progress=False, echo=None)
     assert not list(tiny.parent.glob("nodir*")) and not list(tiny.parent.glob("res*"))
+
+
+@pytest.mark.parametrize("output", [".", ".."])
+def test_an_existing_folder_as_the_output_is_a_folder_not_a_traceback(tiny, capsys, output):
+    """The config-inside-the-output check (3780f46) took the parts folder of ``-o .``:
+    ``ValueError: PosixPath('.') has an empty name``, a traceback; a folder holding the config
+    was called 'holds config ...' rather than a folder."""
+    assert _sweep_refused([str(tiny), "-o", output], capsys) == (
+        f"groovewear sweep: --output {output}: is a folder, expected a file name"
+    )
+    assert _sweep_refused([str(tiny), "-o", str(tiny.parent)], capsys) == (
+        f"groovewear sweep: --output {tiny.parent}: is a folder, expected a file name"
+    )
