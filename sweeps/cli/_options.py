@@ -8,7 +8,6 @@ from typing import Any
 
 from groovewear.model import laws
 from groovewear.model.parameters import Params
-from groovewear.sweeps.testdata import test_design
 
 __all__ = [
     "add_command",
@@ -121,4 +120,8 @@ def add_test_data_options(parser: argparse.ArgumentParser) -> None:
 
 def design_for(args: argparse.Namespace) -> Params:
     """The tests' design from ``--config``, ``--set`` and ``--law``."""
+    # imported here: the test data's module brings the calibration and the whole model, which
+    # building the command line does not need (every command's start paid ~0.7 s for it)
+    from groovewear.sweeps.testdata import test_design
+
     return test_design(args.config, args.overrides, args.law)

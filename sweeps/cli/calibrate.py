@@ -6,11 +6,11 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from groovewear.model import laws
-from groovewear.model.calibration import LawFit, WearTest, fit_law
 from groovewear.sweeps.cli._options import (
     add_command,
     add_overwrite_option,
@@ -20,7 +20,9 @@ from groovewear.sweeps.cli._options import (
 from groovewear.sweeps.config import to_toml
 from groovewear.sweeps.errors import ConfigError, RunError
 from groovewear.sweeps.outputs_guard import check_outputs
-from groovewear.sweeps.testdata import check_enough_tests, default_data, read_tests
+
+if TYPE_CHECKING:
+    from groovewear.model.calibration import LawFit, WearTest
 
 HELP = "fit a damage law to wear tests"
 DESCRIPTION = """\
@@ -38,6 +40,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    # the calibration and the test data bring the whole model: imported when the command runs,
+    # not when the command line is built
+    from groovewear.model.calibration import fit_law
+    from groovewear.sweeps.testdata import check_enough_tests, default_data, read_tests
+
     data = Path(args.data) if args.data else default_data()
     if args.out:
         out = Path(args.out)

@@ -6,8 +6,6 @@ from __future__ import annotations
 import argparse
 
 from groovewear.sweeps.cli._options import add_command, add_test_data_options, design_for
-from groovewear.sweeps.testdata import check_enough_tests, default_data, read_tests
-from groovewear.sweeps.validation import part_split_table, test_table, trends
 
 HELP = "model vs paper A's measured wear, and the papers' trends"
 DESCRIPTION = """\
@@ -23,6 +21,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    # the test data and the validation bring the whole model: imported when the command runs
+    from groovewear.sweeps.testdata import check_enough_tests, default_data, read_tests
+    from groovewear.sweeps.validation import part_split_table, test_table, trends
+
     data = args.data or default_data()
     tests = read_tests(data)
     base = design_for(args)
