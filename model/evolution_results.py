@@ -187,10 +187,31 @@ def march_result(state: Any, snap: Snapshot) -> WearResult:
     )
     out.update(evolution_outputs(snap, duration))
     out["worn_geometry"] = worn_geometry(state, snap)
+    note = validity_note(ff.params, snap, duration)
+    if note:
+        out["message"] = note
     # the force field's outputs (docs/model.md 12) are the new groove's (t = 0)
     fixed = fixed_wear(ff, duration)
     out.update(rescaled_bands(fixed, out))  # the draws' spread about the march's values (17.3)
     return replace(fixed, **{k: v for k, v in out.items() if hasattr(fixed, k)})
+
+
+def validity_note(params: Any, snap: Snapshot, duration: float) -> str:
+    """A one-line note where an end edge has receded farther than the groove's own length
+    along the raceway, theta (dm/2 + R) (docs/model.md 17.6): the march holds the groove's
+    span, the ends' azimuths and their loads, so a worn groove more than twice as long as the
+    designed one is outside its validity (the point's status stays ok); "" otherwise."""
+    b, g = params.bearing, params.groove
+    length = g.span * (b.pitch_diameter + b.ball_diameter) / 2.0
+    for name, e in zip(("entry", "exit"), snap.ends, strict=True):
+        if e["recession"] > length:
+            return (
+                f"geometry_evolution: the {name} end edge receded {e['recession'] * 1e3:.3g} mm "
+                f"by {duration / 3600.0:.3g} h, more than the groove's own length "
+                f"({length * 1e3:.3g} mm): the march holds the groove's span and its end loads, "
+                "outside its validity (docs/model.md 17.6)"
+            )
+    return ""
 
 
 def fixed_wear(ff: Any, duration: float) -> WearResult:
@@ -210,5 +231,6 @@ __all__ = [
     "fixed_outputs",
     "fixed_wear",
     "march_result",
+    "validity_note",
     "worn_geometry",
 ]

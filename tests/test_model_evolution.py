@@ -199,6 +199,44 @@ def test_the_travelling_front_jump_keeps_the_wear(field_bearing, monkeypatch):
     assert a.edge_recession_mm[1] == pytest.approx(b.edge_recession_mm[1], rel=0.03)
 
 
+#: a fast point whose exit front leaves a rippled trail (docs/model.md 17.2)
+RIPPLED = {
+    "model": {"geometry_evolution": True},
+    "operating": {"speed_rpm": 10000, "radial_load_N": 500},
+    "groove": {"span_deg": 8, "width_mm": 4.8},
+}
+
+
+def test_the_jump_on_a_rippled_trail_keeps_the_wear(monkeypatch):
+    """At 10000 rpm and 500 N the steps' deposits and run-in leave the trail behind the exit
+    front rippled by a few um, which the flat trail's test never passes: the jump repeats the
+    ripple's pattern (docs/model.md 17.2). The masses are those of the march without jumps to
+    0.1 %, the recession to 3 %, in far fewer steps; the volume removed is the mass."""
+    from groovewear.sweeps.config import params_from_raw
+
+    field = force_field(params_from_raw(RIPPLED))
+    state = evolution._March(field, 0.5 * HOUR, 1.0)
+    jumped = state.run([0.5 * HOUR])[0.5 * HOUR]
+    assert state.jumps > 0
+    monkeypatch.setattr(evolution, "STEADY_STEPS", 10**9)
+    plain_state = evolution._March(field, 0.5 * HOUR, 1.0)
+    plain = plain_state.run([0.5 * HOUR])[0.5 * HOUR]
+    assert plain_state.jumps == 0 and plain.steps > 10 * jumped.steps
+    a, b = state.result(jumped), plain_state.result(plain)
+    for name in ("wear_mass_mg", "wear_mass_exit_mg", "wear_mass_entry_mg"):
+        assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-3), name
+    assert a.edge_recession_mm[1] == pytest.approx(b.edge_recession_mm[1], rel=0.03)
+    removed = sum(
+        float(e["worn"].sum()) * (e["x"][1] - e["x"][0]) * e["width"] for e in jumped.ends
+    )
+    columns = (jumped.parts[0] + jumped.landing) * state.Vc  # raceway columns, entry landing
+    mass_mg = (removed + jumped.side_volume + columns) * field.params.ring.density * 1e6
+    assert mass_mg == pytest.approx(a.wear_mass_mg, rel=1e-9)
+    # the exit has receded far more than the groove's own length (3.4 mm): flagged
+    assert a.status == "ok" and "exit end edge receded" in a.message, a.message
+    assert a.edge_recession_mm[1] > 3.41
+
+
 def test_wear_is_not_linear_in_time(field_bearing, capsys):
     w3, w6 = (r.wear_mass_mg for r in evolution.march(field_bearing, [3 * HOUR, 6 * HOUR]))
     fixed = [evolution.fixed_wear(field_bearing, t).wear_mass_mg for t in (3 * HOUR, 6 * HOUR)]
