@@ -288,12 +288,13 @@ def test_calibrate_fit_without_a_finite_value_is_one_line_exit_1(tmp_path, capsy
     written), not a RuntimeError's traceback."""
     from types import SimpleNamespace
 
-    from groovewear.sweeps.cli import calibrate
+    from groovewear.model import calibration
 
     def fit_law(law, base, tests):
         return SimpleNamespace(names=("wear_coefficient", "rate_exponent"), values=[1.0, np.nan])
 
-    monkeypatch.setattr(calibrate, "fit_law", fit_law)
+    # the command imports the calibration when it runs, not with the command line
+    monkeypatch.setattr(calibration, "fit_law", fit_law)
     out = tmp_path / "fit.toml"
     assert main(["calibrate", "--out", str(out)]) == 1
     assert re.fullmatch(
