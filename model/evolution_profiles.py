@@ -208,7 +208,8 @@ def _peak_spread(
     fastest-deepening point of a removal spread over a particle (docs/model.md 17.2)."""
     n, m = qs.size, box.size
     best = 0.0
-    # only where a weight is nonzero (the sums elsewhere are zero, the terms of zeros add 0)
+    # only within m points after a nonzero weight (the sums elsewhere are zero, the terms of
+    # zeros add 0: the same maximum; the weights of a wide window are nonzero in patches)
     first, last = n, -1
     for i in range(n):
         if qs[i] != 0.0 or imp[i] != 0.0:
@@ -216,7 +217,12 @@ def _peak_spread(
             last = i
     if last < 0:
         return 0.0
+    recent = first  # the last nonzero weight at or before i: none within m points gives 0
     for i in range(first, last + m):
+        if i < n and (qs[i] != 0.0 or imp[i] != 0.0):
+            recent = i
+        if i - recent >= m:
+            continue
         sq = 0.0
         si = 0.0
         for k in range(max(0, i - n + 1), min(m, i + 1)):
