@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from dataclasses import field as dataclass_field
 from typing import Any
 
@@ -122,14 +122,7 @@ class MarchedTest(SurfaceTest):
     @property
     def fixed(self) -> SurfaceTest:
         """The same test on the fixed geometry."""
-        return SurfaceTest(
-            force=self.force,
-            weight=self.weight,
-            impact_energy=self.impact_energy,
-            cycles=self.cycles,
-            particle_mass=self.particle_mass,
-            F_b=self.F_b,
-        )
+        return SurfaceTest(**{f.name: getattr(self, f.name) for f in fields(SurfaceTest)})
 
     def predict(self, law: str, values: Sequence[float]) -> float:
         """Wear mass [kg] after the march with ``law``'s parameters ``values`` (in the order of
@@ -285,6 +278,11 @@ def _default_starts(law: str) -> list[np.ndarray]:
     return [np.array(spec.to_fit([spec.default(k) for k in spec.keys]))]
 
 
+def _marched(data: Sequence[SurfaceTest]) -> bool:
+    """The tests are predicted through the march (:class:`MarchedTest`)."""
+    return any(isinstance(t, MarchedTest) for t in data)
+
+
 def _fit_surface(
     law: str,
     data: Sequence[SurfaceTest],
@@ -302,7 +300,7 @@ def _fit_surface(
     # through the march (docs/model.md 17.4): each residual is six marches, and the march's step
     # control makes the wear a function of the values smooth only to ~1e-4 relative, so the
     # differences are taken over 1e-3 of the coordinates and the tolerances are looser
-    marched = any(isinstance(t, MarchedTest) for t in data)
+    marched = _marched(data)
     options = (
         dict(xtol=1e-8, ftol=1e-10, gtol=1e-10, diff_step=1e-3, max_nfev=200)
         if marched
@@ -349,7 +347,7 @@ def _covariance(law, theta, data, measured, held=()) -> np.ndarray:
     """s^2 (J^T J)^-1 in fit coordinates, J by central differences; the ``held`` coordinates
     have zero variance."""
     r0 = _residuals(law, theta, data, measured)
-    marched = any(isinstance(t, MarchedTest) for t in data)  # steps above the march's noise
+    marched = _marched(data)  # steps above the march's noise
     J = np.zeros((r0.size, theta.size))
     for k in range(theta.size):
         if k in held:

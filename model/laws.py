@@ -207,11 +207,6 @@ class Law:
         """The shipped value of one of its keys."""
         return float(self.parameter_set[key])
 
-    def defaults(self, marched: bool = False) -> Mapping[str, Any]:
-        """Its shipped values by key: the fit on the fixed geometry, or with ``marched`` the
-        refit through the march of the worn geometry (docs/model.md 17.4) where it has one."""
-        return self.marched_set if marched and self.marched_set is not None else self.parameter_set
-
     def shipped_covariance(self, marched: bool = False) -> Mapping[str, Any] | None:
         """Its shipped fit covariance, of the refit through the march with ``marched`` where it
         has one (docs/model.md 13, 17.4)."""
@@ -450,12 +445,11 @@ def default(key: str) -> float:
     raise KeyError(f"{key!r}: not a parameter of any registered damage law")
 
 
-def impact_default(name: str, marched: bool = False) -> float:
-    """b when the config leaves ``impact_coefficient`` out: the law's shipped value (with
-    ``marched``, its refit through the march where it has one: docs/model.md 17.4); for a law
-    without impacts (or an unknown name) the default law's fixed-geometry value, the value
-    configs have always stored for it."""
+def impact_default(name: str) -> float:
+    """b when the config leaves ``impact_coefficient`` out: the law's shipped value; for a law
+    without impacts (or an unknown name) the default law's, the value configs have always
+    stored for it."""
     law = LAWS.get(name)
     if law is None or not law.uses_impact:
-        return LAWS[DEFAULT_LAW].default("impact_coefficient")
-    return float(law.defaults(marched)["impact_coefficient"])
+        law = LAWS[DEFAULT_LAW]
+    return law.default("impact_coefficient")

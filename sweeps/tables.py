@@ -281,12 +281,11 @@ def fill_law_defaults(data: Any) -> Any:
     spec = laws.LAWS.get(law) if isinstance(law, str) else None
     if spec is None:
         return data
-    marched = data.get("geometry_evolution") is True
-    if data.get("impact_coefficient") is None:
-        data = {**data, "impact_coefficient": laws.impact_default(law, marched)}
-    if marched and spec.marched_set is not None:
-        shipped = spec.defaults(marched=True)
+    if data.get("geometry_evolution") is True and spec.marched_set is not None:
+        shipped = spec.marched_set
         data = {**data, **{k: float(shipped[k]) for k in spec.keys if data.get(k) is None}}
+    if data.get("impact_coefficient") is None:
+        data = {**data, "impact_coefficient": laws.impact_default(law)}
     return data
 
 
