@@ -377,15 +377,7 @@ class _EndTable:
 def _fixed_end_columns(ff: Any) -> list[damage.SurfaceColumns]:
     """The force field's own end-edge columns (its fillet of radius r_e), group 0."""
     cols = ff.surface
-    out = []
-    for name in ("entry", "exit"):
-        sel = cols.part == damage.PARTS.index(name)
-        out.append(
-            damage.SurfaceColumns(
-                cols.force[sel], cols.weight[sel], np.zeros(int(sel.sum()), np.int64), np.zeros(2)
-            )
-        )
-    return out
+    return [_subset(cols, cols.part == damage.PARTS.index(name), 0) for name in ("entry", "exit")]
 
 
 def _subset(cols: damage.SurfaceColumns, sel: np.ndarray, part: Any) -> damage.SurfaceColumns:
