@@ -446,20 +446,27 @@ def raceway_at_ends(state: Any, n: float) -> float:
         return 0.0
     if state.race_groups is None:
         state.race_groups = raceway_groups(state)
-    index, psi_r, group, curve, rows, _ = state.race_groups
-    if not index.size:
+    index, _, group, curve, rows, _ = state.race_groups
+    if not index.size or curve is None:
         return 0.0
-    if curve is None:
-        return 0.0
+    # raceway_depth's value at those two positions alone (the same arithmetic, per column)
+    return float(
+        max(
+            curve.col(n, int(group[i])) / float(rows[group[i]]) * state.h for i in _near_ends(state)
+        )
+    )
+
+
+def _near_ends(state: Any) -> list[int]:
+    """The raceway ball positions (indices into ``raceway_groups``' positions) nearest the two
+    ends' azimuths, found once per march."""
     if not hasattr(state, "_near_ends"):
+        psi_r = state.race_groups[1]
         state._near_ends = [
             int(np.argmin(np.abs((psi_r - p + math.pi) % (2 * math.pi) - math.pi)))
             for p in state.azimuths
         ]
-    # raceway_depth's value at those two positions alone (the same arithmetic, per column)
-    return float(
-        max(curve.col(n, int(group[i])) / float(rows[group[i]]) * state.h for i in state._near_ends)
-    )
+    return state._near_ends
 
 
 def equilibrium(state: Any, n: float, drop: float) -> tuple[float, tuple, float]:
@@ -476,11 +483,8 @@ def equilibrium(state: Any, n: float, drop: float) -> tuple[float, tuple, float]
     if n > 0:
         index, u = raceway_depth(state, n)
         worn[index] = u
-        psi_r = state.race_groups[1]
-        for j, p in enumerate(state.azimuths):
-            if u.size:
-                near = int(np.argmin(np.abs((psi_r - p + math.pi) % (2 * math.pi) - math.pi)))
-                at_ends[j] = float(u[near])
+        if u.size:
+            at_ends = [float(u[i]) for i in _near_ends(state)]
     dist = load_distribution(
         params.operating.radial_load,
         b.balls,
