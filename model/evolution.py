@@ -58,7 +58,6 @@ from groovewear.model.evolution_rates import (
     equilibrium,
     quasi_static_contact,
     raceway_at_ends,
-    raceway_depth,
     ring_hardness,
     shakedown_limit,
     side_columns,
@@ -328,19 +327,6 @@ class _March:
         e.radius = r
         return c, r
 
-    # -- raceway and the ball-set equilibrium ------------------------------------------------
-
-    def raceway_depth(self, n: float) -> tuple[np.ndarray, np.ndarray]:
-        """The raceway's worn depth under its ball positions (``evolution_rates``)."""
-        return raceway_depth(self, n)
-
-    def raceway_at_ends(self, n: float) -> float:
-        return raceway_at_ends(self, n)
-
-    def equilibrium(self, n: float, drop: float) -> tuple[float, tuple, float]:
-        """The ball-set equilibrium on the worn raceway (``evolution_rates.equilibrium``)."""
-        return equilibrium(self, n, drop)
-
     # -- the march ---------------------------------------------------------------------------
 
     def run(self, outputs: list[float]) -> dict[float, Snapshot]:
@@ -357,7 +343,7 @@ class _March:
         history = [(0.0, 0.0)]
         snaps: dict[float, Snapshot] = {}
         drop = self.geo.drop
-        margin, end_load, _ = self.equilibrium(0.0, drop)
+        margin, end_load, _ = equilibrium(self, 0.0, drop)
         self.margin0 = margin
         life = 0.0 if margin <= 0 else math.nan
         loaded = 0.0
@@ -377,7 +363,7 @@ class _March:
         self.jumps = 0
         ti = 0
         while ti < len(targets):
-            u_end = self.raceway_at_ends(n)
+            u_end = raceway_at_ends(self, n)
             floor = [
                 max(drop, self.approach_end[j] + u_end) for j in range(2)
             ]  # the ball's reach below the raceway, before the local approach
@@ -433,7 +419,10 @@ class _March:
             state = [*r_eq, *energy]
             state += [self.table.removal(j, r_eq[j], n, n + 1.0) for j in range(2)]
             recent = (recent + [np.array([n, *state, *floor, drop])])[-STEADY_STEPS:]
-            kinds = [self._trail(self.ends[j], contacts[j], floor[j]) for j in range(2)]
+            # behind each end's contacts' window and one particle's spread: a receding front's
+            # trail (1: flat, 2: rippled, 0: neither; evolution_profiles.trail_kind)
+            trail = [self._trail_start(c) for c in contacts]
+            kinds = [trail_kind(self.ends[j], trail[j], floor[j], GEOMETRY_STEP) for j in range(2)]
             travel = [j for j in range(2) if kinds[j]]
             if travel and not _steady(recent):
                 travel = []
@@ -479,7 +468,7 @@ class _March:
                     or at_target
                 ):
                     old_n, old_margin = solved[0], solved[2]
-                    margin, end_load, _ = self.equilibrium(nb, drop)
+                    margin, end_load, _ = equilibrium(self, nb, drop)
                     if margin <= 0 < old_margin and math.isnan(life):
                         # the groove stopped unloading its ball since the last solve (linear)
                         life = (nb - margin / (margin - old_margin) * (nb - old_n)) / f_p
@@ -494,7 +483,7 @@ class _March:
                         # the groove ball is loaded (or unloaded again), or its load has moved:
                         # its side edges carry it (17.2 step 5), rates from the law on their new
                         # columns
-                        cols = self.side_columns(self.last_dist)
+                        cols = side_columns(self, self.last_dist)
                         old_curve = self.side_curve
                         self.side_curve = _curve(self.ff, cols, self.n_max, 2)
                         if loaded_now and side_margin <= 0:
@@ -530,7 +519,7 @@ class _March:
                 lo = c.lo
                 if j in travel:
                     volume = (qs + (imp if marched[j] else 0.0)) * self.Vc
-                    shift, left = self._jump(e, c, volume, reach, kinds[j])
+                    shift, left = translate_front(e, trail[j], volume, reach, kinds[j])
                     lo += shift
                     qs *= left
                     imp = imp * left if marched[j] else imp
@@ -564,27 +553,9 @@ class _March:
                 ti += 1
         return snaps
 
-    def _trail(self, e: _End, c: _Contact, floor: float) -> int:
-        """Whether end ``e``'s front recedes at the ball's reach ``floor``, behind its contacts'
-        window and one particle's spread (:func:`evolution_profiles.trail_kind`: 1 on a flat
-        trail, 2 on a rippled one, 0 for neither)."""
-        return trail_kind(e, self._trail_start(c), floor, GEOMETRY_STEP)
-
     def _trail_start(self, c: _Contact) -> int:
         k = max(int(round(self.geom.d / (2.0 * self.dx))), 0)
         return c.lo - 2 * k - 2
-
-    def _jump(
-        self, e: _End, c: _Contact, volume: float, reach: float, kind: int = 1
-    ) -> tuple[int, float]:
-        """Translate end ``e``'s front by the whole grid points the removed ``volume`` [m^3]
-        fills (docs/model.md 17.2, travelling-front jump; :func:`evolution_profiles.
-        translate_front`). Returns the shift and the fraction of the removal left to deposit
-        as a step's (less than one grid point's)."""
-        return translate_front(e, self._trail_start(c), volume, reach, kind)
-
-    def side_columns(self, dist: Any) -> damage.SurfaceColumns:
-        return side_columns(self, dist)
 
     def result(self, snap: Snapshot) -> WearResult:
         """The outputs of docs/model.md 17.3 at a snapshot (``evolution_results``)."""
