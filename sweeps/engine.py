@@ -47,7 +47,7 @@ from groovewear.sweeps.errors import RunError, describe_os_error, one_line
 from groovewear.sweeps.evaluators import Evaluator, get_evaluator
 from groovewear.sweeps.grid import Sweep, parse_sweep, validate_points
 from groovewear.sweeps.layout import Layout, make_layout, pack_results
-from groovewear.sweeps.locks import output_lock
+from groovewear.sweeps.locks import lock_path_of, output_lock
 from groovewear.sweeps.outputs_guard import check_outputs
 from groovewear.sweeps.partfiles import (
     Expected,
@@ -315,8 +315,17 @@ def run_sweep(
         A part or the dataset could not be written (exit 1); the parts written stay.
     """
     output = Path(output)
-    if plan.source and Path(plan.source).is_file():  # the output is never the config
-        check_outputs("sweep", [("config", plan.source)], [(output_label, output)], True)
+    if plan.source and Path(plan.source).is_file():
+        # the output is never the config, nor holds it (a Zarr store is replaced whole), nor
+        # are the run's own files, which it removes at its end (<output>.parts/, <output>.lock);
+        # an output with no name ("." or "/") is a folder, refused by check_output_path
+        outputs = [(output_label, output)]
+        if output.name:
+            outputs += [
+                (f"{output_label} {output}: its parts folder", parts_dir_of(output)),
+                (f"{output_label} {output}: its lock file", lock_path_of(output)),
+            ]
+        check_outputs("sweep", [("config", plan.source)], outputs, True)
     check_output_path(output, resume, overwrite, output_label)
     with contextlib.ExitStack() as stack:
         try:

@@ -21,7 +21,6 @@ from typing import TYPE_CHECKING, Any
 from groovewear.sweeps.cluster import WAIT_TIMEOUT_S, WAIT_WORKERS
 from groovewear.sweeps.config import Config, get_path, load_config, parse_override, set_path
 from groovewear.sweeps.errors import ConfigError
-from groovewear.sweeps.outputs_guard import check_outputs
 
 if TYPE_CHECKING:
     from groovewear.sweeps.engine import SweepReport
@@ -224,8 +223,8 @@ def execute_sweep(
 ) -> tuple[SweepReport, Path]:
     """What :func:`groovewear.run_sweep` and ``groovewear sweep`` both do: resolve the config, the
     output, the workers, the scheduler and the batch size (each default and bound here, once),
-    refuse an output that is the config (:mod:`sweeps.outputs_guard`), make the default
-    ``results/`` folder, plan and run the sweep. ``names`` words the messages: the keywords
+    make the default ``results/`` folder, plan and run the sweep (the engine refuses an output
+    that is the config: :mod:`sweeps.outputs_guard`). ``names`` words the messages: the keywords
     (:data:`API_NAMES`) or the command's options (:data:`CLI_NAMES`). Returns the engine's
     report and the path written."""
     from groovewear.sweeps.engine import plan_sweep
@@ -253,20 +252,8 @@ def execute_sweep(
     if batch_size is None:
         batch_size = get_path(cfg, "execution.batch_size", 0)
     out, label, default = _output_and_label(cfg, output, names)
-    # the output is never the config, nor holds it (a Zarr store is replaced whole), nor
-    # are the run's own files, which it removes at its end (<output>.parts/, <output>.lock);
-    # an existing output, resume and overwrite are the engine's checks (under the lock)
-    if out.is_dir() and not out.name.lower().endswith(".zarr"):  # also ".", "/"
-        raise ConfigError(f"{label} {out}: is a folder, expected a file name")
-    if not source.startswith("<"):
-        from groovewear.sweeps.locks import lock_path_of
-        from groovewear.sweeps.parts import parts_dir_of
-
-        own = [
-            (f"{label} {out}: its parts folder", parts_dir_of(out)),
-            (f"{label} {out}: its lock file", lock_path_of(out)),
-        ]
-        check_outputs("sweep", [("config", source)], [(label, out), *own], overwrite=True)
+    # the output's checks (a folder, the config or one of the run's own files, an existing
+    # output, resume and overwrite) are the engine's (sweeps.engine.run_sweep)
     if default and not out.parent.exists():
         out.parent.mkdir(parents=True)  # the default results/ folder; a given one must exist
     plan = plan_sweep(cfg, source)
