@@ -169,7 +169,6 @@ class _March:
         )
         self.ctx = _Context(params, kin, geo, loads, loads.outer, geom, step, positions, end_load0)
         self.H = ring_hardness(params)
-        self.exponent = SPREAD_EXPONENT
         # the raceway (its field reused) and the side edges: the law's removal against N
         cols = ff.surface
         race = cols.part == damage.PARTS.index("raceway")
@@ -194,6 +193,8 @@ class _March:
         r_e = g.edge_radius
         dx = min(GRID_STEP, r_e / 8.0)
         self.dx = dx
+        # a removal's spread over one particle diameter: 2 k + 1 grid points (_deposit's)
+        self.spread = max(int(round(geom.d / (2.0 * dx))), 0)
         self.r_e = r_e
         self.reach0 = math.sqrt(2.0 * self.R * (geo.drop + 5e-6))
         x = np.arange(0.0, r_e + 3.0 * self.reach0 + dx, dx)
@@ -254,7 +255,7 @@ class _March:
             self.body[j],
             max(float(self.F0[j]), 0.0),
             self.k_dx[j],
-            self.exponent,
+            SPREAD_EXPONENT,
             POSITIONS,
             qs,
             imp,
@@ -356,7 +357,7 @@ class _March:
         rebuilt = 0.0  # ... and the passes then
         pivot0 = self._pivot(self.r_e, self.geo.drop)  # the new exit's (16.5)
         # a removal spread over one particle diameter (the step control's worst point)
-        box = particle_kernel(max(int(round(self.geom.d / (2.0 * self.dx))), 0))
+        box = particle_kernel(self.spread)
         box = box / box.sum()
         recent: list[np.ndarray] = []  # the regular steps' rates, for the steadiness (17.2)
         jumps = 0  # consecutive travelling-front jumps
@@ -554,8 +555,7 @@ class _March:
         return snaps
 
     def _trail_start(self, c: _Contact) -> int:
-        k = max(int(round(self.geom.d / (2.0 * self.dx))), 0)
-        return c.lo - 2 * k - 2
+        return c.lo - 2 * self.spread - 2
 
     def result(self, snap: Snapshot) -> WearResult:
         """The outputs of docs/model.md 17.3 at a snapshot (``evolution_results``)."""
