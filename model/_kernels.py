@@ -281,9 +281,9 @@ def row_peaks_into(
 def receivers_valid(mask: np.ndarray, valid: np.ndarray) -> None:
     """Which of each particle's three receivers exist (model/lattice.py's Transfer), into
     ``valid`` (layers - 1, 3, rows, cols) from ``mask`` (layers, rows, cols), which sites exist:
-    the sender exists and its receiver lies inside the patch and exists. Receivers (lattice.py's
-    _targets): from an A layer (j, o), (j, o - 1), (j - 1, o - even(j)); from a B layer (j, o),
-    (j, o + 1), (j + 1, o + odd(j))."""
+    the sender exists and its receiver lies inside the patch and exists. Receivers (those of
+    :func:`step_box`): from an A layer (j, o), (j, o - 1), (j - 1, o - even(j)); from a B
+    layer (j, o), (j, o + 1), (j + 1, o + odd(j))."""
     layers, R, C = mask.shape
     for m in range(layers - 1):
         a_layer = m % 2 == 0

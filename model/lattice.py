@@ -264,18 +264,6 @@ def _patch(rows: int, cols: int, row0: int, col0: int) -> Patch:
     return Patch(rows=rows, cols=cols, row0=row0, col0=col0)
 
 
-def _targets(layer_is_a: bool, rows: int, cols: int) -> list[tuple[np.ndarray, np.ndarray]]:
-    """For each of the three transfer directions, (row, col) index arrays of the receiving site
-    of every sending site (may fall outside the patch)."""
-    j = np.arange(rows)[:, None] + np.zeros((1, cols), dtype=int)
-    o = np.arange(cols)[None, :] + np.zeros((rows, 1), dtype=int)
-    even = (j % 2 == 0).astype(int)
-    if layer_is_a:  # A(i,j) -> B(i,j), B(i-1,j), B(i,j-1)
-        return [(j, o), (j, o - 1), (j - 1, o - even)]
-    # B(i,j) -> A(i,j), A(i+1,j), A(i,j+1)
-    return [(j, o), (j, o + 1), (j + 1, o + (1 - even))]
-
-
 @functools.lru_cache(maxsize=256)
 def transfer_for(patch: Patch, layers: int) -> Transfer:
     """A cached :class:`Transfer` on a full (unmasked) patch."""
@@ -302,8 +290,8 @@ class Transfer:
         shape = (patch.rows, patch.cols)
         self.mask = np.ones((layers, *shape), dtype=bool) if mask is None else mask.astype(bool)
         self._equal: np.ndarray | None = None
-        #: (layers - 1, 3, rows, cols): which receivers exist, per layer m -> m + 1 (the
-        #: receivers of :func:`_targets`, compiled)
+        #: (layers - 1, 3, rows, cols): which receivers exist, per layer m -> m + 1
+        #: (``_kernels.receivers_valid``, which lists the receivers)
         self.valid = np.empty((max(layers - 1, 0), 3, *shape), dtype=bool)
         _kernels.receivers_valid(np.ascontiguousarray(self.mask), self.valid)
 

@@ -54,16 +54,6 @@ class LoadDistribution:
     cos_psi: np.ndarray | None = None
 
 
-def _ball_loads(
-    delta_r: np.ndarray, cos_psi: np.ndarray, offset: np.ndarray, K_n: float
-) -> tuple[np.ndarray, np.ndarray]:
-    delta = delta_r[:, None] * cos_psi - offset  # docs/model.md 3: delta_j
-    pos = np.maximum(delta, 0.0)
-    Q = K_n * pos**1.5
-    dQ = 1.5 * K_n * np.sqrt(pos) * cos_psi  # dQ/d(delta_r)
-    return Q, dQ
-
-
 def load_distribution(
     radial_load: float,
     balls: int,
@@ -97,9 +87,9 @@ def load_distribution(
     if worn is not None:
         offset = offset + worn
     cos_a = math.cos(contact_angle)
-    # the residual's arithmetic compiled (model/_kernels_chain.py, the same operations in the same
-    # order as _ball_loads and numpy's row sums: bitwise the same iterates); the power
-    # delta^(3/2) stays numpy's
+    # the residual compiled (model/_kernels_chain.py: delta_j = delta_r cos(psi_j) - offset_j,
+    # pos = max(delta_j, 0), Q = K_n pos^(3/2), dQ/d(delta_r) = 1.5 K_n sqrt(pos) cos(psi_j),
+    # summed as numpy sums rows); the power pos^(3/2) stays numpy's
     pos, terms = np.empty_like(cos_psi), np.empty_like(cos_psi)
 
     def residual(dr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -129,7 +119,7 @@ def load_distribution(
         if done:
             break
     _kernels_chain.ball_approach(x, cos_psi, offset, pos)
-    Q = K_n * pos**1.5  # _ball_loads' Q
+    Q = K_n * pos**1.5  # docs/model.md 3: Q_j = K_n max(delta_j, 0)^(3/2)
     return LoadDistribution(psi=psi.copy(), Q=Q, delta_r=x, inside=inside.copy(), cos_psi=cos_psi)
 
 
