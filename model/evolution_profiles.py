@@ -16,6 +16,18 @@ import numpy as np
 
 
 @nb.njit(cache=True)
+def _below(gaps: np.ndarray, x: float) -> tuple:  # pragma: no cover - compiled
+    """(sum, number) of the gaps below x: the loaded points of a penetration x."""
+    total = 0.0
+    count = 0
+    for g in gaps:
+        if g < x:
+            total += g
+            count += 1
+    return total, count
+
+
+@nb.njit(cache=True)
 def _winkler_one(
     gaps: np.ndarray, load: float, k_dx: float, guess: float, g_min: float
 ) -> float:  # pragma: no cover
@@ -29,22 +41,12 @@ def _winkler_one(
     L = load / k_dx
     delta = g_min + L  # all the load on the nearest point: an upper bound
     if g_min < guess < delta:
-        total = 0.0
-        count = 0
-        for g in gaps:
-            if g < guess:
-                total += g
-                count += 1
+        total, count = _below(gaps, guess)
         start = (L + total) / count
         if start < delta:
             delta = start
     for _ in range(200):
-        total = 0.0
-        count = 0
-        for g in gaps:
-            if g < delta:
-                total += g
-                count += 1
+        total, count = _below(gaps, delta)
         new = (L + total) / count
         if new >= delta * (1.0 - 1e-15):
             return new
