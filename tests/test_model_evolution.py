@@ -186,17 +186,27 @@ def test_the_travelling_front_jump_keeps_the_wear(field_bearing, monkeypatch):
     """The travelling-front jump (docs/model.md 17.2) translates the steady receding front
     instead of stepping it: the wear masses are those of the march without jumps to 0.1 %,
     in far fewer steps, and the volume removed is the mass (the conservation test above)."""
-    state = evolution._March(field_bearing, 2 * HOUR, 1.0)
-    jumped = state.run([2 * HOUR])[2 * HOUR]
+    _, jumped, _, plain, _ = _jumped_and_plain(field_bearing, 2 * HOUR, monkeypatch)
+    assert plain.steps > 2 * jumped.steps
+
+
+def _jumped_and_plain(field, duration: float, monkeypatch) -> tuple:
+    """The march of ``field`` to ``duration`` with its travelling-front jumps and without
+    (STEADY_STEPS never reached), checked to jump, and to keep the wear masses to 0.1 % and
+    the exit's recession to 3 %: the state, snapshot and result with the jumps, then the
+    snapshot and result without."""
+    state = evolution._March(field, duration, 1.0)
+    jumped = state.run([duration])[duration]
     assert state.jumps > 0
     monkeypatch.setattr(evolution, "STEADY_STEPS", 10**9)
-    plain_state = evolution._March(field_bearing, 2 * HOUR, 1.0)
-    plain = plain_state.run([2 * HOUR])[2 * HOUR]
-    assert plain_state.jumps == 0 and plain.steps > 2 * jumped.steps
+    plain_state = evolution._March(field, duration, 1.0)
+    plain = plain_state.run([duration])[duration]
+    assert plain_state.jumps == 0
     a, b = state.result(jumped), plain_state.result(plain)
     for name in ("wear_mass_mg", "wear_mass_exit_mg", "wear_mass_entry_mg"):
         assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-3), name
     assert a.edge_recession_mm[1] == pytest.approx(b.edge_recession_mm[1], rel=0.03)
+    return state, jumped, a, plain, b
 
 
 #: a fast point whose exit front leaves a rippled trail (docs/model.md 17.2)
@@ -215,17 +225,8 @@ def test_the_jump_on_a_rippled_trail_keeps_the_wear(monkeypatch):
     from groovewear.sweeps.config import params_from_raw
 
     field = force_field(params_from_raw(RIPPLED))
-    state = evolution._March(field, 0.5 * HOUR, 1.0)
-    jumped = state.run([0.5 * HOUR])[0.5 * HOUR]
-    assert state.jumps > 0
-    monkeypatch.setattr(evolution, "STEADY_STEPS", 10**9)
-    plain_state = evolution._March(field, 0.5 * HOUR, 1.0)
-    plain = plain_state.run([0.5 * HOUR])[0.5 * HOUR]
-    assert plain_state.jumps == 0 and plain.steps > 10 * jumped.steps
-    a, b = state.result(jumped), plain_state.result(plain)
-    for name in ("wear_mass_mg", "wear_mass_exit_mg", "wear_mass_entry_mg"):
-        assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-3), name
-    assert a.edge_recession_mm[1] == pytest.approx(b.edge_recession_mm[1], rel=0.03)
+    state, jumped, a, plain, _ = _jumped_and_plain(field, 0.5 * HOUR, monkeypatch)
+    assert plain.steps > 10 * jumped.steps
     removed = sum(
         float(e["worn"].sum()) * (e["x"][1] - e["x"][0]) * e["width"] for e in jumped.ends
     )
