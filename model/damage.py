@@ -78,11 +78,22 @@ class SurfaceColumns:
 class _Powered:
     """Columns with g_c = (F1_c / F_b)^k, ascending, and suffix sums of w and w g."""
 
-    def __init__(self, columns: SurfaceColumns, exponent: float, F_b: float):
-        g = (columns.force / F_b) ** exponent
-        # the stable ascending order: a fast sort, then each run of equal g by index
-        order = np.argsort(g)
-        _kernels_chain.stable_ties(order, g)
+    def __init__(
+        self,
+        columns: SurfaceColumns,
+        exponent: float,
+        F_b: float,
+        g: np.ndarray | None = None,
+        order: np.ndarray | None = None,
+    ):
+        """``g``: the powered columns if the caller computes (F1 / F_b)^exponent its own way;
+        ``order``: a permutation sorting them ascending (default the stable one)."""
+        if g is None:
+            g = (columns.force / F_b) ** exponent
+        if order is None:
+            # the stable ascending order: a fast sort, then each run of equal g by index
+            order = np.argsort(g)
+            _kernels_chain.stable_ties(order, g)
         n = g.size
         self.g, self.w = np.empty(n), np.empty(n)
         self.part = np.empty(n, dtype=columns.part.dtype)
@@ -228,7 +239,7 @@ def rate_impact_draws(
         # the worn columns g_c >= 0.01 / A_k, its suffix sums (the same columns as the (K,
         # columns) comparison: the same g values; the sums to rounding)
         one = _one_exponent(cols, field.F_b, float(m[0]))
-        parts = A[:, None] * one.dot[None, :]
+        parts = A[:, None] * one.part_sums[None, :]
         i = np.searchsorted(one.g, WORN_LAYERS / A, side="left")
         worn_w, worn_wg = one.sw[i], one.swg[i]
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -256,37 +267,15 @@ def rate_impact_draws(
     return DrawnRemoval(parts, impact, deepest, mean_depth)
 
 
-@dataclass(frozen=True)
-class _OneExponent:
-    """The columns powered by one exponent m for :func:`rate_impact_draws`: g_c = exp(m ln(F1_c
-    / F_b)) ascending, the suffix sums of w and w g over them (zero past the end), the part
-    sums of w g and the largest g."""
-
-    g: np.ndarray
-    sw: np.ndarray
-    swg: np.ndarray
-    dot: np.ndarray
-    g_max: float
-
-
-def _one_exponent(cols: SurfaceColumns, F_b: float, m: float) -> _OneExponent:
-    """:class:`_OneExponent` of ``cols`` for the bond strength ``F_b`` and exponent ``m``,
-    cached on the columns."""
+def _one_exponent(cols: SurfaceColumns, F_b: float, m: float) -> _Powered:
+    """The columns powered by one exponent m for :func:`rate_impact_draws`, cached on the
+    columns: g_c = exp(m ln(F1_c / F_b)) as in its (K, columns) array, ascending (ties in
+    np.argsort's order), with :class:`_Powered`'s suffix and part sums."""
     key = ("draws", F_b, "one", m)
     if key not in cols._cache:
         with np.errstate(divide="ignore"):
-            log_g = np.log(cols.force / F_b)
-        g = np.exp(m * log_g)  # each column's (F1 / F_b)^m as in the (K, columns) array
-        order = np.argsort(g)  # ties: equal g, their sums' order aside the same
-        w = cols.weight[order]
-        wg = w * g[order]
-        cols._cache[key] = _OneExponent(
-            g=g[order],
-            sw=np.append(np.cumsum(w[::-1])[::-1], 0.0),
-            swg=np.append(np.cumsum(wg[::-1])[::-1], 0.0),
-            dot=np.bincount(cols.part, weights=g * cols.weight, minlength=len(PARTS)),
-            g_max=float(np.exp(m * log_g.max(initial=-np.inf))),
-        )
+            g = np.exp(m * np.log(cols.force / F_b))
+        cols._cache[key] = _Powered(cols, m, F_b, g=g, order=np.argsort(g))
     return cols._cache[key]
 
 
