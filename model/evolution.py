@@ -55,6 +55,7 @@ from groovewear.model.evolution_rates import (
     _curve,
     _EndTable,
     _subset,
+    end_loads,
     equilibrium,
     quasi_static_contact,
     raceway_at_ends,
@@ -139,7 +140,7 @@ class _March:
         from groovewear.model.groove import end_edge_shape, groove_geometry
         from groovewear.model.kinematics import kinematics
         from groovewear.model.lattice import HcpGeometry
-        from groovewear.model.loads import ball_set_loads, raceway_load_at
+        from groovewear.model.loads import ball_set_loads
 
         self.ff = ff
         params = ff.params
@@ -161,12 +162,7 @@ class _March:
         positions = np.arange(num.position_substeps) * step
         dist = loads.distribution
         self.azimuths = (g.center - g.span / 2.0, g.center + g.span / 2.0)
-        end_load0 = tuple(
-            raceway_load_at(p, dist, loads.K_n, b.clearance)
-            + kin.centrifugal_force
-            + kin.weight * math.cos(p)
-            for p in self.azimuths
-        )
+        end_load0 = end_loads(kin, dist, loads.K_n, self.azimuths, (b.clearance, b.clearance))
         self.ctx = _Context(params, kin, geo, loads, loads.outer, geom, step, positions, end_load0)
         self.H = ring_hardness(params)
         # the raceway (its field reused) and the side edges: the law's removal against N

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -473,7 +474,7 @@ def equilibrium(state: Any, n: float, drop: float) -> tuple[float, tuple, float]
     """(margin, end loads, raceway depth at the ends) after n passes with the groove's drop
     ``drop``: the ball-set equilibrium (docs/model.md 3, 17.2 step 2) with the worn raceway under every
     raceway ball position as an extra clearance."""
-    from groovewear.model.loads import load_distribution, raceway_load_at
+    from groovewear.model.loads import load_distribution
 
     params = state.params
     b, g = params.bearing, params.groove
@@ -502,14 +503,25 @@ def equilibrium(state: Any, n: float, drop: float) -> tuple[float, tuple, float]
         margin = float(drop - approach[dist.inside].max())
     else:
         margin = math.inf
-    loads = tuple(
-        raceway_load_at(p, dist, state.loads.K_n, b.clearance + 2.0 * at_ends[j])
-        + state.kin.centrifugal_force
-        + state.kin.weight * math.cos(p)
-        for j, p in enumerate(state.azimuths)
-    )
+    clearances = [b.clearance + 2.0 * u for u in at_ends]
+    loads = end_loads(state.kin, dist, state.loads.K_n, state.azimuths, clearances)
     state.last_dist = dist
     return margin, loads, max(at_ends)
+
+
+def end_loads(
+    kin: Any, dist: Any, K_n: float, azimuths: tuple, clearances: Sequence[float]
+) -> tuple[float, ...]:
+    """The outer load of a ball standing on the raceway at each end's azimuth on ``dist``
+    (``loads.raceway_load_at``, the largest over the cage angles, with the raceway's clearance
+    there) plus its centrifugal force and weight: ``ends.end_edges``'s quasi-static end load
+    (docs/model.md 6), on the worn raceway with the larger clearances (17.2, step 2)."""
+    from groovewear.model.loads import raceway_load_at
+
+    return tuple(
+        raceway_load_at(p, dist, K_n, c) + kin.centrifugal_force + kin.weight * math.cos(p)
+        for p, c in zip(azimuths, clearances, strict=True)
+    )
 
 
 def _outer_loads(dist: Any, kin: Any) -> np.ndarray:
@@ -571,6 +583,7 @@ __all__ = [
     "BLEND",
     "SHAKEDOWN_LINE",
     "SHAKEDOWN_POINT",
+    "end_loads",
     "equilibrium",
     "quasi_static_contact",
     "raceway_at_ends",
