@@ -181,13 +181,11 @@ def _loaded(
         return load_config(config, list(overrides))
     if isinstance(config, Config) and not overrides:
         return config
-    from groovewear.sweeps.config import parse_override, set_path
+    from groovewear.sweeps.config import with_overrides
 
-    raw: dict[str, Any] = dict(config)  # a Config is a Mapping: deep copies of its tables
-    for text in overrides:
-        key, value = parse_override(text)
-        raw = set_path(raw, key, value)
-    return Config.from_raw(raw, config.source if isinstance(config, Config) else "<config>")
+    return with_overrides(
+        config, overrides, config.source if isinstance(config, Config) else "<config>"
+    )
 
 
 @contextlib.contextmanager

@@ -60,6 +60,7 @@ __all__ = [
     "to_params",
     "to_toml",
     "validate_design",
+    "with_overrides",
 ]
 
 #: tables left out of the hash: where a run writes and how many workers it uses
@@ -237,10 +238,25 @@ def load_config(path: str | Path | None, overrides: list[str] | tuple[str, ...] 
         A missing or unreadable file, bad TOML, a bad override or a bad key (named in full).
     """
     raw = read_toml(path) if path is not None else {}
+    return with_overrides(raw, overrides, str(path) if path is not None else "<config>")
+
+
+def with_overrides(
+    raw: Mapping[str, Any], overrides: Iterable[str], source: str = "<config>"
+) -> Config:
+    """``raw``'s tables (a mapping, or a :class:`Config`'s) with each ``--set`` text
+    (``"groove.span_deg=30"``) set in turn, checked and validated into a Config (once).
+
+    Raises
+    ------
+    ConfigError
+        A bad override or a bad key (named in full).
+    """
+    data: dict[str, Any] = dict(raw)  # a Config is a Mapping: deep copies of its tables
     for text in overrides:
         key, value = parse_override(text)
-        raw = set_path(raw, key, value)
-    return Config.from_raw(raw, str(path) if path is not None else "<config>")
+        data = set_path(data, key, value)
+    return Config.from_raw(data, source)
 
 
 def as_config(config: Config | Mapping[str, Any], source: str = "<config>") -> Config:

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from groovewear.sweeps.cluster import WAIT_TIMEOUT_S, WAIT_WORKERS
-from groovewear.sweeps.config import Config, get_path, load_config, parse_override, set_path
+from groovewear.sweeps.config import Config, get_path, load_config, with_overrides
 from groovewear.sweeps.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -188,20 +188,12 @@ def _config(config: str | Path | Config | dict[str, Any], overrides: Sequence[st
     if isinstance(config, (str, Path)):
         return load_config(config, list(overrides))
     if isinstance(config, Config):
-        if not overrides:
-            return config
-        raw: dict[str, Any] = dict(config)
-        source = config.source
-    elif isinstance(config, dict):
-        raw, source = dict(config), "<config>"
-    else:
-        raise ConfigError(
-            f"config: expected a TOML file's path, a Config or a dict, not {type(config).__name__}"
-        )
-    for text in overrides:
-        key, value = parse_override(text)
-        raw = set_path(raw, key, value)
-    return Config.from_raw(raw, source)
+        return with_overrides(config, overrides, config.source) if overrides else config
+    if isinstance(config, dict):
+        return with_overrides(config, overrides)
+    raise ConfigError(
+        f"config: expected a TOML file's path, a Config or a dict, not {type(config).__name__}"
+    )
 
 
 def execute_sweep(
