@@ -56,7 +56,6 @@ def end_snapshots(profiles: list) -> list[dict]:
                 width=e.width,
                 surface=s.copy(),
                 s0=e.s0.copy(),
-                plastic=e.plastic.copy(),
                 reach=e.reach,
                 local_approach=e.local_approach,
             )
