@@ -188,7 +188,6 @@ class _March:
         self.landing = "entry_landing_mm" in ff.base
         r_e = g.edge_radius
         dx = min(GRID_STEP, r_e / 8.0)
-        self.dx = dx
         # a removal's spread over one particle diameter: 2 k + 1 grid points (_deposit's)
         self.spread = max(int(round(geom.d / (2.0 * dx))), 0)
         self.r_e = r_e
@@ -203,7 +202,6 @@ class _March:
             for p in self.azimuths
         ]
         self.ends: list[_End] = []
-        self._run_in = [0.0, 0.0]  # each end's run-in radius this step (0: none)
         self.k_dx: list[float] = []
         self.delta_ref: list[float] = []
         self.R_x0 = 1.0 / (1.0 / self.R + 1.0 / r_e)
@@ -309,7 +307,6 @@ class _March:
         than the ball's reach ``floor``; the displaced material is plastic flow (no mass)."""
         c = self._contacts(j, e, drop)
         r = self._radius(j, c.delta)
-        self._run_in[j] = 0.0
         if math.isfinite(self.H):
             t = self.table
             aspect = t.log_interp(t.aspect[j], r)
@@ -320,7 +317,6 @@ class _March:
                     self._open_at(e, c.support, target, floor)
                     c = self._contacts(j, e, drop)
                     r = max(self._radius(j, c.delta), target)
-                self._run_in[j] = target
         e.radius = r
         return c, r
 
