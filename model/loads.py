@@ -42,16 +42,15 @@ class LoadDistribution:
     Q : ball loads, shape (steps, Z) [N]
     delta_r : ring displacement per configuration, shape (steps,) [m]
     inside : ball inside the groove, shape (steps, Z)
-    cos_psi : cos(psi), shape (steps, Z), or None
+    cos_psi : cos(psi), shape (steps, Z)
     """
 
     psi: np.ndarray
     Q: np.ndarray
     delta_r: np.ndarray
     inside: np.ndarray
-    #: cos(psi), shape (steps, Z) (np.cos of psi; read-only, shared by the points of a ball set
-    #: and groove); None: not kept
-    cos_psi: np.ndarray | None = None
+    #: np.cos(psi) (read-only, shared by the points of a ball set and groove)
+    cos_psi: np.ndarray
 
 
 def load_distribution(
@@ -91,12 +90,14 @@ def load_distribution(
     # pos = max(delta_j, 0), Q = K_n pos^(3/2), dQ/d(delta_r) = 1.5 K_n sqrt(pos) cos(psi_j),
     # summed as numpy sums rows); the power pos^(3/2) stays numpy's
     pos, terms = np.empty_like(cos_psi), np.empty_like(cos_psi)
+    res, d_res = np.empty(steps), np.empty(steps)  # each call's, read before the next call
 
     def residual(dr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         _kernels_chain.ball_approach(dr, cos_psi, offset, pos)
-        r, d = np.empty(steps), np.empty(steps)
-        _kernels_chain.load_residual(pos**1.5, pos, cos_psi, K_n, cos_a, radial_load, r, d, terms)
-        return r, d
+        _kernels_chain.load_residual(
+            pos**1.5, pos, cos_psi, K_n, cos_a, radial_load, res, d_res, terms
+        )
+        return res, d_res
 
     # bracket: residual(lo) = -Fr < 0; grow hi until the load is carried
     lo = np.full(steps, clearance / 2.0)

@@ -242,7 +242,7 @@ def force_field(params: Params) -> ForceField:
     psi = dist.psi.ravel()
     Q = dist.Q.ravel()
     inside = dist.inside.ravel()
-    cos_psi = np.cos(psi) if dist.cos_psi is None else dist.cos_psi.ravel()  # np.cos(psi)
+    cos_psi = dist.cos_psi.ravel()  # np.cos(psi)
     # outer contact load, A(16), A(17): groove balls orbit at omega_cg on dm/2 + Delta
     P = (
         Q
@@ -419,8 +419,7 @@ def _clearance_margin(dist, drop: float, clearance: float) -> float:
     (docs/model.md 3): positive while the groove does its job [m]; inf when no ball enters it."""
     if not dist.inside.any():
         return math.inf
-    cos_psi = np.cos(dist.psi) if dist.cos_psi is None else dist.cos_psi
-    approach = dist.delta_r[:, None] * cos_psi - clearance / 2.0
+    approach = dist.delta_r[:, None] * dist.cos_psi - clearance / 2.0
     return float(drop - approach[dist.inside].max())
 
 
