@@ -163,7 +163,7 @@ class _March:
         dist = loads.distribution
         self.azimuths = (g.center - g.span / 2.0, g.center + g.span / 2.0)
         end_load0 = end_loads(kin, dist, loads.K_n, self.azimuths, (b.clearance, b.clearance))
-        self.ctx = _Context(params, kin, geo, loads, loads.outer, geom, step, positions, end_load0)
+        self.ctx = _Context(params, geo, geom, step, positions, end_load0)
         self.H = ring_hardness(params)
         # the raceway (its field reused) and the side edges: the law's removal against N
         cols = ff.surface
@@ -216,7 +216,7 @@ class _March:
             self.ends.append(e)
             c = self._contacts(j, e, geo.drop)
             self.delta_ref.append(c.delta)
-        self.approach_end = [float(self.ctx.outer.approach(max(P, 0.0))) for P in end_load0]
+        self.approach_end = [float(loads.outer.approach(max(P, 0.0))) for P in end_load0]
 
     # -- contacts ----------------------------------------------------------------------------
 

@@ -27,11 +27,10 @@ BLEND = 1.1
 
 @dataclass
 class _Context:
+    """What the end-edge table and the side edges' columns need of the march (``_March``)."""
+
     params: Any
-    kin: Any
     geo: Any
-    loads: Any
-    outer: Any
     geom: Any
     step: float
     positions: np.ndarray
