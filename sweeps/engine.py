@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from groovewear.sweeps.config import Config, as_config
-from groovewear.sweeps.dataset import global_attributes, history_line
+from groovewear.sweeps.dataset import command_line, global_attributes, history_line
 from groovewear.sweeps.errors import RunError, describe_os_error, one_line
 from groovewear.sweeps.evaluators import Evaluator, get_evaluator
 from groovewear.sweeps.grid import Sweep, parse_sweep, validate_points
@@ -377,8 +377,6 @@ def _report_stop(exc: KeyboardInterrupt, output: Path) -> None:
 def history_command(plan: Plan, output: Path, resume: bool, overwrite: bool) -> str:
     """The command of this run for the ``history`` attribute: the command line when the
     process is ``groovewear`` (or ``python -m groovewear``), else the Python call."""
-    from groovewear.sweeps.dataset import command_line
-
     line = command_line()
     if line is not None:
         return line

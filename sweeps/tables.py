@@ -383,8 +383,6 @@ def check_geometry_evolution(m: ModelTable) -> None:
     the analytic model's geometry. Raises ValueError naming the key."""
     if not m.geometry_evolution:
         return
-    from groovewear.model import laws
-
     if not laws.get(m.damage_law).surface:
         surface = [name for name in laws.names() if laws.get(name).surface]
         raise ValueError(
