@@ -100,6 +100,7 @@ def instrument() -> None:
         "loaded_window",
     ]:
         _patch(envelopes, name, f"envelopes.{name}")
+        _patch(end_fields, name, f"envelopes.{name}")  # the end edges' calls (imported there)
     _patch(end_fields, "_ends_together", "envelopes._ends_together")
     for name in ["cell_forces_into", "row_peaks_into", "envelopes", "envelopes_to", "shed_stats"]:
         _patch(_kernels, name, f"kernel.{name}")
