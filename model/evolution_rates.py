@@ -93,9 +93,7 @@ class _Curve:
         got = self._col_memo.get(key)
         if got is not None:
             return got
-        if self._rows is None:
-            self._rows = self.values.tolist()
-            self._slope_rows = [s.tolist() for s in self._slopes]
+        self._as_lists()
         N, rows = self._nodes, self._rows
         if n <= N[0]:
             value = rows[0][c]
@@ -110,10 +108,15 @@ class _Curve:
         self._col_memo[key] = value
         return value
 
+    def _as_lists(self) -> None:
+        """The values and the slopes as lists of floats, once (the scalar look-ups')."""
+        if self._rows is None:
+            self._rows = self.values.tolist()
+            self._slope_rows = [s.tolist() for s in self._slopes]
+
     def rate_col(self, n: float, c: int) -> float:
         """``float(self.rate(n)[c])``."""
-        if self._rows is None:
-            self.col(0.0, c)
+        self._as_lists()
         i = min(max(bisect.bisect_right(self._nodes, n) - 1, 0), len(self._nodes) - 2)
         return self._slope_rows[i][c]
 
