@@ -500,8 +500,10 @@ def equilibrium(state: Any, n: float, drop: float) -> tuple[float, tuple, float]
         params.numerics.cage_steps,
         worn=worn.reshape(shape),
     )
+    # wear._clearance_margin's arithmetic (not imported: wear imports the march), on the
+    # distribution's own cos(psi), not computed again at every solve
     if dist.inside.any():
-        approach = dist.delta_r[:, None] * np.cos(dist.psi) - b.clearance / 2.0
+        approach = dist.delta_r[:, None] * dist.cos_psi - b.clearance / 2.0
         margin = float(drop - approach[dist.inside].max())
     else:
         margin = math.inf
