@@ -535,7 +535,7 @@ def _outer_loads(dist: Any, kin: Any) -> np.ndarray:
     return (
         dist.Q.ravel()
         + np.where(dist.inside.ravel(), kin.centrifugal_force_groove, kin.centrifugal_force)
-        + kin.weight * np.cos(dist.psi.ravel())
+        + kin.weight * dist.cos_psi.ravel()
     )
 
 
