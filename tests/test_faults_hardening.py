@@ -216,6 +216,26 @@ def test_api_run_sweep_never_writes_over_its_config(tmp_path):
     assert cfg.read_text() == SWEEP
 
 
+def test_engine_run_sweep_never_removes_its_config_with_its_own_files(tmp_path):
+    """The engine refuses a config that is the output's lock file or lies in its parts
+    folder for every caller, not only ``groovewear sweep`` and ``groovewear.run_sweep``."""
+    from groovewear.sweeps.errors import ConfigError
+
+    lock = tmp_path / "o.nc.lock"
+    lock.write_text(SWEEP)
+    plan = plan_sweep(load_config(lock), str(lock))
+    with pytest.raises(ConfigError, match=r"^--output .*o\.nc: its lock file .*: is config "):
+        run_sweep(plan, tmp_path / "o.nc")
+    (tmp_path / "p.nc.parts").mkdir()
+    inside = tmp_path / "p.nc.parts" / "c.toml"
+    inside.write_text(SWEEP)
+    plan = plan_sweep(load_config(inside), str(inside))
+    with pytest.raises(ConfigError, match=r"^--output .*p\.nc: its parts folder .*: holds "):
+        run_sweep(plan, tmp_path / "p.nc", overwrite=True)
+    assert lock.read_text() == inside.read_text() == SWEEP
+    assert not (tmp_path / "o.nc").exists() and not (tmp_path / "p.nc").exists()
+
+
 @pytest.mark.parametrize("option", ["--netcdf", "--plot"])
 @pytest.mark.parametrize("how", ["same path", "symlink", "hard link"])
 def test_sensitivity_never_writes_over_the_dataset_it_reads(work, tmp_path, capsys, option, how):
