@@ -119,6 +119,20 @@ def check_outputs(
         raise ConfigError(f"{where}: file exists; pass {OVERWRITE} to replace it")
 
 
+def check_folder(label: str, path: str | os.PathLike[str]) -> None:
+    """Refuse, before any work, an output whose folder does not exist (the commands that write
+    one file do not create folders; ``missing/../x`` and a file as the folder are refused too).
+
+    Raises
+    ------
+    ConfigError
+        ``"--out fit/fit.toml: folder fit does not exist"``.
+    """
+    folder = Path(path).parent
+    if not folder.is_dir():
+        raise ConfigError(f"{label} {path}: folder {folder} does not exist")
+
+
 def check_study_name(name: object, label: str) -> str:
     """A study name is a name: not empty, no path separator, not ``.`` or ``..``, no control
     character, so that ``results/<study>.nc`` and its journal stay inside ``results/``.

@@ -359,12 +359,11 @@ def check_output(out: Path, overwrite: bool, inputs: Sequence[str | os.PathLike[
     """ConfigError for an output that is not an .html file in an existing folder, that is one
     of the inputs, or that exists without ``overwrite`` (the one rule of every command's
     outputs, sweeps/outputs_guard.py)."""
-    from groovewear.sweeps.outputs_guard import check_outputs
+    from groovewear.sweeps.outputs_guard import check_folder, check_outputs
 
     if out.suffix.lower() not in (".html", ".htm"):
         raise ConfigError(f"-o {out}: the file name must end in .html")
     if out.is_dir():
         raise ConfigError(f"-o {out}: is a folder, expected an .html file")
-    if not out.resolve().parent.is_dir():
-        raise ConfigError(f"-o {out}: folder {out.parent} does not exist")
+    check_folder("-o", out)
     check_outputs("report", [("RESULTS", p) for p in inputs], [("-o", out)], overwrite)

@@ -186,3 +186,20 @@ def test_an_existing_folder_as_the_output_is_a_folder_not_a_traceback(tiny, caps
     assert _sweep_refused([str(tiny), "-o", str(tiny.parent)], capsys) == (
         f"groovewear sweep: --output {tiny.parent}: is a folder, expected a file name"
     )
+
+
+def test_every_one_file_output_checks_its_folder_the_same_way(tmp_path, monkeypatch, capsys):
+    """calibrate, evaluate, sensitivity and report refuse an output whose folder is not a
+    folder through one check (outputs_guard.check_folder): before, calibrate let a file stand
+    as the folder (exists()) and report and sensitivity let missing/../x through (resolve())."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "afile").write_text("x")
+    assert main(["calibrate", "--out", "afile/fit.toml"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "groovewear calibrate: --out afile/fit.toml: folder afile does not exist"
+    )
+    (tmp_path / "r.nc").write_text("not read: the output is checked first")
+    assert main(["report", "r.nc", "-o", "missing/../report.html"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "groovewear report: -o missing/../report.html: folder missing/.. does not exist"
+    )

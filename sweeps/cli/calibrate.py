@@ -19,7 +19,7 @@ from groovewear.sweeps.cli._options import (
 )
 from groovewear.sweeps.config import to_toml
 from groovewear.sweeps.errors import ConfigError, RunError
-from groovewear.sweeps.outputs_guard import check_outputs
+from groovewear.sweeps.outputs_guard import check_folder, check_outputs
 
 if TYPE_CHECKING:
     from groovewear.model.calibration import LawFit, WearTest
@@ -50,8 +50,7 @@ def run(args: argparse.Namespace) -> int:
         out = Path(args.out)
         if out.is_dir():
             raise ConfigError(f"--out {out}: is a folder; give a file name, e.g. {out}/fit.toml")
-        if not out.parent.exists():
-            raise ConfigError(f"--out {out}: folder {out.parent} does not exist")
+        check_folder("--out", out)
         check_outputs(
             "calibrate",
             [("--data", data), ("--config", args.config)],

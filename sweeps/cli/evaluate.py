@@ -10,7 +10,6 @@ import argparse
 import json
 import math
 import sys
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -19,7 +18,7 @@ from groovewear.model.outputs import output_specs
 from groovewear.sweeps.cli._options import add_command, add_overwrite_option, add_set_option
 from groovewear.sweeps.config import load_config
 from groovewear.sweeps.errors import ConfigError, GroovewearError, RunError, one_line
-from groovewear.sweeps.outputs_guard import check_outputs
+from groovewear.sweeps.outputs_guard import check_folder, check_outputs
 
 HELP = "one design at one operating point"
 DESCRIPTION = """\
@@ -58,9 +57,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         if not args.plot.lower().endswith(".png"):
             raise ConfigError(f"--plot {args.plot}: the plot file must end in .png")
-        folder = Path(args.plot).parent
-        if not folder.is_dir():  # before the point is computed (the plot's own check is after)
-            raise ConfigError(f"--plot {args.plot}: folder {folder} does not exist")
+        check_folder("--plot", args.plot)  # before the point is computed
         check_outputs(
             "evaluate", [("config", args.config)], [("--plot", args.plot)], args.overwrite
         )

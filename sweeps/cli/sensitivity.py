@@ -14,7 +14,7 @@ from pathlib import Path
 from groovewear.sweeps.cli._options import add_command, add_overwrite_option
 from groovewear.sweeps.cli.query import FORMATS, columns_of, render
 from groovewear.sweeps.errors import ConfigError
-from groovewear.sweeps.outputs_guard import check_outputs
+from groovewear.sweeps.outputs_guard import check_folder, check_outputs
 from groovewear.sweeps.query import open_results, reading
 from groovewear.sweeps.sensitivity import plot_indices, sensitivity, write_indices
 
@@ -51,8 +51,8 @@ def run(args: argparse.Namespace) -> int:
     for option, value, suffix in (("--netcdf", args.netcdf, ".nc"), ("--plot", args.plot, ".png")):
         if value and not value.lower().endswith(suffix):
             raise ConfigError(f"{option} {value}: the file name must end in {suffix}")
-        if value and not Path(value).resolve().parent.is_dir():
-            raise ConfigError(f"{option} {value}: folder {Path(value).parent} does not exist")
+        if value:
+            check_folder(option, value)
     check_outputs(
         "sensitivity",
         [("the dataset", args.dataset)],
